@@ -1,0 +1,160 @@
+//! The smooth base model under the table: a least-squares fit of the samples that carries the
+//! lens' overall shape, so that the natural-neighbour interpolation only has to bend a small,
+//! smooth residual (see `ARCHITECTURE.md`, "Why a base model").
+//!
+//! The model is linear in its coefficients. Each image coordinate is a sum of the terms below,
+//! written in the azimuthal plane `(u, v) = (phi cos theta, phi sin theta)` (radians), where every
+//! term is a polynomial in `u` and `v` and so has no seam at theta = 0/360 and no kink at the pole:
+//!
+//! - `1` (the centre);
+//! - `phi^k cos theta`, `phi^k sin theta` for odd `k` up to 9: the radial projection function of
+//!   any rotationally symmetric lens (it is odd in `phi`), with the focal lengths, skew and axis
+//!   rotation of an affine camera matrix, since x and y get coefficients of their own;
+//! - `phi^k`, `phi^k cos 2 theta`, `phi^k sin 2 theta` for even `k` up to 6: the tangential
+//!   (decentring) distortion of the Brown-Conrady, OpenCV and Mei models, which is
+//!   `rho^2 (2 q + conj(q) e^(2 i theta))` in complex form, and the first-order effect of a tilt
+//!   between the lens axis and the target.
+//!
+//! Terms are taken in that order of importance, as many as the sample count supports (at most one
+//! per two samples, in whole groups), so a handful of samples still gets a sound affine base.
+
+use crate::error::{Error, Result};
+use nalgebra::{DMatrix, Point2};
+
+/// How many terms the full basis has.
+pub(crate) const TERM_COUNT: usize = 20;
+
+/// Term counts at which a group of terms is complete (the centre; each odd power's cos/sin pair;
+/// each even power's three terms). A fit takes whole groups only, so x and y are treated alike.
+const GROUP_ENDS: [usize; 9] = [1, 3, 5, 8, 10, 13, 15, 18, 20];
+
+/// The basis functions at an azimuthal-plane point, in order of importance.
+fn terms(p: [f64; 2]) -> [f64; TERM_COUNT] {
+    let [u, v] = p;
+    let r2 = u * u + v * v; // phi^2
+    let c2 = u * u - v * v; // phi^2 cos 2 theta
+    let s2 = 2.0 * u * v; // phi^2 sin 2 theta
+    let r4 = r2 * r2;
+    let r6 = r4 * r2;
+    let r8 = r4 * r4;
+    [
+        1.0,
+        u,
+        v,
+        r2 * u,
+        r2 * v,
+        r2,
+        c2,
+        s2,
+        r4 * u,
+        r4 * v,
+        r4,
+        r2 * c2,
+        r2 * s2,
+        r6 * u,
+        r6 * v,
+        r6,
+        r4 * c2,
+        r4 * s2,
+        r8 * u,
+        r8 * v,
+    ]
+}
+
+/// How many terms a fit to `n` samples uses: whole groups, at most one term per two samples,
+/// at least the affine three.
+fn term_count(n: usize) -> usize {
+    GROUP_ENDS
+        .iter()
+        .copied()
+        .filter(|&end| end <= n / 2)
+        .max()
+        .unwrap_or(3)
+        .max(3)
+}
+
+/// A fitted base model: `pixel(u, v) = sum_j c_j t_j(u, v)` for x and for y.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct BaseModel {
+    coef_x: Vec<f64>,
+    coef_y: Vec<f64>,
+}
+
+impl BaseModel {
+    /// Least-squares fit to azimuthal-plane points and their pixels.
+    pub(crate) fn fit(points: &[([f64; 2], Point2<f64>)]) -> Result<Self> {
+        let n = points.len();
+        let count = term_count(n);
+        if n < 3 {
+            return Err(Error::InsufficientSamples(format!(
+                "{n} samples: the base model needs at least 3"
+            )));
+        }
+        let mut a = DMatrix::<f64>::zeros(n, count);
+        let mut b = DMatrix::<f64>::zeros(n, 2);
+        for (row, (p, px)) in points.iter().enumerate() {
+            let t = terms(*p);
+            for (col, value) in t[..count].iter().enumerate() {
+                a[(row, col)] = *value;
+            }
+            b[(row, 0)] = px.x;
+            b[(row, 1)] = px.y;
+        }
+        // Columns are scaled to unit norm so that the SVD's cut-off treats them alike.
+        let norms: Vec<f64> = (0..count)
+            .map(|c| a.column(c).norm().max(f64::MIN_POSITIVE))
+            .collect();
+        for (c, norm) in norms.iter().enumerate() {
+            a.column_mut(c).unscale_mut(*norm);
+        }
+        let solution = a
+            .svd(true, true)
+            .solve(&b, 1e-10)
+            .map_err(|e| Error::InsufficientSamples(format!("base model fit failed: {e}")))?;
+        let coef = |axis: usize| -> Vec<f64> {
+            (0..count).map(|c| solution[(c, axis)] / norms[c]).collect()
+        };
+        Ok(BaseModel {
+            coef_x: coef(0),
+            coef_y: coef(1),
+        })
+    }
+
+    /// Rebuilds a model from stored coefficients.
+    pub(crate) fn from_coefficients(coef_x: Vec<f64>, coef_y: Vec<f64>) -> Result<Self> {
+        if coef_x.len() != coef_y.len() || coef_x.is_empty() || coef_x.len() > TERM_COUNT {
+            return Err(Error::BadTableFile(format!(
+                "base model has {} x and {} y coefficients (expected the same number, 1 to {TERM_COUNT})",
+                coef_x.len(),
+                coef_y.len()
+            )));
+        }
+        Ok(BaseModel { coef_x, coef_y })
+    }
+
+    /// The coefficients for x and for y.
+    pub(crate) fn coefficients(&self) -> (&[f64], &[f64]) {
+        (&self.coef_x, &self.coef_y)
+    }
+
+    /// The model's pixel at an azimuthal-plane point.
+    pub(crate) fn pixel(&self, p: [f64; 2]) -> Point2<f64> {
+        let t = terms(p);
+        let dot = |c: &[f64]| c.iter().zip(&t).map(|(c, t)| c * t).sum::<f64>();
+        Point2::new(dot(&self.coef_x), dot(&self.coef_y))
+    }
+
+    /// The Jacobian determinant of `(u, v) -> pixel` at `p`, by central differences. The
+    /// projection of a real lens never folds, so this keeps one sign over the lens' field.
+    pub(crate) fn jacobian_det(&self, p: [f64; 2]) -> f64 {
+        let h = 1e-6;
+        let d = |dp: [f64; 2]| {
+            let a = self.pixel([p[0] + dp[0], p[1] + dp[1]]);
+            let b = self.pixel([p[0] - dp[0], p[1] - dp[1]]);
+            (a - b) / (2.0 * h)
+        };
+        let du = d([h, 0.0]);
+        let dv = d([0.0, h]);
+        du.x * dv.y - du.y * dv.x
+    }
+}

@@ -1,0 +1,144 @@
+//! The report's own table form: x and y on a 1-degree grid, phi 0..=90 by theta 0..=360, saved
+//! by MATLAB as `datax.txt` and `datay.txt` (`%8.2f` fields without separators, phi-major,
+//! theta fastest).
+
+use crate::error::{Error, Result};
+use crate::ray::Ray;
+use crate::samples::{ImageSize, Sample, Samples};
+use crate::table::Table;
+use nalgebra::Point2;
+
+/// Grid rows: phi = 0, 1, ..., 90 degrees.
+pub const GRID_PHI_COUNT: usize = 91;
+/// Grid columns: theta = 0, 1, ..., 360 degrees.
+pub const GRID_THETA_COUNT: usize = 361;
+/// Width of one field, characters.
+const FIELD_WIDTH: usize = 8;
+
+/// x and y of a table on the report's 1-degree grid. `None` marks a ray the table does not
+/// cover; it is written as `NaN`, as MATLAB writes a missing value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DegreeGrid {
+    x: Vec<Option<f64>>,
+    y: Vec<Option<f64>>,
+}
+
+impl DegreeGrid {
+    /// Samples a table at every whole degree.
+    pub fn from_table(table: &Table) -> Self {
+        let mut lookup = table.lookup();
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for phi in 0..GRID_PHI_COUNT {
+            for theta in 0..GRID_THETA_COUNT {
+                let p = lookup.pixel(Ray::from_degrees(phi as f64, theta as f64));
+                x.push(p.map(|p| p.x));
+                y.push(p.map(|p| p.y));
+            }
+        }
+        DegreeGrid { x, y }
+    }
+
+    /// Reads the `datax.txt` and `datay.txt` texts. Line breaks are ignored, so files with one
+    /// row to a line read as well as MATLAB's single line.
+    pub fn parse(datax: &str, datay: &str) -> Result<Self> {
+        let x = parse_fields(datax, "x")?;
+        let y = parse_fields(datay, "y")?;
+        for (i, (a, b)) in x.iter().zip(&y).enumerate() {
+            if a.is_some() != b.is_some() {
+                let (phi, theta) = angles(i);
+                return Err(Error::parse(
+                    1,
+                    format!(
+                        "field {} (phi {phi}, theta {theta}) is NaN in one of x and y only",
+                        i + 1
+                    ),
+                ));
+            }
+        }
+        Ok(DegreeGrid { x, y })
+    }
+
+    /// The `datax.txt` and `datay.txt` texts.
+    pub fn to_text(&self) -> (String, String) {
+        let write = |values: &[Option<f64>]| {
+            values
+                .iter()
+                .map(|v| match v {
+                    Some(v) => format!("{v:8.2}"),
+                    None => format!("{:>8}", "NaN"),
+                })
+                .collect::<String>()
+        };
+        (write(&self.x), write(&self.y))
+    }
+
+    /// The pixel at whole degrees `phi_deg` (0..=90) and `theta_deg` (0..=360).
+    pub fn get(&self, phi_deg: usize, theta_deg: usize) -> Option<Point2<f64>> {
+        if phi_deg >= GRID_PHI_COUNT || theta_deg >= GRID_THETA_COUNT {
+            return None;
+        }
+        let i = phi_deg * GRID_THETA_COUNT + theta_deg;
+        Some(Point2::new(self.x[i]?, self.y[i]?))
+    }
+
+    /// The grid's points as samples (for [`Table::from_samples`]), skipping missing ones.
+    pub fn to_samples(&self, image_size: Option<ImageSize>) -> Result<Samples> {
+        let mut rows = Vec::new();
+        for phi in 0..GRID_PHI_COUNT {
+            for theta in 0..GRID_THETA_COUNT {
+                if let Some(pixel) = self.get(phi, theta) {
+                    rows.push(Sample {
+                        ray: Ray::from_degrees(phi as f64, theta as f64),
+                        pixel,
+                        line: 0,
+                    });
+                }
+            }
+        }
+        Samples::new(rows, image_size)
+    }
+}
+
+fn angles(index: usize) -> (usize, usize) {
+    (index / GRID_THETA_COUNT, index % GRID_THETA_COUNT)
+}
+
+fn parse_fields(text: &str, name: &str) -> Result<Vec<Option<f64>>> {
+    let joined: Vec<char> = text.chars().filter(|c| *c != '\n' && *c != '\r').collect();
+    let expected = GRID_PHI_COUNT * GRID_THETA_COUNT;
+    if joined.len() != expected * FIELD_WIDTH {
+        return Err(Error::parse(
+            1,
+            format!(
+                "the {name} table has {} characters; {GRID_PHI_COUNT} x {GRID_THETA_COUNT} fields \
+                 of {FIELD_WIDTH} characters make {}",
+                joined.len(),
+                expected * FIELD_WIDTH
+            ),
+        ));
+    }
+    joined
+        .chunks(FIELD_WIDTH)
+        .enumerate()
+        .map(|(i, chunk)| {
+            let field: String = chunk.iter().collect();
+            let trimmed = field.trim();
+            if trimmed.eq_ignore_ascii_case("nan") {
+                return Ok(None);
+            }
+            match trimmed.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(Some(v)),
+                _ => {
+                    let (phi, theta) = angles(i);
+                    Err(Error::parse(
+                        1,
+                        format!(
+                            "{name} table field {} (phi {phi}, theta {theta}): '{field}' is not a number",
+                            i + 1
+                        ),
+                    ))
+                }
+            }
+        })
+        .collect()
+}

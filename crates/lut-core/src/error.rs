@@ -1,0 +1,71 @@
+//! The one error type of `lut-core`.
+
+use std::fmt;
+
+/// Where in a text input a problem was found: a 1-based line number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Line(pub usize);
+
+impl fmt::Display for Line {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "line {}", self.0)
+    }
+}
+
+/// Everything that can go wrong in `lut-core`. Messages carry the offending values and, for
+/// parsed text, the line they came from.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A samples file (or another text input) could not be read.
+    #[error("{line}: {message}")]
+    Parse {
+        /// Where the problem is.
+        line: Line,
+        /// What is wrong there, with the offending text.
+        message: String,
+    },
+    /// Two rows give the same ray but pixels more than the tolerance apart.
+    #[error(
+        "{first} and {second} give the same ray (phi {phi_deg} deg, theta {theta_deg} deg) \
+         but pixels {distance_px:.2} px apart (more than {tolerance_px} px)"
+    )]
+    ConflictingSamples {
+        /// The earlier row.
+        first: Line,
+        /// The later row.
+        second: Line,
+        /// The ray, degrees.
+        phi_deg: f64,
+        /// The ray's azimuth, degrees.
+        theta_deg: f64,
+        /// How far apart the two pixels are.
+        distance_px: f64,
+        /// The largest distance at which rows are merged.
+        tolerance_px: f64,
+    },
+    /// The samples cannot support a table (too few, or all on one line).
+    #[error("{0}")]
+    InsufficientSamples(String),
+    /// A view, an option or a size is out of its range.
+    #[error("{0}")]
+    InvalidParameter(String),
+    /// An image does not match what the table or the map expects.
+    #[error("{0}")]
+    SizeMismatch(String),
+    /// A `.lut` file is truncated, damaged or not a table at all.
+    #[error("not a valid .lut table: {0}")]
+    BadTableFile(String),
+}
+
+/// `Result` with the [`Error`] of this crate.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    pub(crate) fn parse(line: usize, message: impl Into<String>) -> Self {
+        Error::Parse {
+            line: Line(line),
+            message: message.into(),
+        }
+    }
+}

@@ -1,0 +1,65 @@
+//! A fit of the samples: the base model plus the interpolated residual. This is the smooth,
+//! unbounded ray -> pixel function that a [`Table`](crate::Table) limits to its coverage, and
+//! what the leave-one-out checks refit without each sample.
+
+use crate::base_model::BaseModel;
+use crate::error::Result;
+use crate::residual::{Query, ResidualField};
+use crate::samples::Sample;
+use nalgebra::Point2;
+
+/// Base model and residual field, both in the samples' pixel frame.
+#[derive(Debug, Clone)]
+pub(crate) struct Fit {
+    pub(crate) base: BaseModel,
+    pub(crate) residual: ResidualField,
+}
+
+impl Fit {
+    /// Fits the base model to the samples and interpolates what it leaves.
+    pub(crate) fn new(samples: &[Sample]) -> Result<Self> {
+        let points: Vec<([f64; 2], Point2<f64>)> = samples
+            .iter()
+            .map(|s| (s.ray.azimuthal(), s.pixel))
+            .collect();
+        let base = BaseModel::fit(&points)?;
+        Ok(Self::with_base(base, &points))
+    }
+
+    /// The fit for a given base model (as stored in a `.lut` file).
+    pub(crate) fn with_base(base: BaseModel, points: &[([f64; 2], Point2<f64>)]) -> Self {
+        let residuals: Vec<([f64; 2], [f64; 2])> = points
+            .iter()
+            .map(|(p, px)| {
+                let r = px - base.pixel(*p);
+                (*p, [r.x, r.y])
+            })
+            .collect();
+        Fit {
+            base,
+            residual: ResidualField::new(&residuals),
+        }
+    }
+
+    /// A query handle for one thread.
+    pub(crate) fn query(&self) -> FitQuery<'_> {
+        FitQuery {
+            base: &self.base,
+            residual: self.residual.query(),
+        }
+    }
+}
+
+/// Evaluates a [`Fit`] with reusable scratch space.
+pub(crate) struct FitQuery<'a> {
+    base: &'a BaseModel,
+    residual: Query<'a>,
+}
+
+impl FitQuery<'_> {
+    /// The fitted pixel at an azimuthal-plane point, in the samples' frame.
+    pub(crate) fn pixel(&mut self, p: [f64; 2]) -> Point2<f64> {
+        let r = self.residual.residual(p);
+        self.base.pixel(p) + nalgebra::Vector2::new(r[0], r[1])
+    }
+}

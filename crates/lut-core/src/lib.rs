@@ -1,0 +1,73 @@
+//! # lut-core
+//!
+//! Fisheye correction with a measured relation-mapping table instead of a fitted distortion
+//! polynomial: measure where known rays land in a fisheye photo ([`Samples`]), interpolate them
+//! into a dense ray -> pixel [`Table`], then correct any photo from that lens by computing each
+//! output pixel's ray in a perspective view ([`Perspective`]), looking it up ([`Map`]) and
+//! resampling the photo ([`remap`]).
+//!
+//! The conventions (angles, pixel coordinates, file formats) are those of the project's
+//! `METHOD.md`: a ray is `(phi, theta)`, `phi` from the optical axis, `theta` counter-clockwise
+//! from +x with y up; pixel `(0, 0)` is the centre of the top-left pixel, y down.
+//!
+//! This crate does no file I/O and prints nothing: it takes text, bytes and in-memory images and
+//! returns tables, maps and images.
+//!
+//! ```
+//! use lut_core::{Interpolation, Map, Perspective, RemapOptions, Samples, Table, TableOptions};
+//!
+//! // An ideal equidistant lens, 100 px per radian, centred in a 400x400 image.
+//! let mut csv = String::from("# image: 400x400\nphi_deg,theta_deg,x,y\n");
+//! for phi in (0..=90).step_by(10) {
+//!     for theta in (0..360).step_by(15) {
+//!         let (p, t) = (f64::from(phi).to_radians(), f64::from(theta).to_radians());
+//!         csv += &format!("{phi},{theta},{},{}\n", 199.5 + 100.0 * p * t.cos(), 199.5 - 100.0 * p * t.sin());
+//!     }
+//! }
+//! let samples = Samples::parse(&csv)?;
+//! let table = Table::from_samples(&samples, &TableOptions::default())?;
+//!
+//! let view = Perspective::new(100.0, 90.0)?; // W = 100 px, FOV = 90 degrees, 200x200
+//! let map = Map::new(&table, &view, 400, 400)?;
+//! let photo = image::RgbImage::from_pixel(400, 400, image::Rgb([90, 120, 200]));
+//! let options = RemapOptions { interpolation: Interpolation::Bilinear, fill: image::Rgb([0, 0, 0]) };
+//! let corrected = lut_core::remap(&photo, &map, &options)?;
+//! assert_eq!(corrected.dimensions(), (200, 200));
+//! assert_eq!(corrected.get_pixel(100, 100), &image::Rgb([90, 120, 200]));
+//! # Ok::<(), lut_core::Error>(())
+//! ```
+//!
+//! ## Cargo features
+//!
+//! - `parallel` (default): build maps, remap and run the leave-one-out checks over rows in
+//!   parallel with rayon. Without it the crate builds for `wasm32-unknown-unknown`.
+
+mod base_model;
+mod baseline;
+mod degree_grid;
+mod error;
+mod fit;
+mod loo;
+mod lut_file;
+mod map;
+mod outliers;
+mod parallel;
+mod ray;
+mod remap;
+mod report;
+mod residual;
+mod samples;
+mod table;
+mod view;
+
+pub use degree_grid::{DegreeGrid, GRID_PHI_COUNT, GRID_THETA_COUNT};
+pub use error::{Error, Line, Result};
+pub use lut_file::{FORMAT_VERSION, MAGIC};
+pub use map::Map;
+pub use outliers::{OUTLIER_FLOOR_PX, OUTLIER_SIGMAS};
+pub use ray::Ray;
+pub use remap::{Image, Interpolation, RemapOptions, remap, remap_into};
+pub use report::{CheckReport, ErrorSummary, SampleCheck};
+pub use samples::{ImageSize, MERGE_TOLERANCE_PX, Sample, Samples};
+pub use table::{DEFAULT_EXTRAPOLATION_DEG, Lookup, OutlierPolicy, Table, TableOptions};
+pub use view::{Mask, Orientation, Perspective};

@@ -1,0 +1,190 @@
+//! Resampling a photo through a [`Map`].
+
+use crate::error::{Error, Result};
+use crate::map::Map;
+use crate::parallel::for_each_row;
+use image::{ImageBuffer, Pixel, Primitive};
+use num_traits::{NumCast, ToPrimitive};
+
+/// How a photo is sampled between its pixel centres.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum Interpolation {
+    /// The nearest pixel (the report's program truncated to a pixel).
+    Nearest,
+    /// Bilinear between the four nearest pixels.
+    #[default]
+    Bilinear,
+    /// Bicubic (Catmull-Rom, `a = -0.5`) over the sixteen nearest pixels, clamped to the
+    /// channel's range.
+    Bicubic,
+}
+
+/// How to remap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RemapOptions<P> {
+    /// Sampling method.
+    pub interpolation: Interpolation,
+    /// The colour of output pixels that show no ray of the photo.
+    pub fill: P,
+}
+
+/// An image of pixel type `P` in a `Vec`, as `image` decodes it.
+pub type Image<P> = ImageBuffer<P, Vec<<P as Pixel>::Subpixel>>;
+
+/// Resamples `source` through `map` into a new image of the map's size.
+pub fn remap<P>(source: &Image<P>, map: &Map, options: &RemapOptions<P>) -> Result<Image<P>>
+where
+    P: Pixel + Send + Sync,
+    P::Subpixel: Send + Sync,
+{
+    let (w, h) = map.size();
+    let mut out = ImageBuffer::from_pixel(w, h, options.fill);
+    remap_into(source, map, options, &mut out)?;
+    Ok(out)
+}
+
+/// Resamples `source` through `map` into `out`, which must have the map's size.
+pub fn remap_into<P>(
+    source: &Image<P>,
+    map: &Map,
+    options: &RemapOptions<P>,
+    out: &mut Image<P>,
+) -> Result<()>
+where
+    P: Pixel + Send + Sync,
+    P::Subpixel: Send + Sync,
+{
+    if source.dimensions() != map.source_size() {
+        let (mw, mh) = map.source_size();
+        return Err(Error::SizeMismatch(format!(
+            "the photo is {}x{} but the map was built for {mw}x{mh}",
+            source.width(),
+            source.height()
+        )));
+    }
+    if out.dimensions() != map.size() {
+        let (mw, mh) = map.size();
+        return Err(Error::SizeMismatch(format!(
+            "the output image is {}x{} but the map is {mw}x{mh}",
+            out.width(),
+            out.height()
+        )));
+    }
+    let channels = P::CHANNEL_COUNT as usize;
+    let (width, _) = map.size();
+    let row_len = width as usize * channels;
+    let sampler = Sampler {
+        data: source.as_raw(),
+        width: source.width() as usize,
+        height: source.height() as usize,
+        channels,
+        max: P::Subpixel::DEFAULT_MAX_VALUE.to_f32().unwrap_or(f32::MAX),
+    };
+    let fill = options.fill;
+    let fill = fill.channels();
+    let coords = map.raw();
+    for_each_row(
+        out.as_mut(),
+        row_len,
+        || vec![0f32; channels],
+        |acc, r, row| {
+            let coords = &coords[r * width as usize..(r + 1) * width as usize];
+            for (dst, &[x, y]) in row.chunks_exact_mut(channels).zip(coords) {
+                if x.is_nan() {
+                    dst.copy_from_slice(fill);
+                    continue;
+                }
+                match options.interpolation {
+                    Interpolation::Nearest => sampler.nearest(x, y, dst),
+                    Interpolation::Bilinear => {
+                        sampler.bilinear(x, y, acc);
+                        sampler.store(acc, dst);
+                    }
+                    Interpolation::Bicubic => {
+                        sampler.bicubic(x, y, acc);
+                        sampler.store(acc, dst);
+                    }
+                }
+            }
+        },
+    );
+    Ok(())
+}
+
+/// Reads a source image's channels at real positions.
+struct Sampler<'a, S> {
+    data: &'a [S],
+    width: usize,
+    height: usize,
+    channels: usize,
+    max: f32,
+}
+
+impl<S: Primitive> Sampler<'_, S> {
+    fn at(&self, x: isize, y: isize) -> &[S] {
+        let x = x.clamp(0, self.width as isize - 1) as usize;
+        let y = y.clamp(0, self.height as isize - 1) as usize;
+        let i = (y * self.width + x) * self.channels;
+        &self.data[i..i + self.channels]
+    }
+
+    fn nearest(&self, x: f32, y: f32, dst: &mut [S]) {
+        let px = self.at((x + 0.5).floor() as isize, (y + 0.5).floor() as isize);
+        dst.copy_from_slice(px);
+    }
+
+    fn bilinear(&self, x: f32, y: f32, acc: &mut [f32]) {
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (x0, y0) = (x0 as isize, y0 as isize);
+        acc.fill(0.0);
+        for (dy, wy) in [(0, 1.0 - fy), (1, fy)] {
+            for (dx, wx) in [(0, 1.0 - fx), (1, fx)] {
+                let w = wx * wy;
+                if w == 0.0 {
+                    continue;
+                }
+                for (a, v) in acc.iter_mut().zip(self.at(x0 + dx, y0 + dy)) {
+                    *a += w * v.to_f32().unwrap_or(0.0);
+                }
+            }
+        }
+    }
+
+    fn bicubic(&self, x: f32, y: f32, acc: &mut [f32]) {
+        let (x0, y0) = (x.floor(), y.floor());
+        let wx = catmull_rom(x - x0);
+        let wy = catmull_rom(y - y0);
+        let (x0, y0) = (x0 as isize, y0 as isize);
+        acc.fill(0.0);
+        for (j, wy) in wy.iter().enumerate() {
+            for (i, wx) in wx.iter().enumerate() {
+                let w = wx * wy;
+                let px = self.at(x0 + i as isize - 1, y0 + j as isize - 1);
+                for (a, v) in acc.iter_mut().zip(px) {
+                    *a += w * v.to_f32().unwrap_or(0.0);
+                }
+            }
+        }
+    }
+
+    fn store(&self, acc: &[f32], dst: &mut [S]) {
+        for (d, a) in dst.iter_mut().zip(acc) {
+            let v = (a + 0.5).floor().clamp(0.0, self.max);
+            *d = <S as NumCast>::from(v).unwrap_or_else(S::zero);
+        }
+    }
+}
+
+/// Catmull-Rom weights for the taps at -1, 0, 1, 2 of a position `t` in [0, 1).
+fn catmull_rom(t: f32) -> [f32; 4] {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    [
+        0.5 * (-t3 + 2.0 * t2 - t),
+        0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
+        0.5 * (-3.0 * t3 + 4.0 * t2 + t),
+        0.5 * (t3 - t2),
+    ]
+}

@@ -1,0 +1,199 @@
+//! The residual field: what the samples say beyond the base model, interpolated with Sibson's
+//! C1 natural-neighbour interpolant (spade) in the azimuthal plane, and held constant outside
+//! the samples' convex hull.
+
+use spade::{DelaunayTriangulation, HasPosition, Point2 as SpadePoint, Triangulation};
+
+/// Sibson's original C1 interpolant (spade's `flatness` 0.5).
+const FLATNESS: f64 = 0.5;
+
+/// A triangulation vertex: an azimuthal-plane point, the residual there (x, y) and its
+/// estimated gradients.
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    position: SpadePoint<f64>,
+    value: [f64; 2],
+    gradient: [[f64; 2]; 2],
+}
+
+impl HasPosition for Node {
+    type Scalar = f64;
+    fn position(&self) -> SpadePoint<f64> {
+        self.position
+    }
+}
+
+/// A smooth field `(u, v) -> (dx, dy)` that passes through the given values.
+#[derive(Debug, Clone)]
+pub(crate) struct ResidualField {
+    triangulation: DelaunayTriangulation<Node>,
+    /// The convex hull, counter-clockwise.
+    hull: Vec<[f64; 2]>,
+    /// A point inside the hull, towards which points on the hull are nudged.
+    inside: [f64; 2],
+}
+
+/// Reusable buffers for queries on one thread (spade's natural-neighbour search keeps
+/// scratch space that is not `Sync`).
+pub(crate) struct Query<'a> {
+    field: &'a ResidualField,
+    nn: spade::NaturalNeighbor<'a, DelaunayTriangulation<Node>>,
+    weights: Vec<(spade::handles::FixedVertexHandle, f64)>,
+}
+
+impl ResidualField {
+    /// Builds the field through `points` (azimuthal-plane positions and values), which must hold
+    /// at least three points, not all on one line, no two at the same position.
+    pub(crate) fn new(points: &[([f64; 2], [f64; 2])]) -> Self {
+        let nodes: Vec<Node> = points
+            .iter()
+            .map(|(p, value)| Node {
+                position: SpadePoint::new(p[0], p[1]),
+                value: *value,
+                gradient: [[0.0; 2]; 2],
+            })
+            .collect();
+        let mut triangulation = DelaunayTriangulation::<Node>::bulk_load_stable(nodes)
+            .expect("sample positions are finite");
+        let gradients: Vec<[[f64; 2]; 2]> = {
+            let nn = triangulation.natural_neighbor();
+            triangulation
+                .vertices()
+                .map(|v| {
+                    [
+                        nn.estimate_gradient(v, |w| w.data().value[0]),
+                        nn.estimate_gradient(v, |w| w.data().value[1]),
+                    ]
+                })
+                .collect()
+        };
+        let handles: Vec<_> = triangulation.fixed_vertices().collect();
+        for (handle, gradient) in handles.into_iter().zip(gradients) {
+            triangulation.vertex_data_mut(handle).gradient = gradient;
+        }
+        // The convex hull: outer edges, walked so that the inside is on the left.
+        let mut hull: Vec<[f64; 2]> = triangulation
+            .convex_hull()
+            .map(|e| {
+                let p = e.from().position();
+                [p.x, p.y]
+            })
+            .collect();
+        if signed_area(&hull) < 0.0 {
+            hull.reverse();
+        }
+        let n = triangulation.num_vertices() as f64;
+        let inside = triangulation.vertices().fold([0.0, 0.0], |acc, v| {
+            let p = v.position();
+            [acc[0] + p.x / n, acc[1] + p.y / n]
+        });
+        ResidualField {
+            triangulation,
+            hull,
+            inside,
+        }
+    }
+
+    /// A query handle for one thread.
+    pub(crate) fn query(&self) -> Query<'_> {
+        Query {
+            field: self,
+            nn: self.triangulation.natural_neighbor(),
+            weights: Vec::new(),
+        }
+    }
+
+    /// The point of the hull nearest to `p` (p itself if inside).
+    fn nearest_on_hull(&self, p: [f64; 2]) -> [f64; 2] {
+        let mut best = p;
+        let mut best_d2 = f64::INFINITY;
+        for (a, b) in self.hull.iter().zip(self.hull.iter().cycle().skip(1)) {
+            let ab = [b[0] - a[0], b[1] - a[1]];
+            let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+            let t = if len2 > 0.0 {
+                (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let q = [a[0] + t * ab[0], a[1] + t * ab[1]];
+            let d2 = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
+            if d2 < best_d2 {
+                best_d2 = d2;
+                best = q;
+            }
+        }
+        best
+    }
+}
+
+impl Query<'_> {
+    /// The residual at `p`. Inside the hull: Sibson's C1 natural-neighbour interpolant of the
+    /// values with their gradients. Outside: the value at the nearest point of the hull, so the
+    /// field is continuous and the base model carries the shape beyond the samples.
+    pub(crate) fn residual(&mut self, p: [f64; 2]) -> [f64; 2] {
+        if let Some(r) = self.interpolate(p) {
+            return r;
+        }
+        let q = self.field.nearest_on_hull(p);
+        // Nudge the hull point inwards by a hair so that rounding cannot leave it outside.
+        let c = self.field.inside;
+        let nudged = [q[0] + (c[0] - q[0]) * 1e-9, q[1] + (c[1] - q[1]) * 1e-9];
+        self.interpolate(nudged)
+            .or_else(|| self.interpolate(q))
+            .unwrap_or_else(|| self.nearest_vertex_value(q))
+    }
+
+    fn nearest_vertex_value(&self, p: [f64; 2]) -> [f64; 2] {
+        self.field
+            .triangulation
+            .nearest_neighbor(SpadePoint::new(p[0], p[1]))
+            .map_or([0.0, 0.0], |v| v.data().value)
+    }
+
+    /// Sibson's C1 interpolant (as spade's `NaturalNeighbor::interpolate_gradient`), for both
+    /// channels from one natural-neighbour search instead of two.
+    fn interpolate(&mut self, p: [f64; 2]) -> Option<[f64; 2]> {
+        let position = SpadePoint::new(p[0], p[1]);
+        self.nn.get_weights(position, &mut self.weights);
+        if self.weights.is_empty() {
+            return None;
+        }
+        let mut sum_c0 = [0.0; 2];
+        let mut sum_c1 = [0.0; 2];
+        let mut sum_c1_weights = 0.0;
+        let mut alpha = 0.0;
+        let mut beta = 0.0;
+        for &(handle, weight) in &self.weights {
+            let node = *self.field.triangulation.vertex(handle).data();
+            let d = [p[0] - node.position.x, p[1] - node.position.y];
+            let r2 = d[0] * d[0] + d[1] * d[1];
+            if r2 == 0.0 {
+                return Some(node.value);
+            }
+            let c1_weight = weight / r2.powf(FLATNESS);
+            alpha += c1_weight * r2;
+            beta += weight * r2;
+            sum_c1_weights += c1_weight;
+            for ch in 0..2 {
+                let zeta =
+                    node.value[ch] + d[0] * node.gradient[ch][0] + d[1] * node.gradient[ch][1];
+                sum_c1[ch] += zeta * c1_weight;
+                sum_c0[ch] += node.value[ch] * weight;
+            }
+        }
+        alpha /= sum_c1_weights;
+        Some(std::array::from_fn(|ch| {
+            let c1 = sum_c1[ch] / sum_c1_weights;
+            (alpha * sum_c0[ch] + beta * c1) / (alpha + beta)
+        }))
+    }
+}
+
+fn signed_area(polygon: &[[f64; 2]]) -> f64 {
+    polygon
+        .iter()
+        .zip(polygon.iter().cycle().skip(1))
+        .map(|(a, b)| a[0] * b[1] - a[1] * b[0])
+        .sum::<f64>()
+        / 2.0
+}

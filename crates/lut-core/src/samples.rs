@@ -1,0 +1,599 @@
+//! Measured samples: rays with the pixel where each lands, and their file formats
+//! (METHOD.md section 3).
+
+use crate::error::{Error, Result};
+use crate::ray::Ray;
+use nalgebra::Point2;
+use std::collections::HashMap;
+
+/// The size of the image that sample pixels refer to. It may be fractional (a scaled copy).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImageSize {
+    /// Width, pixels.
+    pub width: f64,
+    /// Height, pixels.
+    pub height: f64,
+}
+
+impl ImageSize {
+    /// A size in whole pixels.
+    pub fn new(width: u32, height: u32) -> Self {
+        ImageSize {
+            width: f64::from(width),
+            height: f64::from(height),
+        }
+    }
+
+    /// Whether a pixel lies on the image: pixel centres are whole numbers from 0, so the image
+    /// covers `[-0.5, width - 0.5] x [-0.5, height - 0.5]`.
+    pub fn contains(&self, p: Point2<f64>) -> bool {
+        p.x >= -0.5 && p.y >= -0.5 && p.x <= self.width - 0.5 && p.y <= self.height - 0.5
+    }
+}
+
+impl std::fmt::Display for ImageSize {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}x{}", self.width, self.height)
+    }
+}
+
+/// One measured sample: a ray and the pixel of the fisheye photo where it lands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// The incident ray.
+    pub ray: Ray,
+    /// Where it lands, pixel coordinates (x right, y down, `(0, 0)` the centre of the
+    /// top-left pixel).
+    pub pixel: Point2<f64>,
+    /// The 1-based line of the input it was read from (the first one, if rows were merged);
+    /// 0 for samples that were not read from text.
+    pub line: usize,
+}
+
+/// Rows for the same ray are merged when their pixels are at most this far apart.
+pub const MERGE_TOLERANCE_PX: f64 = 1.0;
+
+/// A validated set of samples: every ray once, all inside the declared image, enough of them,
+/// not all on one line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Samples {
+    samples: Vec<Sample>,
+    image_size: Option<ImageSize>,
+}
+
+impl Samples {
+    /// Validates samples: angles in range, pixels finite and inside `image_size` (if given),
+    /// rows for the same ray merged when they agree within [`MERGE_TOLERANCE_PX`] (theta 360 is
+    /// theta 0, and every theta of phi 0 is the same ray) and refused when they do not, at least
+    /// three rays, not all on one line.
+    pub fn new(rows: Vec<Sample>, image_size: Option<ImageSize>) -> Result<Self> {
+        if let Some(size) = image_size
+            && !(size.width > 0.0
+                && size.height > 0.0
+                && size.width.is_finite()
+                && size.height.is_finite())
+        {
+            return Err(Error::InvalidParameter(format!(
+                "image size {size} must be positive"
+            )));
+        }
+        for s in &rows {
+            check_sample(s, image_size)?;
+        }
+        let samples = merge_duplicates(rows)?;
+        check_geometry(&samples)?;
+        Ok(Samples {
+            samples,
+            image_size,
+        })
+    }
+
+    /// Parses a samples file: the CSV of METHOD.md section 3 (header `phi_deg,theta_deg,x,y`),
+    /// or the report's appendix form, `(10 , 15) --> (221 , 194)` several to a line. Blank lines
+    /// and lines starting with `#` are comments; `# image: WxH` declares the image size.
+    ///
+    /// In the appendix form, lines without `-->` are headings and are skipped; a line with `-->`
+    /// must hold nothing but entries.
+    pub fn parse(text: &str) -> Result<Self> {
+        let mut image_size = None;
+        let mut rows = Vec::new();
+        let mut format = None;
+        for (index, raw) in text.lines().enumerate() {
+            let line = index + 1;
+            let trimmed = raw.trim().trim_start_matches('\u{feff}');
+            if trimmed.is_empty() {
+                continue;
+            }
+            if let Some(comment) = trimmed.strip_prefix('#') {
+                if let Some(size) = parse_image_comment(comment, line)? {
+                    if image_size.is_some() {
+                        return Err(Error::parse(line, "a second '# image:' line"));
+                    }
+                    image_size = Some(size);
+                }
+                continue;
+            }
+            match format {
+                None => {
+                    if is_csv_header(trimmed) {
+                        format = Some(Format::Csv);
+                    } else if trimmed.contains("-->") {
+                        format = Some(Format::Appendix);
+                        parse_appendix_line(trimmed, line, &mut rows)?;
+                    } else if !looks_like_heading(trimmed) {
+                        return Err(Error::parse(
+                            line,
+                            format!(
+                                "expected the header 'phi_deg,theta_deg,x,y' or entries \
+                                 '(phi , theta) --> (x , y)', found '{trimmed}'"
+                            ),
+                        ));
+                    }
+                }
+                Some(Format::Csv) => rows.push(parse_csv_row(trimmed, line)?),
+                Some(Format::Appendix) => {
+                    if trimmed.contains("-->") {
+                        parse_appendix_line(trimmed, line, &mut rows)?;
+                    }
+                }
+            }
+        }
+        if format.is_none() {
+            return Err(Error::InsufficientSamples(
+                "no samples: the text has neither a 'phi_deg,theta_deg,x,y' header nor \
+                 '(phi , theta) --> (x , y)' entries"
+                    .into(),
+            ));
+        }
+        Self::new(rows, image_size)
+    }
+
+    /// The samples, each ray once.
+    pub fn as_slice(&self) -> &[Sample] {
+        &self.samples
+    }
+
+    /// How many distinct rays there are.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// Never true for a validated set; here for API completeness.
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// The declared image size, if the input had one.
+    pub fn image_size(&self) -> Option<ImageSize> {
+        self.image_size
+    }
+
+    /// Writes the samples as the project's CSV (with the `# image:` line if known).
+    pub fn to_csv(&self) -> String {
+        let mut out = String::new();
+        if let Some(size) = self.image_size {
+            out.push_str(&format!("# image: {size}\n"));
+        }
+        out.push_str("phi_deg,theta_deg,x,y\n");
+        for s in &self.samples {
+            out.push_str(&format!(
+                "{},{},{},{}\n",
+                s.ray.phi_deg(),
+                s.ray.theta_deg(),
+                s.pixel.x,
+                s.pixel.y
+            ));
+        }
+        out
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Format {
+    Csv,
+    Appendix,
+}
+
+fn is_csv_header(line: &str) -> bool {
+    let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+    fields == ["phi_deg", "theta_deg", "x", "y"]
+}
+
+/// The report's tables have headings such as `(Phi = 0, Theta) -> (x, y)` before the first
+/// entry; a heading is a line without a comma-separated list of four numbers.
+fn looks_like_heading(line: &str) -> bool {
+    !line.contains("-->") && line.split(',').count() != 4
+}
+
+fn parse_image_comment(comment: &str, line: usize) -> Result<Option<ImageSize>> {
+    let comment = comment.trim();
+    let Some(rest) = comment
+        .strip_prefix("image:")
+        .or_else(|| comment.strip_prefix("image :"))
+    else {
+        return Ok(None);
+    };
+    let rest = rest.trim();
+    let bad = || {
+        Error::parse(
+            line,
+            format!(
+                "'# image: {rest}' is not a size: expected WIDTHxHEIGHT, e.g. '# image: 400x400'"
+            ),
+        )
+    };
+    let (w, h) = rest.split_once(['x', 'X', '×']).ok_or_else(bad)?;
+    let w: f64 = w.trim().parse().map_err(|_| bad())?;
+    let h: f64 = h.trim().parse().map_err(|_| bad())?;
+    if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
+        return Err(bad());
+    }
+    Ok(Some(ImageSize {
+        width: w,
+        height: h,
+    }))
+}
+
+fn parse_number(field: &str, name: &str, line: usize) -> Result<f64> {
+    let field = field.trim();
+    let value: f64 = field
+        .parse()
+        .map_err(|_| Error::parse(line, format!("{name} = '{field}' is not a number")))?;
+    if !value.is_finite() {
+        return Err(Error::parse(
+            line,
+            format!("{name} = '{field}' is not a finite number"),
+        ));
+    }
+    Ok(value)
+}
+
+fn parse_csv_row(text: &str, line: usize) -> Result<Sample> {
+    let fields: Vec<&str> = text.split(',').collect();
+    if fields.len() != 4 {
+        return Err(Error::parse(
+            line,
+            format!(
+                "expected 4 fields (phi_deg,theta_deg,x,y), found {}: '{text}'",
+                fields.len()
+            ),
+        ));
+    }
+    raw_sample(
+        [
+            parse_number(fields[0], "phi_deg", line)?,
+            parse_number(fields[1], "theta_deg", line)?,
+            parse_number(fields[2], "x", line)?,
+            parse_number(fields[3], "y", line)?,
+        ],
+        line,
+    )
+}
+
+/// Checks the angles' ranges and makes the sample. Pixels are checked against the image size
+/// later, since the `# image:` line may come after some rows.
+fn raw_sample([phi_deg, theta_deg, x, y]: [f64; 4], line: usize) -> Result<Sample> {
+    if !(0.0..180.0).contains(&phi_deg) {
+        return Err(Error::parse(
+            line,
+            format!("phi_deg = {phi_deg} is outside [0, 180)"),
+        ));
+    }
+    if !(0.0..=360.0).contains(&theta_deg) {
+        return Err(Error::parse(
+            line,
+            format!("theta_deg = {theta_deg} is outside [0, 360]"),
+        ));
+    }
+    Ok(Sample {
+        ray: Ray::from_degrees(phi_deg, theta_deg),
+        pixel: Point2::new(x, y),
+        line,
+    })
+}
+
+/// One line of the report's appendix: entries `(phi , theta) --> (x , y)` separated by
+/// whitespace.
+fn parse_appendix_line(text: &str, line: usize, rows: &mut Vec<Sample>) -> Result<()> {
+    let mut rest = text.trim();
+    while !rest.is_empty() {
+        let (pair_in, after) = parse_pair(rest, line)?;
+        let after = after.trim_start();
+        let after = after.strip_prefix("-->").ok_or_else(|| {
+            Error::parse(line, format!("expected '-->' before '{}'", snippet(after)))
+        })?;
+        let (pair_out, after) = parse_pair(after.trim_start(), line)?;
+        let [phi, theta] = [
+            parse_number(pair_in.0, "phi_deg", line)?,
+            parse_number(pair_in.1, "theta_deg", line)?,
+        ];
+        let [x, y] = [
+            parse_number(pair_out.0, "x", line)?,
+            parse_number(pair_out.1, "y", line)?,
+        ];
+        rows.push(raw_sample([phi, theta, x, y], line)?);
+        rest = after.trim_start();
+    }
+    Ok(())
+}
+
+fn parse_pair(text: &str, line: usize) -> Result<((&str, &str), &str)> {
+    let inner = text
+        .strip_prefix('(')
+        .ok_or_else(|| Error::parse(line, format!("expected '(' at '{}'", snippet(text))))?;
+    let close = inner
+        .find(')')
+        .ok_or_else(|| Error::parse(line, format!("missing ')' in '{}'", snippet(text))))?;
+    let (a, b) = inner[..close].split_once(',').ok_or_else(|| {
+        Error::parse(
+            line,
+            format!(
+                "expected two numbers separated by ',' in '({})'",
+                &inner[..close]
+            ),
+        )
+    })?;
+    Ok(((a, b), &inner[close + 1..]))
+}
+
+fn snippet(text: &str) -> &str {
+    let end = text.char_indices().nth(24).map_or(text.len(), |(i, _)| i);
+    &text[..end]
+}
+
+fn check_sample(s: &Sample, image_size: Option<ImageSize>) -> Result<()> {
+    let line = s.line;
+    for (name, v) in [("x", s.pixel.x), ("y", s.pixel.y)] {
+        if !v.is_finite() {
+            return Err(Error::parse(
+                line,
+                format!("{name} = {v} is not a finite number"),
+            ));
+        }
+    }
+    if !(s.ray.phi_rad.is_finite() && (0.0..std::f64::consts::PI).contains(&s.ray.phi_rad)) {
+        return Err(Error::parse(
+            line,
+            format!("phi_deg = {} is outside [0, 180)", s.ray.phi_deg()),
+        ));
+    }
+    if let Some(size) = image_size {
+        if !size.contains(s.pixel) {
+            return Err(Error::parse(
+                line,
+                format!(
+                    "pixel ({}, {}) is outside the declared image {size} \
+                     (x in [-0.5, {}], y in [-0.5, {}])",
+                    s.pixel.x,
+                    s.pixel.y,
+                    size.width - 0.5,
+                    size.height - 0.5
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A key that is equal for rows of the same ray: theta 360 is theta 0 (done by `Ray`), and
+/// every theta at phi 0 is the same ray. Angles are compared to a micro-degree.
+fn ray_key(ray: &Ray) -> (i64, i64) {
+    let phi = (ray.phi_deg() * 1e6).round() as i64;
+    let theta = if phi == 0 {
+        0
+    } else {
+        ((ray.theta_deg() * 1e6).round() as i64).rem_euclid(360_000_000)
+    };
+    (phi, theta)
+}
+
+fn merge_duplicates(rows: Vec<Sample>) -> Result<Vec<Sample>> {
+    // For each distinct ray: the first row, and the sum and count of the pixels merged into it.
+    let mut index: HashMap<(i64, i64), usize> = HashMap::with_capacity(rows.len());
+    let mut merged: Vec<(Sample, Point2<f64>, f64)> = Vec::with_capacity(rows.len());
+    for row in rows {
+        match index.get(&ray_key(&row.ray)) {
+            Some(&i) => {
+                let (first, sum, count) = &mut merged[i];
+                let distance = (first.pixel - row.pixel).norm();
+                if distance > MERGE_TOLERANCE_PX {
+                    return Err(Error::ConflictingSamples {
+                        first: crate::error::Line(first.line),
+                        second: crate::error::Line(row.line),
+                        phi_deg: round6(row.ray.phi_deg()),
+                        theta_deg: round6(row.ray.theta_deg()),
+                        distance_px: distance,
+                        tolerance_px: MERGE_TOLERANCE_PX,
+                    });
+                }
+                *sum += row.pixel.coords;
+                *count += 1.0;
+            }
+            None => {
+                index.insert(ray_key(&row.ray), merged.len());
+                merged.push((row, row.pixel, 1.0));
+            }
+        }
+    }
+    Ok(merged
+        .into_iter()
+        .map(|(mut s, sum, count)| {
+            s.pixel = Point2::from(sum.coords / count);
+            if s.ray.phi_rad == 0.0 {
+                s.ray.theta_rad = 0.0;
+            }
+            s
+        })
+        .collect())
+}
+
+fn round6(v: f64) -> f64 {
+    (v * 1e6).round() / 1e6
+}
+
+fn check_geometry(samples: &[Sample]) -> Result<()> {
+    if samples.len() < 3 {
+        return Err(Error::InsufficientSamples(format!(
+            "{} distinct ray(s): a table needs at least 3, not all on one line",
+            samples.len()
+        )));
+    }
+    let points: Vec<[f64; 2]> = samples.iter().map(|s| s.ray.azimuthal()).collect();
+    let p0 = points[0];
+    let far = points
+        .iter()
+        .copied()
+        .max_by(|a, b| dist2(p0, *a).total_cmp(&dist2(p0, *b)))
+        .unwrap_or(p0);
+    let scale = dist2(p0, far);
+    let off_line = points.iter().any(|p| {
+        let cross = (far[0] - p0[0]) * (p[1] - p0[1]) - (far[1] - p0[1]) * (p[0] - p0[0]);
+        cross.abs() > 1e-9 * scale
+    });
+    if !off_line {
+        return Err(Error::InsufficientSamples(format!(
+            "all {} rays lie on one line of the (phi cos theta, phi sin theta) plane \
+             (one azimuth, or its opposite): a table needs rays spread around the axis",
+            samples.len()
+        )));
+    }
+    Ok(())
+}
+
+fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(text: &str) -> String {
+        Samples::parse(text).unwrap_err().to_string()
+    }
+
+    const GOOD: &str =
+        "# image: 400x400\nphi_deg,theta_deg,x,y\n0,0,200,200\n10,0,220,200\n10,90,200,180\n";
+
+    #[test]
+    fn parses_csv_with_image_size() {
+        let s = Samples::parse(GOOD).unwrap();
+        assert_eq!(s.len(), 3);
+        assert_eq!(s.image_size(), Some(ImageSize::new(400, 400)));
+        assert_eq!(s.as_slice()[1].line, 4);
+        assert_eq!(s.as_slice()[2].pixel, Point2::new(200.0, 180.0));
+    }
+
+    #[test]
+    fn parses_the_appendix_form() {
+        let text = "$(\\Phi = 0^\\circ, \\Theta) \\rightarrow (x, y)$\t$(\\Phi = 10^\\circ, \\Theta)$\n\
+                    (0 , 0) --> (199 , 200)\t(10 , 0) --> (222 , 200)\n\
+                    (0 , 15) --> (199 , 200)\t(10 , 15) --> (221 , 194)\n";
+        let s = Samples::parse(text).unwrap();
+        // The two phi = 0 rows are one ray.
+        assert_eq!(s.len(), 3);
+        assert_eq!(s.as_slice()[2].pixel, Point2::new(221.0, 194.0));
+        assert_eq!(s.as_slice()[2].line, 3);
+    }
+
+    #[test]
+    fn bad_numbers_name_line_and_field() {
+        let e = err("phi_deg,theta_deg,x,y\n0,0,1,1\n10,abc,2,2\n");
+        assert_eq!(e, "line 3: theta_deg = 'abc' is not a number");
+        let e = err("phi_deg,theta_deg,x,y\n0,0,NaN,1\n");
+        assert_eq!(e, "line 2: x = 'NaN' is not a finite number");
+        let e = err("phi_deg,theta_deg,x,y\n0,0,1,inf\n");
+        assert_eq!(e, "line 2: y = 'inf' is not a finite number");
+        let e = err("phi_deg,theta_deg,x,y\n0,0,1\n");
+        assert!(e.starts_with("line 2: expected 4 fields"), "{e}");
+    }
+
+    #[test]
+    fn angle_ranges() {
+        assert_eq!(
+            err("phi_deg,theta_deg,x,y\n180,0,1,1\n"),
+            "line 2: phi_deg = 180 is outside [0, 180)"
+        );
+        assert_eq!(
+            err("phi_deg,theta_deg,x,y\n-1,0,1,1\n"),
+            "line 2: phi_deg = -1 is outside [0, 180)"
+        );
+        assert_eq!(
+            err("phi_deg,theta_deg,x,y\n10,360.5,1,1\n"),
+            "line 2: theta_deg = 360.5 is outside [0, 360]"
+        );
+        assert!(err("(10 , 400) --> (1 , 1)\n").contains("line 1: theta_deg = 400"));
+    }
+
+    #[test]
+    fn pixels_outside_the_declared_image() {
+        let e = err("phi_deg,theta_deg,x,y\n# image: 400x300\n0,0,1,1\n10,0,401,1\n10,90,5,5\n");
+        assert!(
+            e.starts_with("line 4: pixel (401, 1) is outside the declared image 400x300"),
+            "{e}"
+        );
+        let e = err("# image: 400 by 300\nphi_deg,theta_deg,x,y\n");
+        assert!(
+            e.starts_with("line 1: '# image: 400 by 300' is not a size"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn duplicates_merge_or_conflict() {
+        // theta 360 is theta 0: agreeing rows merge (to their mean), disagreeing rows are named.
+        let s = Samples::parse(
+            "phi_deg,theta_deg,x,y\n10,0,220,200\n10,360,220.5,200\n0,0,200,200\n10,90,200,180\n",
+        )
+        .unwrap();
+        assert_eq!(s.len(), 3);
+        assert_eq!(s.as_slice()[0].pixel, Point2::new(220.25, 200.0));
+        let e = err(
+            "phi_deg,theta_deg,x,y\n10,0,220,200\n0,0,200,200\n10,90,200,180\n10,360,223,200\n",
+        );
+        assert_eq!(
+            e,
+            "line 2 and line 5 give the same ray (phi 10 deg, theta 0 deg) but pixels 3.00 px apart (more than 1 px)"
+        );
+        // Every theta of phi = 0 is the axis.
+        let e = err("phi_deg,theta_deg,x,y\n0,0,200,200\n0,90,210,200\n10,90,200,180\n");
+        assert!(
+            e.starts_with("line 2 and line 3 give the same ray (phi 0 deg"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn too_few_or_collinear() {
+        let e = err("phi_deg,theta_deg,x,y\n0,0,200,200\n10,0,220,200\n");
+        assert!(
+            e.contains("2 distinct ray(s): a table needs at least 3"),
+            "{e}"
+        );
+        // phi = 0 and two rays of opposite azimuth lie on one line.
+        let e = err("phi_deg,theta_deg,x,y\n0,0,200,200\n10,0,220,200\n20,180,160,200\n");
+        assert!(e.contains("lie on one line"), "{e}");
+        let e = err("# nothing here\n\n");
+        assert!(e.starts_with("no samples"), "{e}");
+    }
+
+    #[test]
+    fn unknown_text_is_refused() {
+        let e = err("phi,theta,x,y\n");
+        assert!(e.starts_with("line 1: expected the header"), "{e}");
+    }
+
+    #[test]
+    fn appendix_syntax_errors() {
+        let e = err("(10 , 15) -> (221 , 194)\n(0,0) --> (1,1)\n");
+        assert!(e.starts_with("line 1: expected '-->'"), "{e}");
+        let e = err("(10 , 15) --> (221 ; 194)\n");
+        assert!(e.starts_with("line 1: expected two numbers"), "{e}");
+    }
+
+    #[test]
+    fn csv_round_trip() {
+        let s = Samples::parse(GOOD).unwrap();
+        assert_eq!(Samples::parse(&s.to_csv()).unwrap(), s);
+    }
+}

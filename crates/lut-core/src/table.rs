@@ -1,0 +1,360 @@
+//! The relation-mapping table: ray -> pixel for one lens, built from measured samples.
+
+use crate::error::{Error, Result};
+use crate::fit::{Fit, FitQuery};
+use crate::outliers;
+use crate::ray::Ray;
+use crate::report::CheckReport;
+use crate::samples::{ImageSize, Sample, Samples};
+use nalgebra::{Matrix2, Point2, Vector2};
+use std::sync::Arc;
+
+/// How far beyond the outermost sample ray the table extrapolates when the lens' field of view
+/// is not stated ([`TableOptions::max_phi_deg`]), degrees.
+pub const DEFAULT_EXTRAPOLATION_DEG: f64 = 5.0;
+
+/// What to do with samples that the leave-one-out check flags as outliers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum OutlierPolicy {
+    /// Leave them out of the table (the caller can list them with [`Table::excluded`]).
+    #[default]
+    Exclude,
+    /// Keep every sample; the table then passes through the outliers too.
+    Keep,
+}
+
+/// How to build a [`Table`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TableOptions {
+    /// What to do with outliers.
+    pub outliers: OutlierPolicy,
+    /// The largest `phi` the lens sees (half its field of view), degrees; rays beyond it have
+    /// no pixel. Default: the outermost sample's `phi` plus [`DEFAULT_EXTRAPOLATION_DEG`].
+    pub max_phi_deg: Option<f64>,
+}
+
+/// A lens' relation-mapping table: answers where a ray lands in the photo, and which ray a
+/// pixel saw.
+///
+/// The table is a smooth base model fitted to the samples plus the natural-neighbour
+/// interpolation of what the base model leaves (see `ARCHITECTURE.md`). It passes through every
+/// sample it keeps. It covers the rays with `phi` up to [`Table::max_phi_deg`] that land inside
+/// the image (when the samples declare its size); beyond the samples' convex hull the base model
+/// extrapolates, with the residual held at its value on the hull.
+///
+/// Cloning is cheap: clones share the fitted model.
+#[derive(Debug, Clone)]
+pub struct Table {
+    model: Arc<Model>,
+    /// `pixel_out = (pixel_samples + 0.5) * scale - 0.5`: the table answers for a photo this
+    /// many times the size of the samples' image.
+    scale: [f64; 2],
+}
+
+#[derive(Debug)]
+pub(crate) struct Model {
+    pub(crate) kept: Vec<Sample>,
+    pub(crate) excluded: Vec<Sample>,
+    pub(crate) image_size: Option<ImageSize>,
+    pub(crate) max_phi_rad: f64,
+    pub(crate) fit: Fit,
+}
+
+impl Table {
+    /// Builds the table from samples, screening them for outliers first unless
+    /// `options.outliers` says to keep them.
+    pub fn from_samples(samples: &Samples, options: &TableOptions) -> Result<Self> {
+        let outliers = match options.outliers {
+            OutlierPolicy::Exclude => outliers::find_outliers(samples.as_slice()),
+            OutlierPolicy::Keep => Vec::new(),
+        };
+        Self::build(samples, &outliers, options)
+    }
+
+    /// Builds the table from samples whose outliers a [`CheckReport`] of the same samples has
+    /// already found, so the screening is not run twice.
+    pub fn from_report(
+        samples: &Samples,
+        report: &CheckReport,
+        options: &TableOptions,
+    ) -> Result<Self> {
+        if report.samples.len() != samples.len() {
+            return Err(Error::SizeMismatch(format!(
+                "the report covers {} samples, the set has {}",
+                report.samples.len(),
+                samples.len()
+            )));
+        }
+        let outliers: Vec<usize> = match options.outliers {
+            OutlierPolicy::Exclude => (0..samples.len())
+                .filter(|&i| report.samples[i].outlier)
+                .collect(),
+            OutlierPolicy::Keep => Vec::new(),
+        };
+        Self::build(samples, &outliers, options)
+    }
+
+    fn build(samples: &Samples, excluded_idx: &[usize], options: &TableOptions) -> Result<Self> {
+        let all = samples.as_slice();
+        let (mut kept, mut excluded) = (Vec::new(), Vec::new());
+        for (i, s) in all.iter().enumerate() {
+            if excluded_idx.contains(&i) {
+                excluded.push(*s);
+            } else {
+                kept.push(*s);
+            }
+        }
+        let fit = Fit::new(&kept)?;
+        let outermost = kept.iter().map(|s| s.ray.phi_rad).fold(0.0, f64::max);
+        let max_phi_rad = match options.max_phi_deg {
+            Some(deg) => {
+                if !(deg > 0.0 && deg < 180.0) {
+                    return Err(Error::InvalidParameter(format!(
+                        "max_phi_deg = {deg} is outside (0, 180)"
+                    )));
+                }
+                deg.to_radians()
+            }
+            None => (outermost + DEFAULT_EXTRAPOLATION_DEG.to_radians()).min(179f64.to_radians()),
+        };
+        let max_phi_rad = fold_free_limit(&fit, outermost, max_phi_rad);
+        Self::from_model(Model {
+            kept,
+            excluded,
+            image_size: samples.image_size(),
+            max_phi_rad,
+            fit,
+        })
+    }
+
+    pub(crate) fn from_model(model: Model) -> Result<Self> {
+        Ok(Table {
+            model: Arc::new(model),
+            scale: [1.0, 1.0],
+        })
+    }
+
+    pub(crate) fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The same table for a photo of another size with the samples' aspect ratio (a scaled
+    /// copy): pixels scale about the image's corner, `x' = (x + 0.5) * s - 0.5`.
+    ///
+    /// Fails if the aspect ratio differs by more than a pixel's rounding, or if the samples did
+    /// not declare the size of their image.
+    pub fn for_image_size(&self, width: u32, height: u32) -> Result<Table> {
+        let Some(base) = self.model.image_size else {
+            return Err(Error::SizeMismatch(format!(
+                "cannot scale the table to {width}x{height}: its samples do not declare the size \
+                 of their image (add a '# image: WxH' line)"
+            )));
+        };
+        if width == 0 || height == 0 {
+            return Err(Error::SizeMismatch(format!(
+                "image size {width}x{height} is empty"
+            )));
+        }
+        let (w, h) = (f64::from(width), f64::from(height));
+        let sx = w / base.width;
+        let sy = h / base.height;
+        // A scaled copy rounds each side to whole pixels, which moves each scale by up to half
+        // a pixel's worth, on either image: allow that much and no more.
+        let tolerance = 0.5 * (1.0 / base.width + 1.0 / base.height + 1.0 / w + 1.0 / h) + 1e-9;
+        if (sx - sy).abs() / sx.max(sy) > tolerance {
+            return Err(Error::SizeMismatch(format!(
+                "the photo is {width}x{height} (aspect ratio {:.4}) but the table's samples were \
+                 read on a {base} image (aspect ratio {:.4}); a table applies only to photos of \
+                 the same aspect ratio",
+                f64::from(width) / f64::from(height),
+                base.width / base.height
+            )));
+        }
+        Ok(Table {
+            model: Arc::clone(&self.model),
+            scale: [sx, sy],
+        })
+    }
+
+    /// The size of the photo this table answers for: the samples' image, scaled by
+    /// [`Table::for_image_size`]. `None` if the samples did not declare it.
+    pub fn image_size(&self) -> Option<ImageSize> {
+        self.model.image_size.map(|s| ImageSize {
+            width: s.width * self.scale[0],
+            height: s.height * self.scale[1],
+        })
+    }
+
+    /// The largest `phi` the table covers, degrees.
+    pub fn max_phi_deg(&self) -> f64 {
+        self.model.max_phi_rad.to_degrees()
+    }
+
+    /// The samples the table passes through, in the samples' own pixel frame.
+    pub fn samples(&self) -> &[Sample] {
+        &self.model.kept
+    }
+
+    /// The samples left out as outliers, in the samples' own pixel frame.
+    pub fn excluded(&self) -> &[Sample] {
+        &self.model.excluded
+    }
+
+    /// Where `ray` lands in the photo; `None` if the table does not cover it (beyond
+    /// [`Table::max_phi_deg`], or outside the image).
+    ///
+    /// For many queries, [`Table::lookup`] reuses scratch space.
+    pub fn pixel(&self, ray: Ray) -> Option<Point2<f64>> {
+        self.lookup().pixel(ray)
+    }
+
+    /// The ray that the photo's pixel `pixel` saw; `None` if no covered ray lands there.
+    pub fn ray(&self, pixel: Point2<f64>) -> Option<Ray> {
+        self.lookup().ray(pixel)
+    }
+
+    /// A handle for many queries on one thread.
+    pub fn lookup(&self) -> Lookup<'_> {
+        Lookup {
+            table: self,
+            query: self.model.fit.query(),
+        }
+    }
+
+    fn to_photo(&self, p: Point2<f64>) -> Point2<f64> {
+        Point2::new(
+            (p.x + 0.5) * self.scale[0] - 0.5,
+            (p.y + 0.5) * self.scale[1] - 0.5,
+        )
+    }
+
+    fn from_photo(&self, p: Point2<f64>) -> Point2<f64> {
+        Point2::new(
+            (p.x + 0.5) / self.scale[0] - 0.5,
+            (p.y + 0.5) / self.scale[1] - 0.5,
+        )
+    }
+
+    /// Whether a pixel of the samples' frame is on the image (always, if its size is unknown).
+    fn on_image(&self, p: Point2<f64>) -> bool {
+        self.model.image_size.is_none_or(|s| s.contains(p))
+    }
+}
+
+/// Table queries with reusable scratch space (one per thread; see [`Table::lookup`]).
+pub struct Lookup<'a> {
+    table: &'a Table,
+    query: FitQuery<'a>,
+}
+
+impl Lookup<'_> {
+    /// Where `ray` lands; see [`Table::pixel`].
+    pub fn pixel(&mut self, ray: Ray) -> Option<Point2<f64>> {
+        if !(ray.phi_rad <= self.table.model.max_phi_rad) {
+            return None;
+        }
+        let p = self.query.pixel(ray.azimuthal());
+        self.table.on_image(p).then(|| self.table.to_photo(p))
+    }
+
+    /// The ray a pixel saw; see [`Table::ray`].
+    pub fn ray(&mut self, pixel: Point2<f64>) -> Option<Ray> {
+        let target = self.table.from_photo(pixel);
+        if !(target.x.is_finite() && target.y.is_finite()) || !self.table.on_image(target) {
+            return None;
+        }
+        let base = &self.table.model.fit.base;
+        // Start from the base model's linear part, refine on the base model, then on the table.
+        let origin = base.pixel([0.0, 0.0]);
+        let start = newton(
+            |p| base.pixel(p),
+            target,
+            linear_guess(base, origin, target),
+        )?;
+        let query = &mut self.query;
+        let solution = newton(|p| query.pixel(p), target, start)?;
+        let ray = Ray::from_azimuthal(solution);
+        (ray.phi_rad <= self.table.model.max_phi_rad).then_some(ray)
+    }
+}
+
+fn linear_guess(
+    base: &crate::base_model::BaseModel,
+    origin: Point2<f64>,
+    target: Point2<f64>,
+) -> [f64; 2] {
+    let j = jacobian(|p| base.pixel(p), [0.0, 0.0]);
+    match j.try_inverse() {
+        Some(inv) => {
+            let d = inv * (target - origin);
+            [d.x, d.y]
+        }
+        None => [0.0, 0.0],
+    }
+}
+
+fn jacobian(mut f: impl FnMut([f64; 2]) -> Point2<f64>, p: [f64; 2]) -> Matrix2<f64> {
+    let h = 1e-7;
+    let du = (f([p[0] + h, p[1]]) - f([p[0] - h, p[1]])) / (2.0 * h);
+    let dv = (f([p[0], p[1] + h]) - f([p[0], p[1] - h])) / (2.0 * h);
+    Matrix2::from_columns(&[du, dv])
+}
+
+/// Damped Newton iteration for `f(p) = target`; `None` if it does not converge to within
+/// a micro-pixel.
+fn newton(
+    mut f: impl FnMut([f64; 2]) -> Point2<f64>,
+    target: Point2<f64>,
+    start: [f64; 2],
+) -> Option<[f64; 2]> {
+    const TOLERANCE_PX: f64 = 1e-6;
+    let mut p = start;
+    let mut error: Vector2<f64> = target - f(p);
+    for _ in 0..60 {
+        if error.norm() < TOLERANCE_PX {
+            return Some(p);
+        }
+        let step = jacobian(&mut f, p).try_inverse()? * error;
+        let mut t = 1.0;
+        loop {
+            let candidate = [p[0] + t * step.x, p[1] + t * step.y];
+            // Stay within a turn of the axis: beyond that the plane wraps round.
+            if candidate[0].hypot(candidate[1]) < std::f64::consts::PI {
+                let e = target - f(candidate);
+                if e.norm() < error.norm() {
+                    p = candidate;
+                    error = e;
+                    break;
+                }
+            }
+            t *= 0.5;
+            if t < 1e-6 {
+                return None;
+            }
+        }
+    }
+    (error.norm() < TOLERANCE_PX).then_some(p)
+}
+
+/// The largest `phi <= wanted` up to which the fit does not fold over (its Jacobian keeps the
+/// sign it has at the axis), checked beyond the outermost sample where the base model
+/// extrapolates alone.
+fn fold_free_limit(fit: &Fit, outermost_rad: f64, wanted_rad: f64) -> f64 {
+    let sign = fit.base.jacobian_det([0.0, 0.0]).signum();
+    let step = 0.25f64.to_radians();
+    let mut phi = outermost_rad;
+    while phi < wanted_rad {
+        let next = (phi + step).min(wanted_rad);
+        let folds = (0..360).any(|k| {
+            let theta = f64::from(k).to_radians();
+            let p = [next * theta.cos(), next * theta.sin()];
+            fit.base.jacobian_det(p) * sign <= 0.0
+        });
+        if folds {
+            return phi;
+        }
+        phi = next;
+    }
+    wanted_rad
+}

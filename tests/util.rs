@@ -1,0 +1,170 @@
+//! Helpers for the workspace tests: ground-truth lenses, sample grids, temporary folders.
+
+#![allow(dead_code)]
+
+use lut_core::{ImageSize, Ray, Sample, Samples};
+use nalgebra::Point2;
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use std::path::{Path, PathBuf};
+
+/// A ground-truth lens: the true pixel of every ray.
+pub trait Lens {
+    /// Where the ray lands (may be off the image).
+    fn project(&self, ray: Ray) -> Point2<f64>;
+    /// The largest phi the lens sees, degrees.
+    fn max_phi_deg(&self) -> f64;
+}
+
+/// Kannala-Brandt (OpenCV fisheye): `r = f theta_d`, `theta_d = phi (1 + k1 phi^2 + ... + k4 phi^8)`,
+/// radially symmetric about `c`.
+pub struct KannalaBrandt {
+    pub f: f64,
+    pub c: Point2<f64>,
+    pub k: [f64; 4],
+    pub max_phi_deg: f64,
+}
+
+impl Lens for KannalaBrandt {
+    fn project(&self, ray: Ray) -> Point2<f64> {
+        let p = ray.phi_rad;
+        let p2 = p * p;
+        let theta_d =
+            p * (1.0 + p2 * (self.k[0] + p2 * (self.k[1] + p2 * (self.k[2] + p2 * self.k[3]))));
+        let (s, c) = ray.theta_rad.sin_cos();
+        Point2::new(
+            self.c.x + self.f * theta_d * c,
+            self.c.y - self.f * theta_d * s,
+        )
+    }
+    fn max_phi_deg(&self) -> f64 {
+        self.max_phi_deg
+    }
+}
+
+/// The unified (Mei) model with radial k1, k2 and tangential p1, p2 distortion, fx != fy,
+/// skew and an off-centre principal point (OpenCV's `omnidir` model).
+pub struct Mei {
+    pub xi: f64,
+    pub k: [f64; 2],
+    pub p: [f64; 2],
+    pub fx: f64,
+    pub fy: f64,
+    pub skew: f64,
+    pub c: Point2<f64>,
+    pub max_phi_deg: f64,
+}
+
+impl Lens for Mei {
+    fn project(&self, ray: Ray) -> Point2<f64> {
+        let d = ray.direction();
+        let denom = d.z + self.xi;
+        let (x, y) = (d.x / denom, d.y / denom);
+        let r2 = x * x + y * y;
+        let radial = 1.0 + self.k[0] * r2 + self.k[1] * r2 * r2;
+        let [p1, p2] = self.p;
+        let xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
+        let yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
+        Point2::new(
+            self.fx * xd + self.skew * yd + self.c.x,
+            self.fy * yd + self.c.y,
+        )
+    }
+    fn max_phi_deg(&self) -> f64 {
+        self.max_phi_deg
+    }
+}
+
+/// The test image of the accuracy targets: 400x400, as the report's.
+pub const IMAGE: ImageSize = ImageSize {
+    width: 400.0,
+    height: 400.0,
+};
+
+/// A radially symmetric 190-degree lens whose image circle the 400x400 frame cuts a little.
+pub fn symmetric_lens() -> KannalaBrandt {
+    KannalaBrandt {
+        f: 115.0,
+        c: Point2::new(199.5, 199.5),
+        k: [0.03, -0.004, 0.0006, -0.00004],
+        max_phi_deg: 95.0,
+    }
+}
+
+/// An asymmetric 190-degree lens: unified model with tangential terms, fx != fy, skew and an
+/// off-centre principal point.
+pub fn asymmetric_lens() -> Mei {
+    Mei {
+        xi: 0.9,
+        k: [-0.05, 0.01],
+        p: [0.002, -0.0015],
+        fx: 180.0,
+        fy: 176.0,
+        skew: 0.4,
+        c: Point2::new(203.2, 196.7),
+        max_phi_deg: 95.0,
+    }
+}
+
+/// Samples of a lens on the report's grid (phi every `phi_step` degrees up to 90, theta every
+/// `theta_step`), keeping those that land inside the image.
+pub fn grid_samples(lens: &dyn Lens, phi_step: usize, theta_step: usize) -> Samples {
+    let mut rows = Vec::new();
+    for phi in (0..=90).step_by(phi_step) {
+        for theta in (0..360).step_by(theta_step) {
+            let ray = Ray::from_degrees(phi as f64, theta as f64);
+            let pixel = lens.project(ray);
+            if IMAGE.contains(pixel) {
+                rows.push(Sample {
+                    ray,
+                    pixel,
+                    line: 0,
+                });
+            }
+        }
+    }
+    Samples::new(rows, Some(IMAGE)).expect("valid grid samples")
+}
+
+/// `n` random rays, uniform over the sphere's cap the lens sees, whose true pixel lies inside
+/// the image by at least `margin_px`.
+pub fn random_rays_in_image(lens: &dyn Lens, n: usize, margin_px: f64, seed: u64) -> Vec<Ray> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let cos_max = lens.max_phi_deg().to_radians().cos();
+    let mut rays = Vec::with_capacity(n);
+    while rays.len() < n {
+        let cos_phi: f64 = rng.random_range(cos_max..1.0);
+        let theta: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+        let ray = Ray::from_radians(cos_phi.acos(), theta);
+        let p = lens.project(ray);
+        if p.x >= margin_px - 0.5
+            && p.y >= margin_px - 0.5
+            && p.x <= IMAGE.width - 0.5 - margin_px
+            && p.y <= IMAGE.height - 0.5 - margin_px
+        {
+            rays.push(ray);
+        }
+    }
+    rays
+}
+
+/// Root mean square and maximum of a set of errors.
+pub fn rms_max(errors: &[f64]) -> (f64, f64) {
+    let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+    (rms, errors.iter().copied().fold(0.0, f64::max))
+}
+
+/// The repository's root folder.
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A file of the shipped demo data.
+pub fn asset(name: &str) -> PathBuf {
+    repo_root().join("assets").join(name)
+}
+
+/// The text of a shipped demo file.
+pub fn asset_text(name: &str) -> String {
+    std::fs::read_to_string(asset(name)).expect("asset readable")
+}
