@@ -1,1 +1,72 @@
-fn main() {}
+//! `lut`: batch correction of fisheye photos with a measured relation-mapping table.
+
+mod cli;
+mod commands;
+mod files;
+
+use clap::Parser;
+use std::io::Write;
+use std::process::ExitCode;
+
+use cli::{Cli, Command};
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let result = match &cli.command {
+        Command::Build {
+            samples,
+            output,
+            table,
+        } => commands::build::run(samples, output, table, &mut out).map(|()| true),
+        Command::Lookup {
+            table,
+            rays,
+            table_args,
+        } => commands::lookup::run(table, rays, table_args, &mut out).map(|()| true),
+        Command::Undistort(args) => commands::undistort::run(args, &mut std::io::stderr().lock()),
+        Command::Check { samples, json } => {
+            commands::check::run(samples, *json, &mut out).map(|()| true)
+        }
+        Command::ExportGrid {
+            table,
+            output,
+            table_args,
+        } => commands::grid::export(table, output, table_args, &mut out).map(|()| true),
+        Command::ImportGrid {
+            datax,
+            datay,
+            image,
+            output,
+            max_phi,
+        } => commands::grid::import(datax, datay, image.as_deref(), *max_phi, output, &mut out)
+            .map(|()| true),
+    };
+    let result = result.and_then(|ok| {
+        out.flush()?;
+        Ok(ok)
+    });
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
+        Err(err) if is_broken_pipe(&err) => ExitCode::SUCCESS,
+        Err(err) => {
+            // The one place the CLI reports an error.
+            #[allow(clippy::print_stderr)]
+            {
+                eprintln!("error: {err:#}");
+            }
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// A reader that closed the pipe (`lut lookup ... | head`) is not a failure.
+fn is_broken_pipe(err: &anyhow::Error) -> bool {
+    err.chain().any(|cause| {
+        cause
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}

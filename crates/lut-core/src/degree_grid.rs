@@ -142,3 +142,76 @@ fn parse_fields(text: &str, name: &str) -> Result<Vec<Option<f64>>> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::TableOptions;
+
+    fn fc_e8() -> Table {
+        let samples = Samples::parse(include_str!("../../../assets/fc-e8-samples.csv")).unwrap();
+        Table::from_samples(&samples, &TableOptions::default()).unwrap()
+    }
+
+    #[test]
+    fn text_is_matlab_fixed_width_and_round_trips() {
+        let grid = DegreeGrid::from_table(&fc_e8());
+        let (x, y) = grid.to_text();
+        assert_eq!(x.len(), GRID_PHI_COUNT * GRID_THETA_COUNT * 8);
+        assert!(!x.contains('\n') && !y.contains(','));
+        // phi 0: every theta is the axis.
+        assert_eq!(&x[..8], &x[8..16]);
+        let back = DegreeGrid::parse(&x, &y).unwrap();
+        for (phi, theta) in [(0, 0), (45, 200), (90, 360), (90, 0), (17, 123)] {
+            let (a, b) = (grid.get(phi, theta).unwrap(), back.get(phi, theta).unwrap());
+            assert!(
+                (a - b).norm() <= 0.0051 * 2f64.sqrt(),
+                "{phi} {theta}: {a} {b}"
+            );
+        }
+        // Line breaks are ignored.
+        let broken: String = x
+            .as_bytes()
+            .chunks(361 * 8)
+            .map(|c| String::from_utf8_lossy(c) + "\n")
+            .collect();
+        assert_eq!(DegreeGrid::parse(&broken, &y).unwrap(), back);
+    }
+
+    #[test]
+    fn a_table_from_the_grid_matches_the_original() {
+        let table = fc_e8();
+        let grid = DegreeGrid::from_table(&table);
+        let (x, y) = grid.to_text();
+        let samples = DegreeGrid::parse(&x, &y)
+            .unwrap()
+            .to_samples(table.image_size())
+            .unwrap();
+        let options = TableOptions {
+            outliers: crate::OutlierPolicy::Keep,
+            ..Default::default()
+        };
+        let rebuilt = Table::from_samples(&samples, &options).unwrap();
+        for k in 0..500 {
+            let ray = Ray::from_degrees(f64::from(k % 90) + 0.37, f64::from(k * 7 % 360) + 0.61);
+            let (a, b) = (table.pixel(ray).unwrap(), rebuilt.pixel(ray).unwrap());
+            assert!((a - b).norm() < 0.05, "{ray:?}: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn bad_grids_name_the_field() {
+        let (x, y) = DegreeGrid::from_table(&fc_e8()).to_text();
+        let e = DegreeGrid::parse(&x[..x.len() - 8], &y)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("the x table has 262800 characters"), "{e}");
+        let mut bad = x.clone();
+        bad.replace_range(8 * 400..8 * 401, "  12.3x4");
+        let e = DegreeGrid::parse(&bad, &y).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "line 1: x table field 401 (phi 1, theta 39): '  12.3x4' is not a number"
+        );
+    }
+}

@@ -70,6 +70,28 @@ impl Map {
         })
     }
 
+    /// A map from explicit source positions: `source(column, row)` for every output pixel,
+    /// `None` for a pixel that shows nothing.
+    pub fn from_fn(
+        width: u32,
+        height: u32,
+        source_width: u32,
+        source_height: u32,
+        source: impl Fn(u32, u32) -> Option<Point2<f32>>,
+    ) -> Self {
+        let coords = (0..height)
+            .flat_map(|r| (0..width).map(move |c| (c, r)))
+            .map(|(c, r)| source(c, r).map_or([f32::NAN; 2], |p| [p.x, p.y]))
+            .collect();
+        Map {
+            width,
+            height,
+            source_width,
+            source_height,
+            coords,
+        }
+    }
+
     /// Output width and height.
     pub fn size(&self) -> (u32, u32) {
         (self.width, self.height)
@@ -93,5 +115,79 @@ impl Map {
     /// The rows of raw positions, NaN where [`Map::get`] gives `None`.
     pub(crate) fn raw(&self) -> &[[f32; 2]] {
         &self.coords
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Ray, Sample, Samples, TableOptions, view::Mask};
+
+    /// An ideal equidistant lens, 100 px per radian, axis at (199.5, 199.5) of a 400x400 image.
+    fn equidistant() -> Table {
+        let project = |ray: Ray| {
+            let r = 100.0 * ray.phi_rad;
+            Point2::new(
+                199.5 + r * ray.theta_rad.cos(),
+                199.5 - r * ray.theta_rad.sin(),
+            )
+        };
+        let rows = (0..=9)
+            .flat_map(|p| {
+                (0..24).map(move |t| Ray::from_degrees(f64::from(p * 10), f64::from(t * 15)))
+            })
+            .map(|ray| Sample {
+                ray,
+                pixel: project(ray),
+                line: 0,
+            })
+            .collect();
+        let samples = Samples::new(rows, Some(crate::ImageSize::new(400, 400))).unwrap();
+        Table::from_samples(&samples, &TableOptions::default()).unwrap()
+    }
+
+    #[test]
+    fn map_of_a_view_follows_the_lens() {
+        let table = equidistant();
+        let view = Perspective::new(100.0, 90.0).unwrap();
+        let map = Map::new(&table, &view, 400, 400).unwrap();
+        assert_eq!(map.size(), (200, 200));
+        // The output pixel at radius W (here x' = 100 - 0.5 from the centre 99.5) sees
+        // phi = atan(rho / f) with f = 100.
+        let p = map.get(199, 99).unwrap();
+        let phi = (99.5f64 / 100.0).atan();
+        let expected_x = 199.5 + 100.0 * phi;
+        assert!(
+            (f64::from(p.x) - expected_x).abs() < 1e-3,
+            "{p} vs {expected_x}"
+        );
+        assert!(map.get(200, 0).is_none());
+        // Twice the photo's size: coordinates scale with it.
+        let big = Map::new(&table, &view, 800, 800).unwrap();
+        let q = big.get(199, 99).unwrap();
+        assert!((f64::from(q.x) - ((expected_x + 0.5) * 2.0 - 0.5)).abs() < 2e-3);
+        assert!(Map::new(&table, &view, 800, 600).is_err());
+    }
+
+    #[test]
+    fn masked_and_unseen_pixels_are_empty() {
+        let table = equidistant();
+        let view = Perspective::new(100.0, 90.0)
+            .unwrap()
+            .with_mask(Mask::Circle);
+        let map = Map::new(&table, &view, 400, 400).unwrap();
+        assert!(map.get(0, 0).is_none());
+        assert!(map.get(100, 100).is_some());
+        // A view turned 90 degrees sideways looks past this lens' 95-degree limit at its far edge.
+        let turned = Perspective::new(100.0, 90.0)
+            .unwrap()
+            .with_orientation(crate::Orientation {
+                yaw_deg: 80.0,
+                ..Default::default()
+            })
+            .unwrap();
+        let map = Map::new(&table, &turned, 400, 400).unwrap();
+        assert!(map.get(199, 100).is_none());
+        assert!(map.get(0, 100).is_some());
     }
 }

@@ -188,3 +188,133 @@ fn catmull_rom(t: f32) -> [f32; 4] {
         0.5 * (t3 - t2),
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::{GrayImage, Luma, Rgba, RgbaImage};
+    use nalgebra::Point2;
+
+    /// A 4x3 gray image with value 10 * x + 100 * y.
+    fn ramp() -> GrayImage {
+        GrayImage::from_fn(4, 3, |x, y| Luma([(10 * x + 100 * y) as u8]))
+    }
+
+    fn one_pixel_map(x: f32, y: f32) -> Map {
+        Map::from_fn(1, 1, 4, 3, |_, _| Some(Point2::new(x, y)))
+    }
+
+    fn sample(interpolation: Interpolation, x: f32, y: f32) -> u8 {
+        let options = RemapOptions {
+            interpolation,
+            fill: Luma([7]),
+        };
+        remap(&ramp(), &one_pixel_map(x, y), &options)
+            .unwrap()
+            .get_pixel(0, 0)
+            .0[0]
+    }
+
+    #[test]
+    fn hand_computed_samples() {
+        // Nearest: the pixel whose centre is closest.
+        assert_eq!(sample(Interpolation::Nearest, 1.4, 0.6), 110);
+        assert_eq!(sample(Interpolation::Nearest, 1.6, 0.4), 20);
+        // Bilinear on a linear ramp is exact: 10 * 1.25 + 100 * 0.5 = 62.5 -> 63.
+        assert_eq!(sample(Interpolation::Bilinear, 1.25, 0.5), 63);
+        assert_eq!(sample(Interpolation::Bilinear, 2.0, 1.0), 120);
+        // Bicubic (Catmull-Rom) reproduces a linear ramp away from the border, and pixels exactly.
+        assert_eq!(sample(Interpolation::Bicubic, 1.5, 1.0), 115);
+        assert_eq!(sample(Interpolation::Bicubic, 2.0, 1.0), 120);
+        // At the border the outermost pixel is repeated.
+        assert_eq!(sample(Interpolation::Bilinear, -0.5, 0.0), 0);
+        assert_eq!(sample(Interpolation::Bilinear, 3.5, 2.5), 230);
+    }
+
+    #[test]
+    fn bicubic_overshoot_is_clamped() {
+        // A step from 0 to 255: Catmull-Rom overshoots, the output must stay in range.
+        let src = GrayImage::from_fn(4, 1, |x, _| Luma([if x < 2 { 0 } else { 255 }]));
+        let map = Map::from_fn(8, 1, 4, 1, |c, _| Some(Point2::new(c as f32 * 0.4, 0.0)));
+        let out = remap(
+            &src,
+            &map,
+            &RemapOptions {
+                interpolation: Interpolation::Bicubic,
+                fill: Luma([0]),
+            },
+        )
+        .unwrap();
+        let values: Vec<u8> = out.pixels().map(|p| p.0[0]).collect();
+        assert_eq!(values.first(), Some(&0));
+        assert_eq!(values.last(), Some(&255));
+        assert!(values.windows(2).all(|w| w[0] <= w[1]), "{values:?}");
+    }
+
+    #[test]
+    fn uncovered_pixels_get_the_fill_and_all_channels_are_sampled() {
+        let src = RgbaImage::from_fn(2, 2, |x, y| {
+            Rgba([(x * 200) as u8, (y * 200) as u8, 50, 255])
+        });
+        let map = Map::from_fn(2, 1, 2, 2, |c, _| (c == 1).then(|| Point2::new(0.5, 0.5)));
+        let fill = Rgba([1, 2, 3, 0]);
+        let out = remap(
+            &src,
+            &map,
+            &RemapOptions {
+                interpolation: Interpolation::Bilinear,
+                fill,
+            },
+        )
+        .unwrap();
+        assert_eq!(*out.get_pixel(0, 0), fill);
+        assert_eq!(*out.get_pixel(1, 0), Rgba([100, 100, 50, 255]));
+    }
+
+    #[test]
+    fn sixteen_bit_keeps_its_precision() {
+        let src: Image<Luma<u16>> =
+            ImageBuffer::from_fn(2, 1, |x, _| Luma([if x == 0 { 1000 } else { 1003 }]));
+        let map = Map::from_fn(1, 1, 2, 1, |_, _| Some(Point2::new(1.0 / 3.0, 0.0)));
+        let out = remap(
+            &src,
+            &map,
+            &RemapOptions {
+                interpolation: Interpolation::Bilinear,
+                fill: Luma([0]),
+            },
+        )
+        .unwrap();
+        assert_eq!(out.get_pixel(0, 0).0[0], 1001);
+    }
+
+    #[test]
+    fn size_mismatches_are_errors() {
+        let map = one_pixel_map(0.0, 0.0);
+        let src = GrayImage::new(5, 3);
+        let e = remap(
+            &src,
+            &map,
+            &RemapOptions {
+                interpolation: Interpolation::Nearest,
+                fill: Luma([0]),
+            },
+        )
+        .unwrap_err()
+        .to_string();
+        assert_eq!(e, "the photo is 5x3 but the map was built for 4x3");
+        let mut out = GrayImage::new(2, 2);
+        let e = remap_into(
+            &ramp(),
+            &map,
+            &RemapOptions {
+                interpolation: Interpolation::Nearest,
+                fill: Luma([0]),
+            },
+            &mut out,
+        )
+        .unwrap_err()
+        .to_string();
+        assert_eq!(e, "the output image is 2x2 but the map is 1x1");
+    }
+}

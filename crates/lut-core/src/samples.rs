@@ -92,8 +92,8 @@ impl Samples {
     /// or the report's appendix form, `(10 , 15) --> (221 , 194)` several to a line. Blank lines
     /// and lines starting with `#` are comments; `# image: WxH` declares the image size.
     ///
-    /// In the appendix form, lines without `-->` are headings and are skipped; a line with `-->`
-    /// must hold nothing but entries.
+    /// In the appendix form, a line that starts with `(` must hold nothing but entries; other
+    /// lines are the tables' headings and are skipped.
     pub fn parse(text: &str) -> Result<Self> {
         let mut image_size = None;
         let mut rows = Vec::new();
@@ -114,28 +114,23 @@ impl Samples {
                 continue;
             }
             match format {
-                None => {
-                    if is_csv_header(trimmed) {
-                        format = Some(Format::Csv);
-                    } else if trimmed.contains("-->") {
-                        format = Some(Format::Appendix);
-                        parse_appendix_line(trimmed, line, &mut rows)?;
-                    } else if !looks_like_heading(trimmed) {
-                        return Err(Error::parse(
-                            line,
-                            format!(
-                                "expected the header 'phi_deg,theta_deg,x,y' or entries \
-                                 '(phi , theta) --> (x , y)', found '{trimmed}'"
-                            ),
-                        ));
-                    }
+                None if is_csv_header(trimmed) => format = Some(Format::Csv),
+                None | Some(Format::Appendix) if is_appendix_entry(trimmed) => {
+                    format = Some(Format::Appendix);
+                    parse_appendix_line(trimmed, line, &mut rows)?;
                 }
+                None if looks_like_csv_row(trimmed) => {
+                    return Err(Error::parse(
+                        line,
+                        format!(
+                            "expected the header 'phi_deg,theta_deg,x,y' before the first row, \
+                             found '{trimmed}'"
+                        ),
+                    ));
+                }
+                // Headings of the report's tables, before and between entry lines.
+                None | Some(Format::Appendix) => {}
                 Some(Format::Csv) => rows.push(parse_csv_row(trimmed, line)?),
-                Some(Format::Appendix) => {
-                    if trimmed.contains("-->") {
-                        parse_appendix_line(trimmed, line, &mut rows)?;
-                    }
-                }
             }
         }
         if format.is_none() {
@@ -199,10 +194,16 @@ fn is_csv_header(line: &str) -> bool {
     fields == ["phi_deg", "theta_deg", "x", "y"]
 }
 
-/// The report's tables have headings such as `(Phi = 0, Theta) -> (x, y)` before the first
-/// entry; a heading is a line without a comma-separated list of four numbers.
-fn looks_like_heading(line: &str) -> bool {
-    !line.contains("-->") && line.split(',').count() != 4
+/// A line of the report's appendix starts with its first entry's `(`; its tables' headings
+/// (`$(\Phi = 0^\circ, \Theta) \rightarrow (x, y)$`) do not.
+fn is_appendix_entry(line: &str) -> bool {
+    line.starts_with('(')
+}
+
+/// Four comma-separated numbers: a CSV row that lacks its header.
+fn looks_like_csv_row(line: &str) -> bool {
+    let fields: Vec<&str> = line.split(',').collect();
+    fields.len() == 4 && fields.iter().all(|f| f.trim().parse::<f64>().is_ok())
 }
 
 fn parse_image_comment(comment: &str, line: usize) -> Result<Option<ImageSize>> {
@@ -579,8 +580,8 @@ mod tests {
 
     #[test]
     fn unknown_text_is_refused() {
-        let e = err("phi,theta,x,y\n");
-        assert!(e.starts_with("line 1: expected the header"), "{e}");
+        let e = err("phi,theta,x,y\n0,0,1,1\n");
+        assert!(e.starts_with("line 2: expected the header"), "{e}");
     }
 
     #[test]

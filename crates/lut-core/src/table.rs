@@ -358,3 +358,182 @@ fn fold_free_limit(fit: &Fit, outermost_rad: f64, wanted_rad: f64) -> f64 {
     }
     wanted_rad
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FC_E8: &str = include_str!("../../../assets/fc-e8-samples.csv");
+    const SAMYANG: &str = include_str!("../../../assets/samyang-12mm/samples.csv");
+
+    fn table(text: &str) -> Table {
+        Table::from_samples(&Samples::parse(text).unwrap(), &TableOptions::default()).unwrap()
+    }
+
+    #[test]
+    fn passes_through_every_kept_sample() {
+        for text in [FC_E8, SAMYANG] {
+            let t = table(text);
+            for s in t.samples() {
+                let p = t.pixel(s.ray).expect("a sample is covered");
+                assert!(
+                    (p - s.pixel).norm() <= 0.01,
+                    "line {}: {p} vs {}",
+                    s.line,
+                    s.pixel
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn continuous_across_the_seam_and_at_the_pole() {
+        let t = table(FC_E8);
+        let eps = 1e-7;
+        for phi_deg in [0.5, 5.0, 10.0, 37.0, 60.0, 89.0] {
+            let phi = f64::to_radians(phi_deg);
+            let below = t
+                .pixel(Ray::from_radians(phi, std::f64::consts::TAU - eps))
+                .unwrap();
+            let above = t.pixel(Ray::from_radians(phi, eps)).unwrap();
+            assert!(
+                (below - above).norm() < 1e-4,
+                "seam at phi {phi_deg}: {below} vs {above}"
+            );
+        }
+        let axis = t.pixel(Ray::from_degrees(0.0, 0.0)).unwrap();
+        for k in 0..36 {
+            let near = t
+                .pixel(Ray::from_radians(1e-7, f64::from(k) * 10f64.to_radians()))
+                .unwrap();
+            assert!(
+                (near - axis).norm() < 1e-4,
+                "pole, theta {}: {near} vs {axis}",
+                k * 10
+            );
+        }
+        // No wedge: along a circle, neighbouring pixels 0.1 deg apart stay close together
+        // everywhere, the seam included.
+        let ring: Vec<_> = (0..=3600)
+            .map(|k| {
+                t.pixel(Ray::from_degrees(45.0, f64::from(k) / 10.0))
+                    .unwrap()
+            })
+            .collect();
+        let steps: Vec<f64> = ring.windows(2).map(|w| (w[1] - w[0]).norm()).collect();
+        let max_step = steps.iter().copied().fold(0.0, f64::max);
+        assert!(
+            max_step < 0.5,
+            "largest step along phi = 45 deg: {max_step} px"
+        );
+    }
+
+    #[test]
+    fn rays_it_cannot_see_have_no_pixel() {
+        let t = table(FC_E8);
+        assert!((t.max_phi_deg() - 95.0).abs() < 1e-9);
+        assert!(t.pixel(Ray::from_degrees(96.0, 180.0)).is_none());
+        // Beyond the outermost ring but inside the image: covered by extrapolation.
+        assert!(t.pixel(Ray::from_degrees(91.0, 135.0)).is_some());
+        // Off the 400x400 image.
+        assert!(t.pixel(Ray::from_degrees(94.0, 0.0)).is_none());
+        let stated = Table::from_samples(
+            &Samples::parse(FC_E8).unwrap(),
+            &TableOptions {
+                max_phi_deg: Some(91.5),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(stated.pixel(Ray::from_degrees(91.0, 135.0)).is_some());
+        assert!(stated.pixel(Ray::from_degrees(92.0, 135.0)).is_none());
+        let e = Table::from_samples(
+            &Samples::parse(FC_E8).unwrap(),
+            &TableOptions {
+                max_phi_deg: Some(180.0),
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("outside (0, 180)"), "{e}");
+    }
+
+    #[test]
+    fn inverse_lookup_round_trips() {
+        let t = table(SAMYANG);
+        let mut lookup = t.lookup();
+        for (x, y) in [
+            (360.0, 239.0),
+            (10.0, 10.0),
+            (700.0, 470.0),
+            (100.5, 300.25),
+            (721.4, 0.0),
+        ] {
+            let p = Point2::new(x, y);
+            let ray = lookup.ray(p).unwrap_or_else(|| panic!("no ray for {p}"));
+            let back = lookup.pixel(ray).unwrap();
+            assert!((back - p).norm() < 1e-5, "{p} -> {ray:?} -> {back}");
+        }
+        assert!(lookup.ray(Point2::new(-3.0, 10.0)).is_none());
+    }
+
+    #[test]
+    fn scales_to_photos_of_the_same_aspect_ratio() {
+        let t = table(FC_E8);
+        let big = t.for_image_size(1200, 1200).unwrap();
+        assert_eq!(big.image_size(), Some(ImageSize::new(1200, 1200)));
+        let ray = Ray::from_degrees(40.0, 100.0);
+        let (small, large) = (t.pixel(ray).unwrap(), big.pixel(ray).unwrap());
+        assert!((large.x - ((small.x + 0.5) * 3.0 - 0.5)).abs() < 1e-9);
+        assert!((large.y - ((small.y + 0.5) * 3.0 - 0.5)).abs() < 1e-9);
+        let back = big.ray(large).unwrap();
+        assert!(back.angle_to(&ray) < 1e-9);
+        let e = t.for_image_size(1600, 1200).unwrap_err().to_string();
+        assert!(e.contains("1600x1200") && e.contains("400x400"), "{e}");
+        // The Samyang samples were read on a 0.12 copy of a 6016x4016 frame.
+        let s = table(SAMYANG);
+        assert!(s.for_image_size(6016, 4016).is_ok());
+        assert!(s.for_image_size(6016, 4100).is_err());
+    }
+
+    #[test]
+    fn lut_bytes_round_trip() {
+        let t = table(FC_E8);
+        let bytes = t.to_bytes();
+        let back = Table::from_bytes(&bytes).unwrap();
+        assert_eq!(back.samples(), t.samples());
+        assert_eq!(back.excluded(), t.excluded());
+        assert_eq!(back.max_phi_deg(), t.max_phi_deg());
+        for k in 0..200 {
+            let ray = Ray::from_degrees(f64::from(k % 93), f64::from(k * 37 % 360));
+            assert_eq!(back.pixel(ray), t.pixel(ray), "ray {ray:?}");
+        }
+    }
+
+    #[test]
+    fn damaged_lut_bytes_are_refused() {
+        let bytes = table(FC_E8).to_bytes();
+        let err = |b: &[u8]| Table::from_bytes(b).unwrap_err().to_string();
+        let mut flipped = bytes.clone();
+        flipped[100] ^= 0x40;
+        assert!(
+            err(&flipped).contains("damaged: checksum"),
+            "{}",
+            err(&flipped)
+        );
+        assert!(
+            err(&bytes[..bytes.len() - 10]).contains("truncated"),
+            "{}",
+            err(&bytes[..50])
+        );
+        assert!(err(&bytes[..12]).contains("truncated"));
+        assert!(err(b"\x89PNG\r\n\x1a\n rest of a picture").contains("signature"));
+        assert!(err(b"").contains("signature"));
+        let mut v2 = bytes.clone();
+        v2[8] = 2;
+        assert!(err(&v2).contains("format version 2"), "{}", err(&v2));
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert!(err(&longer).contains("trailing"), "{}", err(&longer));
+    }
+}

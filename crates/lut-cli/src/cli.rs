@@ -1,0 +1,174 @@
+//! Command-line arguments (clap derive). Validation into typed settings happens in the
+//! commands, with errors that name the flag.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// Correct fisheye photos with a measured relation-mapping table.
+#[derive(Debug, Parser)]
+#[command(name = "lut", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Build a table from a samples file and save it as a .lut file.
+    Build {
+        /// Samples: CSV `phi_deg,theta_deg,x,y` or the report's appendix form.
+        samples: PathBuf,
+        /// Where to write the table.
+        #[arg(short, long)]
+        output: PathBuf,
+        #[command(flatten)]
+        table: TableArgs,
+    },
+    /// Print where rays land: reads `phi_deg,theta_deg` CSV, writes `phi_deg,theta_deg,x,y`.
+    Lookup {
+        /// A .lut table, or a samples CSV (built on the fly).
+        table: PathBuf,
+        /// CSV with the header `phi_deg,theta_deg`.
+        rays: PathBuf,
+        #[command(flatten)]
+        table_args: TableArgs,
+    },
+    /// Correct photos into perspective views, one output per input.
+    Undistort(UndistortArgs),
+    /// Leave-one-out accuracy report of a samples file, with outliers and the polynomial
+    /// baseline.
+    Check {
+        /// Samples: CSV `phi_deg,theta_deg,x,y` or the report's appendix form.
+        samples: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write a table as the report's `datax.txt` and `datay.txt` (1-degree grid).
+    ExportGrid {
+        /// A .lut table, or a samples CSV.
+        table: PathBuf,
+        /// Folder for datax.txt and datay.txt.
+        #[arg(short, long)]
+        output: PathBuf,
+        #[command(flatten)]
+        table_args: TableArgs,
+    },
+    /// Build a table from the report's `datax.txt` and `datay.txt`.
+    ImportGrid {
+        /// The x table.
+        datax: PathBuf,
+        /// The y table.
+        datay: PathBuf,
+        /// The size of the image the grid's pixels refer to, WIDTHxHEIGHT.
+        #[arg(long, value_name = "WxH")]
+        image: Option<String>,
+        /// Where to write the table.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// The largest phi the lens sees, degrees.
+        #[arg(long, value_name = "DEG")]
+        max_phi: Option<f64>,
+    },
+}
+
+/// How a table is built from samples (for commands that accept a samples CSV as the table).
+#[derive(Debug, Args, Clone, Copy)]
+pub struct TableArgs {
+    /// Keep the samples that the leave-one-out check flags as outliers.
+    #[arg(long)]
+    pub keep_outliers: bool,
+    /// The largest phi the lens sees (half its field of view), degrees. Default: the
+    /// outermost sample plus 5 degrees.
+    #[arg(long, value_name = "DEG")]
+    pub max_phi: Option<f64>,
+}
+
+#[derive(Debug, Args)]
+pub struct UndistortArgs {
+    /// A .lut table, or a samples CSV (built on the fly).
+    pub table: PathBuf,
+    /// Fisheye photos.
+    #[arg(required = true)]
+    pub images: Vec<PathBuf>,
+    /// Output folder (created if missing).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Field of view of the corrected view, degrees, in (0, 180).
+    #[arg(long, value_name = "DEG")]
+    pub fov: f64,
+    /// Radius W of the corrected view, pixels: f = W / tan(FOV / 2).
+    #[arg(long, value_name = "PX")]
+    pub radius: f64,
+    /// Output size WIDTHxHEIGHT (default 2W x 2W).
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<String>,
+    /// Fill only the disc of radius W (circle) or the whole canvas (none).
+    #[arg(long, value_enum, default_value_t = MaskArg::None)]
+    pub mask: MaskArg,
+    /// Sampling method.
+    #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
+    pub interp: InterpArg,
+    /// Turn the view right (positive) or left, degrees.
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub yaw: f64,
+    /// Tilt the view up (positive) or down, degrees.
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub pitch: f64,
+    /// Turn the view about its axis, degrees (positive turns the camera clockwise).
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub roll: f64,
+    /// Colour for pixels the lens does not see: GRAY, R,G,B or R,G,B,A, 0-255.
+    #[arg(long, value_name = "R,G,B", default_value = "0,0,0")]
+    pub fill: String,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = FormatArg::Png)]
+    pub format: FormatArg,
+    #[command(flatten)]
+    pub table_args: TableArgs,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MaskArg {
+    Circle,
+    None,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum InterpArg {
+    Nearest,
+    Bilinear,
+    Bicubic,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    Png,
+    Jpeg,
+    Tiff,
+}
+
+impl FormatArg {
+    pub fn extension(self) -> &'static str {
+        match self {
+            FormatArg::Png => "png",
+            FormatArg::Jpeg => "jpg",
+            FormatArg::Tiff => "tiff",
+        }
+    }
+}

@@ -1,0 +1,130 @@
+//! `lut check`: the leave-one-out report.
+
+use anyhow::Result;
+use lut_core::{CheckReport, ErrorSummary, SampleCheck};
+use serde_json::{Value, json};
+use std::io::Write;
+use std::path::Path;
+
+use crate::files::read_samples;
+
+/// How many of the largest errors among the kept samples the text report lists.
+const WORST_LISTED: usize = 10;
+
+pub fn run(samples_path: &Path, json: bool, out: &mut dyn Write) -> Result<()> {
+    let samples = read_samples(samples_path)?;
+    let report = CheckReport::new(&samples);
+    if json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&to_json(&report))?)?;
+    } else {
+        write_summary(&report, out)?;
+        let mut kept: Vec<&SampleCheck> = report.samples.iter().filter(|s| !s.outlier).collect();
+        kept.sort_by(|a, b| b.loo_error_px.total_cmp(&a.loo_error_px));
+        writeln!(out, "largest leave-one-out errors of the kept samples:")?;
+        for s in kept.iter().take(WORST_LISTED) {
+            writeln!(out, "  {}", describe(s))?;
+        }
+    }
+    Ok(())
+}
+
+/// The summary that `lut build` and `lut check` print: counts, outliers, the table's and the
+/// baseline's leave-one-out errors.
+pub fn write_summary(report: &CheckReport, out: &mut dyn Write) -> Result<()> {
+    let outliers: Vec<&SampleCheck> = report.outliers().collect();
+    writeln!(out, "samples: {} distinct rays", report.samples.len())?;
+    writeln!(
+        out,
+        "outliers: {} (leave-one-out error above {:.2} px)",
+        outliers.len(),
+        report.outlier_threshold_px
+    )?;
+    for s in &outliers {
+        writeln!(out, "  {}", describe(s))?;
+    }
+    writeln!(
+        out,
+        "leave-one-out error of the {} kept samples:",
+        report.table.count
+    )?;
+    writeln!(
+        out,
+        "  table:                    {}",
+        summary_line(&report.table)
+    )?;
+    writeln!(
+        out,
+        "  radial polynomial (base): {}",
+        summary_line(&report.baseline)
+    )?;
+    Ok(())
+}
+
+fn summary_line(s: &ErrorSummary) -> String {
+    format!(
+        "mean {:.3} px, median {:.3} px, rms {:.3} px, max {:.3} px",
+        s.mean_px, s.median_px, s.rms_px, s.max_px
+    )
+}
+
+fn describe(s: &SampleCheck) -> String {
+    let line = if s.sample.line > 0 {
+        format!("line {}: ", s.sample.line)
+    } else {
+        String::new()
+    };
+    format!(
+        "{line}phi {} deg, theta {} deg -> ({}, {}): {:.2} px from where the others put it",
+        fmt_num(s.sample.ray.phi_deg()),
+        fmt_num(s.sample.ray.theta_deg()),
+        fmt_num(s.sample.pixel.x),
+        fmt_num(s.sample.pixel.y),
+        s.loo_error_px
+    )
+}
+
+/// Angles and pixels as short as they can be without losing what a file said.
+fn fmt_num(v: f64) -> String {
+    let rounded = (v * 1e6).round() / 1e6;
+    format!("{rounded}")
+}
+
+fn summary_json(s: &ErrorSummary) -> Value {
+    json!({
+        "count": s.count,
+        "mean_px": s.mean_px,
+        "median_px": s.median_px,
+        "rms_px": s.rms_px,
+        "max_px": s.max_px,
+    })
+}
+
+fn to_json(report: &CheckReport) -> Value {
+    let samples: Vec<Value> = report
+        .samples
+        .iter()
+        .map(|s| {
+            json!({
+                "line": s.sample.line,
+                "phi_deg": (s.sample.ray.phi_deg() * 1e9).round() / 1e9,
+                "theta_deg": (s.sample.ray.theta_deg() * 1e9).round() / 1e9,
+                "x": s.sample.pixel.x,
+                "y": s.sample.pixel.y,
+                "loo_error_px": s.loo_error_px,
+                "baseline_loo_error_px": s.baseline_loo_error_px,
+                "outlier": s.outlier,
+            })
+        })
+        .collect();
+    let mut summary = summary_json(&report.table);
+    summary["outliers"] = json!(report.outliers().count());
+    summary["outlier_threshold_px"] = json!(report.outlier_threshold_px);
+    json!({
+        "samples": samples,
+        "summary": summary,
+        "baseline": {
+            "model": "radial polynomial about a fitted centre, odd powers of phi up to 9",
+            "summary": summary_json(&report.baseline),
+        },
+    })
+}

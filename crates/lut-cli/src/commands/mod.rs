@@ -1,0 +1,7 @@
+//! One module per `lut` subcommand.
+
+pub mod build;
+pub mod check;
+pub mod grid;
+pub mod lookup;
+pub mod undistort;

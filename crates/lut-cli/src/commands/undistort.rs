@@ -1,0 +1,245 @@
+//! `lut undistort`: correct photos into perspective views.
+
+use anyhow::{Context, Result, anyhow, bail};
+use image::{DynamicImage, ImageFormat, Luma, LumaA, Pixel, Rgb, Rgba};
+use lut_core::{Image, Interpolation, Map, Mask, Orientation, Perspective, RemapOptions, Table};
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use crate::cli::{FormatArg, InterpArg, MaskArg, UndistortArgs};
+use crate::files::{load_table, parse_size, write_atomically};
+
+/// The validated settings of one run.
+struct Settings {
+    table: Table,
+    view: Perspective,
+    interpolation: Interpolation,
+    fill: [u8; 4],
+    format: FormatArg,
+}
+
+impl Settings {
+    fn new(args: &UndistortArgs) -> Result<Self> {
+        let mut view = Perspective::new(args.radius, args.fov)
+            .map_err(|e| anyhow!("--fov {} --radius {}: {e}", args.fov, args.radius))?
+            .with_mask(match args.mask {
+                MaskArg::Circle => Mask::Circle,
+                MaskArg::None => Mask::Full,
+            })
+            .with_orientation(Orientation {
+                yaw_deg: args.yaw,
+                pitch_deg: args.pitch,
+                roll_deg: args.roll,
+            })
+            .map_err(|e| anyhow!("--yaw/--pitch/--roll: {e}"))?;
+        if let Some(size) = &args.size {
+            let (w, h) = parse_size(size, "--size")?;
+            view = view
+                .with_size(w, h)
+                .map_err(|e| anyhow!("--size {size}: {e}"))?;
+        }
+        Ok(Settings {
+            table: load_table(&args.table, &args.table_args)?,
+            view,
+            interpolation: match args.interp {
+                InterpArg::Nearest => Interpolation::Nearest,
+                InterpArg::Bilinear => Interpolation::Bilinear,
+                InterpArg::Bicubic => Interpolation::Bicubic,
+            },
+            fill: parse_fill(&args.fill)?,
+            format: args.format,
+        })
+    }
+}
+
+/// `GRAY`, `R,G,B` or `R,G,B,A` (0-255; alpha defaults to opaque).
+fn parse_fill(text: &str) -> Result<[u8; 4]> {
+    let values: Vec<u8> = text
+        .split(',')
+        .map(|v| v.trim().parse::<u8>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| anyhow!("--fill {text}: expected GRAY, R,G,B or R,G,B,A with values 0-255"))?;
+    Ok(match values[..] {
+        [g] => [g, g, g, 255],
+        [r, g, b] => [r, g, b, 255],
+        [r, g, b, a] => [r, g, b, a],
+        _ => bail!("--fill {text}: expected GRAY, R,G,B or R,G,B,A with values 0-255"),
+    })
+}
+
+/// Outcome of the whole run, for the summary.
+#[derive(Default)]
+struct Tally {
+    corrected: usize,
+    failed: Vec<(PathBuf, anyhow::Error)>,
+}
+
+pub fn run(args: &UndistortArgs, log: &mut dyn Write) -> Result<bool> {
+    let start = Instant::now();
+    let settings = Settings::new(args)?;
+    std::fs::create_dir_all(&args.output)
+        .with_context(|| format!("cannot create the output folder {}", args.output.display()))?;
+    let outputs = plan_outputs(&args.images, &args.output, settings.format)?;
+    // One map per distinct source size.
+    let mut maps: HashMap<(u32, u32), Map> = HashMap::new();
+    let mut tally = Tally::default();
+    for (input, output) in args.images.iter().zip(&outputs) {
+        let result = match output {
+            Ok(output) => correct_one(&settings, &mut maps, input, output),
+            Err(e) => Err(anyhow!("{e}")),
+        };
+        match result {
+            Ok(()) => {
+                tally.corrected += 1;
+                if let Ok(output) = output {
+                    writeln!(log, "{} -> {}", input.display(), output.display())?;
+                }
+            }
+            Err(e) => {
+                writeln!(log, "error: {}: {e:#}", input.display())?;
+                tally.failed.push((input.clone(), e));
+            }
+        }
+    }
+    writeln!(
+        log,
+        "corrected {} of {} image(s) in {:.2} s{}",
+        tally.corrected,
+        args.images.len(),
+        start.elapsed().as_secs_f64(),
+        if tally.failed.is_empty() {
+            String::new()
+        } else {
+            format!("; {} failed:", tally.failed.len())
+        }
+    )?;
+    for (input, e) in &tally.failed {
+        writeln!(log, "  {}: {e:#}", input.display())?;
+    }
+    Ok(tally.failed.is_empty())
+}
+
+/// The output path of every input: same base name in the output folder. An output that would
+/// replace an input, or that two inputs would share, is refused for that input.
+fn plan_outputs(
+    inputs: &[PathBuf],
+    dir: &Path,
+    format: FormatArg,
+) -> Result<Vec<std::result::Result<PathBuf, String>>> {
+    let canonical_inputs: Vec<Option<PathBuf>> = inputs
+        .iter()
+        .map(|p| std::fs::canonicalize(p).ok())
+        .collect();
+    let dir = std::fs::canonicalize(dir)
+        .with_context(|| format!("cannot open the output folder {}", dir.display()))?;
+    let mut claimed: HashMap<PathBuf, &Path> = HashMap::new();
+    Ok(inputs
+        .iter()
+        .map(|input| {
+            let stem = input
+                .file_stem()
+                .ok_or_else(|| format!("{} has no file name", input.display()))?;
+            let mut name = stem.to_os_string();
+            name.push(".");
+            name.push(format.extension());
+            let output = dir.join(name);
+            if canonical_inputs.iter().flatten().any(|i| *i == output) {
+                return Err(format!(
+                    "the output {} would replace an input; choose another output folder or --format",
+                    output.display()
+                ));
+            }
+            if let Some(first) = claimed.get(&output) {
+                return Err(format!(
+                    "the output {} is already written for {}",
+                    output.display(),
+                    first.display()
+                ));
+            }
+            claimed.insert(output.clone(), input);
+            Ok(output)
+        })
+        .collect())
+}
+
+fn correct_one(
+    settings: &Settings,
+    maps: &mut HashMap<(u32, u32), Map>,
+    input: &Path,
+    output: &Path,
+) -> Result<()> {
+    // The caller names the input in every message; these say what went wrong with it.
+    let photo = image::ImageReader::open(input)
+        .context("cannot open")?
+        .with_guessed_format()
+        .context("cannot read")?
+        .decode()
+        .context("cannot decode the image")?;
+    let size = (photo.width(), photo.height());
+    let map = match maps.entry(size) {
+        std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+        std::collections::hash_map::Entry::Vacant(e) => {
+            e.insert(Map::new(&settings.table, &settings.view, size.0, size.1)?)
+        }
+    };
+    let corrected = remap_dynamic(&photo, map, settings)?;
+    let corrected = match settings.format {
+        // JPEG holds neither alpha nor 16 bits.
+        FormatArg::Jpeg => DynamicImage::ImageRgb8(corrected.to_rgb8()),
+        FormatArg::Png | FormatArg::Tiff => corrected,
+    };
+    let format = match settings.format {
+        FormatArg::Png => ImageFormat::Png,
+        FormatArg::Jpeg => ImageFormat::Jpeg,
+        FormatArg::Tiff => ImageFormat::Tiff,
+    };
+    write_atomically(output, |w| {
+        corrected.write_to(w, format)?;
+        Ok(())
+    })
+}
+
+/// Remaps a decoded photo in its own pixel format (8- or 16-bit gray, gray+alpha, RGB, RGBA;
+/// floating-point photos are corrected as 16-bit).
+fn remap_dynamic(photo: &DynamicImage, map: &Map, s: &Settings) -> Result<DynamicImage> {
+    let [r, g, b, a] = s.fill;
+    let gray = ((u16::from(r) * 77 + u16::from(g) * 150 + u16::from(b) * 29) >> 8) as u8;
+    let wide = |v: u8| u16::from(v) * 257;
+    fn go<P>(src: &Image<P>, map: &Map, interpolation: Interpolation, fill: P) -> Result<Image<P>>
+    where
+        P: Pixel + Send + Sync,
+        P::Subpixel: Send + Sync,
+    {
+        Ok(lut_core::remap(
+            src,
+            map,
+            &RemapOptions {
+                interpolation,
+                fill,
+            },
+        )?)
+    }
+    let i = s.interpolation;
+    Ok(match photo {
+        DynamicImage::ImageLuma8(src) => go(src, map, i, Luma([gray]))?.into(),
+        DynamicImage::ImageLumaA8(src) => go(src, map, i, LumaA([gray, a]))?.into(),
+        DynamicImage::ImageRgb8(src) => go(src, map, i, Rgb([r, g, b]))?.into(),
+        DynamicImage::ImageRgba8(src) => go(src, map, i, Rgba([r, g, b, a]))?.into(),
+        DynamicImage::ImageLuma16(src) => go(src, map, i, Luma([wide(gray)]))?.into(),
+        DynamicImage::ImageLumaA16(src) => go(src, map, i, LumaA([wide(gray), wide(a)]))?.into(),
+        DynamicImage::ImageRgb16(src) => go(src, map, i, Rgb([wide(r), wide(g), wide(b)]))?.into(),
+        DynamicImage::ImageRgba16(src) => {
+            go(src, map, i, Rgba([wide(r), wide(g), wide(b), wide(a)]))?.into()
+        }
+        other if other.color().has_alpha() => go(
+            &other.to_rgba16(),
+            map,
+            i,
+            Rgba([wide(r), wide(g), wide(b), wide(a)]),
+        )?
+        .into(),
+        other => go(&other.to_rgb16(), map, i, Rgb([wide(r), wide(g), wide(b)]))?.into(),
+    })
+}
