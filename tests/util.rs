@@ -168,3 +168,98 @@ pub fn asset(name: &str) -> PathBuf {
 pub fn asset_text(name: &str) -> String {
     std::fs::read_to_string(asset(name)).expect("asset readable")
 }
+
+/// A temporary folder to run `lut` in (fd's `TestEnv`).
+pub struct TestEnv {
+    pub dir: tempfile::TempDir,
+}
+
+/// What a run of `lut` did.
+pub struct Run {
+    pub status: std::process::ExitStatus,
+    pub stdout: String,
+    pub stderr: String,
+}
+
+impl Run {
+    /// Panics with the run's output unless it succeeded.
+    pub fn ok(self) -> Self {
+        assert!(
+            self.status.success(),
+            "lut failed:\nstdout: {}\nstderr: {}",
+            self.stdout,
+            self.stderr
+        );
+        self
+    }
+
+    /// Panics unless it failed with exit status 1.
+    pub fn failed(self) -> Self {
+        assert_eq!(
+            self.status.code(),
+            Some(1),
+            "expected failure:\nstdout: {}\nstderr: {}",
+            self.stdout,
+            self.stderr
+        );
+        self
+    }
+}
+
+impl TestEnv {
+    pub fn new() -> Self {
+        TestEnv {
+            dir: tempfile::tempdir().expect("temporary folder"),
+        }
+    }
+
+    /// A path inside the folder.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    /// Writes a file into the folder.
+    pub fn write(&self, name: &str, contents: impl AsRef<[u8]>) -> PathBuf {
+        let path = self.path(name);
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).unwrap();
+        }
+        std::fs::write(&path, contents).unwrap();
+        path
+    }
+
+    /// Copies a shipped asset into the folder.
+    pub fn copy_asset(&self, asset_name: &str, name: &str) -> PathBuf {
+        let path = self.path(name);
+        std::fs::copy(asset(asset_name), &path).unwrap();
+        path
+    }
+
+    /// Runs `lut` with the folder as its working directory.
+    pub fn lut<I, S>(&self, args: I) -> Run
+    where
+        I: IntoIterator<Item = S>,
+        S: AsRef<std::ffi::OsStr>,
+    {
+        let output = std::process::Command::new(env!("CARGO_BIN_EXE_lut"))
+            .args(args)
+            .current_dir(self.dir.path())
+            .output()
+            .expect("lut runs");
+        Run {
+            status: output.status,
+            stdout: String::from_utf8_lossy(&output.stdout).into_owned(),
+            stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
+        }
+    }
+
+    /// The names of the files in a subfolder, sorted.
+    pub fn list(&self, sub: &str) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(self.path(sub))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
+}

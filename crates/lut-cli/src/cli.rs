@@ -80,7 +80,7 @@ pub struct TableArgs {
     pub keep_outliers: bool,
     /// The largest phi the lens sees (half its field of view), degrees. Default: the
     /// outermost sample plus 5 degrees.
-    #[arg(long, value_name = "DEG")]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub max_phi: Option<f64>,
 }
 
@@ -95,10 +95,10 @@ pub struct UndistortArgs {
     #[arg(short, long)]
     pub output: PathBuf,
     /// Field of view of the corrected view, degrees, in (0, 180).
-    #[arg(long, value_name = "DEG")]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub fov: f64,
     /// Radius W of the corrected view, pixels: f = W / tan(FOV / 2).
-    #[arg(long, value_name = "PX")]
+    #[arg(long, value_name = "PX", allow_hyphen_values = true)]
     pub radius: f64,
     /// Output size WIDTHxHEIGHT (default 2W x 2W).
     #[arg(long, value_name = "WxH")]

@@ -122,10 +122,7 @@ impl Samples {
                 None if looks_like_csv_row(trimmed) => {
                     return Err(Error::parse(
                         line,
-                        format!(
-                            "expected the header 'phi_deg,theta_deg,x,y' before the first row, \
-                             found '{trimmed}'"
-                        ),
+                        format!("expected the header 'phi_deg,theta_deg,x,y', found '{trimmed}'"),
                     ));
                 }
                 // Headings of the report's tables, before and between entry lines.
@@ -200,10 +197,16 @@ fn is_appendix_entry(line: &str) -> bool {
     line.starts_with('(')
 }
 
-/// Four comma-separated numbers: a CSV row that lacks its header.
+/// Comma-separated plain words or numbers: a CSV row or header, but not ours. (The report's
+/// headings hold `$`, `\`, `(` and `=`.)
 fn looks_like_csv_row(line: &str) -> bool {
-    let fields: Vec<&str> = line.split(',').collect();
-    fields.len() == 4 && fields.iter().all(|f| f.trim().parse::<f64>().is_ok())
+    let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+    fields.len() >= 2
+        && fields.iter().all(|f| {
+            !f.is_empty()
+                && f.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '+' | '-' | ' '))
+        })
 }
 
 fn parse_image_comment(comment: &str, line: usize) -> Result<Option<ImageSize>> {
@@ -581,6 +584,11 @@ mod tests {
     #[test]
     fn unknown_text_is_refused() {
         let e = err("phi,theta,x,y\n0,0,1,1\n");
+        assert_eq!(
+            e,
+            "line 1: expected the header 'phi_deg,theta_deg,x,y', found 'phi,theta,x,y'"
+        );
+        let e = err("# a comment\n0,0,1,1\n");
         assert!(e.starts_with("line 2: expected the header"), "{e}");
     }
 

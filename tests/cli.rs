@@ -1,0 +1,379 @@
+//! The `lut` binary end to end, on temporary folders.
+
+use crate::util::*;
+
+#[test]
+fn build_reports_outliers_and_writes_a_table() {
+    let env = TestEnv::new();
+    let samples = env.copy_asset("fc-e8-samples.csv", "fc-e8.csv");
+    let run = env.lut(["build", "fc-e8.csv", "-o", "fc-e8.lut"]).ok();
+    assert!(
+        run.stdout.contains("samples: 217 distinct rays"),
+        "{}",
+        run.stdout
+    );
+    assert!(run.stdout.contains("outliers: 3 "), "{}", run.stdout);
+    for line in [
+        "line 105: phi 30 deg, theta 300 deg",
+        "line 142: phi 50 deg, theta 105 deg",
+        "line 237: phi 90 deg, theta 30 deg",
+    ] {
+        assert!(
+            run.stdout.contains(line),
+            "{line} missing from\n{}",
+            run.stdout
+        );
+    }
+    assert!(
+        run.stdout
+            .contains("leave-one-out error of the 214 kept samples")
+    );
+    let bytes = std::fs::read(env.path("fc-e8.lut")).unwrap();
+    assert!(bytes.starts_with(lut_core::MAGIC));
+    assert_eq!(
+        std::fs::read(samples).unwrap(),
+        std::fs::read(asset("fc-e8-samples.csv")).unwrap()
+    );
+    // Nothing but the input and the table in the folder.
+    assert_eq!(env.list("."), ["fc-e8.csv", "fc-e8.lut"]);
+}
+
+#[test]
+fn lookup_prints_pixels_and_leaves_uncovered_rays_empty() {
+    let env = TestEnv::new();
+    env.copy_asset("fc-e8-samples.csv", "fc-e8.csv");
+    env.lut(["build", "fc-e8.csv", "-o", "t.lut"]).ok();
+    env.write("rays.csv", "phi_deg,theta_deg\n0,0\n20,0\n120,45\n");
+    for table in ["t.lut", "fc-e8.csv"] {
+        let run = env.lut(["lookup", table, "rays.csv"]).ok();
+        let lines: Vec<&str> = run.stdout.lines().collect();
+        assert_eq!(lines[0], "phi_deg,theta_deg,x,y");
+        assert!(lines[1].starts_with("0,0,199.0"), "{}", lines[1]);
+        let fields: Vec<f64> = lines[2].split(',').map(|f| f.parse().unwrap()).collect();
+        assert!(
+            (fields[2] - 243.0).abs() < 0.01 && (fields[3] - 200.0).abs() < 0.01,
+            "{}",
+            lines[2]
+        );
+        assert_eq!(lines[3], "120,45,,");
+    }
+    let run = env.write("bad.csv", "phi_deg,theta_deg\n10,abc\n");
+    let run = env.lut(["lookup", "t.lut", run.to_str().unwrap()]).failed();
+    assert!(
+        run.stderr
+            .contains("bad.csv: line 2: theta_deg = 'abc' is not a number"),
+        "{}",
+        run.stderr
+    );
+}
+
+#[test]
+fn undistort_corrects_the_demo_photo() {
+    let env = TestEnv::new();
+    let photo = env.copy_asset("samyang-12mm/street.jpg", "street.jpg");
+    let before = std::fs::read(&photo).unwrap();
+    env.copy_asset("samyang-12mm/samples.csv", "samyang.csv");
+    let run = env
+        .lut([
+            "undistort",
+            "samyang.csv",
+            "street.jpg",
+            "-o",
+            "out",
+            "--fov",
+            "120",
+            "--radius",
+            "150",
+            "--size",
+            "400x300",
+        ])
+        .ok();
+    assert!(
+        run.stderr.contains("corrected 1 of 1 image(s)"),
+        "{}",
+        run.stderr
+    );
+    let out = image::open(env.path("out/street.png")).unwrap();
+    assert_eq!((out.width(), out.height()), (400, 300));
+    assert_eq!(std::fs::read(&photo).unwrap(), before);
+    assert_eq!(env.list("out"), ["street.png"]);
+    // The centre of the view is the centre of the photo's lens axis: not the fill colour.
+    let rgb = out.to_rgb8();
+    assert_ne!(rgb.get_pixel(200, 150).0, [0, 0, 0]);
+}
+
+#[test]
+fn undistort_keeps_going_past_bad_files_and_fails_at_the_end() {
+    let env = TestEnv::new();
+    env.copy_asset("samyang-12mm/street.jpg", "a.jpg");
+    env.write("broken.jpg", b"\xff\xd8\xff\xe0 this is not really a JPEG");
+    env.copy_asset("samyang-12mm/samples.csv", "samyang.csv");
+    let args = [
+        "undistort",
+        "samyang.csv",
+        "broken.jpg",
+        "missing.png",
+        "a.jpg",
+        "-o",
+        "out",
+        "--fov",
+        "100",
+        "--radius",
+        "60",
+    ];
+    let run = env.lut(args).failed();
+    assert!(
+        run.stderr.contains("corrected 1 of 3 image(s)"),
+        "{}",
+        run.stderr
+    );
+    assert!(run.stderr.contains("2 failed"), "{}", run.stderr);
+    assert!(
+        run.stderr.contains("broken.jpg: cannot decode the image"),
+        "{}",
+        run.stderr
+    );
+    assert!(
+        run.stderr.contains("missing.png: cannot open"),
+        "{}",
+        run.stderr
+    );
+    assert_eq!(env.list("out"), ["a.png"]);
+}
+
+#[test]
+fn undistort_never_overwrites_an_input() {
+    let env = TestEnv::new();
+    env.copy_asset("samyang-12mm/samples.csv", "samyang.csv");
+    let photo = image::open(asset("samyang-12mm/street.jpg")).unwrap();
+    photo.save(env.path("street.png")).unwrap();
+    let before = std::fs::read(env.path("street.png")).unwrap();
+    let run = env
+        .lut([
+            "undistort",
+            "samyang.csv",
+            "street.png",
+            "-o",
+            ".",
+            "--fov",
+            "100",
+            "--radius",
+            "60",
+        ])
+        .failed();
+    assert!(
+        run.stderr.contains("would replace an input"),
+        "{}",
+        run.stderr
+    );
+    assert_eq!(std::fs::read(env.path("street.png")).unwrap(), before);
+    // Two inputs with one base name would share an output: the second is refused.
+    std::fs::create_dir(env.path("b")).unwrap();
+    env.copy_asset("samyang-12mm/street.jpg", "b/street.jpg");
+    let run = env
+        .lut([
+            "undistort",
+            "samyang.csv",
+            "street.png",
+            "b/street.jpg",
+            "-o",
+            "out",
+            "--fov",
+            "100",
+            "--radius",
+            "60",
+        ])
+        .failed();
+    assert!(
+        run.stderr.contains("is already written for street.png"),
+        "{}",
+        run.stderr
+    );
+    assert_eq!(env.list("out"), ["street.png"]);
+}
+
+#[test]
+fn undistort_options_are_validated_with_the_flag_named() {
+    let env = TestEnv::new();
+    env.copy_asset("samyang-12mm/samples.csv", "s.csv");
+    env.copy_asset("samyang-12mm/street.jpg", "street.jpg");
+    let base = ["undistort", "s.csv", "street.jpg", "-o", "out"];
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &["--fov", "190", "--radius", "100"],
+            "--fov 190 --radius 100: field of view 190 deg is outside (0, 180)",
+        ),
+        (&["--fov", "90", "--radius", "-3"], "must be positive"),
+        (
+            &["--fov", "90", "--radius", "100", "--size", "10by10"],
+            "--size 10by10: expected WIDTHxHEIGHT",
+        ),
+        (
+            &["--fov", "90", "--radius", "100", "--fill", "300,0,0"],
+            "--fill 300,0,0: expected GRAY, R,G,B or R,G,B,A",
+        ),
+        (
+            &["--fov", "90", "--radius", "100", "--max-phi", "200"],
+            "--max-phi 200: must be in (0, 180)",
+        ),
+    ];
+    for (extra, message) in cases {
+        let run = env.lut(base.iter().chain(extra)).failed();
+        assert!(run.stderr.contains(message), "{extra:?}: {}", run.stderr);
+    }
+    // clap refuses unknown option values with its usage error (exit status 2).
+    let run = env.lut(
+        base.iter()
+            .chain(&["--fov", "90", "--radius", "100", "--interp", "cubic"]),
+    );
+    assert_eq!(run.status.code(), Some(2));
+    assert!(run.stderr.contains("cubic"), "{}", run.stderr);
+}
+
+#[test]
+fn undistort_keeps_16_bit_and_writes_the_chosen_format() {
+    let env = TestEnv::new();
+    env.copy_asset("samyang-12mm/samples.csv", "s.csv");
+    let photo = image::open(asset("samyang-12mm/street.jpg")).unwrap();
+    image::DynamicImage::ImageRgb16(photo.to_rgb16())
+        .save(env.path("deep.png"))
+        .unwrap();
+    photo.to_luma8().save(env.path("gray.png")).unwrap();
+    let common = [
+        "--fov", "100", "--radius", "50", "-o", "out", "--interp", "bicubic", "--mask", "circle",
+        "--fill", "255,0,0",
+    ];
+    env.lut(
+        ["undistort", "s.csv", "deep.png", "gray.png"]
+            .iter()
+            .chain(&common),
+    )
+    .ok();
+    let deep = image::open(env.path("out/deep.png")).unwrap();
+    assert_eq!(deep.color(), image::ColorType::Rgb16);
+    // Outside the circle: the fill colour, widened to 16 bits.
+    assert_eq!(deep.to_rgb16().get_pixel(0, 0).0, [65535, 0, 0]);
+    assert_eq!(
+        image::open(env.path("out/gray.png")).unwrap().color(),
+        image::ColorType::L8
+    );
+    env.lut(
+        ["undistort", "s.csv", "deep.png", "--format", "jpeg"]
+            .iter()
+            .chain(&common),
+    )
+    .ok();
+    let jpeg = image::open(env.path("out/deep.jpg")).unwrap();
+    assert_eq!(jpeg.color(), image::ColorType::Rgb8);
+    assert_eq!(env.list("out"), ["deep.jpg", "deep.png", "gray.png"]);
+}
+
+#[test]
+fn check_json_lists_every_sample() {
+    let env = TestEnv::new();
+    env.copy_asset("fc-e8-samples.csv", "fc-e8.csv");
+    let run = env.lut(["check", "fc-e8.csv", "--json"]).ok();
+    let json: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    let samples = json["samples"].as_array().unwrap();
+    assert_eq!(samples.len(), 217);
+    let outliers: Vec<_> = samples.iter().filter(|s| s["outlier"] == true).collect();
+    assert_eq!(outliers.len(), 3);
+    assert_eq!(outliers[0]["phi_deg"], 30.0);
+    assert_eq!(outliers[0]["theta_deg"], 300.0);
+    assert!(outliers[0]["loo_error_px"].as_f64().unwrap() > 8.0);
+    let mean = json["summary"]["mean_px"].as_f64().unwrap();
+    let baseline = json["baseline"]["summary"]["mean_px"].as_f64().unwrap();
+    assert!(mean <= 0.5 && mean < baseline, "{mean} vs {baseline}");
+    assert_eq!(json["summary"]["outliers"], 3);
+    let text = env.lut(["check", "fc-e8.csv"]).ok().stdout;
+    assert!(
+        text.contains("largest leave-one-out errors of the kept samples"),
+        "{text}"
+    );
+}
+
+#[test]
+fn bad_inputs_get_one_clear_message() {
+    let env = TestEnv::new();
+    env.write("bad.csv", "phi_deg,theta_deg,x,y\n0,0,1,1\n10,abc,2,2\n");
+    let run = env.lut(["build", "bad.csv", "-o", "t.lut"]).failed();
+    assert_eq!(
+        run.stderr.trim(),
+        "error: bad.csv: line 3: theta_deg = 'abc' is not a number"
+    );
+    assert!(!env.path("t.lut").exists());
+    let run = env.lut(["build", "nope.csv", "-o", "t.lut"]).failed();
+    assert!(
+        run.stderr.starts_with("error: cannot read nope.csv: "),
+        "{}",
+        run.stderr
+    );
+    // A damaged table.
+    env.copy_asset("fc-e8-samples.csv", "fc-e8.csv");
+    env.lut(["build", "fc-e8.csv", "-o", "t.lut"]).ok();
+    let mut bytes = std::fs::read(env.path("t.lut")).unwrap();
+    bytes[200] ^= 1;
+    env.write("damaged.lut", &bytes);
+    env.write("rays.csv", "phi_deg,theta_deg\n10,10\n");
+    let run = env.lut(["lookup", "damaged.lut", "rays.csv"]).failed();
+    assert!(
+        run.stderr
+            .contains("damaged.lut: not a valid .lut table: damaged: checksum"),
+        "{}",
+        run.stderr
+    );
+    env.write("short.lut", &bytes[..40]);
+    let run = env.lut(["lookup", "short.lut", "rays.csv"]).failed();
+    assert!(
+        run.stderr
+            .contains("short.lut: not a valid .lut table: truncated"),
+        "{}",
+        run.stderr
+    );
+    let run = env.lut(["lookup", "rays.csv", "rays.csv"]).failed();
+    assert!(
+        run.stderr
+            .contains("rays.csv: line 1: expected the header 'phi_deg,theta_deg,x,y'"),
+        "{}",
+        run.stderr
+    );
+}
+
+#[test]
+fn report_grid_export_and_import() {
+    let env = TestEnv::new();
+    env.copy_asset("fc-e8-samples.csv", "fc-e8.csv");
+    env.lut(["export-grid", "fc-e8.csv", "-o", "grid"]).ok();
+    assert_eq!(env.list("grid"), ["datax.txt", "datay.txt"]);
+    assert_eq!(
+        std::fs::metadata(env.path("grid/datax.txt")).unwrap().len(),
+        91 * 361 * 8
+    );
+    env.lut([
+        "import-grid",
+        "grid/datax.txt",
+        "grid/datay.txt",
+        "--image",
+        "400x400",
+        "-o",
+        "grid.lut",
+    ])
+    .ok();
+    env.write("rays.csv", "phi_deg,theta_deg\n45.5,100.5\n");
+    let direct = env.lut(["lookup", "fc-e8.csv", "rays.csv"]).ok().stdout;
+    let via_grid = env.lut(["lookup", "grid.lut", "rays.csv"]).ok().stdout;
+    let xy = |s: &str| -> Vec<f64> {
+        s.lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .skip(2)
+            .map(|v| v.parse().unwrap())
+            .collect()
+    };
+    let (a, b) = (xy(&direct), xy(&via_grid));
+    assert!(
+        (a[0] - b[0]).abs() < 0.05 && (a[1] - b[1]).abs() < 0.05,
+        "{a:?} vs {b:?}"
+    );
+}
