@@ -1,9 +1,13 @@
 //! Workspace-level tests: accuracy targets, the shipped data, whole corrections, and the `lut`
 //! binary end to end.
 
+// The accuracy tests print the figures they measure (see them with `--nocapture`).
+#![allow(clippy::print_stderr)]
+
 mod util;
 
 mod accuracy;
 mod cli;
 mod end_to_end;
 mod fc_e8;
+mod golden;

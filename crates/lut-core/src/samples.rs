@@ -361,20 +361,20 @@ fn check_sample(s: &Sample, image_size: Option<ImageSize>) -> Result<()> {
             format!("phi_deg = {} is outside [0, 180)", s.ray.phi_deg()),
         ));
     }
-    if let Some(size) = image_size {
-        if !size.contains(s.pixel) {
-            return Err(Error::parse(
-                line,
-                format!(
-                    "pixel ({}, {}) is outside the declared image {size} \
-                     (x in [-0.5, {}], y in [-0.5, {}])",
-                    s.pixel.x,
-                    s.pixel.y,
-                    size.width - 0.5,
-                    size.height - 0.5
-                ),
-            ));
-        }
+    if let Some(size) = image_size
+        && !size.contains(s.pixel)
+    {
+        return Err(Error::parse(
+            line,
+            format!(
+                "pixel ({}, {}) is outside the declared image {size} \
+                 (x in [-0.5, {}], y in [-0.5, {}])",
+                s.pixel.x,
+                s.pixel.y,
+                size.width - 0.5,
+                size.height - 0.5
+            ),
+        ));
     }
     Ok(())
 }

@@ -222,14 +222,14 @@ impl Table {
         }
     }
 
-    fn to_photo(&self, p: Point2<f64>) -> Point2<f64> {
+    fn samples_to_photo(&self, p: Point2<f64>) -> Point2<f64> {
         Point2::new(
             (p.x + 0.5) * self.scale[0] - 0.5,
             (p.y + 0.5) * self.scale[1] - 0.5,
         )
     }
 
-    fn from_photo(&self, p: Point2<f64>) -> Point2<f64> {
+    fn photo_to_samples(&self, p: Point2<f64>) -> Point2<f64> {
         Point2::new(
             (p.x + 0.5) / self.scale[0] - 0.5,
             (p.y + 0.5) / self.scale[1] - 0.5,
@@ -251,17 +251,20 @@ pub struct Lookup<'a> {
 impl Lookup<'_> {
     /// Where `ray` lands; see [`Table::pixel`].
     pub fn pixel(&mut self, ray: Ray) -> Option<Point2<f64>> {
-        if !(ray.phi_rad <= self.table.model.max_phi_rad) {
+        // NaN angles fail this test too.
+        if ray.phi_rad.is_nan() || ray.phi_rad > self.table.model.max_phi_rad {
             return None;
         }
         let p = self.query.pixel(ray.azimuthal());
-        self.table.on_image(p).then(|| self.table.to_photo(p))
+        self.table
+            .on_image(p)
+            .then(|| self.table.samples_to_photo(p))
     }
 
     /// The ray a pixel saw; see [`Table::ray`].
     pub fn ray(&mut self, pixel: Point2<f64>) -> Option<Ray> {
-        let target = self.table.from_photo(pixel);
-        if !(target.x.is_finite() && target.y.is_finite()) || !self.table.on_image(target) {
+        let target = self.table.photo_to_samples(pixel);
+        if !(target.x.is_finite() && target.y.is_finite() && self.table.on_image(target)) {
             return None;
         }
         let base = &self.table.model.fit.base;
