@@ -132,7 +132,7 @@ fn plan_outputs(
         .iter()
         .map(|p| std::fs::canonicalize(p).ok())
         .collect();
-    let dir = std::fs::canonicalize(dir)
+    let canonical_dir = std::fs::canonicalize(dir)
         .with_context(|| format!("cannot open the output folder {}", dir.display()))?;
     let mut claimed: HashMap<PathBuf, &Path> = HashMap::new();
     Ok(inputs
@@ -144,8 +144,8 @@ fn plan_outputs(
             let mut name = stem.to_os_string();
             name.push(".");
             name.push(format.extension());
-            let output = dir.join(name);
-            if canonical_inputs.iter().flatten().any(|i| *i == output) {
+            let output = dir.join(&name);
+            if canonical_inputs.iter().flatten().any(|i| *i == canonical_dir.join(&name)) {
                 return Err(format!(
                     "the output {} would replace an input; choose another output folder or --format",
                     output.display()
