@@ -46,6 +46,15 @@ fn lookup_prints_pixels_and_leaves_uncovered_rays_empty() {
     env.write("rays.csv", "phi_deg,theta_deg\n0,0\n20,0\n120,45\n");
     for table in ["t.lut", "fc-e8.csv"] {
         let run = env.lut(["lookup", table, "rays.csv"]).ok();
+        if table.ends_with(".csv") {
+            assert!(
+                run.stderr.contains(
+                    "fc-e8.csv: 3 outlier(s) left out of the table (line 105, line 142, line 237)"
+                ),
+                "{}",
+                run.stderr
+            );
+        }
         let lines: Vec<&str> = run.stdout.lines().collect();
         assert_eq!(lines[0], "phi_deg,theta_deg,x,y");
         assert!(lines[1].starts_with("0,0,199.0"), "{}", lines[1]);

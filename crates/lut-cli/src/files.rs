@@ -39,8 +39,8 @@ impl TableArgs {
 }
 
 /// Loads a table: a `.lut` file (recognised by its signature), or a samples file that is built
-/// on the fly with `args`.
-pub fn load_table(path: &Path, args: &TableArgs) -> Result<Table> {
+/// on the fly with `args`; then `notes` is told which outliers were left out.
+pub fn load_table(path: &Path, args: &TableArgs, notes: &mut dyn Write) -> Result<Table> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
     let is_lut_name = path
         .extension()
@@ -55,8 +55,24 @@ pub fn load_table(path: &Path, args: &TableArgs) -> Result<Table> {
         )
     })?;
     let samples = Samples::parse(&text).with_context(|| format!("{}", path.display()))?;
-    Table::from_samples(&samples, &args.options()?)
-        .with_context(|| format!("cannot build a table from {}", path.display()))
+    let table = Table::from_samples(&samples, &args.options()?)
+        .with_context(|| format!("cannot build a table from {}", path.display()))?;
+    if !table.excluded().is_empty() {
+        let lines: Vec<String> = table
+            .excluded()
+            .iter()
+            .map(|s| format!("line {}", s.line))
+            .collect();
+        writeln!(
+            notes,
+            "{}: {} outlier(s) left out of the table ({}); `lut check` shows why, \
+             --keep-outliers keeps them",
+            path.display(),
+            lines.len(),
+            lines.join(", ")
+        )?;
+    }
+    Ok(table)
 }
 
 /// Writes a file whole or not at all: into a temporary file beside it, then renamed over the

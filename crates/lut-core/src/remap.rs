@@ -80,6 +80,9 @@ where
         height: source.height() as usize,
         channels,
         max: P::Subpixel::DEFAULT_MAX_VALUE.to_f32().unwrap_or(f32::MAX),
+        // Integer channels are rounded and clamped to their range; floating-point channels
+        // (which may hold values above 1) are stored as computed.
+        integer: <P::Subpixel as NumCast>::from(0.5f32).and_then(|v| v.to_f32()) == Some(0.0),
     };
     let fill = options.fill;
     let fill = fill.channels();
@@ -119,6 +122,7 @@ struct Sampler<'a, S> {
     height: usize,
     channels: usize,
     max: f32,
+    integer: bool,
 }
 
 impl<S: Primitive> Sampler<'_, S> {
@@ -170,8 +174,12 @@ impl<S: Primitive> Sampler<'_, S> {
     }
 
     fn store(&self, acc: &[f32], dst: &mut [S]) {
-        for (d, a) in dst.iter_mut().zip(acc) {
-            let v = (a + 0.5).floor().clamp(0.0, self.max);
+        for (d, &a) in dst.iter_mut().zip(acc) {
+            let v = if self.integer {
+                (a + 0.5).floor().clamp(0.0, self.max)
+            } else {
+                a
+            };
             *d = <S as NumCast>::from(v).unwrap_or_else(S::zero);
         }
     }
@@ -286,6 +294,23 @@ mod tests {
         )
         .unwrap();
         assert_eq!(out.get_pixel(0, 0).0[0], 1001);
+    }
+
+    #[test]
+    fn floating_point_channels_are_not_rounded() {
+        let src: Image<Luma<f32>> =
+            ImageBuffer::from_fn(2, 1, |x, _| Luma([if x == 0 { 0.25 } else { 2.0 }]));
+        let map = Map::from_fn(1, 1, 2, 1, |_, _| Some(Point2::new(0.5, 0.0)));
+        let out = remap(
+            &src,
+            &map,
+            &RemapOptions {
+                interpolation: Interpolation::Bilinear,
+                fill: Luma([0.0]),
+            },
+        )
+        .unwrap();
+        assert_eq!(out.get_pixel(0, 0).0[0], 1.125);
     }
 
     #[test]

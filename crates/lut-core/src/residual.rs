@@ -7,6 +7,16 @@ use spade::{DelaunayTriangulation, HasPosition, Point2 as SpadePoint, Triangulat
 /// Sibson's original C1 interpolant (spade's `flatness` 0.5).
 const FLATNESS: f64 = 0.5;
 
+/// Coordinates closer to zero than this are zero: spade refuses magnitudes below about
+/// 1e-43, and a ray this close to the axis is the axis (the samples merge rays to a
+/// micro-degree).
+const SNAP_RAD: f64 = 1e-30;
+
+fn spade_point(p: [f64; 2]) -> SpadePoint<f64> {
+    let snap = |c: f64| if c.abs() < SNAP_RAD { 0.0 } else { c };
+    SpadePoint::new(snap(p[0]), snap(p[1]))
+}
+
 /// A triangulation vertex: an azimuthal-plane point, the residual there (x, y) and its
 /// estimated gradients.
 #[derive(Debug, Clone, Copy)]
@@ -48,13 +58,15 @@ impl ResidualField {
         let nodes: Vec<Node> = points
             .iter()
             .map(|(p, value)| Node {
-                position: SpadePoint::new(p[0], p[1]),
+                position: spade_point(*p),
                 value: *value,
                 gradient: [[0.0; 2]; 2],
             })
             .collect();
+        // Positions are finite and within (-pi, pi) (validated samples), and snapped away from
+        // spade's underflow limit, so the only possible refusal is not the input's fault.
         let mut triangulation = DelaunayTriangulation::<Node>::bulk_load_stable(nodes)
-            .expect("sample positions are finite");
+            .expect("validated, snapped positions are accepted by spade");
         let gradients: Vec<[[f64; 2]; 2]> = {
             let nn = triangulation.natural_neighbor();
             triangulation
@@ -146,14 +158,14 @@ impl Query<'_> {
     fn nearest_vertex_value(&self, p: [f64; 2]) -> [f64; 2] {
         self.field
             .triangulation
-            .nearest_neighbor(SpadePoint::new(p[0], p[1]))
+            .nearest_neighbor(spade_point(p))
             .map_or([0.0, 0.0], |v| v.data().value)
     }
 
     /// Sibson's C1 interpolant (as spade's `NaturalNeighbor::interpolate_gradient`), for both
     /// channels from one natural-neighbour search instead of two.
     fn interpolate(&mut self, p: [f64; 2]) -> Option<[f64; 2]> {
-        let position = SpadePoint::new(p[0], p[1]);
+        let position = spade_point(p);
         self.nn.get_weights(position, &mut self.weights);
         if self.weights.is_empty() {
             return None;
@@ -165,7 +177,7 @@ impl Query<'_> {
         let mut beta = 0.0;
         for &(handle, weight) in &self.weights {
             let node = *self.field.triangulation.vertex(handle).data();
-            let d = [p[0] - node.position.x, p[1] - node.position.y];
+            let d = [position.x - node.position.x, position.y - node.position.y];
             let r2 = d[0] * d[0] + d[1] * d[1];
             if r2 == 0.0 {
                 return Some(node.value);

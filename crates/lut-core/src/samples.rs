@@ -423,8 +423,8 @@ fn merge_duplicates(rows: Vec<Sample>) -> Result<Vec<Sample>> {
         .into_iter()
         .map(|(mut s, sum, count)| {
             s.pixel = Point2::from(sum.coords / count);
-            if s.ray.phi_rad == 0.0 {
-                s.ray.theta_rad = 0.0;
+            if ray_key(&s.ray).0 == 0 {
+                s.ray = Ray::from_radians(0.0, 0.0);
             }
             s
         })
@@ -598,6 +598,20 @@ mod tests {
         assert!(e.starts_with("line 1: expected '-->'"), "{e}");
         let e = err("(10 , 15) --> (221 ; 194)\n");
         assert!(e.starts_with("line 1: expected two numbers"), "{e}");
+    }
+
+    #[test]
+    fn rays_next_to_the_axis_are_the_axis() {
+        // Far below a micro-degree: the same ray as phi = 0, and no trouble for the
+        // triangulation (spade refuses coordinates below about 1e-43).
+        let text =
+            "phi_deg,theta_deg,x,y\n1e-45,30,200.2,200\n0,0,200,200\n10,0,220,200\n10,90,200,180\n";
+        let s = Samples::parse(text).unwrap();
+        assert_eq!(s.len(), 3);
+        let text = "phi_deg,theta_deg,x,y\n1e-20,30,200.2,200\n3e-7,0,200,200\n10,0,220,200\n10,90,200,180\n";
+        let s = Samples::parse(text).unwrap();
+        let t = crate::Table::from_samples(&s, &crate::TableOptions::default()).unwrap();
+        assert!(t.pixel(crate::Ray::from_degrees(1e-40, 0.0)).is_some());
     }
 
     #[test]

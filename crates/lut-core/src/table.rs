@@ -105,6 +105,10 @@ impl Table {
                 kept.push(*s);
             }
         }
+        // What is left after the outliers must still support a table.
+        let kept = Samples::new(kept, samples.image_size())?
+            .as_slice()
+            .to_vec();
         let fit = Fit::new(&kept)?;
         let outermost = kept.iter().map(|s| s.ray.phi_rad).fold(0.0, f64::max);
         let max_phi_rad = match options.max_phi_deg {

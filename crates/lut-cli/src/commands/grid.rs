@@ -9,7 +9,7 @@ use crate::cli::TableArgs;
 use crate::files::{load_table, parse_size, read_text, write_atomically};
 
 pub fn export(table_path: &Path, dir: &Path, args: &TableArgs, out: &mut dyn Write) -> Result<()> {
-    let table = load_table(table_path, args)?;
+    let table = load_table(table_path, args, out)?;
     let (x, y) = DegreeGrid::from_table(&table).to_text();
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     for (name, text) in [("datax.txt", x), ("datay.txt", y)] {

@@ -14,7 +14,7 @@ pub fn run(
     args: &TableArgs,
     out: &mut dyn Write,
 ) -> Result<()> {
-    let table = load_table(table_path, args)?;
+    let table = load_table(table_path, args, &mut std::io::stderr().lock())?;
     let text = read_text(rays_path)?;
     let rays = parse_rays(&text).map_err(|e| e.context(format!("{}", rays_path.display())))?;
     let mut lookup = table.lookup();

@@ -21,7 +21,7 @@ struct Settings {
 }
 
 impl Settings {
-    fn new(args: &UndistortArgs) -> Result<Self> {
+    fn new(args: &UndistortArgs, log: &mut dyn Write) -> Result<Self> {
         let mut view = Perspective::new(args.radius, args.fov)
             .map_err(|e| anyhow!("--fov {} --radius {}: {e}", args.fov, args.radius))?
             .with_mask(match args.mask {
@@ -41,7 +41,7 @@ impl Settings {
                 .map_err(|e| anyhow!("--size {size}: {e}"))?;
         }
         Ok(Settings {
-            table: load_table(&args.table, &args.table_args)?,
+            table: load_table(&args.table, &args.table_args, log)?,
             view,
             interpolation: match args.interp {
                 InterpArg::Nearest => Interpolation::Nearest,
@@ -78,7 +78,7 @@ struct Tally {
 
 pub fn run(args: &UndistortArgs, log: &mut dyn Write) -> Result<bool> {
     let start = Instant::now();
-    let settings = Settings::new(args)?;
+    let settings = Settings::new(args, log)?;
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("cannot create the output folder {}", args.output.display()))?;
     let outputs = plan_outputs(&args.images, &args.output, settings.format)?;
