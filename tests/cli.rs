@@ -26,7 +26,7 @@ fn build_reports_outliers_and_writes_a_table() {
     }
     assert!(
         run.stdout
-            .contains("leave-one-out error of the 214 kept samples")
+            .contains("leave-one-out error of the 214 samples that are not outliers")
     );
     let bytes = std::fs::read(env.path("fc-e8.lut")).unwrap();
     assert!(bytes.starts_with(lut_core::MAGIC));
@@ -136,7 +136,11 @@ fn undistort_keeps_going_past_bad_files_and_fails_at_the_end() {
         "{}",
         run.stderr
     );
-    assert!(run.stderr.contains("2 failed"), "{}", run.stderr);
+    assert!(
+        run.stderr.contains("2 failed: broken.jpg, missing.png"),
+        "{}",
+        run.stderr
+    );
     assert!(
         run.stderr.contains("broken.jpg: cannot decode the image"),
         "{}",
@@ -296,7 +300,7 @@ fn check_json_lists_every_sample() {
     assert_eq!(json["summary"]["outliers"], 3);
     let text = env.lut(["check", "fc-e8.csv"]).ok().stdout;
     assert!(
-        text.contains("largest leave-one-out errors of the kept samples"),
+        text.contains("largest leave-one-out errors of the samples that are not outliers"),
         "{text}"
     );
 }
@@ -336,6 +340,15 @@ fn bad_inputs_get_one_clear_message() {
     assert!(
         run.stderr
             .contains("short.lut: not a valid .lut table: truncated"),
+        "{}",
+        run.stderr
+    );
+    // Options for building a table are refused for a built one, not ignored.
+    let run = env
+        .lut(["lookup", "t.lut", "rays.csv", "--max-phi", "91.5"])
+        .failed();
+    assert!(
+        run.stderr.contains("t.lut is a built table: rebuild it"),
         "{}",
         run.stderr
     );

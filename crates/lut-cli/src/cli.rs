@@ -66,8 +66,8 @@ pub enum Command {
         /// Where to write the table.
         #[arg(short, long)]
         output: PathBuf,
-        /// The largest phi the lens sees, degrees.
-        #[arg(long, value_name = "DEG")]
+        /// The largest phi the lens sees (half its field of view), degrees.
+        #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
         max_phi: Option<f64>,
     },
 }
@@ -169,6 +169,14 @@ impl FormatArg {
             FormatArg::Png => "png",
             FormatArg::Jpeg => "jpg",
             FormatArg::Tiff => "tiff",
+        }
+    }
+
+    pub fn image_format(self) -> image::ImageFormat {
+        match self {
+            FormatArg::Png => image::ImageFormat::Png,
+            FormatArg::Jpeg => image::ImageFormat::Jpeg,
+            FormatArg::Tiff => image::ImageFormat::Tiff,
         }
     }
 }

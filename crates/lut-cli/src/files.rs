@@ -20,13 +20,19 @@ pub fn read_samples(path: &Path) -> Result<Samples> {
     Samples::parse(&text).with_context(|| format!("{}", path.display()))
 }
 
+/// Checks `--max-phi`.
+pub fn check_max_phi(max_phi: Option<f64>) -> Result<Option<f64>> {
+    match max_phi {
+        Some(deg) if !(deg > 0.0 && deg < 180.0) => {
+            bail!("--max-phi {deg}: must be in (0, 180) degrees")
+        }
+        other => Ok(other),
+    }
+}
+
 impl TableArgs {
     pub fn options(&self) -> Result<TableOptions> {
-        if let Some(deg) = self.max_phi
-            && !(deg > 0.0 && deg < 180.0)
-        {
-            bail!("--max-phi {deg}: must be in (0, 180) degrees");
-        }
+        check_max_phi(self.max_phi)?;
         Ok(TableOptions {
             outliers: if self.keep_outliers {
                 lut_core::OutlierPolicy::Keep
@@ -45,7 +51,15 @@ pub fn load_table(path: &Path, args: &TableArgs, notes: &mut dyn Write) -> Resul
     let is_lut_name = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("lut"));
+    let options = args.options()?;
     if bytes.starts_with(lut_core::MAGIC) || is_lut_name {
+        if args.max_phi.is_some() || args.keep_outliers {
+            bail!(
+                "--max-phi and --keep-outliers apply when a table is built from samples, and {} \
+                 is a built table: rebuild it with `lut build` and those options",
+                path.display()
+            );
+        }
         return Table::from_bytes(&bytes).with_context(|| format!("{}", path.display()));
     }
     let text = String::from_utf8(bytes).with_context(|| {
@@ -55,7 +69,7 @@ pub fn load_table(path: &Path, args: &TableArgs, notes: &mut dyn Write) -> Resul
         )
     })?;
     let samples = Samples::parse(&text).with_context(|| format!("{}", path.display()))?;
-    let table = Table::from_samples(&samples, &args.options()?)
+    let table = Table::from_samples(&samples, &options)
         .with_context(|| format!("cannot build a table from {}", path.display()))?;
     if !table.excluded().is_empty() {
         let lines: Vec<String> = table

@@ -19,7 +19,7 @@
 //! per two samples, in whole groups), so a handful of samples still gets a sound affine base.
 
 use crate::error::{Error, Result};
-use nalgebra::{DMatrix, Point2};
+use nalgebra::{DMatrix, Matrix2, Point2};
 
 /// How many terms the full basis has.
 pub(crate) const TERM_COUNT: usize = 20;
@@ -144,17 +144,17 @@ impl BaseModel {
         Point2::new(dot(&self.coef_x), dot(&self.coef_y))
     }
 
-    /// The Jacobian determinant of `(u, v) -> pixel` at `p`, by central differences. The
-    /// projection of a real lens never folds, so this keeps one sign over the lens' field.
+    /// The Jacobian determinant of `(u, v) -> pixel` at `p`. The projection of a real lens
+    /// never folds, so this keeps one sign over the lens' field.
     pub(crate) fn jacobian_det(&self, p: [f64; 2]) -> f64 {
-        let h = 1e-6;
-        let d = |dp: [f64; 2]| {
-            let a = self.pixel([p[0] + dp[0], p[1] + dp[1]]);
-            let b = self.pixel([p[0] - dp[0], p[1] - dp[1]]);
-            (a - b) / (2.0 * h)
-        };
-        let du = d([h, 0.0]);
-        let dv = d([0.0, h]);
-        du.x * dv.y - du.y * dv.x
+        jacobian(|q| self.pixel(q), p).determinant()
     }
+}
+
+/// The Jacobian of a map from the azimuthal plane to pixels, by central differences.
+pub(crate) fn jacobian(mut f: impl FnMut([f64; 2]) -> Point2<f64>, p: [f64; 2]) -> Matrix2<f64> {
+    let h = 1e-7;
+    let du = (f([p[0] + h, p[1]]) - f([p[0] - h, p[1]])) / (2.0 * h);
+    let dv = (f([p[0], p[1] + h]) - f([p[0], p[1] - h])) / (2.0 * h);
+    Matrix2::from_columns(&[du, dv])
 }

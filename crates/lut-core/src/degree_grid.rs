@@ -4,7 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::ray::Ray;
-use crate::samples::{ImageSize, Sample, Samples};
+use crate::samples::{ImageSize, MERGE_TOLERANCE_PX, Sample, Samples};
 use crate::table::Table;
 use nalgebra::Point2;
 
@@ -58,18 +58,28 @@ impl DegreeGrid {
         Ok(DegreeGrid { x, y })
     }
 
-    /// The `datax.txt` and `datay.txt` texts.
-    pub fn to_text(&self) -> (String, String) {
-        let write = |values: &[Option<f64>]| {
-            values
-                .iter()
-                .map(|v| match v {
+    /// The `datax.txt` and `datay.txt` texts. Fails for a value that does not fit the
+    /// 8-character field (below -9999.99 or above 99999.99).
+    pub fn to_text(&self) -> Result<(String, String)> {
+        let write = |values: &[Option<f64>], name: &str| -> Result<String> {
+            let mut text = String::with_capacity(values.len() * FIELD_WIDTH);
+            for (i, v) in values.iter().enumerate() {
+                let field = match v {
                     Some(v) => format!("{v:8.2}"),
                     None => format!("{:>8}", "NaN"),
-                })
-                .collect::<String>()
+                };
+                if field.len() != FIELD_WIDTH {
+                    let (phi, theta) = angles(i);
+                    return Err(Error::BadGrid(format!(
+                        "{name} = {v:?} at phi {phi}, theta {theta} does not fit the report's \
+                         8-character fields"
+                    )));
+                }
+                text.push_str(&field);
+            }
+            Ok(text)
         };
-        (write(&self.x), write(&self.y))
+        Ok((write(&self.x, "x")?, write(&self.y, "y")?))
     }
 
     /// The pixel at whole degrees `phi_deg` (0..=90) and `theta_deg` (0..=360).
@@ -81,11 +91,32 @@ impl DegreeGrid {
         Some(Point2::new(self.x[i]?, self.y[i]?))
     }
 
-    /// The grid's points as samples (for [`Table::from_samples`]), skipping missing ones.
+    /// The grid's points as samples (for [`Table::from_samples`]), skipping missing ones. The
+    /// grid repeats rays (theta 360 is theta 0, and every theta of phi 0 is the axis); the
+    /// repeats must agree within [`MERGE_TOLERANCE_PX`] and are then dropped.
     pub fn to_samples(&self, image_size: Option<ImageSize>) -> Result<Samples> {
+        let agree = |phi: usize, a: usize, b: usize| -> Result<()> {
+            if let (Some(p), Some(q)) = (self.get(phi, a), self.get(phi, b)) {
+                let d = (p - q).norm();
+                if d > MERGE_TOLERANCE_PX {
+                    return Err(Error::BadGrid(format!(
+                        "phi {phi}, theta {a} and theta {b} are the same ray but {d:.2} px apart \
+                         in the grid (more than {MERGE_TOLERANCE_PX} px)"
+                    )));
+                }
+            }
+            Ok(())
+        };
+        for phi in 0..GRID_PHI_COUNT {
+            agree(phi, 0, GRID_THETA_COUNT - 1)?;
+        }
+        for theta in 1..GRID_THETA_COUNT {
+            agree(0, 0, theta)?;
+        }
         let mut rows = Vec::new();
         for phi in 0..GRID_PHI_COUNT {
-            for theta in 0..GRID_THETA_COUNT {
+            let thetas = if phi == 0 { 1 } else { GRID_THETA_COUNT - 1 };
+            for theta in 0..thetas {
                 if let Some(pixel) = self.get(phi, theta) {
                     rows.push(Sample {
                         ray: Ray::from_degrees(phi as f64, theta as f64),
@@ -107,15 +138,12 @@ fn parse_fields(text: &str, name: &str) -> Result<Vec<Option<f64>>> {
     let joined: Vec<char> = text.chars().filter(|c| *c != '\n' && *c != '\r').collect();
     let expected = GRID_PHI_COUNT * GRID_THETA_COUNT;
     if joined.len() != expected * FIELD_WIDTH {
-        return Err(Error::parse(
-            1,
-            format!(
-                "the {name} table has {} characters; {GRID_PHI_COUNT} x {GRID_THETA_COUNT} fields \
-                 of {FIELD_WIDTH} characters make {}",
-                joined.len(),
-                expected * FIELD_WIDTH
-            ),
-        ));
+        return Err(Error::BadGrid(format!(
+            "the {name} table has {} characters; {GRID_PHI_COUNT} x {GRID_THETA_COUNT} fields \
+             of {FIELD_WIDTH} characters make {}",
+            joined.len(),
+            expected * FIELD_WIDTH
+        )));
     }
     joined
         .chunks(FIELD_WIDTH)
@@ -130,13 +158,10 @@ fn parse_fields(text: &str, name: &str) -> Result<Vec<Option<f64>>> {
                 Ok(v) if v.is_finite() => Ok(Some(v)),
                 _ => {
                     let (phi, theta) = angles(i);
-                    Err(Error::parse(
-                        1,
-                        format!(
-                            "{name} table field {} (phi {phi}, theta {theta}): '{field}' is not a number",
-                            i + 1
-                        ),
-                    ))
+                    Err(Error::BadGrid(format!(
+                        "{name} table field {} (phi {phi}, theta {theta}): '{field}' is not a number",
+                        i + 1
+                    )))
                 }
             }
         })
@@ -156,7 +181,7 @@ mod tests {
     #[test]
     fn text_is_matlab_fixed_width_and_round_trips() {
         let grid = DegreeGrid::from_table(&fc_e8());
-        let (x, y) = grid.to_text();
+        let (x, y) = grid.to_text().unwrap();
         assert_eq!(x.len(), GRID_PHI_COUNT * GRID_THETA_COUNT * 8);
         assert!(!x.contains('\n') && !y.contains(','));
         // phi 0: every theta is the axis.
@@ -182,7 +207,7 @@ mod tests {
     fn a_table_from_the_grid_matches_the_original() {
         let table = fc_e8();
         let grid = DegreeGrid::from_table(&table);
-        let (x, y) = grid.to_text();
+        let (x, y) = grid.to_text().unwrap();
         let samples = DegreeGrid::parse(&x, &y)
             .unwrap()
             .to_samples(table.image_size())
@@ -201,7 +226,7 @@ mod tests {
 
     #[test]
     fn bad_grids_name_the_field() {
-        let (x, y) = DegreeGrid::from_table(&fc_e8()).to_text();
+        let (x, y) = DegreeGrid::from_table(&fc_e8()).to_text().unwrap();
         let e = DegreeGrid::parse(&x[..x.len() - 8], &y)
             .unwrap_err()
             .to_string();
@@ -211,7 +236,25 @@ mod tests {
         let e = DegreeGrid::parse(&bad, &y).unwrap_err().to_string();
         assert_eq!(
             e,
-            "line 1: x table field 401 (phi 1, theta 39): '  12.3x4' is not a number"
+            "x table field 401 (phi 1, theta 39): '  12.3x4' is not a number"
         );
+        // theta 360 must repeat theta 0.
+        let mut seam = x.clone();
+        let i = (10 * GRID_THETA_COUNT + 360) * 8;
+        seam.replace_range(i..i + 8, "   10.00");
+        let e = DegreeGrid::parse(&seam, &y)
+            .unwrap()
+            .to_samples(None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("phi 10, theta 0 and theta 360 are the same ray but"),
+            "{e}"
+        );
+        // Values too wide for the fields cannot be written.
+        let mut wide = DegreeGrid::parse(&x, &y).unwrap();
+        wide.x[5] = Some(123456.0);
+        let e = wide.to_text().unwrap_err().to_string();
+        assert!(e.contains("does not fit"), "{e}");
     }
 }

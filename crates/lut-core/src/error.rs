@@ -8,7 +8,11 @@ pub struct Line(pub usize);
 
 impl fmt::Display for Line {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "line {}", self.0)
+        match self.0 {
+            // Samples made in code rather than read from text have no line.
+            0 => write!(f, "a sample not read from text"),
+            n => write!(f, "line {n}"),
+        }
     }
 }
 
@@ -56,6 +60,9 @@ pub enum Error {
     /// A `.lut` file is truncated, damaged or not a table at all.
     #[error("not a valid .lut table: {0}")]
     BadTableFile(String),
+    /// A `datax.txt` / `datay.txt` pair cannot be read or written.
+    #[error("{0}")]
+    BadGrid(String),
 }
 
 /// `Result` with the [`Error`] of this crate.

@@ -23,11 +23,11 @@ impl Fit {
             .map(|s| (s.ray.azimuthal(), s.pixel))
             .collect();
         let base = BaseModel::fit(&points)?;
-        Ok(Self::with_base(base, &points))
+        Self::with_base(base, &points)
     }
 
     /// The fit for a given base model (as stored in a `.lut` file).
-    pub(crate) fn with_base(base: BaseModel, points: &[([f64; 2], Point2<f64>)]) -> Self {
+    pub(crate) fn with_base(base: BaseModel, points: &[([f64; 2], Point2<f64>)]) -> Result<Self> {
         let residuals: Vec<([f64; 2], [f64; 2])> = points
             .iter()
             .map(|(p, px)| {
@@ -35,10 +35,10 @@ impl Fit {
                 (*p, [r.x, r.y])
             })
             .collect();
-        Fit {
+        Ok(Fit {
+            residual: ResidualField::new(&residuals)?,
             base,
-            residual: ResidualField::new(&residuals),
-        }
+        })
     }
 
     /// A query handle for one thread.

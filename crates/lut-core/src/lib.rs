@@ -68,6 +68,6 @@ pub use outliers::{OUTLIER_FLOOR_PX, OUTLIER_SIGMAS};
 pub use ray::Ray;
 pub use remap::{Image, Interpolation, RemapOptions, remap, remap_into};
 pub use report::{CheckReport, ErrorSummary, SampleCheck};
-pub use samples::{ImageSize, MERGE_TOLERANCE_PX, Sample, Samples};
+pub use samples::{ImageSize, MERGE_TOLERANCE_PX, RayRow, Sample, Samples, parse_rays};
 pub use table::{DEFAULT_EXTRAPOLATION_DEG, Lookup, OutlierPolicy, Table, TableOptions};
-pub use view::{Mask, Orientation, Perspective};
+pub use view::{MAX_CANVAS_PIXELS, Mask, Orientation, Perspective};

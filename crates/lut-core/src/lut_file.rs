@@ -9,7 +9,7 @@ use crate::base_model::BaseModel;
 use crate::error::{Error, Result};
 use crate::fit::Fit;
 use crate::ray::Ray;
-use crate::samples::{ImageSize, Sample, Samples};
+use crate::samples::{ImageSize, Sample, Samples, check_sample};
 use crate::table::{Model, Table};
 use nalgebra::Point2;
 
@@ -161,16 +161,19 @@ fn decode_payload(payload: &[u8]) -> Result<Table> {
     let [kept, excluded] = sets;
     // Validate the samples as any input is validated (ranges, duplicates, geometry).
     let kept = Samples::new(kept, image_size)?.as_slice().to_vec();
+    for s in &excluded {
+        check_sample(s, image_size)?;
+    }
     let points: Vec<([f64; 2], Point2<f64>)> =
         kept.iter().map(|s| (s.ray.azimuthal(), s.pixel)).collect();
-    let fit = Fit::with_base(base, &points);
-    Table::from_model(Model {
+    let fit = Fit::with_base(base, &points)?;
+    Ok(Table::from_model(Model {
         kept,
         excluded,
         image_size,
         max_phi_rad,
         fit,
-    })
+    }))
 }
 
 #[derive(Default)]

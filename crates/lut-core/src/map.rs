@@ -1,14 +1,15 @@
 //! The map of a view: for every output pixel, where to sample the fisheye photo.
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::parallel::for_each_row;
+use crate::samples::ImageSize;
 use crate::table::Table;
 use crate::view::Perspective;
 use nalgebra::Point2;
 
 /// Source coordinates for every output pixel of a view, for one table and one source size.
 /// Build it once and reuse it for every photo of that size.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Map {
     width: u32,
     height: u32,
@@ -29,6 +30,11 @@ impl Map {
         source_width: u32,
         source_height: u32,
     ) -> Result<Self> {
+        if source_width == 0 || source_height == 0 {
+            return Err(Error::SizeMismatch(format!(
+                "the photo is {source_width}x{source_height}: empty"
+            )));
+        }
         let scaled;
         let table = if table.image_size().is_some() {
             scaled = table.for_image_size(source_width, source_height)?;
@@ -38,8 +44,7 @@ impl Map {
         };
         let (width, height) = view.size();
         let mut coords = vec![[f32::NAN; 2]; width as usize * height as usize];
-        let source_w = f64::from(source_width);
-        let source_h = f64::from(source_height);
+        let source = ImageSize::new(source_width, source_height);
         for_each_row(
             &mut coords,
             width as usize,
@@ -49,12 +54,7 @@ impl Map {
                     let p = view
                         .ray(Point2::new(c as f64, r as f64))
                         .and_then(|ray| lookup.pixel(ray))
-                        .filter(|p| {
-                            p.x >= -0.5
-                                && p.y >= -0.5
-                                && p.x <= source_w - 0.5
-                                && p.y <= source_h - 0.5
-                        });
+                        .filter(|p| source.contains(*p));
                     if let Some(p) = p {
                         *out = [p.x as f32, p.y as f32];
                     }
@@ -152,8 +152,7 @@ mod tests {
         let view = Perspective::new(100.0, 90.0).unwrap();
         let map = Map::new(&table, &view, 400, 400).unwrap();
         assert_eq!(map.size(), (200, 200));
-        // The output pixel at radius W (here x' = 100 - 0.5 from the centre 99.5) sees
-        // phi = atan(rho / f) with f = 100.
+        // An output pixel at rho from the centre sees phi = atan(rho / f), f = W / tan(45 deg).
         let p = map.get(199, 99).unwrap();
         let phi = (99.5f64 / 100.0).atan();
         let expected_x = 199.5 + 100.0 * phi;

@@ -1,6 +1,7 @@
 //! Finding samples that disagree with their neighbours: misreadings and typing slips.
 
 use crate::loo::loo_errors;
+use crate::report::median;
 use crate::samples::Sample;
 
 /// A sample is an outlier when its leave-one-out error exceeds this many robust standard
@@ -13,48 +14,56 @@ pub const OUTLIER_FLOOR_PX: f64 = 1.5;
 /// than slipped, and leaving them out would hide that.
 const MAX_OUTLIER_SHARE: f64 = 0.1;
 
-/// The robust standard deviation (per axis) of 2-D errors of the given lengths: for errors
-/// with independent normal components, lengths follow a Rayleigh law whose median is
-/// `sigma * sqrt(2 ln 2)`.
-pub(crate) fn robust_sigma(lengths: &[f64]) -> f64 {
-    let mut sorted: Vec<f64> = lengths.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let median = match sorted.len() {
-        0 => return 0.0,
-        n if n % 2 == 1 => sorted[n / 2],
-        n => 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]),
-    };
-    median / (2.0 * std::f64::consts::LN_2).sqrt()
+/// The result of screening a set of samples.
+pub(crate) struct Screening {
+    /// Indices of the outliers, ascending.
+    pub(crate) outliers: Vec<usize>,
+    /// The leave-one-out error length of every other sample (in order), predicted from the
+    /// samples that are not outliers; NaN where no prediction could be made.
+    pub(crate) kept_errors: Vec<f64>,
+    /// The threshold of the last round, pixels.
+    pub(crate) threshold_px: f64,
 }
 
-/// The outlier threshold for a set of leave-one-out error lengths, pixels.
-pub(crate) fn threshold_px(lengths: &[f64]) -> f64 {
-    (OUTLIER_SIGMAS * robust_sigma(lengths)).max(OUTLIER_FLOOR_PX)
+/// The outlier threshold for a set of leave-one-out error lengths, pixels. For errors with
+/// independent normal components of deviation `sigma`, lengths follow a Rayleigh law whose
+/// median is `sigma sqrt(2 ln 2)`.
+fn threshold_px(lengths: &[f64]) -> f64 {
+    let finite: Vec<f64> = lengths.iter().copied().filter(|e| e.is_finite()).collect();
+    let sigma = median(&finite).unwrap_or(0.0) / (2.0 * std::f64::consts::LN_2).sqrt();
+    (OUTLIER_SIGMAS * sigma).max(OUTLIER_FLOOR_PX)
 }
 
-/// Indices of the outliers among `samples`. One slip also pulls the predictions of its
-/// neighbours, so the worst sample is removed and the check repeated until none is left above
-/// the threshold.
-pub(crate) fn find_outliers(samples: &[Sample]) -> Vec<usize> {
+/// Screens `samples` for outliers. One slip also pulls the predictions of its neighbours, so
+/// the worst sample is removed and the check repeated until none is left above the threshold.
+pub(crate) fn screen(samples: &[Sample]) -> Screening {
     let mut remaining: Vec<usize> = (0..samples.len()).collect();
     let mut outliers = Vec::new();
     let limit = (samples.len() as f64 * MAX_OUTLIER_SHARE).floor() as usize;
-    while outliers.len() < limit {
+    loop {
         let subset: Vec<Sample> = remaining.iter().map(|&i| samples[i]).collect();
         let lengths: Vec<f64> = loo_errors(&subset)
             .into_iter()
-            .map(|e| e.map_or(0.0, |e| e.norm()))
+            .map(|e| e.map_or(f64::NAN, |e| e.norm()))
             .collect();
         let threshold = threshold_px(&lengths);
-        let Some((worst, &length)) = lengths.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))
-        else {
-            break;
-        };
-        if length <= threshold {
-            break;
+        let worst = lengths
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.is_finite())
+            .max_by(|a, b| a.1.total_cmp(b.1));
+        match worst {
+            Some((i, &length)) if length > threshold && outliers.len() < limit => {
+                outliers.push(remaining.remove(i));
+            }
+            _ => {
+                outliers.sort_unstable();
+                return Screening {
+                    outliers,
+                    kept_errors: lengths,
+                    threshold_px: threshold,
+                };
+            }
         }
-        outliers.push(remaining.remove(worst));
     }
-    outliers.sort_unstable();
-    outliers
 }

@@ -39,7 +39,8 @@ where
     P::Subpixel: Send + Sync,
 {
     let (w, h) = map.size();
-    let mut out = ImageBuffer::from_pixel(w, h, options.fill);
+    // remap_into writes every pixel.
+    let mut out = ImageBuffer::new(w, h);
     remap_into(source, map, options, &mut out)?;
     Ok(out)
 }
@@ -62,6 +63,9 @@ where
             source.width(),
             source.height()
         )));
+    }
+    if source.width() == 0 || source.height() == 0 {
+        return Err(Error::SizeMismatch("the photo is empty".into()));
     }
     if out.dimensions() != map.size() {
         let (mw, mh) = map.size();

@@ -3,7 +3,7 @@
 
 use crate::baseline::RadialPolynomial;
 use crate::fit::Fit;
-use crate::loo::{leave_one_out, loo_errors};
+use crate::loo::leave_one_out;
 use crate::outliers;
 use crate::samples::{Sample, Samples};
 
@@ -44,19 +44,13 @@ impl ErrorSummary {
         if count == 0 {
             return Self::default();
         }
-        let mut sorted = errors.to_vec();
-        sorted.sort_by(f64::total_cmp);
         let n = count as f64;
         ErrorSummary {
             count,
-            mean_px: sorted.iter().sum::<f64>() / n,
-            median_px: if count % 2 == 1 {
-                sorted[count / 2]
-            } else {
-                0.5 * (sorted[count / 2 - 1] + sorted[count / 2])
-            },
-            rms_px: (sorted.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
-            max_px: sorted[count - 1],
+            mean_px: errors.iter().sum::<f64>() / n,
+            median_px: median(errors).unwrap_or(0.0),
+            rms_px: (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
+            max_px: errors.iter().copied().fold(0.0, f64::max),
         }
     }
 }
@@ -79,30 +73,23 @@ impl CheckReport {
     /// leave-one-out error for the table and for the baseline.
     pub fn new(samples: &Samples) -> Self {
         let all = samples.as_slice();
-        let outlier_idx = outliers::find_outliers(all);
-        let kept: Vec<Sample> = all
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| !outlier_idx.contains(i))
-            .map(|(_, s)| *s)
+        let screening = outliers::screen(all);
+        let is_outlier = |i: usize| screening.outliers.binary_search(&i).is_ok();
+        let kept: Vec<Sample> = (0..all.len())
+            .filter(|&i| !is_outlier(i))
+            .map(|i| all[i])
             .collect();
-        let table_loo = loo_errors(&kept);
         let baseline_loo = baseline_loo_errors(&kept);
-        let kept_lengths: Vec<f64> = table_loo
-            .iter()
-            .map(|e| e.map_or(f64::NAN, |e| e.norm()))
-            .collect();
         // Outliers are predicted from all the samples that are kept.
         let fit = Fit::new(&kept).ok();
         let mut query = fit.as_ref().map(Fit::query);
         let baseline = RadialPolynomial::fit(&kept);
-        let mut next_kept = 0;
+        let mut kept_errors = screening.kept_errors.iter().zip(&baseline_loo);
         let checks = all
             .iter()
             .enumerate()
             .map(|(i, s)| {
-                let outlier = outlier_idx.contains(&i);
-                let (loo, base) = if outlier {
+                let (loo_error_px, baseline_loo_error_px) = if is_outlier(i) {
                     (
                         query
                             .as_mut()
@@ -112,15 +99,14 @@ impl CheckReport {
                             .map_or(f64::NAN, |b| (b.pixel(&s.ray) - s.pixel).norm()),
                     )
                 } else {
-                    let k = next_kept;
-                    next_kept += 1;
-                    (kept_lengths[k], baseline_loo[k])
+                    let (table, base) = kept_errors.next().expect("one error per kept sample");
+                    (*table, *base)
                 };
                 SampleCheck {
                     sample: *s,
-                    loo_error_px: loo,
-                    baseline_loo_error_px: base,
-                    outlier,
+                    loo_error_px,
+                    baseline_loo_error_px,
+                    outlier: is_outlier(i),
                 }
             })
             .collect();
@@ -132,15 +118,27 @@ impl CheckReport {
         };
         CheckReport {
             samples: checks,
-            table: ErrorSummary::new(&finite(&kept_lengths)),
+            table: ErrorSummary::new(&finite(&screening.kept_errors)),
             baseline: ErrorSummary::new(&finite(&baseline_loo)),
-            outlier_threshold_px: outliers::threshold_px(&finite(&kept_lengths)),
+            outlier_threshold_px: screening.threshold_px,
         }
     }
 
     /// The samples flagged as outliers.
     pub fn outliers(&self) -> impl Iterator<Item = &SampleCheck> {
         self.samples.iter().filter(|s| s.outlier)
+    }
+}
+
+/// The median of a set of numbers; `None` for an empty set.
+pub(crate) fn median(values: &[f64]) -> Option<f64> {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(sorted[n / 2]),
+        _ => Some(0.5 * (sorted[n / 2 - 1] + sorted[n / 2])),
     }
 }
 

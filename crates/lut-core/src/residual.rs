@@ -2,6 +2,7 @@
 //! C1 natural-neighbour interpolant (spade) in the azimuthal plane, and held constant outside
 //! the samples' convex hull.
 
+use crate::error::{Error, Result};
 use spade::{DelaunayTriangulation, HasPosition, Point2 as SpadePoint, Triangulation};
 
 /// Sibson's original C1 interpolant (spade's `flatness` 0.5).
@@ -54,7 +55,7 @@ pub(crate) struct Query<'a> {
 impl ResidualField {
     /// Builds the field through `points` (azimuthal-plane positions and values), which must hold
     /// at least three points, not all on one line, no two at the same position.
-    pub(crate) fn new(points: &[([f64; 2], [f64; 2])]) -> Self {
+    pub(crate) fn new(points: &[([f64; 2], [f64; 2])]) -> Result<Self> {
         let nodes: Vec<Node> = points
             .iter()
             .map(|(p, value)| Node {
@@ -63,10 +64,12 @@ impl ResidualField {
                 gradient: [[0.0; 2]; 2],
             })
             .collect();
-        // Positions are finite and within (-pi, pi) (validated samples), and snapped away from
-        // spade's underflow limit, so the only possible refusal is not the input's fault.
-        let mut triangulation = DelaunayTriangulation::<Node>::bulk_load_stable(nodes)
-            .expect("validated, snapped positions are accepted by spade");
+        // Validated samples are finite and within (-pi, pi), and positions are snapped away from
+        // spade's underflow limit, so this refusal is for samples that skipped validation.
+        let mut triangulation =
+            DelaunayTriangulation::<Node>::bulk_load_stable(nodes).map_err(|e| {
+                Error::InvalidParameter(format!("the samples cannot be triangulated: {e:?}"))
+            })?;
         let gradients: Vec<[[f64; 2]; 2]> = {
             let nn = triangulation.natural_neighbor();
             triangulation
@@ -99,11 +102,11 @@ impl ResidualField {
             let p = v.position();
             [acc[0] + p.x / n, acc[1] + p.y / n]
         });
-        ResidualField {
+        Ok(ResidualField {
             triangulation,
             hull,
             inside,
-        }
+        })
     }
 
     /// A query handle for one thread.

@@ -92,7 +92,8 @@ impl Samples {
     /// or the report's appendix form, `(10 , 15) --> (221 , 194)` several to a line. Blank lines
     /// and lines starting with `#` are comments; `# image: WxH` declares the image size.
     ///
-    /// In the appendix form, a line that starts with `(` must hold nothing but entries; other
+    /// In the appendix form, a line that starts with `(` must hold nothing but entries; a line
+    /// with `-->` or a comma-separated row of plain numbers that does not is an error; other
     /// lines are the tables' headings and are skipped.
     pub fn parse(text: &str) -> Result<Self> {
         let mut image_size = None;
@@ -123,6 +124,14 @@ impl Samples {
                     return Err(Error::parse(
                         line,
                         format!("expected the header 'phi_deg,theta_deg,x,y', found '{trimmed}'"),
+                    ));
+                }
+                Some(Format::Appendix)
+                    if trimmed.contains("-->") || looks_like_csv_row(trimmed) =>
+                {
+                    return Err(Error::parse(
+                        line,
+                        format!("expected entries '(phi , theta) --> (x , y)', found '{trimmed}'"),
                     ));
                 }
                 // Headings of the report's tables, before and between entry lines.
@@ -277,6 +286,15 @@ fn parse_csv_row(text: &str, line: usize) -> Result<Sample> {
 /// Checks the angles' ranges and makes the sample. Pixels are checked against the image size
 /// later, since the `# image:` line may come after some rows.
 fn raw_sample([phi_deg, theta_deg, x, y]: [f64; 4], line: usize) -> Result<Sample> {
+    Ok(Sample {
+        ray: ray_in_range(phi_deg, theta_deg, line)?,
+        pixel: Point2::new(x, y),
+        line,
+    })
+}
+
+/// The ray of angles read from text: phi in `[0, 180)`, theta in `[0, 360]`.
+fn ray_in_range(phi_deg: f64, theta_deg: f64, line: usize) -> Result<Ray> {
     if !(0.0..180.0).contains(&phi_deg) {
         return Err(Error::parse(
             line,
@@ -289,11 +307,69 @@ fn raw_sample([phi_deg, theta_deg, x, y]: [f64; 4], line: usize) -> Result<Sampl
             format!("theta_deg = {theta_deg} is outside [0, 360]"),
         ));
     }
-    Ok(Sample {
-        ray: Ray::from_degrees(phi_deg, theta_deg),
-        pixel: Point2::new(x, y),
-        line,
-    })
+    Ok(Ray::from_degrees(phi_deg, theta_deg))
+}
+
+/// One row of a rays file (`phi_deg,theta_deg`), with its fields as written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RayRow {
+    /// The 1-based line it was read from.
+    pub line: usize,
+    /// The ray.
+    pub ray: Ray,
+    /// The `phi_deg` field as written.
+    pub phi_text: String,
+    /// The `theta_deg` field as written.
+    pub theta_text: String,
+}
+
+/// Parses a rays file: CSV with the header `phi_deg,theta_deg`, one ray per line, comments and
+/// blank lines as in samples files. Errors name the line and value.
+pub fn parse_rays(text: &str) -> Result<Vec<RayRow>> {
+    let mut rows = Vec::new();
+    let mut header = false;
+    for (index, raw) in text.lines().enumerate() {
+        let line = index + 1;
+        let trimmed = raw.trim().trim_start_matches('\u{feff}');
+        if trimmed.is_empty() || trimmed.starts_with('#') {
+            continue;
+        }
+        let fields: Vec<&str> = trimmed.split(',').map(str::trim).collect();
+        if !header {
+            if fields != ["phi_deg", "theta_deg"] {
+                return Err(Error::parse(
+                    line,
+                    format!("expected the header 'phi_deg,theta_deg', found '{trimmed}'"),
+                ));
+            }
+            header = true;
+            continue;
+        }
+        let [phi, theta] = fields[..] else {
+            return Err(Error::parse(
+                line,
+                format!(
+                    "expected 2 fields (phi_deg,theta_deg), found {}: '{trimmed}'",
+                    fields.len()
+                ),
+            ));
+        };
+        let ray = ray_in_range(
+            parse_number(phi, "phi_deg", line)?,
+            parse_number(theta, "theta_deg", line)?,
+            line,
+        )?;
+        rows.push(RayRow {
+            line,
+            ray,
+            phi_text: phi.to_string(),
+            theta_text: theta.to_string(),
+        });
+    }
+    if !header {
+        return Err(Error::parse(1, "no header 'phi_deg,theta_deg'"));
+    }
+    Ok(rows)
 }
 
 /// One line of the report's appendix: entries `(phi , theta) --> (x , y)` separated by
@@ -345,36 +421,47 @@ fn snippet(text: &str) -> &str {
     &text[..end]
 }
 
-fn check_sample(s: &Sample, image_size: Option<ImageSize>) -> Result<()> {
-    let line = s.line;
+/// Checks one sample's values: finite, `phi` in `[0, 180)`, the pixel inside the image.
+pub(crate) fn check_sample(s: &Sample, image_size: Option<ImageSize>) -> Result<()> {
+    let fail = |message: String| {
+        if s.line > 0 {
+            Error::parse(s.line, message)
+        } else {
+            Error::InvalidParameter(format!(
+                "the sample for phi {} deg, theta {} deg: {message}",
+                s.ray.phi_deg(),
+                s.ray.theta_deg()
+            ))
+        }
+    };
     for (name, v) in [("x", s.pixel.x), ("y", s.pixel.y)] {
         if !v.is_finite() {
-            return Err(Error::parse(
-                line,
-                format!("{name} = {v} is not a finite number"),
-            ));
+            return Err(fail(format!("{name} = {v} is not a finite number")));
         }
     }
     if !(s.ray.phi_rad.is_finite() && (0.0..std::f64::consts::PI).contains(&s.ray.phi_rad)) {
-        return Err(Error::parse(
-            line,
-            format!("phi_deg = {} is outside [0, 180)", s.ray.phi_deg()),
-        ));
+        return Err(fail(format!(
+            "phi_deg = {} is outside [0, 180)",
+            s.ray.phi_deg()
+        )));
+    }
+    if !s.ray.theta_rad.is_finite() {
+        return Err(fail(format!(
+            "theta_deg = {} is not a finite number",
+            s.ray.theta_deg()
+        )));
     }
     if let Some(size) = image_size
         && !size.contains(s.pixel)
     {
-        return Err(Error::parse(
-            line,
-            format!(
-                "pixel ({}, {}) is outside the declared image {size} \
-                 (x in [-0.5, {}], y in [-0.5, {}])",
-                s.pixel.x,
-                s.pixel.y,
-                size.width - 0.5,
-                size.height - 0.5
-            ),
-        ));
+        return Err(fail(format!(
+            "pixel ({}, {}) is outside the declared image {size} \
+             (x in [-0.5, {}], y in [-0.5, {}])",
+            s.pixel.x,
+            s.pixel.y,
+            size.width - 0.5,
+            size.height - 0.5
+        )));
     }
     Ok(())
 }
@@ -593,6 +680,44 @@ mod tests {
     }
 
     #[test]
+    fn appendix_lines_that_are_not_entries_or_headings() {
+        let head = "(0 , 0) --> (199 , 200)\t(10 , 0) --> (222 , 200)\n";
+        let e = err(&format!("{head}10 , 15) --> (221 , 194)\n"));
+        assert_eq!(
+            e,
+            "line 2: expected entries '(phi , theta) --> (x , y)', found '10 , 15) --> (221 , 194)'"
+        );
+        let e = err(&format!("{head}10,15,221,194\n"));
+        assert!(e.starts_with("line 2: expected entries"), "{e}");
+    }
+
+    #[test]
+    fn samples_made_in_code_are_named_by_their_ray() {
+        let rows = vec![Sample {
+            ray: Ray::from_degrees(10.0, 20.0),
+            pixel: Point2::new(500.0, 1.0),
+            line: 0,
+        }];
+        let e = Samples::new(rows, Some(ImageSize::new(400, 400)))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("the sample for phi 10 deg, theta 20 deg: pixel (500, 1) is outside"),
+            "{e}"
+        );
+        let rows = vec![Sample {
+            ray: Ray {
+                phi_rad: 0.2,
+                theta_rad: f64::NAN,
+            },
+            pixel: Point2::new(5.0, 1.0),
+            line: 4,
+        }];
+        let e = Samples::new(rows, None).unwrap_err().to_string();
+        assert_eq!(e, "line 4: theta_deg = NaN is not a finite number");
+    }
+
+    #[test]
     fn appendix_syntax_errors() {
         let e = err("(10 , 15) -> (221 , 194)\n(0,0) --> (1,1)\n");
         assert!(e.starts_with("line 1: expected '-->'"), "{e}");
@@ -612,6 +737,32 @@ mod tests {
         let s = Samples::parse(text).unwrap();
         let t = crate::Table::from_samples(&s, &crate::TableOptions::default()).unwrap();
         assert!(t.pixel(crate::Ray::from_degrees(1e-40, 0.0)).is_some());
+    }
+
+    #[test]
+    fn rays_files() {
+        let rows = parse_rays("# rays\nphi_deg,theta_deg\n10 , 20.50\n").unwrap();
+        assert_eq!(rows.len(), 1);
+        assert_eq!(
+            (
+                rows[0].line,
+                rows[0].phi_text.as_str(),
+                rows[0].theta_text.as_str()
+            ),
+            (3, "10", "20.50")
+        );
+        let e = |t: &str| parse_rays(t).unwrap_err().to_string();
+        assert_eq!(
+            e("phi_deg,theta_deg\n10,x\n"),
+            "line 2: theta_deg = 'x' is not a number"
+        );
+        assert!(e("phi,theta\n").starts_with("line 1: expected the header"));
+        assert!(e("phi_deg,theta_deg\n1,2,3\n").starts_with("line 2: expected 2 fields"));
+        assert_eq!(
+            e("phi_deg,theta_deg\n180,2\n"),
+            "line 2: phi_deg = 180 is outside [0, 180)"
+        );
+        assert!(e("").contains("no header"));
     }
 
     #[test]

@@ -1,12 +1,13 @@
 //! The relation-mapping table: ray -> pixel for one lens, built from measured samples.
 
+use crate::base_model::{BaseModel, jacobian};
 use crate::error::{Error, Result};
 use crate::fit::{Fit, FitQuery};
 use crate::outliers;
 use crate::ray::Ray;
 use crate::report::CheckReport;
 use crate::samples::{ImageSize, Sample, Samples};
-use nalgebra::{Matrix2, Point2, Vector2};
+use nalgebra::{Point2, Vector2};
 use std::sync::Arc;
 
 /// How far beyond the outermost sample ray the table extrapolates when the lens' field of view
@@ -66,7 +67,7 @@ impl Table {
     /// `options.outliers` says to keep them.
     pub fn from_samples(samples: &Samples, options: &TableOptions) -> Result<Self> {
         let outliers = match options.outliers {
-            OutlierPolicy::Exclude => outliers::find_outliers(samples.as_slice()),
+            OutlierPolicy::Exclude => outliers::screen(samples.as_slice()).outliers,
             OutlierPolicy::Keep => Vec::new(),
         };
         Self::build(samples, &outliers, options)
@@ -79,12 +80,16 @@ impl Table {
         report: &CheckReport,
         options: &TableOptions,
     ) -> Result<Self> {
-        if report.samples.len() != samples.len() {
-            return Err(Error::SizeMismatch(format!(
-                "the report covers {} samples, the set has {}",
-                report.samples.len(),
-                samples.len()
-            )));
+        let same = report.samples.len() == samples.len()
+            && report
+                .samples
+                .iter()
+                .zip(samples.as_slice())
+                .all(|(check, sample)| check.sample == *sample);
+        if !same {
+            return Err(Error::InvalidParameter(
+                "the report is of other samples than the ones given".into(),
+            ));
         }
         let outliers: Vec<usize> = match options.outliers {
             OutlierPolicy::Exclude => (0..samples.len())
@@ -122,21 +127,29 @@ impl Table {
             }
             None => (outermost + DEFAULT_EXTRAPOLATION_DEG.to_radians()).min(179f64.to_radians()),
         };
+        if max_phi_rad < outermost {
+            return Err(Error::InvalidParameter(format!(
+                "max_phi_deg = {:.6} is below the outermost sample (phi {:.6} deg): the table \
+                 must cover the samples it keeps",
+                max_phi_rad.to_degrees(),
+                outermost.to_degrees()
+            )));
+        }
         let max_phi_rad = fold_free_limit(&fit, outermost, max_phi_rad);
-        Self::from_model(Model {
+        Ok(Self::from_model(Model {
             kept,
             excluded,
             image_size: samples.image_size(),
             max_phi_rad,
             fit,
-        })
+        }))
     }
 
-    pub(crate) fn from_model(model: Model) -> Result<Self> {
-        Ok(Table {
+    pub(crate) fn from_model(model: Model) -> Self {
+        Table {
             model: Arc::new(model),
             scale: [1.0, 1.0],
-        })
+        }
     }
 
     pub(crate) fn model(&self) -> &Model {
@@ -255,8 +268,11 @@ pub struct Lookup<'a> {
 impl Lookup<'_> {
     /// Where `ray` lands; see [`Table::pixel`].
     pub fn pixel(&mut self, ray: Ray) -> Option<Point2<f64>> {
-        // NaN angles fail this test too.
-        if ray.phi_rad.is_nan() || ray.phi_rad > self.table.model.max_phi_rad {
+        // NaN and negative angles are no rays (a negative phi would reflect to the opposite
+        // azimuth).
+        if !(0.0..=self.table.model.max_phi_rad).contains(&ray.phi_rad)
+            || !ray.theta_rad.is_finite()
+        {
             return None;
         }
         let p = self.query.pixel(ray.azimuthal());
@@ -286,11 +302,7 @@ impl Lookup<'_> {
     }
 }
 
-fn linear_guess(
-    base: &crate::base_model::BaseModel,
-    origin: Point2<f64>,
-    target: Point2<f64>,
-) -> [f64; 2] {
+fn linear_guess(base: &BaseModel, origin: Point2<f64>, target: Point2<f64>) -> [f64; 2] {
     let j = jacobian(|p| base.pixel(p), [0.0, 0.0]);
     match j.try_inverse() {
         Some(inv) => {
@@ -299,13 +311,6 @@ fn linear_guess(
         }
         None => [0.0, 0.0],
     }
-}
-
-fn jacobian(mut f: impl FnMut([f64; 2]) -> Point2<f64>, p: [f64; 2]) -> Matrix2<f64> {
-    let h = 1e-7;
-    let du = (f([p[0] + h, p[1]]) - f([p[0] - h, p[1]])) / (2.0 * h);
-    let dv = (f([p[0], p[1] + h]) - f([p[0], p[1] - h])) / (2.0 * h);
-    Matrix2::from_columns(&[du, dv])
 }
 
 /// Damped Newton iteration for `f(p) = target`; `None` if it does not converge to within

@@ -4,6 +4,24 @@ use crate::error::{Error, Result};
 use crate::ray::Ray;
 use nalgebra::{Point2, Rotation3, Vector3};
 
+/// The largest canvas a view may have, pixels (2^28, about 268 million: its map alone takes
+/// 2 GiB).
+pub const MAX_CANVAS_PIXELS: u64 = 1 << 28;
+
+fn check_canvas(width: u32, height: u32) -> Result<()> {
+    if width == 0 || height == 0 {
+        return Err(Error::InvalidParameter(format!(
+            "canvas {width}x{height} is empty"
+        )));
+    }
+    if u64::from(width) * u64::from(height) > MAX_CANVAS_PIXELS {
+        return Err(Error::InvalidParameter(format!(
+            "canvas {width}x{height} has more than the {MAX_CANVAS_PIXELS} pixels a view may have"
+        )));
+    }
+    Ok(())
+}
+
 /// Which output pixels the view fills.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[non_exhaustive]
@@ -55,6 +73,9 @@ pub struct Perspective {
 impl Perspective {
     /// A view of radius `radius_px` (W) and field of view `fov_deg`, on a `2W x 2W` canvas
     /// (rounded to whole pixels), unmasked, looking along the lens' axis.
+    ///
+    /// Fails for a FOV outside (0, 180), a radius that is not positive, and a canvas that would
+    /// be empty or larger than [`MAX_CANVAS_PIXELS`].
     pub fn new(radius_px: f64, fov_deg: f64) -> Result<Self> {
         if !(fov_deg > 0.0 && fov_deg < 180.0) {
             return Err(Error::InvalidParameter(format!(
@@ -67,9 +88,15 @@ impl Perspective {
             )));
         }
         let side = (2.0 * radius_px).round();
-        if side < 1.0 || side > f64::from(u32::MAX) {
+        if side < 1.0 {
             return Err(Error::InvalidParameter(format!(
-                "radius W = {radius_px} px gives an empty or impossible {side}x{side} canvas"
+                "radius W = {radius_px} px gives an empty canvas"
+            )));
+        }
+        if side * side > MAX_CANVAS_PIXELS as f64 {
+            return Err(Error::InvalidParameter(format!(
+                "radius W = {radius_px} px gives a {side}x{side} canvas, more than the \
+                 {MAX_CANVAS_PIXELS} pixels a view may have"
             )));
         }
         Ok(Perspective {
@@ -83,13 +110,9 @@ impl Perspective {
         })
     }
 
-    /// The same view on a `width x height` canvas.
+    /// The same view on a `width x height` canvas (not empty, at most [`MAX_CANVAS_PIXELS`]).
     pub fn with_size(mut self, width: u32, height: u32) -> Result<Self> {
-        if width == 0 || height == 0 {
-            return Err(Error::InvalidParameter(format!(
-                "canvas {width}x{height} is empty"
-            )));
-        }
+        check_canvas(width, height)?;
         self.width = width;
         self.height = height;
         Ok(self)

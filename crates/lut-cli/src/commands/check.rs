@@ -8,7 +8,7 @@ use std::path::Path;
 
 use crate::files::read_samples;
 
-/// How many of the largest errors among the kept samples the text report lists.
+/// How many of the largest errors among the samples that are not outliers the text report lists.
 const WORST_LISTED: usize = 10;
 
 pub fn run(samples_path: &Path, json: bool, out: &mut dyn Write) -> Result<()> {
@@ -20,7 +20,10 @@ pub fn run(samples_path: &Path, json: bool, out: &mut dyn Write) -> Result<()> {
         write_summary(&report, out)?;
         let mut kept: Vec<&SampleCheck> = report.samples.iter().filter(|s| !s.outlier).collect();
         kept.sort_by(|a, b| b.loo_error_px.total_cmp(&a.loo_error_px));
-        writeln!(out, "largest leave-one-out errors of the kept samples:")?;
+        writeln!(
+            out,
+            "largest leave-one-out errors of the samples that are not outliers:"
+        )?;
         for s in kept.iter().take(WORST_LISTED) {
             writeln!(out, "  {}", describe(s))?;
         }
@@ -44,7 +47,7 @@ pub fn write_summary(report: &CheckReport, out: &mut dyn Write) -> Result<()> {
     }
     writeln!(
         out,
-        "leave-one-out error of the {} kept samples:",
+        "leave-one-out error of the {} samples that are not outliers:",
         report.table.count
     )?;
     writeln!(

@@ -1,7 +1,7 @@
 //! `lut undistort`: correct photos into perspective views.
 
 use anyhow::{Context, Result, anyhow, bail};
-use image::{DynamicImage, ImageFormat, Luma, LumaA, Pixel, Rgb, Rgba};
+use image::{DynamicImage, Luma, LumaA, Pixel, Rgb, Rgba};
 use lut_core::{Image, Interpolation, Map, Mask, Orientation, Perspective, RemapOptions, Table};
 use std::collections::HashMap;
 use std::io::Write;
@@ -22,6 +22,8 @@ struct Settings {
 
 impl Settings {
     fn new(args: &UndistortArgs, log: &mut dyn Write) -> Result<Self> {
+        // Every flag is checked before the table is loaded (which can mean building it).
+        let fill = parse_fill(&args.fill)?;
         let mut view = Perspective::new(args.radius, args.fov)
             .map_err(|e| anyhow!("--fov {} --radius {}: {e}", args.fov, args.radius))?
             .with_mask(match args.mask {
@@ -48,7 +50,7 @@ impl Settings {
                 InterpArg::Bilinear => Interpolation::Bilinear,
                 InterpArg::Bicubic => Interpolation::Bicubic,
             },
-            fill: parse_fill(&args.fill)?,
+            fill,
             format: args.format,
         })
     }
@@ -73,7 +75,7 @@ fn parse_fill(text: &str) -> Result<[u8; 4]> {
 #[derive(Default)]
 struct Tally {
     corrected: usize,
-    failed: Vec<(PathBuf, anyhow::Error)>,
+    failed: Vec<PathBuf>,
 }
 
 pub fn run(args: &UndistortArgs, log: &mut dyn Write) -> Result<bool> {
@@ -99,10 +101,11 @@ pub fn run(args: &UndistortArgs, log: &mut dyn Write) -> Result<bool> {
             }
             Err(e) => {
                 writeln!(log, "error: {}: {e:#}", input.display())?;
-                tally.failed.push((input.clone(), e));
+                tally.failed.push(input.clone());
             }
         }
     }
+    // Each failure's reason was given as it happened; the summary names the files.
     writeln!(
         log,
         "corrected {} of {} image(s) in {:.2} s{}",
@@ -112,12 +115,14 @@ pub fn run(args: &UndistortArgs, log: &mut dyn Write) -> Result<bool> {
         if tally.failed.is_empty() {
             String::new()
         } else {
-            format!("; {} failed:", tally.failed.len())
+            let names: Vec<String> = tally
+                .failed
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect();
+            format!("; {} failed: {}", names.len(), names.join(", "))
         }
     )?;
-    for (input, e) in &tally.failed {
-        writeln!(log, "  {}: {e:#}", input.display())?;
-    }
     Ok(tally.failed.is_empty())
 }
 
@@ -190,13 +195,8 @@ fn correct_one(
         FormatArg::Jpeg => DynamicImage::ImageRgb8(corrected.to_rgb8()),
         FormatArg::Png | FormatArg::Tiff => corrected,
     };
-    let format = match settings.format {
-        FormatArg::Png => ImageFormat::Png,
-        FormatArg::Jpeg => ImageFormat::Jpeg,
-        FormatArg::Tiff => ImageFormat::Tiff,
-    };
     write_atomically(output, |w| {
-        corrected.write_to(w, format)?;
+        corrected.write_to(w, settings.format.image_format())?;
         Ok(())
     })
 }
