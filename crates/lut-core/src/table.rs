@@ -30,9 +30,21 @@ pub enum OutlierPolicy {
 pub struct TableOptions {
     /// What to do with outliers.
     pub outliers: OutlierPolicy,
-    /// The largest `phi` the lens sees (half its field of view), degrees; rays beyond it have
-    /// no pixel. Default: the outermost sample's `phi` plus [`DEFAULT_EXTRAPOLATION_DEG`].
+    /// The largest `phi` the lens sees (half its field of view), degrees, in (0, 180) and not
+    /// below the outermost kept sample; rays beyond it have no pixel. Default: the outermost
+    /// sample's `phi` plus [`DEFAULT_EXTRAPOLATION_DEG`].
     pub max_phi_deg: Option<f64>,
+}
+
+impl TableOptions {
+    fn check(&self) -> Result<()> {
+        match self.max_phi_deg {
+            Some(deg) if !(deg > 0.0 && deg < 180.0) => Err(Error::InvalidParameter(format!(
+                "max_phi_deg = {deg} is outside (0, 180)"
+            ))),
+            _ => Ok(()),
+        }
+    }
 }
 
 /// A lens' relation-mapping table: answers where a ray lands in the photo, and which ray a
@@ -66,6 +78,7 @@ impl Table {
     /// Builds the table from samples, screening them for outliers first unless
     /// `options.outliers` says to keep them.
     pub fn from_samples(samples: &Samples, options: &TableOptions) -> Result<Self> {
+        options.check()?;
         let outliers = match options.outliers {
             OutlierPolicy::Exclude => outliers::screen(samples.as_slice()).outliers,
             OutlierPolicy::Keep => Vec::new(),
@@ -80,6 +93,7 @@ impl Table {
         report: &CheckReport,
         options: &TableOptions,
     ) -> Result<Self> {
+        options.check()?;
         let same = report.samples.len() == samples.len()
             && report
                 .samples
@@ -117,22 +131,15 @@ impl Table {
         let fit = Fit::new(&kept)?;
         let outermost = kept.iter().map(|s| s.ray.phi_rad).fold(0.0, f64::max);
         let max_phi_rad = match options.max_phi_deg {
-            Some(deg) => {
-                if !(deg > 0.0 && deg < 180.0) {
-                    return Err(Error::InvalidParameter(format!(
-                        "max_phi_deg = {deg} is outside (0, 180)"
-                    )));
-                }
-                deg.to_radians()
-            }
+            Some(deg) => deg.to_radians(),
             None => (outermost + DEFAULT_EXTRAPOLATION_DEG.to_radians()).min(179f64.to_radians()),
         };
         if max_phi_rad < outermost {
             return Err(Error::InvalidParameter(format!(
-                "max_phi_deg = {:.6} is below the outermost sample (phi {:.6} deg): the table \
-                 must cover the samples it keeps",
-                max_phi_rad.to_degrees(),
-                outermost.to_degrees()
+                "max_phi_deg = {} is below the outermost sample (phi {} deg): the table must \
+                 cover the samples it keeps",
+                options.max_phi_deg.unwrap_or(max_phi_rad.to_degrees()),
+                (outermost.to_degrees() * 1e6).round() / 1e6
             )));
         }
         let max_phi_rad = fold_free_limit(&fit, outermost, max_phi_rad);
