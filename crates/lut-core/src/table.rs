@@ -497,6 +497,25 @@ mod tests {
     }
 
     #[test]
+    fn inverse_lookup_finds_every_covered_ray_of_the_measured_tables() {
+        for text in [FC_E8, SAMYANG] {
+            let t = table(text);
+            let mut lookup = t.lookup();
+            let mut covered = 0;
+            for phi in 0..=95 {
+                for theta in (0..360).step_by(5) {
+                    let ray = Ray::from_degrees(f64::from(phi), f64::from(theta));
+                    let Some(p) = lookup.pixel(ray) else { continue };
+                    covered += 1;
+                    let back = lookup.ray(p).unwrap_or_else(|| panic!("{ray:?} -> {p} -> none"));
+                    assert!(back.angle_to(&ray) < 1e-6, "{ray:?} -> {p} -> {back:?}");
+                }
+            }
+            assert!(covered > 3000, "{covered}");
+        }
+    }
+
+    #[test]
     fn scales_to_photos_of_the_same_aspect_ratio() {
         let t = table(FC_E8);
         let big = t.for_image_size(1200, 1200).unwrap();
