@@ -507,7 +507,9 @@ mod tests {
                     let ray = Ray::from_degrees(f64::from(phi), f64::from(theta));
                     let Some(p) = lookup.pixel(ray) else { continue };
                     covered += 1;
-                    let back = lookup.ray(p).unwrap_or_else(|| panic!("{ray:?} -> {p} -> none"));
+                    let back = lookup
+                        .ray(p)
+                        .unwrap_or_else(|| panic!("{ray:?} -> {p} -> none"));
                     assert!(back.angle_to(&ray) < 1e-6, "{ray:?} -> {p} -> {back:?}");
                 }
             }
