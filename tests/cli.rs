@@ -7,12 +7,8 @@ fn build_reports_outliers_and_writes_a_table() {
     let env = TestEnv::new();
     let samples = env.copy_asset("fc-e8-samples.csv", "fc-e8.csv");
     let run = env.lut(["build", "fc-e8.csv", "-o", "fc-e8.lut"]).ok();
-    assert!(
-        run.stdout.contains("samples: 217 distinct rays"),
-        "{}",
-        run.stdout
-    );
-    assert!(run.stdout.contains("outliers: 3 "), "{}", run.stdout);
+    assert_contains(&run.stdout, "samples: 217 distinct rays");
+    assert_contains(&run.stdout, "outliers: 3 ");
     for line in [
         "line 105: phi 30 deg, theta 300 deg",
         "line 142: phi 50 deg, theta 105 deg",
@@ -47,12 +43,9 @@ fn lookup_prints_pixels_and_leaves_uncovered_rays_empty() {
     for table in ["t.lut", "fc-e8.csv"] {
         let run = env.lut(["lookup", table, "rays.csv"]).ok();
         if table.ends_with(".csv") {
-            assert!(
-                run.stderr.contains(
-                    "fc-e8.csv: 3 outlier(s) left out of the table (line 105, line 142, line 237)"
-                ),
-                "{}",
-                run.stderr
+            assert_contains(
+                &run.stderr,
+                "fc-e8.csv: 3 outlier(s) left out of the table (line 105, line 142, line 237)",
             );
         }
         let lines: Vec<&str> = run.stdout.lines().collect();
@@ -97,11 +90,7 @@ fn undistort_corrects_the_demo_photo() {
             "400x300",
         ])
         .ok();
-    assert!(
-        run.stderr.contains("corrected 1 of 1 image(s)"),
-        "{}",
-        run.stderr
-    );
+    assert_contains(&run.stderr, "corrected 1 of 1 image(s)");
     let out = image::open(env.path("out/street.png")).unwrap();
     assert_eq!((out.width(), out.height()), (400, 300));
     assert_eq!(std::fs::read(&photo).unwrap(), before);
@@ -131,26 +120,10 @@ fn undistort_keeps_going_past_bad_files_and_fails_at_the_end() {
         "60",
     ];
     let run = env.lut(args).failed();
-    assert!(
-        run.stderr.contains("corrected 1 of 3 image(s)"),
-        "{}",
-        run.stderr
-    );
-    assert!(
-        run.stderr.contains("2 failed: broken.jpg, missing.png"),
-        "{}",
-        run.stderr
-    );
-    assert!(
-        run.stderr.contains("broken.jpg: cannot decode the image"),
-        "{}",
-        run.stderr
-    );
-    assert!(
-        run.stderr.contains("missing.png: cannot open"),
-        "{}",
-        run.stderr
-    );
+    assert_contains(&run.stderr, "corrected 1 of 3 image(s)");
+    assert_contains(&run.stderr, "2 failed: broken.jpg, missing.png");
+    assert_contains(&run.stderr, "broken.jpg: cannot decode the image");
+    assert_contains(&run.stderr, "missing.png: cannot open");
     assert_eq!(env.list("out"), ["a.png"]);
 }
 
@@ -174,11 +147,7 @@ fn undistort_never_overwrites_an_input() {
             "60",
         ])
         .failed();
-    assert!(
-        run.stderr.contains("would replace an input"),
-        "{}",
-        run.stderr
-    );
+    assert_contains(&run.stderr, "would replace an input");
     assert_eq!(std::fs::read(env.path("street.png")).unwrap(), before);
     // Two inputs with one base name would share an output: the second is refused.
     std::fs::create_dir(env.path("b")).unwrap();
@@ -197,11 +166,7 @@ fn undistort_never_overwrites_an_input() {
             "60",
         ])
         .failed();
-    assert!(
-        run.stderr.contains("is already written for street.png"),
-        "{}",
-        run.stderr
-    );
+    assert_contains(&run.stderr, "is already written for street.png");
     assert_eq!(env.list("out"), ["street.png"]);
 }
 
@@ -240,7 +205,7 @@ fn undistort_options_are_validated_with_the_flag_named() {
             .chain(&["--fov", "90", "--radius", "100", "--interp", "cubic"]),
     );
     assert_eq!(run.status.code(), Some(2));
-    assert!(run.stderr.contains("cubic"), "{}", run.stderr);
+    assert_contains(&run.stderr, "cubic");
 }
 
 #[test]
@@ -347,11 +312,7 @@ fn bad_inputs_get_one_clear_message() {
     let run = env
         .lut(["lookup", "t.lut", "rays.csv", "--max-phi", "91.5"])
         .failed();
-    assert!(
-        run.stderr.contains("t.lut is a built table: rebuild it"),
-        "{}",
-        run.stderr
-    );
+    assert_contains(&run.stderr, "t.lut is a built table: rebuild it");
     let run = env.lut(["lookup", "rays.csv", "rays.csv"]).failed();
     assert!(
         run.stderr

@@ -148,6 +148,12 @@ pub fn random_rays_in_image(lens: &dyn Lens, n: usize, margin_px: f64, seed: u64
     rays
 }
 
+/// Panics, showing `text`, unless it contains `needle`.
+#[track_caller]
+pub fn assert_contains(text: &str, needle: &str) {
+    assert!(text.contains(needle), "{needle:?} missing from:\n{text}");
+}
+
 /// Root mean square and maximum of a set of errors.
 pub fn rms_max(errors: &[f64]) -> (f64, f64) {
     let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
