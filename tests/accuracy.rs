@@ -3,21 +3,40 @@
 use crate::util::*;
 use lut_core::{Table, TableOptions};
 
+/// The table's errors on 20,000 random rays that land inside the image. Every one must have a
+/// pixel, except that a ray whose true pixel lies within 0.1 px of the frame's edge may be put
+/// just outside by the table's own error (at most 10 of them).
 fn errors(lens: &dyn Lens, table: &Table) -> Vec<f64> {
     let mut lookup = table.lookup();
-    random_rays_in_image(lens, 20_000, 1.0, 7)
-        .into_iter()
-        .map(|ray| {
-            let got = lookup.pixel(ray).unwrap_or_else(|| {
-                panic!(
-                    "ray {:.3}/{:.3} deg is not covered",
+    let mut errors = Vec::new();
+    for ray in random_rays_in_image(lens, 20_000, 0.0, 7) {
+        let truth = lens.project(ray);
+        match lookup.pixel(ray) {
+            Some(got) => errors.push((got - truth).norm()),
+            None => {
+                let to_edge = [
+                    truth.x + 0.5,
+                    truth.y + 0.5,
+                    IMAGE.width - 0.5 - truth.x,
+                    IMAGE.height - 0.5 - truth.y,
+                ]
+                .into_iter()
+                .fold(f64::INFINITY, f64::min);
+                assert!(
+                    to_edge < 0.1,
+                    "ray {:.3}/{:.3} deg lands {to_edge:.3} px inside the image but is not covered",
                     ray.phi_deg(),
                     ray.theta_deg()
-                )
-            });
-            (got - lens.project(ray)).norm()
-        })
-        .collect()
+                );
+            }
+        }
+    }
+    assert!(
+        errors.len() >= 19_990,
+        "only {} of 20000 rays covered",
+        errors.len()
+    );
+    errors
 }
 
 fn table_for(lens: &dyn Lens) -> Table {

@@ -14,15 +14,11 @@ fn build_reports_outliers_and_writes_a_table() {
         "line 142: phi 50 deg, theta 105 deg",
         "line 237: phi 90 deg, theta 30 deg",
     ] {
-        assert!(
-            run.stdout.contains(line),
-            "{line} missing from\n{}",
-            run.stdout
-        );
+        assert_contains(&run.stdout, line);
     }
-    assert!(
-        run.stdout
-            .contains("leave-one-out error of the 214 samples that are not outliers")
+    assert_contains(
+        &run.stdout,
+        "leave-one-out error of the 214 samples that are not outliers",
     );
     let bytes = std::fs::read(env.path("fc-e8.lut")).unwrap();
     assert!(bytes.starts_with(lut_core::MAGIC));
@@ -61,11 +57,9 @@ fn lookup_prints_pixels_and_leaves_uncovered_rays_empty() {
     }
     let run = env.write("bad.csv", "phi_deg,theta_deg\n10,abc\n");
     let run = env.lut(["lookup", "t.lut", run.to_str().unwrap()]).failed();
-    assert!(
-        run.stderr
-            .contains("bad.csv: line 2: theta_deg = 'abc' is not a number"),
-        "{}",
-        run.stderr
+    assert_contains(
+        &run.stderr,
+        "bad.csv: line 2: theta_deg = 'abc' is not a number",
     );
 }
 
@@ -179,9 +173,12 @@ fn undistort_options_are_validated_with_the_flag_named() {
     let cases: [(&[&str], &str); 5] = [
         (
             &["--fov", "190", "--radius", "100"],
-            "--fov 190 --radius 100: field of view 190 deg is outside (0, 180)",
+            "--fov 190: field of view 190 deg is outside (0, 180)",
         ),
-        (&["--fov", "90", "--radius", "-3"], "must be positive"),
+        (
+            &["--fov", "90", "--radius", "-3"],
+            "--radius -3: radius W = -3 px must be positive",
+        ),
         (
             &["--fov", "90", "--radius", "100", "--size", "10by10"],
             "--size 10by10: expected WIDTHxHEIGHT",
@@ -192,7 +189,7 @@ fn undistort_options_are_validated_with_the_flag_named() {
         ),
         (
             &["--fov", "90", "--radius", "100", "--max-phi", "200"],
-            "--max-phi 200: must be in (0, 180)",
+            "--max-phi 200: max phi 200 deg is outside (0, 180)",
         ),
     ];
     for (extra, message) in cases {
@@ -264,9 +261,9 @@ fn check_json_lists_every_sample() {
     assert!(mean <= 0.5 && mean < baseline, "{mean} vs {baseline}");
     assert_eq!(json["summary"]["outliers"], 3);
     let text = env.lut(["check", "fc-e8.csv"]).ok().stdout;
-    assert!(
-        text.contains("largest leave-one-out errors of the samples that are not outliers"),
-        "{text}"
+    assert_contains(
+        &text,
+        "largest leave-one-out errors of the samples that are not outliers",
     );
 }
 
@@ -294,31 +291,22 @@ fn bad_inputs_get_one_clear_message() {
     env.write("damaged.lut", &bytes);
     env.write("rays.csv", "phi_deg,theta_deg\n10,10\n");
     let run = env.lut(["lookup", "damaged.lut", "rays.csv"]).failed();
-    assert!(
-        run.stderr
-            .contains("damaged.lut: not a valid .lut table: damaged: checksum"),
-        "{}",
-        run.stderr
+    assert_contains(
+        &run.stderr,
+        "damaged.lut: not a valid .lut table: damaged: checksum",
     );
     env.write("short.lut", &bytes[..40]);
     let run = env.lut(["lookup", "short.lut", "rays.csv"]).failed();
-    assert!(
-        run.stderr
-            .contains("short.lut: not a valid .lut table: truncated"),
-        "{}",
-        run.stderr
-    );
+    assert_contains(&run.stderr, "short.lut: not a valid .lut table: truncated");
     // Options for building a table are refused for a built one, not ignored.
     let run = env
         .lut(["lookup", "t.lut", "rays.csv", "--max-phi", "91.5"])
         .failed();
     assert_contains(&run.stderr, "t.lut is a built table: rebuild it");
     let run = env.lut(["lookup", "rays.csv", "rays.csv"]).failed();
-    assert!(
-        run.stderr
-            .contains("rays.csv: line 1: expected the header 'phi_deg,theta_deg,x,y'"),
-        "{}",
-        run.stderr
+    assert_contains(
+        &run.stderr,
+        "rays.csv: line 1: expected the header 'phi_deg,theta_deg,x,y'",
     );
 }
 
@@ -359,4 +347,116 @@ fn report_grid_export_and_import() {
         (a[0] - b[0]).abs() < 0.05 && (a[1] - b[1]).abs() < 0.05,
         "{a:?} vs {b:?}"
     );
+}
+
+#[test]
+fn no_command_overwrites_its_input() {
+    let env = TestEnv::new();
+    env.copy_asset("fc-e8-samples.csv", "s.csv");
+    let before = std::fs::read(env.path("s.csv")).unwrap();
+    let run = env.lut(["build", "s.csv", "-o", "s.csv"]).failed();
+    assert_contains(
+        &run.stderr,
+        "the output s.csv would replace the input s.csv",
+    );
+    assert_eq!(std::fs::read(env.path("s.csv")).unwrap(), before);
+    env.lut(["export-grid", "s.csv", "-o", "grid"]).ok();
+    let datax = std::fs::read(env.path("grid/datax.txt")).unwrap();
+    let run = env
+        .lut([
+            "import-grid",
+            "grid/datax.txt",
+            "grid/datay.txt",
+            "-o",
+            "grid/datax.txt",
+        ])
+        .failed();
+    assert_contains(&run.stderr, "would replace the input grid/datax.txt");
+    assert_eq!(std::fs::read(env.path("grid/datax.txt")).unwrap(), datax);
+    // Outputs in missing folders or on folders are refused before any work, without
+    // temporary names in the message.
+    let run = env.lut(["build", "s.csv", "-o", "nowhere/t.lut"]).failed();
+    assert_eq!(
+        run.stderr.trim(),
+        "error: cannot write nowhere/t.lut: the folder nowhere does not exist"
+    );
+    let run = env.lut(["build", "s.csv", "-o", "grid"]).failed();
+    assert_eq!(
+        run.stderr.trim(),
+        "error: cannot write grid: it is a folder"
+    );
+}
+
+#[test]
+fn undistort_reads_pipes_and_writes_gray_alpha_tiff() {
+    let env = TestEnv::new();
+    env.copy_asset("samyang-12mm/samples.csv", "s.csv");
+    let photo = image::open(asset("samyang-12mm/street.jpg")).unwrap();
+    image::DynamicImage::ImageLumaA8(photo.to_luma_alpha8())
+        .save(env.path("la.png"))
+        .unwrap();
+    let args = [
+        "undistort",
+        "s.csv",
+        "la.png",
+        "-o",
+        "out",
+        "--fov",
+        "90",
+        "--radius",
+        "40",
+        "--format",
+        "tiff",
+    ];
+    env.lut(args).ok();
+    let tiff = image::open(env.path("out/la.tiff")).unwrap();
+    assert_eq!(tiff.color(), image::ColorType::Rgba8);
+    // A photo from a pipe.
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_lut"))
+        .args([
+            "undistort",
+            "s.csv",
+            "/dev/stdin",
+            "-o",
+            "piped",
+            "--fov",
+            "90",
+            "--radius",
+            "40",
+        ])
+        .current_dir(env.dir.path())
+        .stdin(std::fs::File::open(asset("samyang-12mm/street.jpg")).unwrap())
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert_eq!(env.list("piped"), ["stdin.png"]);
+}
+
+#[test]
+fn undistort_notes_samples_without_an_image_size() {
+    let env = TestEnv::new();
+    let text = asset_text("fc-e8-samples.csv").replace("# image: 400x400", "");
+    env.write("nosize.csv", text);
+    env.copy_asset("samyang-12mm/street.jpg", "street.jpg");
+    // A radius far beyond a default canvas is fine on a stated size.
+    let args = [
+        "undistort",
+        "nosize.csv",
+        "street.jpg",
+        "-o",
+        "out",
+        "--fov",
+        "90",
+        "--radius",
+        "1e6",
+        "--size",
+        "64x48",
+    ];
+    let run = env.lut(args).ok();
+    assert_contains(&run.stderr, "nosize.csv: the samples declare no image size");
+    assert_eq!(image::open(env.path("out/street.png")).unwrap().width(), 64);
 }

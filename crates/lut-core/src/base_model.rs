@@ -1,6 +1,6 @@
 //! The smooth base model under the table: a least-squares fit of the samples that carries the
 //! lens' overall shape, so that the natural-neighbour interpolation only has to bend a small,
-//! smooth residual (see `ARCHITECTURE.md`, "Why a base model").
+//! smooth residual (see `ARCHITECTURE.md`, "The table").
 //!
 //! The model is linear in its coefficients. Each image coordinate is a sum of the terms below,
 //! written in the azimuthal plane `(u, v) = (phi cos theta, phi sin theta)` (radians), where every

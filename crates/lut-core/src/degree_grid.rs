@@ -46,13 +46,10 @@ impl DegreeGrid {
         for (i, (a, b)) in x.iter().zip(&y).enumerate() {
             if a.is_some() != b.is_some() {
                 let (phi, theta) = angles(i);
-                return Err(Error::parse(
-                    1,
-                    format!(
-                        "field {} (phi {phi}, theta {theta}) is NaN in one of x and y only",
-                        i + 1
-                    ),
-                ));
+                return Err(Error::BadGrid(format!(
+                    "field {} (phi {phi}, theta {theta}) is NaN in one of the x and y tables only",
+                    i + 1
+                )));
             }
         }
         Ok(DegreeGrid { x, y })

@@ -15,8 +15,8 @@ pub struct Map {
     height: u32,
     source_width: u32,
     source_height: u32,
-    /// Row-major source positions; NaN marks a pixel whose ray the table does not cover
-    /// (or that the view's mask leaves empty). Read through [`Map::get`].
+    /// Row-major source positions, each on the photo; NaN marks a pixel whose ray the table
+    /// does not cover (or that the view's mask leaves empty). Read through [`Map::get`].
     coords: Vec<[f32; 2]>,
 }
 
@@ -71,7 +71,9 @@ impl Map {
     }
 
     /// A map from explicit source positions: `source(column, row)` for every output pixel,
-    /// `None` for a pixel that shows nothing.
+    /// `None` for a pixel that shows nothing. Positions off the photo (outside
+    /// `[-0.5, w - 0.5] x [-0.5, h - 0.5]`, or not finite) show nothing too, as in
+    /// [`Map::new`].
     pub fn from_fn(
         width: u32,
         height: u32,
@@ -79,9 +81,14 @@ impl Map {
         source_height: u32,
         source: impl Fn(u32, u32) -> Option<Point2<f32>>,
     ) -> Self {
+        let photo = ImageSize::new(source_width, source_height);
         let coords = (0..height)
             .flat_map(|r| (0..width).map(move |c| (c, r)))
-            .map(|(c, r)| source(c, r).map_or([f32::NAN; 2], |p| [p.x, p.y]))
+            .map(|(c, r)| {
+                source(c, r)
+                    .filter(|p| photo.contains(Point2::new(f64::from(p.x), f64::from(p.y))))
+                    .map_or([f32::NAN; 2], |p| [p.x, p.y])
+            })
             .collect();
         Map {
             width,
@@ -153,11 +160,19 @@ mod tests {
         let map = Map::new(&table, &view, 400, 400).unwrap();
         assert_eq!(map.size(), (200, 200));
         // An output pixel at rho from the centre sees phi = atan(rho / f), f = W / tan(45 deg).
+        // Pixel (199, 99) is at x' = 99.5, y' = 0.5 from the centre (99.5, 99.5).
         let p = map.get(199, 99).unwrap();
-        let phi = (99.5f64 / 100.0).atan();
-        let expected_x = 199.5 + 100.0 * phi;
+        let (xp, yp) = (99.5f64, 0.5f64);
+        let phi = (xp.hypot(yp) / 100.0).atan();
+        let theta = yp.atan2(xp);
+        let expected_x = 199.5 + 100.0 * phi * theta.cos();
+        let expected_y = 199.5 - 100.0 * phi * theta.sin();
         assert!(
-            (f64::from(p.x) - expected_x).abs() < 1e-3,
+            (f64::from(p.y) - expected_y).abs() < 1e-4,
+            "{p} vs {expected_y}"
+        );
+        assert!(
+            (f64::from(p.x) - expected_x).abs() < 1e-4,
             "{p} vs {expected_x}"
         );
         assert!(map.get(200, 0).is_none());

@@ -284,6 +284,31 @@ mod tests {
     }
 
     #[test]
+    fn positions_off_the_photo_show_the_fill() {
+        let map = Map::from_fn(3, 1, 4, 3, |c, _| match c {
+            0 => Some(Point2::new(f32::INFINITY, 1.0)),
+            1 => Some(Point2::new(4.0, 1.0)),
+            _ => Some(Point2::new(f32::NAN, 0.0)),
+        });
+        for interpolation in [
+            Interpolation::Nearest,
+            Interpolation::Bilinear,
+            Interpolation::Bicubic,
+        ] {
+            let out = remap(
+                &ramp(),
+                &map,
+                &RemapOptions {
+                    interpolation,
+                    fill: Luma([7]),
+                },
+            )
+            .unwrap();
+            assert!(out.pixels().all(|p| p.0[0] == 7));
+        }
+    }
+
+    #[test]
     fn sixteen_bit_keeps_its_precision() {
         let src: Image<Luma<u16>> =
             ImageBuffer::from_fn(2, 1, |x, _| Luma([if x == 0 { 1000 } else { 1003 }]));

@@ -37,10 +37,11 @@ pub struct TableOptions {
 }
 
 impl TableOptions {
-    fn check(&self) -> Result<()> {
+    /// Checks the options on their own (the build checks them against the samples too).
+    pub fn check(&self) -> Result<()> {
         match self.max_phi_deg {
             Some(deg) if !(deg > 0.0 && deg < 180.0) => Err(Error::InvalidParameter(format!(
-                "max_phi_deg = {deg} is outside (0, 180)"
+                "max phi {deg} deg is outside (0, 180)"
             ))),
             _ => Ok(()),
         }
@@ -136,8 +137,8 @@ impl Table {
         };
         if max_phi_rad < outermost {
             return Err(Error::InvalidParameter(format!(
-                "max_phi_deg = {} is below the outermost sample (phi {} deg): the table must \
-                 cover the samples it keeps",
+                "the stated max phi, {} deg, is below the outermost sample (phi {} deg): the \
+                 table must cover the samples it keeps",
                 options.max_phi_deg.unwrap_or(max_phi_rad.to_degrees()),
                 (outermost.to_degrees() * 1e6).round() / 1e6
             )));
@@ -475,6 +476,29 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("outside (0, 180)"), "{e}");
+        let e = Table::from_samples(
+            &Samples::parse(FC_E8).unwrap(),
+            &TableOptions {
+                max_phi_deg: Some(80.0),
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "the stated max phi, 80 deg, is below the outermost sample (phi 90 deg): the table must cover the samples it keeps"
+        );
+        // Negative or NaN angles are no rays.
+        let negative = Ray {
+            phi_rad: -0.1,
+            theta_rad: 0.0,
+        };
+        assert!(t.pixel(negative).is_none());
+        let nan = Ray {
+            phi_rad: 0.1,
+            theta_rad: f64::NAN,
+        };
+        assert!(t.pixel(nan).is_none());
     }
 
     #[test]
@@ -564,7 +588,7 @@ mod tests {
         assert!(
             err(&bytes[..bytes.len() - 10]).contains("truncated"),
             "{}",
-            err(&bytes[..50])
+            err(&bytes[..bytes.len() - 10])
         );
         assert!(err(&bytes[..12]).contains("truncated"));
         assert!(err(b"\x89PNG\r\n\x1a\n rest of a picture").contains("signature"));

@@ -22,6 +22,25 @@ fn check_canvas(width: u32, height: u32) -> Result<()> {
     Ok(())
 }
 
+fn check_radius_and_fov(radius_px: f64, fov_deg: f64) -> Result<()> {
+    if !(fov_deg > 0.0 && fov_deg < 180.0) {
+        return Err(Error::InvalidParameter(format!(
+            "field of view {fov_deg} deg is outside (0, 180){}",
+            if fov_deg >= 180.0 {
+                ": a perspective view cannot show 180 deg or more"
+            } else {
+                ""
+            }
+        )));
+    }
+    if !(radius_px > 0.0 && radius_px.is_finite()) {
+        return Err(Error::InvalidParameter(format!(
+            "radius W = {radius_px} px must be positive"
+        )));
+    }
+    Ok(())
+}
+
 /// Which output pixels the view fills.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[non_exhaustive]
@@ -77,16 +96,7 @@ impl Perspective {
     /// Fails for a FOV outside (0, 180), a radius that is not positive, and a canvas that would
     /// be empty or larger than [`MAX_CANVAS_PIXELS`].
     pub fn new(radius_px: f64, fov_deg: f64) -> Result<Self> {
-        if !(fov_deg > 0.0 && fov_deg < 180.0) {
-            return Err(Error::InvalidParameter(format!(
-                "field of view {fov_deg} deg is outside (0, 180): a perspective view cannot show 180 deg or more"
-            )));
-        }
-        if !(radius_px > 0.0 && radius_px.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "radius W = {radius_px} px must be positive"
-            )));
-        }
+        check_radius_and_fov(radius_px, fov_deg)?;
         let side = (2.0 * radius_px).round();
         if side < 1.0 {
             return Err(Error::InvalidParameter(format!(
@@ -99,11 +109,19 @@ impl Perspective {
                  {MAX_CANVAS_PIXELS} pixels a view may have"
             )));
         }
+        Self::with_canvas(radius_px, fov_deg, side as u32, side as u32)
+    }
+
+    /// A view of radius `radius_px` (W) and field of view `fov_deg` on a `width x height`
+    /// canvas (not empty, at most [`MAX_CANVAS_PIXELS`]), unmasked, looking along the axis.
+    pub fn with_canvas(radius_px: f64, fov_deg: f64, width: u32, height: u32) -> Result<Self> {
+        check_radius_and_fov(radius_px, fov_deg)?;
+        check_canvas(width, height)?;
         Ok(Perspective {
             radius_px,
             fov_deg,
-            width: side as u32,
-            height: side as u32,
+            width,
+            height,
             mask: Mask::Full,
             orientation: Orientation::default(),
             rotation: Rotation3::identity(),
@@ -319,5 +337,18 @@ mod tests {
                 .with_size(0, 5)
                 .is_err()
         );
+        let e = Perspective::new(2e9, 90.0).unwrap_err().to_string();
+        assert!(e.contains("more than the 268435456 pixels"), "{e}");
+        // A large radius is fine on a canvas of a stated size.
+        let v = Perspective::with_canvas(2e9, 90.0, 800, 600).unwrap();
+        assert_eq!(v.size(), (800, 600));
+        let e = Perspective::new(10.0, 0.0).unwrap_err().to_string();
+        assert_eq!(e, "field of view 0 deg is outside (0, 180)");
+        let e = Perspective::new(10.0, 90.0)
+            .unwrap()
+            .with_size(100_000, 100_000)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("more than the 268435456 pixels"), "{e}");
     }
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use crate::cli::TableArgs;
 use crate::commands::check::write_summary;
-use crate::files::{read_samples, write_atomically};
+use crate::files::{check_output, read_samples, write_atomically};
 
 pub fn run(
     samples_path: &Path,
@@ -16,6 +16,7 @@ pub fn run(
     out: &mut dyn Write,
 ) -> Result<()> {
     let options = args.options()?;
+    check_output(output, &[samples_path])?;
     let samples = read_samples(samples_path)?;
     let report = CheckReport::new(&samples);
     let table = Table::from_report(&samples, &report, &options)

@@ -18,7 +18,11 @@ pub fn run(samples_path: &Path, json: bool, out: &mut dyn Write) -> Result<()> {
         writeln!(out, "{}", serde_json::to_string_pretty(&to_json(&report))?)?;
     } else {
         write_summary(&report, out)?;
-        let mut kept: Vec<&SampleCheck> = report.samples.iter().filter(|s| !s.outlier).collect();
+        let mut kept: Vec<&SampleCheck> = report
+            .samples
+            .iter()
+            .filter(|s| !s.outlier && s.loo_error_px.is_finite())
+            .collect();
         kept.sort_by(|a, b| b.loo_error_px.total_cmp(&a.loo_error_px));
         writeln!(
             out,
@@ -48,22 +52,25 @@ pub fn write_summary(report: &CheckReport, out: &mut dyn Write) -> Result<()> {
     writeln!(
         out,
         "leave-one-out error of the {} samples that are not outliers:",
-        report.table.count
+        report.samples.len() - outliers.len()
     )?;
     writeln!(
         out,
-        "  table:                    {}",
+        "  table:                        {}",
         summary_line(&report.table)
     )?;
     writeln!(
         out,
-        "  radial polynomial (base): {}",
+        "  radial polynomial (baseline): {}",
         summary_line(&report.baseline)
     )?;
     Ok(())
 }
 
 fn summary_line(s: &ErrorSummary) -> String {
+    if s.count == 0 {
+        return "none: too few samples to predict one from the others".into();
+    }
     format!(
         "mean {:.3} px, median {:.3} px, rms {:.3} px, max {:.3} px",
         s.mean_px, s.median_px, s.rms_px, s.max_px
@@ -76,13 +83,17 @@ fn describe(s: &SampleCheck) -> String {
     } else {
         String::new()
     };
+    let error = if s.loo_error_px.is_finite() {
+        format!("{:.2} px from where the others put it", s.loo_error_px)
+    } else {
+        "too few other samples to predict it".into()
+    };
     format!(
-        "{line}phi {} deg, theta {} deg -> ({}, {}): {:.2} px from where the others put it",
+        "{line}phi {} deg, theta {} deg -> ({}, {}): {error}",
         fmt_num(s.sample.ray.phi_deg()),
         fmt_num(s.sample.ray.theta_deg()),
         fmt_num(s.sample.pixel.x),
         fmt_num(s.sample.pixel.y),
-        s.loo_error_px
     )
 }
 
@@ -92,7 +103,17 @@ fn fmt_num(v: f64) -> String {
     format!("{rounded}")
 }
 
+/// A summary as JSON; `null` figures when there were no errors to summarise.
 fn summary_json(s: &ErrorSummary) -> Value {
+    if s.count == 0 {
+        return json!({
+            "count": 0,
+            "mean_px": null,
+            "median_px": null,
+            "rms_px": null,
+            "max_px": null,
+        });
+    }
     json!({
         "count": s.count,
         "mean_px": s.mean_px,

@@ -1,6 +1,7 @@
 //! `lut lookup`: rays CSV in, pixels CSV out.
 
 use anyhow::{Context, Result};
+use std::io::BufWriter;
 use std::io::Write;
 use std::path::Path;
 
@@ -17,13 +18,17 @@ pub fn run(
     let rays = lut_core::parse_rays(&read_text(rays_path)?)
         .with_context(|| format!("{}", rays_path.display()))?;
     let mut lookup = table.lookup();
-    writeln!(out, "phi_deg,theta_deg,x,y")?;
-    for row in rays {
-        let (phi, theta) = (&row.phi_text, &row.theta_text);
-        match lookup.pixel(row.ray) {
-            Some(p) => writeln!(out, "{phi},{theta},{:.6},{:.6}", p.x, p.y)?,
-            None => writeln!(out, "{phi},{theta},,")?,
+    let mut out = BufWriter::new(out);
+    let mut write = || -> std::io::Result<()> {
+        writeln!(out, "phi_deg,theta_deg,x,y")?;
+        for row in &rays {
+            let (phi, theta) = (&row.phi_text, &row.theta_text);
+            match lookup.pixel(row.ray) {
+                Some(p) => writeln!(out, "{phi},{theta},{:.6},{:.6}", p.x, p.y)?,
+                None => writeln!(out, "{phi},{theta},,")?,
+            }
         }
-    }
-    Ok(())
+        out.flush()
+    };
+    write().context("cannot write the result to standard output")
 }

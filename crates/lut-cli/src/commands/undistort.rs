@@ -11,6 +11,9 @@ use std::time::Instant;
 use crate::cli::{FormatArg, InterpArg, MaskArg, UndistortArgs};
 use crate::files::{load_table, parse_size, write_atomically};
 
+/// The most memory one decoded photo may take (a 12 MP RGB8 photo takes 36 MB).
+const MAX_DECODED_BYTES: u64 = 4 << 30;
+
 /// The validated settings of one run.
 struct Settings {
     table: Table,
@@ -24,8 +27,24 @@ impl Settings {
     fn new(args: &UndistortArgs, log: &mut dyn Write) -> Result<Self> {
         // Every flag is checked before the table is loaded (which can mean building it).
         let fill = parse_fill(&args.fill)?;
-        let mut view = Perspective::new(args.radius, args.fov)
-            .map_err(|e| anyhow!("--fov {} --radius {}: {e}", args.fov, args.radius))?
+        let size = args
+            .size
+            .as_deref()
+            .map(|s| parse_size(s, "--size"))
+            .transpose()?;
+        let view = match size {
+            Some((w, h)) => Perspective::with_canvas(args.radius, args.fov, w, h),
+            None => Perspective::new(args.radius, args.fov),
+        };
+        let flag = if !(args.fov > 0.0 && args.fov < 180.0) {
+            format!("--fov {}", args.fov)
+        } else if size.is_some() && args.radius > 0.0 && args.radius.is_finite() {
+            format!("--size {}", args.size.as_deref().unwrap_or_default())
+        } else {
+            format!("--radius {}", args.radius)
+        };
+        let view = view
+            .map_err(|e| anyhow!("{flag}: {e}"))?
             .with_mask(match args.mask {
                 MaskArg::Circle => Mask::Circle,
                 MaskArg::None => Mask::Full,
@@ -36,14 +55,17 @@ impl Settings {
                 roll_deg: args.roll,
             })
             .map_err(|e| anyhow!("--yaw/--pitch/--roll: {e}"))?;
-        if let Some(size) = &args.size {
-            let (w, h) = parse_size(size, "--size")?;
-            view = view
-                .with_size(w, h)
-                .map_err(|e| anyhow!("--size {size}: {e}"))?;
+        let table = load_table(&args.table, &args.table_args, log)?;
+        if table.image_size().is_none() {
+            writeln!(
+                log,
+                "{}: the samples declare no image size ('# image: WxH'), so the table is applied \
+                 to every photo in the samples' own pixel coordinates, unscaled",
+                args.table.display()
+            )?;
         }
         Ok(Settings {
-            table: load_table(&args.table, &args.table_args, log)?,
+            table,
             view,
             interpolation: match args.interp {
                 InterpArg::Nearest => Interpolation::Nearest,
@@ -175,13 +197,22 @@ fn correct_one(
     input: &Path,
     output: &Path,
 ) -> Result<()> {
-    // The caller names the input in every message; these say what went wrong with it.
-    let photo = image::ImageReader::open(input)
-        .context("cannot open")?
+    // The caller names the input in every message; these say what went wrong with it. The
+    // whole file is read first, so that pipes (`/dev/stdin`) work too.
+    let bytes = std::fs::read(input).context("cannot open")?;
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
-        .context("cannot read")?
-        .decode()
-        .context("cannot decode the image")?;
+        .context("cannot read")?;
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(MAX_DECODED_BYTES);
+    reader.limits(limits);
+    let photo = reader.decode().map_err(|e| match e {
+        image::ImageError::Limits(_) => anyhow!(
+            "cannot decode the image: it needs more than the {} GiB that `lut` allows one photo",
+            MAX_DECODED_BYTES >> 30
+        ),
+        other => anyhow::Error::new(other).context("cannot decode the image"),
+    })?;
     let size = (photo.width(), photo.height());
     let map = match maps.entry(size) {
         std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
@@ -190,10 +221,13 @@ fn correct_one(
         }
     };
     let corrected = remap_dynamic(&photo, map, settings)?;
-    let corrected = match settings.format {
+    let corrected = match (settings.format, corrected) {
         // JPEG holds neither alpha nor 16 bits.
-        FormatArg::Jpeg => DynamicImage::ImageRgb8(corrected.to_rgb8()),
-        FormatArg::Png | FormatArg::Tiff => corrected,
+        (FormatArg::Jpeg, image) => DynamicImage::ImageRgb8(image.to_rgb8()),
+        // The TIFF encoder has no gray+alpha.
+        (FormatArg::Tiff, image @ DynamicImage::ImageLumaA8(_)) => image.to_rgba8().into(),
+        (FormatArg::Tiff, image @ DynamicImage::ImageLumaA16(_)) => image.to_rgba16().into(),
+        (_, image) => image,
     };
     write_atomically(output, |w| {
         corrected.write_to(w, settings.format.image_format())?;
