@@ -29,6 +29,24 @@ pub fn read_samples(path: &Path) -> Result<Samples> {
     Samples::parse(&text).with_context(|| format!("{}", path.display()))
 }
 
+/// From this many samples on, the outlier screening (a leave-one-out fit per sample, repeated
+/// per outlier found) takes long enough to say so.
+const SLOW_SCREENING_SAMPLES: usize = 2000;
+
+/// Tells `notes` that screening `samples` will take a while, if it will.
+pub fn note_slow_screening(path: &Path, samples: &Samples, notes: &mut dyn Write) -> Result<()> {
+    if samples.len() >= SLOW_SCREENING_SAMPLES {
+        writeln!(
+            notes,
+            "{}: screening {} samples for outliers takes a while (its time grows with the \
+             square of the count); --keep-outliers skips it",
+            path.display(),
+            samples.len()
+        )?;
+    }
+    Ok(())
+}
+
 /// Table options from the `--max-phi` and `--keep-outliers` flags, checked.
 pub fn table_options(max_phi: Option<f64>, keep_outliers: bool) -> Result<TableOptions> {
     let options = TableOptions {
@@ -74,6 +92,9 @@ pub fn load_table(path: &Path, args: &TableArgs, notes: &mut dyn Write) -> Resul
     }
     let samples =
         Samples::parse(&text_of(path, bytes)?).with_context(|| format!("{}", path.display()))?;
+    if !args.keep_outliers {
+        note_slow_screening(path, &samples, notes)?;
+    }
     let table = Table::from_samples(&samples, &options)
         .with_context(|| format!("cannot build a table from {}", path.display()))?;
     if !table.excluded().is_empty() {

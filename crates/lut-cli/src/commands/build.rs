@@ -7,7 +7,7 @@ use std::path::Path;
 
 use crate::cli::TableArgs;
 use crate::commands::check::write_summary;
-use crate::files::{check_output, read_samples, write_atomically};
+use crate::files::{check_output, note_slow_screening, read_samples, write_atomically};
 
 pub fn run(
     samples_path: &Path,
@@ -18,6 +18,7 @@ pub fn run(
     let options = args.options()?;
     check_output(output, &[samples_path])?;
     let samples = read_samples(samples_path)?;
+    note_slow_screening(samples_path, &samples, &mut std::io::stderr().lock())?;
     let report = CheckReport::new(&samples);
     let table = Table::from_report(&samples, &report, &options)
         .with_context(|| format!("cannot build a table from {}", samples_path.display()))?;

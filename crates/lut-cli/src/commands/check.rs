@@ -6,13 +6,14 @@ use serde_json::{Value, json};
 use std::io::Write;
 use std::path::Path;
 
-use crate::files::read_samples;
+use crate::files::{note_slow_screening, read_samples};
 
 /// How many of the largest errors among the samples that are not outliers the text report lists.
 const WORST_LISTED: usize = 10;
 
 pub fn run(samples_path: &Path, json: bool, out: &mut dyn Write) -> Result<()> {
     let samples = read_samples(samples_path)?;
+    note_slow_screening(samples_path, &samples, &mut std::io::stderr().lock())?;
     let report = CheckReport::new(&samples);
     if json {
         writeln!(out, "{}", serde_json::to_string_pretty(&to_json(&report))?)?;
