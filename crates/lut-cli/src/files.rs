@@ -33,15 +33,26 @@ pub fn read_samples(path: &Path) -> Result<Samples> {
 /// per outlier found) takes long enough to say so.
 const SLOW_SCREENING_SAMPLES: usize = 2000;
 
-/// Tells `notes` that screening `samples` will take a while, if it will.
-pub fn note_slow_screening(path: &Path, samples: &Samples, notes: &mut dyn Write) -> Result<()> {
+/// Tells `notes` that screening `samples` will take a while, if it will, and (for commands
+/// that have the flag) that `--keep-outliers` skips it.
+pub fn note_slow_screening(
+    path: &Path,
+    samples: &Samples,
+    can_skip: bool,
+    notes: &mut dyn Write,
+) -> Result<()> {
     if samples.len() >= SLOW_SCREENING_SAMPLES {
         writeln!(
             notes,
             "{}: screening {} samples for outliers takes a while (its time grows with the \
-             square of the count); --keep-outliers skips it",
+             square of the count){}",
             path.display(),
-            samples.len()
+            samples.len(),
+            if can_skip {
+                "; --keep-outliers skips it"
+            } else {
+                ""
+            }
         )?;
     }
     Ok(())
@@ -93,7 +104,7 @@ pub fn load_table(path: &Path, args: &TableArgs, notes: &mut dyn Write) -> Resul
     let samples =
         Samples::parse(&text_of(path, bytes)?).with_context(|| format!("{}", path.display()))?;
     if !args.keep_outliers {
-        note_slow_screening(path, &samples, notes)?;
+        note_slow_screening(path, &samples, true, notes)?;
     }
     let table = Table::from_samples(&samples, &options)
         .with_context(|| format!("cannot build a table from {}", path.display()))?;

@@ -18,7 +18,7 @@ pub fn run(
     let options = args.options()?;
     check_output(output, &[samples_path])?;
     let samples = read_samples(samples_path)?;
-    note_slow_screening(samples_path, &samples, &mut std::io::stderr().lock())?;
+    note_slow_screening(samples_path, &samples, true, &mut std::io::stderr().lock())?;
     let report = CheckReport::new(&samples);
     let table = Table::from_report(&samples, &report, &options)
         .with_context(|| format!("cannot build a table from {}", samples_path.display()))?;

@@ -13,7 +13,7 @@ const WORST_LISTED: usize = 10;
 
 pub fn run(samples_path: &Path, json: bool, out: &mut dyn Write) -> Result<()> {
     let samples = read_samples(samples_path)?;
-    note_slow_screening(samples_path, &samples, &mut std::io::stderr().lock())?;
+    note_slow_screening(samples_path, &samples, false, &mut std::io::stderr().lock())?;
     let report = CheckReport::new(&samples);
     if json {
         writeln!(out, "{}", serde_json::to_string_pretty(&to_json(&report))?)?;
