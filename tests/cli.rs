@@ -84,7 +84,7 @@ fn undistort_corrects_the_demo_photo() {
             "400x300",
         ])
         .ok();
-    assert_contains(&run.stderr, "corrected 1 of 1 image(s)");
+    assert_contains(&run.stderr, "corrected 1 of 1 photo(s), in ");
     let out = image::open(env.path("out/street.png")).unwrap();
     assert_eq!((out.width(), out.height()), (400, 300));
     assert_eq!(std::fs::read(&photo).unwrap(), before);
@@ -114,10 +114,9 @@ fn undistort_keeps_going_past_bad_files_and_fails_at_the_end() {
         "60",
     ];
     let run = env.lut(args).failed();
-    assert_contains(&run.stderr, "corrected 1 of 3 image(s)");
-    assert_contains(&run.stderr, "2 failed: broken.jpg, missing.png");
-    assert_contains(&run.stderr, "broken.jpg: cannot decode the image");
-    assert_contains(&run.stderr, "missing.png: cannot open");
+    assert_contains(&run.stderr, "corrected 1 of 3 photo(s), 2 failed, in ");
+    assert_contains(&run.stderr, "  failed: broken.jpg: cannot decode the image");
+    assert_contains(&run.stderr, "  failed: missing.png: cannot open");
     assert_eq!(env.list("out"), ["a.png"]);
 }
 

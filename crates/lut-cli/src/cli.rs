@@ -33,7 +33,8 @@ pub enum Command {
         #[command(flatten)]
         table_args: TableArgs,
     },
-    /// Correct photos into perspective views, one output per input.
+    /// Correct photos into perspective views, one output per input: files, folders and glob
+    /// patterns, in parallel, skipping outputs that exist.
     Undistort(UndistortArgs),
     /// Leave-one-out accuracy report of a samples file, with outliers and the polynomial
     /// baseline.
@@ -88,12 +89,39 @@ pub struct TableArgs {
 pub struct UndistortArgs {
     /// A .lut table, or a samples CSV (built on the fly).
     pub table: PathBuf,
-    /// Fisheye photos.
-    #[arg(required = true)]
+    /// Fisheye photos: files, folders (their JPEG, PNG, TIFF and WebP files) and glob patterns
+    /// such as 'shoot/**/*.jpg' (quoted, so that `lut` expands them).
+    #[arg(required_unless_present = "files_from")]
     pub images: Vec<PathBuf>,
-    /// Output folder (created if missing).
+    /// Also look through the sub-folders of folders.
+    #[arg(short, long)]
+    pub recursive: bool,
+    /// Read more photo paths from FILE, one per line (`-` reads standard input).
+    #[arg(long, value_name = "FILE")]
+    pub files_from: Option<PathBuf>,
+    /// Correct only every N-th photo of the whole list, starting with photo K (counted from
+    /// 0), so that N machines can share one list.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Output folder (created if missing). Each output keeps its photo's path relative to the
+    /// folder or pattern it was found through; a photo named directly keeps its name.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Added to each output's name before the extension (e.g. `_rect`).
+    #[arg(long, default_value = "")]
+    pub suffix: String,
+    /// Replace outputs that exist (by default they are skipped).
+    #[arg(long)]
+    pub overwrite: bool,
+    /// How many threads work on photos (default: one per core).
+    #[arg(short, long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub jobs: Option<u16>,
+    /// Print a line for every photo.
+    #[arg(short, long)]
+    pub verbose: bool,
+    /// Refuse photos larger than this, megapixels.
+    #[arg(long, value_name = "MPX", default_value_t = 250.0)]
+    pub max_megapixels: f64,
     /// Field of view of the corrected view, degrees, in (0, 180).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub fov: f64,
@@ -136,9 +164,12 @@ pub struct UndistortArgs {
     /// Colour for pixels the lens does not see: GRAY, R,G,B or R,G,B,A, 0-255.
     #[arg(long, value_name = "R,G,B", default_value = "0,0,0")]
     pub fill: String,
-    /// Output format.
+    /// Output format. PNG and TIFF keep 16-bit photos 16-bit; JPEG and WebP are 8-bit.
     #[arg(long, value_enum, default_value_t = FormatArg::Png)]
     pub format: FormatArg,
+    /// JPEG quality, 1-100 (default 90). PNG, TIFF and WebP are written lossless.
+    #[arg(long, value_name = "Q", value_parser = clap::value_parser!(u8).range(1..=100))]
+    pub quality: Option<u8>,
     #[command(flatten)]
     pub table_args: TableArgs,
 }
@@ -161,6 +192,7 @@ pub enum FormatArg {
     Png,
     Jpeg,
     Tiff,
+    Webp,
 }
 
 impl FormatArg {
@@ -169,6 +201,7 @@ impl FormatArg {
             FormatArg::Png => "png",
             FormatArg::Jpeg => "jpg",
             FormatArg::Tiff => "tiff",
+            FormatArg::Webp => "webp",
         }
     }
 
@@ -177,6 +210,7 @@ impl FormatArg {
             FormatArg::Png => image::ImageFormat::Png,
             FormatArg::Jpeg => image::ImageFormat::Jpeg,
             FormatArg::Tiff => image::ImageFormat::Tiff,
+            FormatArg::Webp => image::ImageFormat::WebP,
         }
     }
 }

@@ -3,6 +3,9 @@
 mod cli;
 mod commands;
 mod files;
+mod inputs;
+mod photo;
+mod progress;
 
 use clap::Parser;
 use std::io::Write;
@@ -19,21 +22,23 @@ fn main() -> ExitCode {
             samples,
             output,
             table,
-        } => commands::build::run(samples, output, table, &mut out).map(|()| true),
+        } => commands::build::run(samples, output, table, &mut out).map(|()| ExitCode::SUCCESS),
         Command::Lookup {
             table,
             rays,
             table_args,
-        } => commands::lookup::run(table, rays, table_args, &mut out).map(|()| true),
-        Command::Undistort(args) => commands::undistort::run(args, &mut std::io::stderr().lock()),
+        } => commands::lookup::run(table, rays, table_args, &mut out).map(|()| ExitCode::SUCCESS),
+        Command::Undistort(args) => commands::undistort::run(args),
         Command::Check { samples, json } => {
-            commands::check::run(samples, *json, &mut out).map(|()| true)
+            commands::check::run(samples, *json, &mut out).map(|()| ExitCode::SUCCESS)
         }
         Command::ExportGrid {
             table,
             output,
             table_args,
-        } => commands::grid::export(table, output, table_args, &mut out).map(|()| true),
+        } => {
+            commands::grid::export(table, output, table_args, &mut out).map(|()| ExitCode::SUCCESS)
+        }
         Command::ImportGrid {
             datax,
             datay,
@@ -41,15 +46,14 @@ fn main() -> ExitCode {
             output,
             max_phi,
         } => commands::grid::import(datax, datay, image.as_deref(), *max_phi, output, &mut out)
-            .map(|()| true),
+            .map(|()| ExitCode::SUCCESS),
     };
-    let result = result.and_then(|ok| {
+    let result = result.and_then(|code| {
         out.flush()?;
-        Ok(ok)
+        Ok(code)
     });
     match result {
-        Ok(true) => ExitCode::SUCCESS,
-        Ok(false) => ExitCode::FAILURE,
+        Ok(code) => code,
         Err(err) if is_broken_pipe(&err) => ExitCode::SUCCESS,
         Err(err) => {
             // The one place the CLI reports an error.

@@ -1,18 +1,24 @@
-//! `lut undistort`: correct photos into perspective views.
+//! `lut undistort`: correct batches of photos into perspective views.
 
 use anyhow::{Context, Result, anyhow, bail};
 use image::{DynamicImage, Luma, LumaA, Pixel, Rgb, Rgba};
 use lut_core::{Image, Interpolation, Map, Mask, Orientation, Perspective, RemapOptions, Table};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
 use crate::cli::{FormatArg, InterpArg, MaskArg, UndistortArgs};
 use crate::files::{load_table, parse_size, write_atomically};
+use crate::inputs::{self, Job, Shard};
+use crate::photo;
+use crate::progress::{self, Reporter};
 
-/// The most memory one decoded photo may take (a 12 MP RGB8 photo takes 36 MB).
-const MAX_DECODED_BYTES: u64 = 4 << 30;
+/// JPEG quality when `--quality` is not given.
+const DEFAULT_JPEG_QUALITY: u8 = 90;
 
 /// The validated settings of one run.
 struct Settings {
@@ -21,6 +27,8 @@ struct Settings {
     interpolation: Interpolation,
     fill: [u8; 4],
     format: FormatArg,
+    quality: u8,
+    max_pixels: u64,
 }
 
 impl Settings {
@@ -74,6 +82,8 @@ impl Settings {
             },
             fill,
             format: args.format,
+            quality: args.quality.unwrap_or(DEFAULT_JPEG_QUALITY),
+            max_pixels: (args.max_megapixels * 1e6) as u64,
         })
     }
 }
@@ -93,145 +103,327 @@ fn parse_fill(text: &str) -> Result<[u8; 4]> {
     })
 }
 
-/// Outcome of the whole run, for the summary.
-#[derive(Default)]
-struct Tally {
-    corrected: usize,
-    failed: Vec<PathBuf>,
+/// What became of one photo.
+enum Outcome {
+    Corrected,
+    /// Its output exists and `--overwrite` was not given.
+    Skipped,
+    Failed(String),
+    /// Ctrl-C came before it was finished; nothing of it was written.
+    NotDone,
 }
 
-pub fn run(args: &UndistortArgs, log: &mut dyn Write) -> Result<bool> {
+/// The error that stops a photo when Ctrl-C came.
+#[derive(Debug)]
+struct Interrupted;
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("interrupted")
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
+fn check_interrupt() -> Result<()> {
+    if progress::interrupted() {
+        return Err(Interrupted.into());
+    }
+    Ok(())
+}
+
+/// Where a photo's output goes, or why it has none.
+enum Plan {
+    Write(PathBuf),
+    Skip(PathBuf),
+    Refuse(String),
+}
+
+/// The maps of a run, one per distinct photo size, each built once even when several
+/// threads need it at the same time.
+#[derive(Default)]
+struct Maps {
+    by_size: Mutex<HashMap<(u32, u32), Arc<MapCell>>>,
+}
+
+/// A map built once, or why it could not be.
+type MapCell = OnceLock<Result<Map, String>>;
+
+impl Maps {
+    /// The map for photos of `size`, built on first use.
+    fn get(&self, settings: &Settings, size: (u32, u32), reporter: &Reporter) -> Arc<MapCell> {
+        let cell = self
+            .by_size
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .entry(size)
+            .or_default()
+            .clone();
+        cell.get_or_init(|| {
+            reporter.status(&format!(
+                "building the map for {}x{} photos",
+                size.0, size.1
+            ));
+            let map = Map::new(&settings.table, &settings.view, size.0, size.1)
+                .map_err(|e| e.to_string());
+            reporter.status("");
+            map
+        });
+        cell
+    }
+}
+
+pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     let start = Instant::now();
-    let settings = Settings::new(args, log)?;
+    let mut notes = std::io::stderr().lock();
+    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
+    if args.quality.is_some() && args.format != FormatArg::Jpeg {
+        bail!(
+            "--quality applies to JPEG; PNG, TIFF and WebP are written lossless (use --format jpeg)"
+        );
+    }
+    if args.max_megapixels.is_nan() || args.max_megapixels <= 0.0 {
+        bail!("--max-megapixels {}: must be positive", args.max_megapixels);
+    }
+    if args.suffix.contains(['/', std::path::MAIN_SEPARATOR]) {
+        bail!(
+            "--suffix {}: must not contain a path separator",
+            args.suffix
+        );
+    }
+    let settings = Settings::new(args, &mut notes)?;
+    drop(notes);
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("cannot create the output folder {}", args.output.display()))?;
-    let outputs = plan_outputs(&args.images, &args.output, settings.format)?;
-    // One map per distinct source size.
-    let mut maps: HashMap<(u32, u32), Map> = HashMap::new();
-    let mut tally = Tally::default();
-    for (input, output) in args.images.iter().zip(&outputs) {
-        let result = match output {
-            Ok(output) => correct_one(&settings, &mut maps, input, output),
-            Err(e) => Err(anyhow!("{e}")),
-        };
-        match result {
-            Ok(()) => {
-                tally.corrected += 1;
-                if let Ok(output) = output {
-                    writeln!(log, "{} -> {}", input.display(), output.display())?;
-                }
-            }
-            Err(e) => {
-                writeln!(log, "error: {}: {e:#}", input.display())?;
-                tally.failed.push(input.clone());
-            }
-        }
+    let expanded = inputs::expand(&inputs::Sources {
+        paths: &args.images,
+        files_from: args.files_from.as_deref(),
+        recursive: args.recursive,
+        exclude: Some(&args.output),
+    })?;
+    let plans = plan_outputs(&expanded.jobs, &args.table, args, settings.format)?;
+    let work: Vec<(&Job, &Plan)> = expanded
+        .jobs
+        .iter()
+        .zip(&plans)
+        .enumerate()
+        .filter(|(position, _)| shard.is_none_or(|s| s.takes(*position)))
+        .map(|(_, pair)| pair)
+        .collect();
+
+    let reporter = Reporter::new(work.len(), args.verbose);
+    for (input, reason) in &expanded.problems {
+        reporter.failure(&format!("error: {input}: {reason}"));
     }
-    // Each failure's reason was given as it happened; the summary names the files.
-    writeln!(
-        log,
-        "corrected {} of {} image(s) in {:.2} s{}",
-        tally.corrected,
-        args.images.len(),
-        start.elapsed().as_secs_f64(),
-        if tally.failed.is_empty() {
-            String::new()
-        } else {
-            let names: Vec<String> = tally
-                .failed
-                .iter()
-                .map(|p| p.display().to_string())
-                .collect();
-            format!("; {} failed: {}", names.len(), names.join(", "))
+    progress::catch_interrupts();
+    let maps = Maps::default();
+    let outcomes: Vec<Mutex<Option<Outcome>>> = work.iter().map(|_| Mutex::new(None)).collect();
+    let next = AtomicUsize::new(0);
+    let threads = args.jobs.map_or_else(
+        || std::thread::available_parallelism().map_or(1, |n| n.get()),
+        usize::from,
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the worker threads")?;
+    // `threads` workers take photos in list order; each photo's map and remap run on the
+    // pool. (Workers outside the pool keep the number of photos in memory at `threads`.)
+    std::thread::scope(|scope| {
+        for _ in 0..threads.min(work.len()) {
+            scope.spawn(|| {
+                loop {
+                    let index = next.fetch_add(1, Ordering::SeqCst);
+                    let Some((job, plan)) = work.get(index) else {
+                        break;
+                    };
+                    let outcome = pool.install(|| process(&settings, &maps, job, plan, &reporter));
+                    reporter.advance();
+                    *outcomes[index].lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
+                }
+            });
         }
-    )?;
-    Ok(tally.failed.is_empty())
+    });
+    reporter.finish();
+
+    let outcomes: Vec<Outcome> = outcomes
+        .into_iter()
+        .map(|o| {
+            o.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .unwrap_or(Outcome::NotDone)
+        })
+        .collect();
+    let count = |f: fn(&Outcome) -> bool| outcomes.iter().filter(|o| f(o)).count();
+    let corrected = count(|o| matches!(o, Outcome::Corrected));
+    let skipped = count(|o| matches!(o, Outcome::Skipped));
+    let not_done = count(|o| matches!(o, Outcome::NotDone));
+    let failures: Vec<(String, &str)> = expanded
+        .problems
+        .iter()
+        .map(|(input, reason)| (input.clone(), reason.as_str()))
+        .chain(
+            work.iter()
+                .zip(&outcomes)
+                .filter_map(|((job, _), o)| match o {
+                    Outcome::Failed(reason) => {
+                        Some((job.input.display().to_string(), reason.as_str()))
+                    }
+                    _ => None,
+                }),
+        )
+        .collect();
+    let mut log = std::io::stderr().lock();
+    write!(log, "corrected {corrected} of {} photo(s)", work.len())?;
+    if skipped > 0 {
+        write!(
+            log,
+            ", skipped {skipped} whose output exists (--overwrite replaces them)"
+        )?;
+    }
+    if !failures.is_empty() {
+        write!(log, ", {} failed", failures.len())?;
+    }
+    writeln!(log, ", in {:.2} s", start.elapsed().as_secs_f64())?;
+    for (input, reason) in &failures {
+        writeln!(log, "  failed: {input}: {reason}")?;
+    }
+    if progress::interrupted() {
+        writeln!(
+            log,
+            "interrupted: {not_done} photo(s) not corrected; nothing of them was written"
+        )?;
+        return Ok(ExitCode::from(130));
+    }
+    Ok(if failures.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }
 
-/// The output path of every input: same base name in the output folder. An output that would
-/// replace an input, or that two inputs would share, is refused for that input.
+/// Corrects one photo as planned, telling the reporter.
+fn process(
+    settings: &Settings,
+    maps: &Maps,
+    job: &Job,
+    plan: &Plan,
+    reporter: &Reporter,
+) -> Outcome {
+    let input = job.input.display();
+    match plan {
+        Plan::Skip(output) => {
+            reporter.detail(&format!("{input}: skipped, {} exists", output.display()));
+            Outcome::Skipped
+        }
+        Plan::Refuse(reason) => {
+            reporter.failure(&format!("error: {input}: {reason}"));
+            Outcome::Failed(reason.clone())
+        }
+        Plan::Write(output) => match correct_one(settings, maps, &job.input, output, reporter) {
+            Ok(()) => {
+                reporter.detail(&format!("{input} -> {}", output.display()));
+                Outcome::Corrected
+            }
+            Err(e) if e.downcast_ref::<Interrupted>().is_some() => Outcome::NotDone,
+            Err(e) => {
+                let reason = format!("{e:#}");
+                reporter.failure(&format!("error: {input}: {reason}"));
+                Outcome::Failed(reason)
+            }
+        },
+    }
+}
+
+/// The output path of every job: its relative path under the output folder, with the suffix
+/// and the format's extension. An output that would replace an input (or the table), or that
+/// two photos would share, is refused for that photo; one that exists is skipped unless
+/// `--overwrite`.
 fn plan_outputs(
-    inputs: &[PathBuf],
-    dir: &Path,
+    jobs: &[Job],
+    table: &Path,
+    args: &UndistortArgs,
     format: FormatArg,
-) -> Result<Vec<std::result::Result<PathBuf, String>>> {
-    let canonical_inputs: Vec<Option<PathBuf>> = inputs
+) -> Result<Vec<Plan>> {
+    let dir = &args.output;
+    let inputs: HashSet<PathBuf> = jobs
         .iter()
-        .map(|p| std::fs::canonicalize(p).ok())
+        .map(|j| j.input.as_path())
+        .chain([table])
+        .filter_map(|p| std::fs::canonicalize(p).ok())
         .collect();
-    let canonical_dir = std::fs::canonicalize(dir)
-        .with_context(|| format!("cannot open the output folder {}", dir.display()))?;
     let mut claimed: HashMap<PathBuf, &Path> = HashMap::new();
-    Ok(inputs
+    Ok(jobs
         .iter()
-        .map(|input| {
-            let stem = input
-                .file_stem()
-                .ok_or_else(|| format!("{} has no file name", input.display()))?;
+        .map(|job| {
+            let Some(stem) = job.relative.file_stem() else {
+                return Plan::Refuse(format!("{} has no file name", job.input.display()));
+            };
             let mut name = stem.to_os_string();
+            name.push(&args.suffix);
             name.push(".");
             name.push(format.extension());
-            let output = dir.join(&name);
-            if canonical_inputs.iter().flatten().any(|i| *i == canonical_dir.join(&name)) {
-                return Err(format!(
-                    "the output {} would replace an input; choose another output folder or --format",
+            let output = dir.join(job.relative.with_file_name(name));
+            let replaces_input = output
+                .parent()
+                .and_then(|p| std::fs::canonicalize(p).ok())
+                .zip(output.file_name())
+                .is_some_and(|(parent, name)| inputs.contains(&parent.join(name)));
+            if replaces_input {
+                return Plan::Refuse(format!(
+                    "the output {} would replace an input; choose another output folder, \
+                     --suffix or --format",
                     output.display()
                 ));
             }
             if let Some(first) = claimed.get(&output) {
-                return Err(format!(
+                return Plan::Refuse(format!(
                     "the output {} is already written for {}",
                     output.display(),
                     first.display()
                 ));
             }
-            claimed.insert(output.clone(), input);
-            Ok(output)
+            claimed.insert(output.clone(), &job.input);
+            if output.exists() && !args.overwrite {
+                Plan::Skip(output)
+            } else {
+                Plan::Write(output)
+            }
         })
         .collect())
 }
 
 fn correct_one(
     settings: &Settings,
-    maps: &mut HashMap<(u32, u32), Map>,
+    maps: &Maps,
     input: &Path,
     output: &Path,
+    reporter: &Reporter,
 ) -> Result<()> {
+    check_interrupt()?;
     // The caller names the input in every message; these say what went wrong with it. The
     // whole file is read first, so that pipes (`/dev/stdin`) work too.
     let bytes = std::fs::read(input).context("cannot open")?;
-    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
-        .with_guessed_format()
-        .context("cannot read")?;
-    let mut limits = image::Limits::default();
-    limits.max_alloc = Some(MAX_DECODED_BYTES);
-    reader.limits(limits);
-    let photo = reader.decode().map_err(|e| match e {
-        image::ImageError::Limits(_) => anyhow!(
-            "cannot decode the image: it needs more than the {} GiB that `lut` allows one photo",
-            MAX_DECODED_BYTES >> 30
-        ),
-        other => anyhow::Error::new(other).context("cannot decode the image"),
-    })?;
-    let size = (photo.width(), photo.height());
-    let map = match maps.entry(size) {
-        std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
-        std::collections::hash_map::Entry::Vacant(e) => {
-            e.insert(Map::new(&settings.table, &settings.view, size.0, size.1)?)
-        }
+    let photo = photo::decode(&bytes, settings.max_pixels)?;
+    drop(bytes);
+    check_interrupt()?;
+    let cell = maps.get(settings, (photo.width(), photo.height()), reporter);
+    let map = match cell.get() {
+        Some(Ok(map)) => map,
+        Some(Err(e)) => bail!("{e}"),
+        None => unreachable!("the map was just built"),
     };
     let corrected = remap_dynamic(&photo, map, settings)?;
-    let corrected = match (settings.format, corrected) {
-        // JPEG holds neither alpha nor 16 bits.
-        (FormatArg::Jpeg, image) => DynamicImage::ImageRgb8(image.to_rgb8()),
-        // The TIFF encoder has no gray+alpha.
-        (FormatArg::Tiff, image @ DynamicImage::ImageLumaA8(_)) => image.to_rgba8().into(),
-        (FormatArg::Tiff, image @ DynamicImage::ImageLumaA16(_)) => image.to_rgba16().into(),
-        (_, image) => image,
-    };
+    drop(photo);
+    check_interrupt()?;
+    if let Some(dir) = output.parent() {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    }
     write_atomically(output, |w| {
-        corrected.write_to(w, settings.format.image_format())?;
-        Ok(())
+        photo::encode(corrected, settings.format, settings.quality, w)?;
+        // The last moment to stop: the temporary file is removed, the output never appears.
+        check_interrupt()
     })
 }
 

@@ -1,0 +1,300 @@
+//! Which photos a batch corrects: files, folders, glob patterns and `--files-from` lists,
+//! expanded into a sorted list of jobs, each with the relative path its output keeps, and cut
+//! into a shard with `--shard K/N`.
+
+use anyhow::{Context, Result, anyhow, bail};
+use std::collections::HashSet;
+use std::io::BufRead;
+use std::path::{Component, Path, PathBuf};
+
+/// File extensions `lut undistort` reads when it looks through folders and patterns (lower
+/// case). Files named directly are read whatever their name.
+pub const PHOTO_EXTENSIONS: [&str; 6] = ["jpg", "jpeg", "png", "tif", "tiff", "webp"];
+
+/// One photo to correct.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Job {
+    /// Where the photo is read from.
+    pub input: PathBuf,
+    /// The path its output keeps under the output folder (the extension is replaced).
+    pub relative: PathBuf,
+}
+
+/// What the inputs expanded to: the jobs in order, and the inputs that named nothing to
+/// correct, each with its reason.
+#[derive(Debug, Default)]
+pub struct Expanded {
+    pub jobs: Vec<Job>,
+    pub problems: Vec<(String, String)>,
+}
+
+/// Where the inputs come from.
+pub struct Sources<'a> {
+    /// Files, folders and glob patterns from the command line.
+    pub paths: &'a [PathBuf],
+    /// A list of paths, one per line (`-` for standard input).
+    pub files_from: Option<&'a Path>,
+    /// Look through sub-folders of folders.
+    pub recursive: bool,
+    /// Files under this folder are not taken from folders and patterns (the output folder,
+    /// which may lie inside an input folder); files named directly always are.
+    pub exclude: Option<&'a Path>,
+}
+
+/// Expands `sources` into jobs: a file named directly keeps its file name; a file found in a
+/// folder keeps its path below that folder; a file matched by a pattern keeps its path below
+/// the pattern's leading folders (those without wildcards); a relative path in a list keeps
+/// that path (an absolute one, or one that climbs with `..`, keeps its file name). Folders are
+/// read in name order, patterns give their matches in name order, and a list keeps its order.
+/// The same file reached twice is corrected once.
+pub fn expand(sources: &Sources) -> Result<Expanded> {
+    let exclude = sources.exclude.and_then(|p| std::fs::canonicalize(p).ok());
+    let mut expanded = Expanded::default();
+    let mut seen = HashSet::new();
+    let mut push = |expanded: &mut Expanded, job: Job, found: bool| {
+        let key = std::fs::canonicalize(&job.input).unwrap_or_else(|_| job.input.clone());
+        if found && exclude.as_ref().is_some_and(|dir| key.starts_with(dir)) {
+            return;
+        }
+        if seen.insert(key) {
+            expanded.jobs.push(job);
+        }
+    };
+    for path in sources.paths {
+        expand_one(path, sources.recursive, &mut expanded, &mut push);
+    }
+    if let Some(list) = sources.files_from {
+        for path in read_list(list)? {
+            let relative = if path.is_relative()
+                && path.components().all(|c| matches!(c, Component::Normal(_)))
+            {
+                path.clone()
+            } else {
+                file_name(&path)
+            };
+            push(
+                &mut expanded,
+                Job {
+                    input: path,
+                    relative,
+                },
+                false,
+            );
+        }
+    }
+    Ok(expanded)
+}
+
+fn expand_one(
+    path: &Path,
+    recursive: bool,
+    expanded: &mut Expanded,
+    push: &mut impl FnMut(&mut Expanded, Job, bool),
+) {
+    let text = path.to_string_lossy();
+    if path.is_dir() {
+        match folder_photos(path, recursive) {
+            Ok(found) if found.is_empty() => {
+                let hint = if !recursive && has_subfolders(path) {
+                    "; it has sub-folders, which --recursive looks through"
+                } else {
+                    ""
+                };
+                expanded.problems.push((
+                    text.into_owned(),
+                    format!(
+                        "the folder has no photos ({}){hint}",
+                        PHOTO_EXTENSIONS.join(", ")
+                    ),
+                ));
+            }
+            Ok(found) => found.into_iter().for_each(|job| push(expanded, job, true)),
+            Err(e) => expanded
+                .problems
+                .push((text.into_owned(), format!("{e:#}"))),
+        }
+    } else if !path.exists() && text.contains(['*', '?', '[']) {
+        match pattern_photos(&text) {
+            Ok(found) if found.is_empty() => expanded
+                .problems
+                .push((text.into_owned(), "the pattern matches no photos".into())),
+            Ok(found) => found.into_iter().for_each(|job| push(expanded, job, true)),
+            Err(e) => expanded
+                .problems
+                .push((text.into_owned(), format!("{e:#}"))),
+        }
+    } else {
+        // A file named directly; a missing one fails when it is read, in its turn.
+        push(
+            expanded,
+            Job {
+                input: path.to_path_buf(),
+                relative: file_name(path),
+            },
+            false,
+        );
+    }
+}
+
+fn file_name(path: &Path) -> PathBuf {
+    path.file_name()
+        .map_or_else(|| path.to_path_buf(), PathBuf::from)
+}
+
+fn is_photo(path: &Path) -> bool {
+    let visible = path
+        .file_name()
+        .is_some_and(|n| !n.to_string_lossy().starts_with('.'));
+    let known = path.extension().is_some_and(|e| {
+        PHOTO_EXTENSIONS
+            .iter()
+            .any(|known| e.eq_ignore_ascii_case(known))
+    });
+    visible && known
+}
+
+fn has_subfolders(dir: &Path) -> bool {
+    std::fs::read_dir(dir).is_ok_and(|entries| entries.flatten().any(|e| e.path().is_dir()))
+}
+
+/// The photos in a folder (and its sub-folders if `recursive`), in name order, skipping
+/// hidden files and folders.
+fn folder_photos(dir: &Path, recursive: bool) -> Result<Vec<Job>> {
+    let walk = walkdir::WalkDir::new(dir)
+        .min_depth(1)
+        .max_depth(if recursive { usize::MAX } else { 1 })
+        .follow_links(true)
+        .sort_by_file_name();
+    let mut jobs = Vec::new();
+    let hidden =
+        |e: &walkdir::DirEntry| e.depth() > 0 && e.file_name().to_string_lossy().starts_with('.');
+    for entry in walk.into_iter().filter_entry(|e| !hidden(e)) {
+        let entry = entry.map_err(|e| {
+            let at = e
+                .path()
+                .map_or_else(|| dir.display().to_string(), |p| p.display().to_string());
+            anyhow!(
+                "cannot read {at}: {}",
+                e.io_error()
+                    .map_or_else(|| e.to_string(), |io| io.to_string())
+            )
+        })?;
+        if entry.file_type().is_file() && is_photo(entry.path()) {
+            let relative = entry
+                .path()
+                .strip_prefix(dir)
+                .map_or_else(|_| file_name(entry.path()), Path::to_path_buf);
+            jobs.push(Job {
+                input: entry.into_path(),
+                relative,
+            });
+        }
+    }
+    Ok(jobs)
+}
+
+/// The photos a glob pattern matches, in name order; each keeps its path below the pattern's
+/// leading folders without wildcards.
+fn pattern_photos(pattern: &str) -> Result<Vec<Job>> {
+    let options = glob::MatchOptions {
+        require_literal_leading_dot: true,
+        ..Default::default()
+    };
+    let paths = glob::glob_with(pattern, options)
+        .map_err(|e| anyhow!("not a valid pattern: {} at character {}", e.msg, e.pos + 1))?;
+    let base: PathBuf = Path::new(pattern)
+        .components()
+        .take_while(|c| !c.as_os_str().to_string_lossy().contains(['*', '?', '[']))
+        .collect();
+    let mut jobs = Vec::new();
+    for path in paths {
+        let path =
+            path.map_err(|e| anyhow!("cannot read {}: {}", e.path().display(), e.error()))?;
+        if path.is_file() && is_photo(&path) {
+            let relative = path
+                .strip_prefix(&base)
+                .map_or_else(|_| file_name(&path), Path::to_path_buf);
+            jobs.push(Job {
+                input: path,
+                relative,
+            });
+        }
+    }
+    Ok(jobs)
+}
+
+/// The paths of a `--files-from` list: one per line, blank lines and lines starting with `#`
+/// skipped, surrounding spaces kept (file names may have them), `\r` of Windows line ends
+/// dropped.
+fn read_list(list: &Path) -> Result<Vec<PathBuf>> {
+    let name = if list == Path::new("-") {
+        "standard input".to_string()
+    } else {
+        list.display().to_string()
+    };
+    let reader: Box<dyn BufRead> = if list == Path::new("-") {
+        Box::new(std::io::stdin().lock())
+    } else {
+        Box::new(std::io::BufReader::new(
+            std::fs::File::open(list)
+                .with_context(|| format!("--files-from: cannot read {name}"))?,
+        ))
+    };
+    let mut paths = Vec::new();
+    for (index, line) in reader.lines().enumerate() {
+        let line = line.with_context(|| format!("--files-from {name}, line {}", index + 1))?;
+        let line = line.strip_suffix('\r').unwrap_or(&line);
+        if line.trim().is_empty() || line.starts_with('#') {
+            continue;
+        }
+        paths.push(PathBuf::from(line));
+    }
+    Ok(paths)
+}
+
+/// A shard `K/N`: the jobs K, K + N, K + 2N, ... of the whole list, counted from 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// Parses `K/N` with `0 <= K < N`.
+    pub fn parse(text: &str) -> Result<Self> {
+        let parsed = text
+            .split_once('/')
+            .and_then(|(k, n)| Some((k.trim().parse().ok()?, n.trim().parse().ok()?)));
+        match parsed {
+            Some((index, count)) if index < count => Ok(Shard { index, count }),
+            _ => bail!(
+                "--shard {text}: expected K/N with 0 <= K < N, e.g. 0/4 for the first of four \
+                 machines"
+            ),
+        }
+    }
+
+    /// Whether the job at `position` in the whole list belongs to this shard.
+    pub fn takes(&self, position: usize) -> bool {
+        position % self.count == self.index
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_split_a_list_without_overlap() {
+        let shards: Vec<Shard> = (0..3)
+            .map(|k| Shard::parse(&format!("{k}/3")).unwrap())
+            .collect();
+        for position in 0..10 {
+            assert_eq!(shards.iter().filter(|s| s.takes(position)).count(), 1);
+        }
+        assert!(shards[1].takes(4));
+        for bad in ["3/3", "1", "a/2", "1/0", "-1/2"] {
+            assert!(Shard::parse(bad).is_err(), "{bad}");
+        }
+    }
+}

@@ -1,0 +1,85 @@
+//! Decoding photos within limits, and encoding corrected ones in the chosen format.
+
+use anyhow::{Context, Result, anyhow, bail};
+use image::{DynamicImage, ImageReader};
+use std::io::{Cursor, Seek, Write};
+
+use crate::cli::FormatArg;
+
+/// The most memory one decoded photo may take, whatever `--max-pixels` says.
+const MAX_DECODED_BYTES: u64 = 4 << 30;
+
+/// Decodes a photo from its bytes, refusing one of more than `max_pixels` pixels before any
+/// pixel is decoded. Errors say what is wrong; the caller names the file.
+pub fn decode(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage> {
+    let reader = || {
+        ImageReader::new(Cursor::new(bytes))
+            .with_guessed_format()
+            .context("cannot read")
+    };
+    if reader()?.format().is_none() {
+        bail!("not an image in a format `lut` reads (PNG, JPEG, TIFF, WebP)");
+    }
+    let (width, height) = reader()?
+        .into_dimensions()
+        .context("cannot decode the image")?;
+    let pixels = u64::from(width) * u64::from(height);
+    if pixels > max_pixels {
+        bail!(
+            "the image is {width}x{height}, {:.1} megapixels, more than the limit of {:.1} \
+             megapixels (--max-pixels)",
+            pixels as f64 / 1e6,
+            max_pixels as f64 / 1e6
+        );
+    }
+    let mut reader = reader()?;
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(MAX_DECODED_BYTES);
+    reader.limits(limits);
+    reader.decode().map_err(|e| match e {
+        image::ImageError::Limits(_) => anyhow!(
+            "cannot decode the image: it needs more than the {} GiB that `lut` allows one photo",
+            MAX_DECODED_BYTES >> 30
+        ),
+        other => anyhow::Error::new(other).context("cannot decode the image"),
+    })
+}
+
+/// Encodes `image` as `format`: PNG and TIFF keep 8 or 16 bits and alpha; JPEG (at `quality`)
+/// and WebP (lossless) take 8 bits, and JPEG drops alpha. Gray stays gray.
+pub fn encode(
+    image: DynamicImage,
+    format: FormatArg,
+    quality: u8,
+    out: &mut (impl Write + Seek),
+) -> Result<()> {
+    let gray = !image.color().has_color();
+    let alpha = image.color().has_alpha();
+    let image = match format {
+        FormatArg::Png => image,
+        // The TIFF encoder has no gray+alpha.
+        FormatArg::Tiff => match image {
+            DynamicImage::ImageLumaA8(_) => image.to_rgba8().into(),
+            DynamicImage::ImageLumaA16(_) => image.to_rgba16().into(),
+            other => other,
+        },
+        FormatArg::Jpeg if gray => image.to_luma8().into(),
+        FormatArg::Jpeg => image.to_rgb8().into(),
+        FormatArg::Webp => match (gray, alpha) {
+            (true, false) => image.to_luma8().into(),
+            (true, true) => image.to_luma_alpha8().into(),
+            (false, false) => image.to_rgb8().into(),
+            (false, true) => image.to_rgba8().into(),
+        },
+    };
+    match format {
+        FormatArg::Jpeg => image.write_with_encoder(
+            image::codecs::jpeg::JpegEncoder::new_with_quality(out, quality),
+        )?,
+        FormatArg::Webp => {
+            image.write_with_encoder(image::codecs::webp::WebPEncoder::new_lossless(out))?
+        }
+        _ => image.write_to(out, format.image_format())?,
+    }
+    Ok(())
+}
