@@ -7,6 +7,7 @@
 mod util;
 
 mod accuracy;
+mod batch;
 mod cli;
 mod end_to_end;
 mod fc_e8;

@@ -26,8 +26,8 @@ pub fn decode(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage> {
     let pixels = u64::from(width) * u64::from(height);
     if pixels > max_pixels {
         bail!(
-            "the image is {width}x{height}, {:.1} megapixels, more than the limit of {:.1} \
-             megapixels (--max-pixels)",
+            "the image is {width}x{height} ({:.2} megapixels), more than the limit of {} \
+             megapixels (--max-megapixels)",
             pixels as f64 / 1e6,
             max_pixels as f64 / 1e6
         );

@@ -43,9 +43,15 @@ impl Reporter {
                 ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
             bar.set_style(
                 ProgressStyle::with_template(
-                    "{bar:40} {pos}/{len} photos, {per_sec}, {eta} left  {msg}",
+                    "{bar:40} {pos}/{len} photos, {rate}, {eta} left  {msg}",
                 )
-                .expect("the template is valid"),
+                .expect("the template is valid")
+                .with_key(
+                    "rate",
+                    |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                        let _ = write!(w, "{:.2} photos/s", state.per_sec());
+                    },
+                ),
             );
             bar
         });
