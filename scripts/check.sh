@@ -18,6 +18,10 @@ cargo fmt --all -- --check
 step "cargo clippy"
 cargo clippy --locked --workspace --all-targets -- -D warnings
 
+step "test tools (ffmpeg, Python with OpenCV)"
+scripts/test-tools.sh
+export LUT_REQUIRE_TEST_TOOLS=1
+
 step "cargo test"
 cargo test --locked --workspace
 

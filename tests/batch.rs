@@ -429,7 +429,7 @@ fn ctrl_c_stops_cleanly_between_photos() {
     for i in 0..40 {
         env.copy_asset("samyang-12mm/street.jpg", &format!("p{i:02}.jpg"));
     }
-    let mut child = Command::new(env!("CARGO_BIN_EXE_lut"))
+    let child = Command::new(env!("CARGO_BIN_EXE_lut"))
         .args(["undistort", "street.lut", ".", "-o", "out", "--jobs", "1"])
         .args(["--fov", "120", "--radius", "900", "--size", "1800x1800"])
         .args(["--interp", "bicubic"])

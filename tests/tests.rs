@@ -10,5 +10,6 @@ mod accuracy;
 mod batch;
 mod cli;
 mod end_to_end;
+mod export;
 mod fc_e8;
 mod golden;

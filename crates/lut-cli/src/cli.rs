@@ -36,6 +36,9 @@ pub enum Command {
     /// Correct photos into perspective views, one output per input: files, folders and glob
     /// patterns, in parallel, skipping outputs that exist.
     Undistort(UndistortArgs),
+    /// Write the map of a view for other tools: OpenCV's `remap` (.npy), ffmpeg's `remap`
+    /// filter (.pgm) and Nuke/Natron STMaps (.exr).
+    Export(ExportArgs),
     /// Leave-one-out accuracy report of a samples file, with outliers and the polynomial
     /// baseline.
     Check {
@@ -122,6 +125,62 @@ pub struct UndistortArgs {
     /// Refuse photos larger than this, megapixels.
     #[arg(long, value_name = "MPX", default_value_t = 250.0)]
     pub max_megapixels: f64,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Sampling method.
+    #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
+    pub interp: InterpArg,
+    /// Colour for pixels the lens does not see: GRAY, R,G,B or R,G,B,A, 0-255.
+    #[arg(long, value_name = "R,G,B", default_value = "0,0,0")]
+    pub fill: String,
+    /// Output format. PNG and TIFF keep 16-bit photos 16-bit; JPEG and WebP are 8-bit.
+    #[arg(long, value_enum, default_value_t = FormatArg::Png)]
+    pub format: FormatArg,
+    /// JPEG quality, 1-100 (default 90). PNG, TIFF and WebP are written lossless.
+    #[arg(long, value_name = "Q", value_parser = clap::value_parser!(u8).range(1..=100))]
+    pub quality: Option<u8>,
+    #[command(flatten)]
+    pub table_args: TableArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// A .lut table, or a samples CSV (built on the fly).
+    pub table: PathBuf,
+    /// The size of the fisheye photos the maps apply to, WIDTHxHEIGHT.
+    #[arg(long = "for", value_name = "WxH")]
+    pub source: String,
+    /// Prefix of the files written: PREFIX_map_x.npy and PREFIX_map_y.npy, PREFIX_xmap.pgm
+    /// and PREFIX_ymap.pgm, PREFIX_stmap.exr.
+    #[arg(short, long, value_name = "PREFIX")]
+    pub output: PathBuf,
+    /// Which tools' maps to write, comma-separated (default: all three).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub to: Vec<ExportFormat>,
+    /// Write the maps that re-distort a view back into the fisheye frame (their size is the
+    /// photo's) instead of those that correct a photo into the view.
+    #[arg(long)]
+    pub redistort: bool,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    #[command(flatten)]
+    pub table_args: TableArgs,
+}
+
+/// A map format of another tool.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExportFormat {
+    /// `map_x`/`map_y` float32 `.npy` arrays for `cv2.remap`.
+    Opencv,
+    /// 16-bit binary PGM `xmap`/`ymap` for ffmpeg's `remap` filter.
+    Ffmpeg,
+    /// An OpenEXR STMap: normalised source coordinates in R and G, coverage in A.
+    Stmap,
+}
+
+/// The perspective view to correct into.
+#[derive(Debug, Args)]
+pub struct ViewArgs {
     /// Field of view of the corrected view, degrees, in (0, 180).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub fov: f64,
@@ -134,9 +193,6 @@ pub struct UndistortArgs {
     /// Fill only the disc of radius W (circle) or the whole canvas (none).
     #[arg(long, value_enum, default_value_t = MaskArg::None)]
     pub mask: MaskArg,
-    /// Sampling method.
-    #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
-    pub interp: InterpArg,
     /// Turn the view right (positive) or left, degrees.
     #[arg(
         long,
@@ -161,17 +217,6 @@ pub struct UndistortArgs {
         allow_hyphen_values = true
     )]
     pub roll: f64,
-    /// Colour for pixels the lens does not see: GRAY, R,G,B or R,G,B,A, 0-255.
-    #[arg(long, value_name = "R,G,B", default_value = "0,0,0")]
-    pub fill: String,
-    /// Output format. PNG and TIFF keep 16-bit photos 16-bit; JPEG and WebP are 8-bit.
-    #[arg(long, value_enum, default_value_t = FormatArg::Png)]
-    pub format: FormatArg,
-    /// JPEG quality, 1-100 (default 90). PNG, TIFF and WebP are written lossless.
-    #[arg(long, value_name = "Q", value_parser = clap::value_parser!(u8).range(1..=100))]
-    pub quality: Option<u8>,
-    #[command(flatten)]
-    pub table_args: TableArgs,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

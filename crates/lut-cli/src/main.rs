@@ -6,6 +6,7 @@ mod files;
 mod inputs;
 mod photo;
 mod progress;
+mod view_args;
 
 use clap::Parser;
 use std::io::Write;
@@ -29,6 +30,7 @@ fn main() -> ExitCode {
             table_args,
         } => commands::lookup::run(table, rays, table_args, &mut out).map(|()| ExitCode::SUCCESS),
         Command::Undistort(args) => commands::undistort::run(args),
+        Command::Export(args) => commands::export::run(args, &mut out).map(|()| ExitCode::SUCCESS),
         Command::Check { samples, json } => {
             commands::check::run(samples, *json, &mut out).map(|()| ExitCode::SUCCESS)
         }

@@ -3,7 +3,7 @@
 use crate::error::{Error, Result};
 use crate::parallel::for_each_row;
 use crate::samples::ImageSize;
-use crate::table::Table;
+use crate::table::{Lookup, Table};
 use crate::view::Perspective;
 use nalgebra::Point2;
 
@@ -30,19 +30,44 @@ impl Map {
         source_width: u32,
         source_height: u32,
     ) -> Result<Self> {
-        if source_width == 0 || source_height == 0 {
-            return Err(Error::SizeMismatch(format!(
-                "the photo is {source_width}x{source_height}: empty"
-            )));
-        }
-        let scaled;
-        let table = if table.image_size().is_some() {
-            scaled = table.for_image_size(source_width, source_height)?;
-            &scaled
-        } else {
-            table
-        };
+        let table = scaled_to(table, source_width, source_height)?;
         let (width, height) = view.size();
+        Ok(Map::build(
+            (width, height),
+            (source_width, source_height),
+            &table,
+            |lookup, p| view.ray(p).and_then(|ray| lookup.pixel(ray)),
+        ))
+    }
+
+    /// The reverse: the map that puts a `view` back into the fisheye frame of a
+    /// `width x height` photo taken through the lens of `table`. Its output is the photo's
+    /// frame and its source is the view's canvas, so remapping a view (a perspective image
+    /// of [`Perspective::size`]) with it re-distorts that image as the lens would have seen
+    /// it. Photo pixels whose ray the table does not cover, or that fall off the view's canvas
+    /// (or outside its mask), show nothing.
+    pub fn redistort(table: &Table, view: &Perspective, width: u32, height: u32) -> Result<Self> {
+        let table = scaled_to(table, width, height)?;
+        Ok(Map::build(
+            (width, height),
+            view.size(),
+            &table,
+            |lookup, p| {
+                let q = lookup.ray(p).and_then(|ray| view.pixel(ray))?;
+                // Off the canvas, or where the mask leaves the view empty.
+                view.ray(q).map(|_| q)
+            },
+        ))
+    }
+
+    /// The map of `size` whose position for output pixel `p` is `position(lookup, p)`, kept
+    /// only where it lies on a `source`-sized image.
+    fn build(
+        (width, height): (u32, u32),
+        (source_width, source_height): (u32, u32),
+        table: &Table,
+        position: impl Fn(&mut Lookup<'_>, Point2<f64>) -> Option<Point2<f64>> + Sync + Send,
+    ) -> Self {
         let mut coords = vec![[f32::NAN; 2]; width as usize * height as usize];
         let source = ImageSize::new(source_width, source_height);
         for_each_row(
@@ -51,9 +76,7 @@ impl Map {
             || table.lookup(),
             |lookup, r, row| {
                 for (c, out) in row.iter_mut().enumerate() {
-                    let p = view
-                        .ray(Point2::new(c as f64, r as f64))
-                        .and_then(|ray| lookup.pixel(ray))
+                    let p = position(lookup, Point2::new(c as f64, r as f64))
                         .filter(|p| source.contains(*p));
                     if let Some(p) = p {
                         *out = [p.x as f32, p.y as f32];
@@ -61,13 +84,13 @@ impl Map {
                 }
             },
         );
-        Ok(Map {
+        Map {
             width,
             height,
             source_width,
             source_height,
             coords,
-        })
+        }
     }
 
     /// A map from explicit source positions: `source(column, row)` for every output pixel,
@@ -119,10 +142,25 @@ impl Map {
         (!x.is_nan()).then(|| Point2::new(x, y))
     }
 
-    /// The rows of raw positions, NaN where [`Map::get`] gives `None`.
-    pub(crate) fn raw(&self) -> &[[f32; 2]] {
+    /// The positions of every output pixel, row by row; NaN where [`Map::get`] gives `None`.
+    /// Exports to other tools' map formats read this.
+    pub fn positions(&self) -> &[[f32; 2]] {
         &self.coords
     }
+}
+
+/// `table` scaled to a photo of `width x height` if its samples declare their image size (see
+/// [`Table::for_image_size`]); otherwise the photo is taken to be the samples' image.
+fn scaled_to(table: &Table, width: u32, height: u32) -> Result<std::borrow::Cow<'_, Table>> {
+    if width == 0 || height == 0 {
+        return Err(Error::SizeMismatch(format!(
+            "the photo is {width}x{height}: empty"
+        )));
+    }
+    Ok(match table.image_size() {
+        Some(_) => std::borrow::Cow::Owned(table.for_image_size(width, height)?),
+        None => std::borrow::Cow::Borrowed(table),
+    })
 }
 
 #[cfg(test)]
@@ -203,5 +241,36 @@ mod tests {
         let map = Map::new(&table, &turned, 400, 400).unwrap();
         assert!(map.get(199, 100).is_none());
         assert!(map.get(0, 100).is_some());
+    }
+
+    #[test]
+    fn redistorting_undoes_the_view() {
+        let table = equidistant();
+        let view = Perspective::new(100.0, 90.0).unwrap();
+        let back = Map::redistort(&table, &view, 400, 400).unwrap();
+        assert_eq!(back.size(), (400, 400));
+        assert_eq!(back.source_size(), (200, 200));
+        // The photo's centre is the view's centre; its corner is beyond the view's 45 degrees.
+        let c = back.get(199, 199).unwrap();
+        assert!(
+            (c.x - 99.0).abs() < 1e-3 && (c.y - 99.0).abs() < 1e-3,
+            "{c}"
+        );
+        assert!(back.get(0, 0).is_none());
+        // Every photo pixel the view shows goes to where the view saw it.
+        let mut checked = 0;
+        for (col, row) in [(150, 170), (250, 199), (199, 260), (220, 230), (160, 240)] {
+            let q = back.get(col, row).unwrap();
+            let ray = view
+                .ray(Point2::new(f64::from(q.x), f64::from(q.y)))
+                .unwrap();
+            let p = table.pixel(ray).unwrap();
+            assert!(
+                (p - Point2::new(f64::from(col), f64::from(row))).norm() < 1e-3,
+                "({col}, {row}) -> {q} -> {p}"
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 5);
     }
 }

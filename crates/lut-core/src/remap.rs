@@ -90,7 +90,7 @@ where
     };
     let fill = options.fill;
     let fill = fill.channels();
-    let coords = map.raw();
+    let coords = map.positions();
     for_each_row(
         out.as_mut(),
         row_len,

@@ -2,6 +2,7 @@
 
 pub mod build;
 pub mod check;
+pub mod export;
 pub mod grid;
 pub mod lookup;
 pub mod undistort;

@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use image::{DynamicImage, Luma, LumaA, Pixel, Rgb, Rgba};
-use lut_core::{Image, Interpolation, Map, Mask, Orientation, Perspective, RemapOptions, Table};
+use lut_core::{Image, Interpolation, Map, Perspective, RemapOptions, Table};
 use std::collections::{HashMap, HashSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -11,8 +11,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
-use crate::cli::{FormatArg, InterpArg, MaskArg, UndistortArgs};
-use crate::files::{load_table, parse_size, write_atomically};
+use crate::cli::{FormatArg, InterpArg, UndistortArgs};
+use crate::files::{load_table, write_atomically};
 use crate::inputs::{self, Job, Shard};
 use crate::photo;
 use crate::progress::{self, Reporter};
@@ -35,34 +35,7 @@ impl Settings {
     fn new(args: &UndistortArgs, log: &mut dyn Write) -> Result<Self> {
         // Every flag is checked before the table is loaded (which can mean building it).
         let fill = parse_fill(&args.fill)?;
-        let size = args
-            .size
-            .as_deref()
-            .map(|s| parse_size(s, "--size"))
-            .transpose()?;
-        let view = match size {
-            Some((w, h)) => Perspective::with_canvas(args.radius, args.fov, w, h),
-            None => Perspective::new(args.radius, args.fov),
-        };
-        let flag = if !(args.fov > 0.0 && args.fov < 180.0) {
-            format!("--fov {}", args.fov)
-        } else if size.is_some() && args.radius > 0.0 && args.radius.is_finite() {
-            format!("--size {}", args.size.as_deref().unwrap_or_default())
-        } else {
-            format!("--radius {}", args.radius)
-        };
-        let view = view
-            .map_err(|e| anyhow!("{flag}: {e}"))?
-            .with_mask(match args.mask {
-                MaskArg::Circle => Mask::Circle,
-                MaskArg::None => Mask::Full,
-            })
-            .with_orientation(Orientation {
-                yaw_deg: args.yaw,
-                pitch_deg: args.pitch,
-                roll_deg: args.roll,
-            })
-            .map_err(|e| anyhow!("--yaw/--pitch/--roll: {e}"))?;
+        let view = args.view.perspective()?;
         let table = load_table(&args.table, &args.table_args, log)?;
         if table.image_size().is_none() {
             writeln!(
