@@ -62,23 +62,45 @@ impl Map {
 
     /// The map of `size` whose position for output pixel `p` is `position(lookup, p)`, kept
     /// only where it lies on a `source`-sized image.
+    ///
+    /// `position` is evaluated exactly on a grid of nodes every [`NODE_SPACING`] pixels. The
+    /// pixels of a grid cell whose 16 surrounding nodes all have a position are interpolated
+    /// with Catmull-Rom splines through them, which costs a few multiplications instead of a
+    /// natural-neighbour query; each such cell is checked at two pixels (a quarter of the way
+    /// in from opposite corners, where a spline's error peaks), and where the spline is more
+    /// than [`INTERPOLATION_TOLERANCE_PX`] off there (a very wide view's edge), the cell is
+    /// evaluated exactly. A cell where some nodes have a position and others not (the edge of
+    /// the coverage, the mask or the view) is evaluated exactly pixel by pixel, so the map's
+    /// edges are exact and nothing is extrapolated past them; one where no node has a
+    /// position is empty.
     fn build(
         (width, height): (u32, u32),
         (source_width, source_height): (u32, u32),
         table: &Table,
         position: impl Fn(&mut Lookup<'_>, Point2<f64>) -> Option<Point2<f64>> + Sync + Send,
     ) -> Self {
-        let mut coords = vec![[f32::NAN; 2]; width as usize * height as usize];
+        let (w, h) = (width as usize, height as usize);
+        let mut coords = vec![[f32::NAN; 2]; w * h];
         let source = ImageSize::new(source_width, source_height);
+        let nodes = Nodes::new(w, h, table, &position);
+        let cells = nodes.cells(w, h, table, &position);
+        let cells_across = w.div_ceil(NODE_SPACING);
         for_each_row(
             &mut coords,
-            width as usize,
-            || table.lookup(),
-            |lookup, r, row| {
+            w,
+            || (table.lookup(), Vec::new()),
+            |(lookup, across), r, row| {
+                let cells = &cells[r / NODE_SPACING * cells_across..][..cells_across];
+                if cells.contains(&Cell::Spline) {
+                    nodes.interpolate_row(r, across);
+                }
                 for (c, out) in row.iter_mut().enumerate() {
-                    let p = position(lookup, Point2::new(c as f64, r as f64))
-                        .filter(|p| source.contains(*p));
-                    if let Some(p) = p {
+                    let p = match cells[c / NODE_SPACING] {
+                        Cell::Spline => Some(nodes.interpolate(across, c)),
+                        Cell::Exact => position(lookup, Point2::new(c as f64, r as f64)),
+                        Cell::Empty => None,
+                    };
+                    if let Some(p) = p.filter(|p| source.contains(*p)) {
                         *out = [p.x as f32, p.y as f32];
                     }
                 }
@@ -149,6 +171,159 @@ impl Map {
     }
 }
 
+/// The spacing, in output pixels, of the nodes where a map's positions are computed exactly
+/// (see [`Map::new`]); with 8, about one pixel in 64 is a table lookup.
+pub const NODE_SPACING: usize = 8;
+
+/// How far an interpolated position may be from the exact one at a grid cell's check pixels
+/// before the whole cell is evaluated exactly (see [`Map::new`]), pixels.
+pub const INTERPOLATION_TOLERANCE_PX: f64 = 5e-3;
+
+/// How the pixels of one grid cell get their positions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Cell {
+    /// Interpolated through the 16 nodes around it.
+    Spline,
+    /// Evaluated exactly, pixel by pixel.
+    Exact,
+    /// No node around it has a position: neither has any pixel.
+    Empty,
+}
+
+/// Exact positions on a grid of nodes every [`NODE_SPACING`] pixels, one ring of nodes before
+/// the first pixel and two past the last, so that every cell has its 4x4 nodes.
+struct Nodes {
+    /// Node columns: at x = (i - 1) * NODE_SPACING for i in 0..columns.
+    columns: usize,
+    /// Row-major positions, NaN where there is none.
+    values: Vec<[f64; 2]>,
+}
+
+impl Nodes {
+    fn new(
+        width: usize,
+        height: usize,
+        table: &Table,
+        position: &(impl Fn(&mut Lookup<'_>, Point2<f64>) -> Option<Point2<f64>> + Sync + Send),
+    ) -> Self {
+        let count = |n: usize| n.saturating_sub(1).div_ceil(NODE_SPACING) + 4;
+        let (columns, rows) = (count(width), count(height));
+        let mut values = vec![[f64::NAN; 2]; columns * rows];
+        let at = |i: usize| (i as f64 - 1.0) * NODE_SPACING as f64;
+        for_each_row(
+            &mut values,
+            columns,
+            || table.lookup(),
+            |lookup, j, row| {
+                for (i, out) in row.iter_mut().enumerate() {
+                    if let Some(p) = position(lookup, Point2::new(at(i), at(j))) {
+                        *out = [p.x, p.y];
+                    }
+                }
+            },
+        );
+        Nodes { columns, values }
+    }
+
+    /// How every grid cell (row-major, `NODE_SPACING` pixels square) is filled.
+    fn cells(
+        &self,
+        width: usize,
+        height: usize,
+        table: &Table,
+        position: &(impl Fn(&mut Lookup<'_>, Point2<f64>) -> Option<Point2<f64>> + Sync + Send),
+    ) -> Vec<Cell> {
+        let (across, down) = (width.div_ceil(NODE_SPACING), height.div_ceil(NODE_SPACING));
+        let mut cells = vec![Cell::Spline; across * down];
+        let checks = [NODE_SPACING / 4, NODE_SPACING - 1 - NODE_SPACING / 4];
+        for_each_row(
+            &mut cells,
+            across,
+            || (table.lookup(), Vec::new()),
+            |(lookup, row_values), j, cells| {
+                for (i, cell) in cells.iter_mut().enumerate() {
+                    let known = (0..16)
+                        .filter(|k| {
+                            !self.values[(j + k / 4) * self.columns + i + k % 4][0].is_nan()
+                        })
+                        .count();
+                    *cell = match known {
+                        16 => Cell::Spline,
+                        0 => Cell::Empty,
+                        _ => Cell::Exact,
+                    };
+                }
+                for offset in checks {
+                    let r = (j * NODE_SPACING + offset).min(height - 1);
+                    self.interpolate_row(r, row_values);
+                    for (i, cell) in cells.iter_mut().enumerate() {
+                        if *cell != Cell::Spline {
+                            continue;
+                        }
+                        let c = (i * NODE_SPACING + offset).min(width - 1);
+                        let p = self.interpolate(row_values, c);
+                        let off = position(lookup, Point2::new(c as f64, r as f64))
+                            .is_none_or(|q| (p - q).norm() > INTERPOLATION_TOLERANCE_PX);
+                        if off {
+                            *cell = Cell::Exact;
+                        }
+                    }
+                }
+            },
+        );
+        cells
+    }
+
+    /// Fills `across` with the positions of output row `r` at every node column, interpolated
+    /// down the columns (NaN where one of the four nodes has none).
+    fn interpolate_row(&self, r: usize, across: &mut Vec<[f64; 2]>) {
+        let (j, t) = (
+            r / NODE_SPACING,
+            (r % NODE_SPACING) as f64 / NODE_SPACING as f64,
+        );
+        let w = catmull_rom(t);
+        across.clear();
+        across.extend((0..self.columns).map(|i| {
+            let mut sum = [0.0; 2];
+            for (k, w) in w.iter().enumerate() {
+                let [x, y] = self.values[(j + k) * self.columns + i];
+                sum[0] += w * x;
+                sum[1] += w * y;
+            }
+            sum
+        }));
+    }
+
+    /// The interpolated position of pixel `c` of the row that `across` holds, in a
+    /// [`Cell::Spline`] cell.
+    fn interpolate(&self, across: &[[f64; 2]], c: usize) -> Point2<f64> {
+        let (i, t) = (
+            c / NODE_SPACING,
+            (c % NODE_SPACING) as f64 / NODE_SPACING as f64,
+        );
+        let w = catmull_rom(t);
+        let mut sum = [0.0; 2];
+        for (k, w) in w.iter().enumerate() {
+            let [x, y] = across[i + k];
+            sum[0] += w * x;
+            sum[1] += w * y;
+        }
+        Point2::new(sum[0], sum[1])
+    }
+}
+
+/// Catmull-Rom weights for the nodes at -1, 0, 1, 2 of a position `t` in [0, 1).
+fn catmull_rom(t: f64) -> [f64; 4] {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    [
+        0.5 * (-t3 + 2.0 * t2 - t),
+        0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
+        0.5 * (-3.0 * t3 + 4.0 * t2 + t),
+        0.5 * (t3 - t2),
+    ]
+}
+
 /// `table` scaled to a photo of `width x height` if its samples declare their image size (see
 /// [`Table::for_image_size`]); otherwise the photo is taken to be the samples' image.
 fn scaled_to(table: &Table, width: u32, height: u32) -> Result<std::borrow::Cow<'_, Table>> {
@@ -169,7 +344,7 @@ mod tests {
     use crate::{Ray, Sample, Samples, TableOptions, view::Mask};
 
     /// An ideal equidistant lens, 100 px per radian, axis at (199.5, 199.5) of a 400x400 image.
-    fn equidistant() -> Table {
+    pub(super) fn equidistant() -> Table {
         let project = |ray: Ray| {
             let r = 100.0 * ray.phi_rad;
             Point2::new(
@@ -206,11 +381,11 @@ mod tests {
         let expected_x = 199.5 + 100.0 * phi * theta.cos();
         let expected_y = 199.5 - 100.0 * phi * theta.sin();
         assert!(
-            (f64::from(p.y) - expected_y).abs() < 1e-4,
+            (f64::from(p.y) - expected_y).abs() < 2e-3,
             "{p} vs {expected_y}"
         );
         assert!(
-            (f64::from(p.x) - expected_x).abs() < 1e-4,
+            (f64::from(p.x) - expected_x).abs() < 2e-3,
             "{p} vs {expected_x}"
         );
         assert!(map.get(200, 0).is_none());
@@ -253,7 +428,7 @@ mod tests {
         // The photo's centre is the view's centre; its corner is beyond the view's 45 degrees.
         let c = back.get(199, 199).unwrap();
         assert!(
-            (c.x - 99.0).abs() < 1e-3 && (c.y - 99.0).abs() < 1e-3,
+            (c.x - 99.0).abs() < 2e-3 && (c.y - 99.0).abs() < 2e-3,
             "{c}"
         );
         assert!(back.get(0, 0).is_none());
@@ -266,11 +441,77 @@ mod tests {
                 .unwrap();
             let p = table.pixel(ray).unwrap();
             assert!(
-                (p - Point2::new(f64::from(col), f64::from(row))).norm() < 1e-3,
+                (p - Point2::new(f64::from(col), f64::from(row))).norm() < 1e-2,
                 "({col}, {row}) -> {q} -> {p}"
             );
             checked += 1;
         }
         assert_eq!(checked, 5);
+    }
+
+    /// The largest distance between `map` and the exact position of each pixel, and the
+    /// number of pixels where one has a position and the other not.
+    fn worst_error(map: &Map, exact: impl Fn(u32, u32) -> Option<Point2<f64>>) -> (f64, usize) {
+        let (w, h) = map.size();
+        let mut worst = 0f64;
+        let mut mismatched = 0;
+        for r in 0..h {
+            for c in 0..w {
+                match (map.get(c, r), exact(c, r)) {
+                    (Some(p), Some(q)) => {
+                        let p = Point2::new(f64::from(p.x), f64::from(p.y));
+                        worst = worst.max((p - q).norm());
+                    }
+                    (None, None) => {}
+                    _ => mismatched += 1,
+                }
+            }
+        }
+        (worst, mismatched)
+    }
+
+    #[test]
+    fn interpolated_maps_match_exact_lookups() {
+        let table = equidistant();
+        let source = ImageSize::new(400, 400);
+        // A wide view (strong curvature at its edges), a circular mask and a turned view
+        // whose far side leaves the lens' coverage: edges of all three kinds.
+        let views = [
+            Perspective::new(300.0, 160.0).unwrap(),
+            Perspective::new(100.0, 90.0)
+                .unwrap()
+                .with_mask(Mask::Circle),
+            Perspective::with_canvas(150.0, 120.0, 333, 217)
+                .unwrap()
+                .with_orientation(crate::Orientation {
+                    yaw_deg: 60.0,
+                    pitch_deg: 10.0,
+                    roll_deg: 5.0,
+                })
+                .unwrap(),
+        ];
+        for view in &views {
+            let map = Map::new(&table, view, 400, 400).unwrap();
+            let (worst, mismatched) = worst_error(&map, |c, r| {
+                view.ray(Point2::new(f64::from(c), f64::from(r)))
+                    .and_then(|ray| table.pixel(ray))
+                    .filter(|p| source.contains(*p))
+            });
+            assert!(worst < 1e-2, "{view:?}: {worst} px");
+            assert_eq!(mismatched, 0, "{view:?}");
+        }
+        let view = &views[2];
+        let back = Map::redistort(&table, view, 400, 400).unwrap();
+        let (worst, mismatched) = worst_error(&back, |c, r| {
+            let q = table
+                .ray(Point2::new(f64::from(c), f64::from(r)))
+                .and_then(|ray| view.pixel(ray))?;
+            view.ray(q).map(|_| q).filter(|q| {
+                let (w, h) = view.size();
+                ImageSize::new(w, h).contains(*q)
+            })
+        });
+        assert!(worst < 1e-2, "redistort: {worst} px");
+        assert_eq!(mismatched, 0);
     }
 }
