@@ -95,28 +95,61 @@ where
         out.as_mut(),
         row_len,
         || vec![0f32; channels],
-        |acc, r, row| {
+        |acc, r, row_out| {
             let coords = &coords[r * width as usize..(r + 1) * width as usize];
-            for (dst, &[x, y]) in row.chunks_exact_mut(channels).zip(coords) {
-                if x.is_nan() {
-                    dst.copy_from_slice(fill);
-                    continue;
-                }
-                match options.interpolation {
-                    Interpolation::Nearest => sampler.nearest(x, y, dst),
-                    Interpolation::Bilinear => {
-                        sampler.bilinear(x, y, acc);
-                        sampler.store(acc, dst);
-                    }
-                    Interpolation::Bicubic => {
-                        sampler.bicubic(x, y, acc);
-                        sampler.store(acc, dst);
-                    }
-                }
+            // The channel count as a constant, so that the per-channel loops unroll.
+            let row = Row {
+                sampler: &sampler,
+                interpolation: options.interpolation,
+                fill,
+                coords,
+            };
+            match channels {
+                1 => row.remap::<1>(row_out, acc),
+                2 => row.remap::<2>(row_out, acc),
+                3 => row.remap::<3>(row_out, acc),
+                4 => row.remap::<4>(row_out, acc),
+                _ => row.remap::<0>(row_out, acc),
             }
         },
     );
     Ok(())
+}
+
+/// One output row's work.
+struct Row<'a, S> {
+    sampler: &'a Sampler<'a, S>,
+    interpolation: Interpolation,
+    fill: &'a [S],
+    coords: &'a [[f32; 2]],
+}
+
+impl<S: Primitive> Row<'_, S> {
+    /// Fills `out` (one output row); `C` is the channel count, or 0 for "not known at compile
+    /// time" (any count, slower).
+    fn remap<const C: usize>(&self, out: &mut [S], acc: &mut [f32]) {
+        let sampler = self.sampler;
+        let channels = sampler.channels;
+        for (dst, &[x, y]) in out.chunks_exact_mut(channels).zip(self.coords) {
+            if x.is_nan() {
+                dst.copy_from_slice(self.fill);
+                continue;
+            }
+            match self.interpolation {
+                Interpolation::Nearest => sampler.nearest(x, y, dst),
+                Interpolation::Bilinear => {
+                    if !(C > 0 && sampler.bilinear_inside::<C>(x, y, dst)) {
+                        sampler.bilinear(x, y, acc);
+                        sampler.store(acc, dst);
+                    }
+                }
+                Interpolation::Bicubic => {
+                    sampler.bicubic(x, y, acc);
+                    sampler.store(acc, dst);
+                }
+            }
+        }
+    }
 }
 
 /// Reads a source image's channels at real positions.
@@ -138,7 +171,9 @@ impl<S: Primitive> Sampler<'_, S> {
     }
 
     fn nearest(&self, x: f32, y: f32, dst: &mut [S]) {
-        let px = self.at((x + 0.5).floor() as isize, (y + 0.5).floor() as isize);
+        // Map positions are >= -0.5, so truncation is the floor (see `bilinear_inside`);
+        // `as` saturates anything else into `at`'s clamping.
+        let px = self.at((x + 0.5) as isize, (y + 0.5) as isize);
         dst.copy_from_slice(px);
     }
 
@@ -160,6 +195,37 @@ impl<S: Primitive> Sampler<'_, S> {
         }
     }
 
+    /// Bilinear sampling with `C` channels where all four taps lie on the image (the common
+    /// case, without clamping each tap); the same arithmetic as [`Sampler::bilinear`] followed
+    /// by [`Sampler::store`]. Returns `false`, writing nothing, at the image's edge.
+    #[inline(always)]
+    fn bilinear_inside<const C: usize>(&self, x: f32, y: f32, dst: &mut [S]) -> bool {
+        if x < 0.0 || y < 0.0 {
+            return false;
+        }
+        // For positions >= 0 truncation is the floor (and a single instruction, where
+        // `floor` is a library call on baseline x86-64).
+        let (xi, yi) = (x as usize, y as usize);
+        if xi + 1 >= self.width || yi + 1 >= self.height {
+            return false;
+        }
+        let (fx, fy) = (x - xi as f32, y - yi as f32);
+        let (w00, w01) = ((1.0 - fx) * (1.0 - fy), fx * (1.0 - fy));
+        let (w10, w11) = ((1.0 - fx) * fy, fx * fy);
+        let stride = self.width * C;
+        let i = yi * stride + xi * C;
+        let (t, b) = (
+            &self.data[i..i + 2 * C],
+            &self.data[i + stride..i + stride + 2 * C],
+        );
+        let v = |s: S| s.to_f32().unwrap_or(0.0);
+        for k in 0..C {
+            let a = w00 * v(t[k]) + w01 * v(t[k + C]) + w10 * v(b[k]) + w11 * v(b[k + C]);
+            dst[k] = self.store_one(a);
+        }
+        true
+    }
+
     fn bicubic(&self, x: f32, y: f32, acc: &mut [f32]) {
         let (x0, y0) = (x.floor(), y.floor());
         let wx = catmull_rom(x - x0);
@@ -179,12 +245,19 @@ impl<S: Primitive> Sampler<'_, S> {
 
     fn store(&self, acc: &[f32], dst: &mut [S]) {
         for (d, &a) in dst.iter_mut().zip(acc) {
-            let v = if self.integer {
-                (a + 0.5).floor().clamp(0.0, self.max)
-            } else {
-                a
-            };
-            *d = <S as NumCast>::from(v).unwrap_or_else(S::zero);
+            *d = self.store_one(a);
+        }
+    }
+
+    /// One channel value: rounded and clamped to the range for integer channels.
+    #[inline(always)]
+    fn store_one(&self, a: f32) -> S {
+        if self.integer {
+            // Clamped to >= 0 first, so truncation is the floor (see `bilinear_inside`).
+            let v = (a + 0.5).clamp(0.0, self.max) as u32;
+            <S as NumCast>::from(v).unwrap_or_else(S::zero)
+        } else {
+            <S as NumCast>::from(a).unwrap_or_else(S::zero)
         }
     }
 }
