@@ -33,7 +33,7 @@ pub enum Command {
         #[command(flatten)]
         table_args: TableArgs,
     },
-    /// Correct photos into perspective views, one output per input.
+    /// Correct photos into perspective views (or panoramas, fisheyes), one per input.
     Undistort(UndistortArgs),
     /// Leave-one-out accuracy report of a samples file, with outliers and the polynomial
     /// baseline.
@@ -70,6 +70,10 @@ pub enum Command {
         #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
         max_phi: Option<f64>,
     },
+    /// Write the samples a lens model predicts (from parameters or a calibration file).
+    Samples(crate::commands::samples::SamplesArgs),
+    /// Draw the printable calibration target for a tube (SVG or PDF, true scale).
+    Target(crate::commands::target::TargetArgs),
 }
 
 /// How a table is built from samples (for commands that accept a samples CSV as the table).
@@ -141,6 +145,8 @@ pub struct UndistortArgs {
     pub format: FormatArg,
     #[command(flatten)]
     pub table_args: TableArgs,
+    #[command(flatten)]
+    pub view_args: crate::view_args::ViewArgs,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -1,8 +1,10 @@
 //! `lut`: batch correction of fisheye photos with a measured relation-mapping table.
 
+mod calibration;
 mod cli;
 mod commands;
 mod files;
+mod view_args;
 
 use clap::Parser;
 use std::io::Write;
@@ -42,6 +44,8 @@ fn main() -> ExitCode {
             max_phi,
         } => commands::grid::import(datax, datay, image.as_deref(), *max_phi, output, &mut out)
             .map(|()| true),
+        Command::Samples(args) => commands::samples::run(args, &mut out).map(|()| true),
+        Command::Target(args) => commands::target::run(args, &mut out).map(|()| true),
     };
     let result = result.and_then(|ok| {
         out.flush()?;

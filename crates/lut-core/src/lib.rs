@@ -46,11 +46,14 @@ mod base_model;
 mod baseline;
 mod degree_grid;
 mod error;
+mod fisheye_view;
 mod fit;
 mod loo;
 mod lut_file;
 mod map;
+mod models;
 mod outliers;
+mod panorama;
 mod parallel;
 mod ray;
 mod remap;
@@ -58,16 +61,24 @@ mod report;
 mod residual;
 mod samples;
 mod table;
+mod target;
 mod view;
 
 pub use degree_grid::{DegreeGrid, GRID_PHI_COUNT, GRID_THETA_COUNT};
 pub use error::{Error, Line, Result};
+pub use fisheye_view::{Fisheye, FisheyeProjection};
 pub use lut_file::{FORMAT_VERSION, MAGIC};
 pub use map::Map;
+pub use models::{
+    DoubleSphere, ExtendedUnified, Ideal, IdealProjection, Intrinsics, KannalaBrandt, LensModel,
+    OCam, OpenCvPinhole, SampleGrid, Unified, model_samples, unfolded_phi_rad,
+};
 pub use outliers::{OUTLIER_FLOOR_PX, OUTLIER_SIGMAS};
+pub use panorama::{Cylindrical, Equirectangular};
 pub use ray::Ray;
 pub use remap::{Image, Interpolation, RemapOptions, remap, remap_into};
 pub use report::{CheckReport, ErrorSummary, SampleCheck};
 pub use samples::{ImageSize, MERGE_TOLERANCE_PX, RayRow, Sample, Samples, parse_rays};
 pub use table::{DEFAULT_EXTRAPOLATION_DEG, Lookup, OutlierPolicy, Table, TableOptions};
-pub use view::{MAX_CANVAS_PIXELS, Mask, Orientation, Perspective};
+pub use target::{Item, LineRole, MM_PER_INCH, Page, Target, TargetOptions};
+pub use view::{MAX_CANVAS_PIXELS, Mask, Orientation, Perspective, View};

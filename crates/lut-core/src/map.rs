@@ -4,7 +4,7 @@ use crate::error::{Error, Result};
 use crate::parallel::for_each_row;
 use crate::samples::ImageSize;
 use crate::table::Table;
-use crate::view::Perspective;
+use crate::view::View;
 use nalgebra::Point2;
 
 /// Source coordinates for every output pixel of a view, for one table and one source size.
@@ -21,12 +21,13 @@ pub struct Map {
 }
 
 impl Map {
-    /// The map of `view` onto a `source_width x source_height` photo taken through the lens of
+    /// The map of `view` (a [`Perspective`](crate::Perspective), a panorama, a fisheye view:
+    /// any [`View`]) onto a `source_width x source_height` photo taken through the lens of
     /// `table`. The table is scaled to the photo's size if its samples declare theirs (see
     /// [`Table::for_image_size`]); otherwise the photo is taken to be the samples' image.
-    pub fn new(
+    pub fn new<V: View + ?Sized>(
         table: &Table,
-        view: &Perspective,
+        view: &V,
         source_width: u32,
         source_height: u32,
     ) -> Result<Self> {
@@ -128,7 +129,7 @@ impl Map {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Ray, Sample, Samples, TableOptions, view::Mask};
+    use crate::{Perspective, Ray, Sample, Samples, TableOptions, view::Mask};
 
     /// An ideal equidistant lens, 100 px per radian, axis at (199.5, 199.5) of a 400x400 image.
     fn equidistant() -> Table {

@@ -1,4 +1,6 @@
-//! Output geometry: the perspective view of METHOD.md section 2.
+//! Output geometry: the [`View`] trait every output geometry implements, and the perspective
+//! view of METHOD.md section 2. The panoramas are in `panorama.rs`, the ideal fisheye view in
+//! `fisheye_view.rs`.
 
 use crate::error::{Error, Result};
 use crate::ray::Ray;
@@ -8,7 +10,55 @@ use nalgebra::{Point2, Rotation3, Vector3};
 /// 2 GiB).
 pub const MAX_CANVAS_PIXELS: u64 = 1 << 28;
 
-fn check_canvas(width: u32, height: u32) -> Result<()> {
+/// An output geometry: which ray each output pixel shows, and where a ray appears.
+///
+/// [`Map::new`](crate::Map::new) takes any view; it calls [`View::ray`] once per output pixel.
+pub trait View: Sync {
+    /// Canvas width and height, pixels.
+    fn size(&self) -> (u32, u32);
+    /// The ray that the output pixel at column `c`, row `r` (any real position) shows; `None`
+    /// where the view shows nothing there (masked, or beyond what the geometry can show).
+    fn ray(&self, pixel: Point2<f64>) -> Option<Ray>;
+    /// Where a ray appears in the view (possibly off the canvas); `None` for a ray the
+    /// geometry cannot show.
+    fn pixel(&self, ray: Ray) -> Option<Point2<f64>>;
+}
+
+impl View for Perspective {
+    fn size(&self) -> (u32, u32) {
+        Perspective::size(self)
+    }
+    fn ray(&self, pixel: Point2<f64>) -> Option<Ray> {
+        Perspective::ray(self, pixel)
+    }
+    fn pixel(&self, ray: Ray) -> Option<Point2<f64>> {
+        Perspective::pixel(self, ray)
+    }
+}
+
+/// The centre `((w - 1) / 2, (h - 1) / 2)` of a `w x h` canvas.
+pub(crate) fn canvas_centre(width: u32, height: u32) -> Point2<f64> {
+    Point2::new(
+        (f64::from(width) - 1.0) / 2.0,
+        (f64::from(height) - 1.0) / 2.0,
+    )
+}
+
+/// Checks that an orientation is finite.
+pub(crate) fn check_orientation(o: &Orientation) -> Result<()> {
+    if ![o.yaw_deg, o.pitch_deg, o.roll_deg]
+        .iter()
+        .all(|a| a.is_finite())
+    {
+        return Err(Error::InvalidParameter(format!(
+            "orientation yaw {} / pitch {} / roll {} deg is not finite",
+            o.yaw_deg, o.pitch_deg, o.roll_deg
+        )));
+    }
+    Ok(())
+}
+
+pub(crate) fn check_canvas(width: u32, height: u32) -> Result<()> {
     if width == 0 || height == 0 {
         return Err(Error::InvalidParameter(format!(
             "canvas {width}x{height} is empty"
@@ -66,7 +116,7 @@ pub struct Orientation {
 }
 
 impl Orientation {
-    fn rotation(&self) -> Rotation3<f64> {
+    pub(crate) fn rotation(&self) -> Rotation3<f64> {
         let yaw = Rotation3::from_axis_angle(&Vector3::y_axis(), self.yaw_deg.to_radians());
         // y points down, so a positive rotation about +x turns +z towards -y: up.
         let pitch = Rotation3::from_axis_angle(&Vector3::x_axis(), self.pitch_deg.to_radians());

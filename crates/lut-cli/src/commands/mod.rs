@@ -4,4 +4,6 @@ pub mod build;
 pub mod check;
 pub mod grid;
 pub mod lookup;
+pub mod samples;
+pub mod target;
 pub mod undistort;

@@ -1,15 +1,15 @@
-//! `lut undistort`: correct photos into perspective views.
+//! `lut undistort`: correct photos into perspective views, panoramas or ideal fisheyes.
 
 use anyhow::{Context, Result, anyhow, bail};
 use image::{DynamicImage, Luma, LumaA, Pixel, Rgb, Rgba};
-use lut_core::{Image, Interpolation, Map, Mask, Orientation, Perspective, RemapOptions, Table};
+use lut_core::{Image, Interpolation, Map, RemapOptions, Table, View};
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::cli::{FormatArg, InterpArg, MaskArg, UndistortArgs};
-use crate::files::{load_table, parse_size, write_atomically};
+use crate::cli::{FormatArg, InterpArg, UndistortArgs};
+use crate::files::{load_table, write_atomically};
 
 /// The most memory one decoded photo may take (a 12 MP RGB8 photo takes 36 MB).
 const MAX_DECODED_BYTES: u64 = 4 << 30;
@@ -17,7 +17,7 @@ const MAX_DECODED_BYTES: u64 = 4 << 30;
 /// The validated settings of one run.
 struct Settings {
     table: Table,
-    view: Perspective,
+    view: Box<dyn View>,
     interpolation: Interpolation,
     fill: [u8; 4],
     format: FormatArg,
@@ -27,34 +27,7 @@ impl Settings {
     fn new(args: &UndistortArgs, log: &mut dyn Write) -> Result<Self> {
         // Every flag is checked before the table is loaded (which can mean building it).
         let fill = parse_fill(&args.fill)?;
-        let size = args
-            .size
-            .as_deref()
-            .map(|s| parse_size(s, "--size"))
-            .transpose()?;
-        let view = match size {
-            Some((w, h)) => Perspective::with_canvas(args.radius, args.fov, w, h),
-            None => Perspective::new(args.radius, args.fov),
-        };
-        let flag = if !(args.fov > 0.0 && args.fov < 180.0) {
-            format!("--fov {}", args.fov)
-        } else if size.is_some() && args.radius > 0.0 && args.radius.is_finite() {
-            format!("--size {}", args.size.as_deref().unwrap_or_default())
-        } else {
-            format!("--radius {}", args.radius)
-        };
-        let view = view
-            .map_err(|e| anyhow!("{flag}: {e}"))?
-            .with_mask(match args.mask {
-                MaskArg::Circle => Mask::Circle,
-                MaskArg::None => Mask::Full,
-            })
-            .with_orientation(Orientation {
-                yaw_deg: args.yaw,
-                pitch_deg: args.pitch,
-                roll_deg: args.roll,
-            })
-            .map_err(|e| anyhow!("--yaw/--pitch/--roll: {e}"))?;
+        let view = crate::view_args::build_view(args)?;
         let table = load_table(&args.table, &args.table_args, log)?;
         if table.image_size().is_none() {
             writeln!(
@@ -216,9 +189,12 @@ fn correct_one(
     let size = (photo.width(), photo.height());
     let map = match maps.entry(size) {
         std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
-        std::collections::hash_map::Entry::Vacant(e) => {
-            e.insert(Map::new(&settings.table, &settings.view, size.0, size.1)?)
-        }
+        std::collections::hash_map::Entry::Vacant(e) => e.insert(Map::new(
+            &settings.table,
+            settings.view.as_ref(),
+            size.0,
+            size.1,
+        )?),
     };
     let corrected = remap_dynamic(&photo, map, settings)?;
     let corrected = match (settings.format, corrected) {

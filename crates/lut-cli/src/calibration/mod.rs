@@ -1,0 +1,191 @@
+//! Calibration files read into lens models: gyroflow lens profiles (JSON), Kalibr camchains
+//! (YAML) and OpenCV calibrations (`cv::FileStorage` YAML or XML, ROS `camera_info` YAML).
+//! Each reader takes the file's text; errors say which key or line holds the bad value.
+
+mod gyroflow;
+mod kalibr;
+mod opencv;
+
+use anyhow::{Result, bail};
+use lut_core::{Intrinsics, KannalaBrandt, LensModel, OpenCvPinhole};
+use std::path::Path;
+
+use crate::commands::samples::ModelArg;
+
+/// A lens model read from a calibration file.
+pub struct Calibration {
+    /// The model.
+    pub model: Box<dyn LensModel>,
+    /// The image size the calibration is for, if the file says.
+    pub image_size: Option<(u32, u32)>,
+    /// What was read, for messages ("Kalibr cam0, pinhole-equidistant").
+    pub description: String,
+}
+
+/// Reads a calibration file's `text`, choosing the reader by the file's extension (`.json`,
+/// `.xml`, `.yaml`/`.yml`: a Kalibr camchain if it has `camN` entries with a
+/// `camera_model`, else an OpenCV file). `model` settles an OpenCV file's 4 coefficients;
+/// `camera` picks a Kalibr camera.
+pub fn read(
+    path: &Path,
+    text: &str,
+    model: Option<ModelArg>,
+    camera: Option<&str>,
+) -> Result<Calibration> {
+    let extension = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    let refuse_model = |what: &str| -> Result<()> {
+        if let Some(m) = model {
+            bail!(
+                "--model {}: a {what} says its own model; leave --model out",
+                m.name()
+            );
+        }
+        Ok(())
+    };
+    match extension.as_str() {
+        "json" => {
+            refuse_model("gyroflow lens profile")?;
+            refuse_camera(camera, "a gyroflow lens profile")?;
+            gyroflow::read(text)
+        }
+        "xml" => {
+            refuse_camera(camera, "an OpenCV file")?;
+            opencv::read_xml(text, model)
+        }
+        "yaml" | "yml" => {
+            let yaml = yaml_document(text)?;
+            if kalibr::is_camchain(&yaml) {
+                refuse_model("Kalibr camchain")?;
+                kalibr::read(&yaml, camera)
+            } else {
+                refuse_camera(camera, "an OpenCV file")?;
+                opencv::read_yaml(&yaml, model)
+            }
+        }
+        _ => bail!(
+            "cannot tell the format from the name: expected .json (gyroflow lens profile), \
+             .yaml / .yml (Kalibr camchain, OpenCV) or .xml (OpenCV)"
+        ),
+    }
+}
+
+fn refuse_camera(camera: Option<&str>, what: &str) -> Result<()> {
+    if let Some(c) = camera {
+        bail!("--camera {c}: {what} holds one camera");
+    }
+    Ok(())
+}
+
+/// Parses YAML text into its first document. OpenCV writes a `%YAML:1.0` directive that
+/// YAML parsers refuse; it is blanked (keeping the line numbers).
+pub(crate) fn yaml_document(text: &str) -> Result<yaml_rust2::Yaml> {
+    let cleaned: String = text
+        .lines()
+        .map(|l| {
+            if l.trim_start().starts_with("%YAML") {
+                ""
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let docs = yaml_rust2::YamlLoader::load_from_str(&cleaned)
+        .map_err(|e| anyhow::anyhow!("line {}: not valid YAML: {}", e.marker().line(), e.info()))?;
+    match docs.into_iter().next() {
+        Some(doc) => Ok(doc),
+        None => bail!("the file is empty"),
+    }
+}
+
+/// A YAML value as a number (integers, reals, and numbers written as strings).
+pub(crate) fn yaml_number(y: &yaml_rust2::Yaml) -> Option<f64> {
+    use yaml_rust2::Yaml;
+    match y {
+        Yaml::Real(s) | Yaml::String(s) => s.trim().parse::<f64>().ok().filter(|v| v.is_finite()),
+        Yaml::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// A YAML list of numbers; `key` names it in errors.
+pub(crate) fn yaml_numbers(y: &yaml_rust2::Yaml, key: &str) -> Result<Vec<f64>> {
+    let Some(items) = y.as_vec() else {
+        bail!("{key}: expected a list of numbers, found {}", yaml_text(y));
+    };
+    items
+        .iter()
+        .map(|v| {
+            yaml_number(v)
+                .ok_or_else(|| anyhow::anyhow!("{key}: '{}' is not a number", yaml_text(v)))
+        })
+        .collect()
+}
+
+/// A short rendering of a YAML value for messages.
+pub(crate) fn yaml_text(y: &yaml_rust2::Yaml) -> String {
+    use yaml_rust2::Yaml;
+    match y {
+        Yaml::Real(s) | Yaml::String(s) => s.clone(),
+        Yaml::Integer(i) => i.to_string(),
+        Yaml::Boolean(b) => b.to_string(),
+        Yaml::Null => "null".into(),
+        Yaml::BadValue => "nothing".into(),
+        Yaml::Array(a) => format!("a list of {}", a.len()),
+        Yaml::Hash(_) => "a mapping".into(),
+        _ => "an unsupported value".into(),
+    }
+}
+
+/// A 3x3 camera matrix (row-major) as intrinsics; `key` names it in errors. The last row
+/// must be `0 0 1`.
+pub(crate) fn intrinsics_of_matrix(m: &[f64], key: &str) -> Result<Intrinsics> {
+    if m.len() != 9 {
+        bail!("{key}: a camera matrix has 9 values, found {}", m.len());
+    }
+    if m[3] != 0.0 || m[6] != 0.0 || m[7] != 0.0 || m[8] != 1.0 {
+        bail!("{key}: expected a camera matrix [[fx, s, cx], [0, fy, cy], [0, 0, 1]], found {m:?}");
+    }
+    let i = Intrinsics {
+        skew: m[1],
+        ..Intrinsics::new(m[0], m[4], m[2], m[5])
+    };
+    i.check().map_err(|e| anyhow::anyhow!("{key}: {e}"))?;
+    Ok(i)
+}
+
+/// OpenCV's fisheye model from `K` and 4 coefficients.
+pub(crate) fn opencv_fisheye(i: Intrinsics, d: &[f64], key: &str) -> Result<Box<dyn LensModel>> {
+    let &[k1, k2, k3, k4] = d else {
+        bail!(
+            "{key}: OpenCV's fisheye model has 4 coefficients k1..k4, found {}",
+            d.len()
+        );
+    };
+    Ok(Box::new(KannalaBrandt::new(i, [k1, k2, k3, k4])?))
+}
+
+/// OpenCV's pinhole model from `K` and its distortion vector.
+pub(crate) fn opencv_pinhole(i: Intrinsics, d: &[f64], key: &str) -> Result<Box<dyn LensModel>> {
+    if i.skew != 0.0 {
+        bail!(
+            "{key}: the camera matrix has skew {}, which OpenCV's pinhole projection ignores",
+            i.skew
+        );
+    }
+    Ok(Box::new(
+        OpenCvPinhole::from_opencv(i, d).map_err(|e| anyhow::anyhow!("{key}: {e}"))?,
+    ))
+}
+
+/// A positive whole image size.
+pub(crate) fn image_size(w: f64, h: f64, key: &str) -> Result<(u32, u32)> {
+    let ok = |v: f64| v >= 1.0 && v <= f64::from(u32::MAX) && v.fract() == 0.0;
+    if !(ok(w) && ok(h)) {
+        bail!("{key}: image size {w}x{h} is not two positive whole numbers");
+    }
+    Ok((w as u32, h as u32))
+}

@@ -1,0 +1,245 @@
+//! OpenCV calibrations: `cv::FileStorage` YAML (`%YAML:1.0`, `!!opencv-matrix` with `rows`,
+//! `cols`, `data`) and XML (`<opencv_storage>`), and ROS `camera_info` YAML. The camera matrix
+//! is `camera_matrix`, `K` or `cameraMatrix`; the distortion `distortion_coefficients`, `D`,
+//! `dist_coeffs` or `distCoeffs`; the size `image_width` and `image_height`. A
+//! `distortion_model` of `plumb_bob` or `rational_polynomial` (ROS) means the pinhole model,
+//! `equidistant` or `fisheye` OpenCV's fisheye model; otherwise 5, 8 or 12 coefficients are the
+//! pinhole model and 4 need `--model`.
+
+use anyhow::{Result, anyhow, bail};
+use yaml_rust2::Yaml;
+
+use super::{
+    Calibration, image_size, intrinsics_of_matrix, opencv_fisheye, opencv_pinhole, yaml_number,
+    yaml_numbers, yaml_text,
+};
+use crate::commands::samples::ModelArg;
+
+const MATRIX_KEYS: [&str; 3] = ["camera_matrix", "K", "cameraMatrix"];
+const DISTORTION_KEYS: [&str; 4] = ["distortion_coefficients", "D", "dist_coeffs", "distCoeffs"];
+
+/// What either format gives: the values of the matrix and the distortion, the size, the
+/// named model.
+struct Found {
+    matrix_key: String,
+    matrix: Vec<f64>,
+    distortion_key: String,
+    distortion: Vec<f64>,
+    size: Option<(u32, u32)>,
+    model_name: Option<String>,
+}
+
+pub fn read_yaml(doc: &Yaml, model: Option<ModelArg>) -> Result<Calibration> {
+    let find = |keys: &[&'static str]| keys.iter().find(|k| !doc[**k].is_badvalue()).copied();
+    let matrix_key = find(&MATRIX_KEYS).ok_or_else(|| {
+        anyhow!(
+            "no camera matrix: expected one of {}",
+            MATRIX_KEYS.join(", ")
+        )
+    })?;
+    let distortion_key = find(&DISTORTION_KEYS).ok_or_else(|| {
+        anyhow!(
+            "no distortion coefficients: expected one of {}",
+            DISTORTION_KEYS.join(", ")
+        )
+    })?;
+    let size = match (&doc["image_width"], &doc["image_height"]) {
+        (Yaml::BadValue, Yaml::BadValue) => None,
+        (w, h) => {
+            let n = |y: &Yaml, k: &str| {
+                yaml_number(y).ok_or_else(|| anyhow!("{k}: '{}' is not a number", yaml_text(y)))
+            };
+            Some(image_size(
+                n(w, "image_width")?,
+                n(h, "image_height")?,
+                "image_width/height",
+            )?)
+        }
+    };
+    let model_name = doc["distortion_model"].as_str().map(str::to_owned);
+    let found = Found {
+        matrix_key: matrix_key.to_owned(),
+        matrix: yaml_matrix(&doc[matrix_key], matrix_key)?,
+        distortion_key: distortion_key.to_owned(),
+        distortion: yaml_matrix(&doc[distortion_key], distortion_key)?,
+        size,
+        model_name,
+    };
+    calibration(found, model, "OpenCV YAML")
+}
+
+/// A matrix written as `{rows, cols, data}` (FileStorage, ROS), a flat list or a list of rows.
+fn yaml_matrix(y: &Yaml, key: &str) -> Result<Vec<f64>> {
+    if y.as_hash().is_some() {
+        let data = yaml_numbers(&y["data"], &format!("{key}.data"))?;
+        if let (Some(rows), Some(cols)) = (yaml_number(&y["rows"]), yaml_number(&y["cols"]))
+            && rows * cols != data.len() as f64
+        {
+            bail!(
+                "{key}: {rows}x{cols} matrix with {} values in data",
+                data.len()
+            );
+        }
+        return Ok(data);
+    }
+    match y.as_vec() {
+        Some(rows) if rows.iter().all(|r| r.as_vec().is_some()) => {
+            let mut all = Vec::new();
+            for r in rows {
+                all.extend(yaml_numbers(r, key)?);
+            }
+            Ok(all)
+        }
+        _ => yaml_numbers(y, key),
+    }
+}
+
+pub fn read_xml(text: &str, model: Option<ModelArg>) -> Result<Calibration> {
+    let doc = roxmltree::Document::parse(text).map_err(|e| anyhow!("not valid XML: {e}"))?;
+    let root = doc.root_element();
+    if root.tag_name().name() != "opencv_storage" {
+        bail!(
+            "the root element is <{}>, not <opencv_storage>: not an OpenCV file",
+            root.tag_name().name()
+        );
+    }
+    let child = |name: &str| {
+        root.children()
+            .find(|n| n.is_element() && n.tag_name().name() == name)
+    };
+    let line_of = |n: roxmltree::Node| doc.text_pos_at(n.range().start).row;
+    let numbers = |n: roxmltree::Node, key: &str| -> Result<Vec<f64>> {
+        let text = n.text().unwrap_or("");
+        text.split_whitespace()
+            .map(|v| {
+                v.parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| anyhow!("line {}: {key}: '{v}' is not a number", line_of(n)))
+            })
+            .collect()
+    };
+    let matrix = |key: &str| -> Result<Vec<f64>> {
+        let node = child(key).expect("found above");
+        match node
+            .children()
+            .find(|n| n.is_element() && n.tag_name().name() == "data")
+        {
+            Some(data) => {
+                let values = numbers(data, key)?;
+                let dim = |name: &str| {
+                    node.children()
+                        .find(|n| n.is_element() && n.tag_name().name() == name)
+                        .and_then(|n| n.text())
+                        .and_then(|t| t.trim().parse::<usize>().ok())
+                };
+                if let (Some(r), Some(c)) = (dim("rows"), dim("cols"))
+                    && r * c != values.len()
+                {
+                    bail!(
+                        "line {}: {key}: {r}x{c} matrix with {} values",
+                        line_of(node),
+                        values.len()
+                    );
+                }
+                Ok(values)
+            }
+            None => numbers(node, key),
+        }
+    };
+    let matrix_key = MATRIX_KEYS
+        .iter()
+        .find(|k| child(k).is_some())
+        .ok_or_else(|| {
+            anyhow!(
+                "no camera matrix: expected one of <{}>",
+                MATRIX_KEYS.join(">, <")
+            )
+        })?;
+    let distortion_key = DISTORTION_KEYS
+        .iter()
+        .find(|k| child(k).is_some())
+        .ok_or_else(|| {
+            anyhow!(
+                "no distortion coefficients: expected one of <{}>",
+                DISTORTION_KEYS.join(">, <")
+            )
+        })?;
+    let size = match (child("image_width"), child("image_height")) {
+        (Some(w), Some(h)) => {
+            let n = |n: roxmltree::Node, k: &str| -> Result<f64> {
+                match numbers(n, k)?[..] {
+                    [v] => Ok(v),
+                    _ => bail!("line {}: {k}: expected one number", line_of(n)),
+                }
+            };
+            Some(image_size(
+                n(w, "image_width")?,
+                n(h, "image_height")?,
+                "image_width/height",
+            )?)
+        }
+        (None, None) => None,
+        _ => bail!("only one of image_width and image_height"),
+    };
+    let found = Found {
+        matrix_key: matrix_key.to_string(),
+        matrix: matrix(matrix_key)?,
+        distortion_key: distortion_key.to_string(),
+        distortion: matrix(distortion_key)?,
+        size,
+        model_name: child("distortion_model")
+            .and_then(|n| n.text())
+            .map(|t| t.trim().to_owned()),
+    };
+    calibration(found, model, "OpenCV XML")
+}
+
+fn calibration(found: Found, model: Option<ModelArg>, format: &str) -> Result<Calibration> {
+    let intrinsics = intrinsics_of_matrix(&found.matrix, &found.matrix_key)?;
+    let d = &found.distortion;
+    let named = match found.model_name.as_deref() {
+        None => None,
+        Some("plumb_bob" | "rational_polynomial" | "radtan" | "pinhole") => Some(ModelArg::Opencv),
+        Some("equidistant" | "fisheye" | "kannala_brandt") => Some(ModelArg::KannalaBrandt),
+        Some(other) => bail!(
+            "distortion_model '{other}' is not supported (plumb_bob, rational_polynomial, \
+             equidistant, fisheye are)"
+        ),
+    };
+    let chosen = match (named, model) {
+        (Some(n), Some(m)) if n != m => bail!(
+            "--model {}: the file says distortion_model {}",
+            m.name(),
+            found.model_name.as_deref().unwrap_or_default()
+        ),
+        (Some(n), _) => n,
+        (None, Some(m)) => m,
+        (None, None) if d.len() == 4 => bail!(
+            "{}: 4 coefficients are either OpenCV's fisheye model (k1..k4) or its pinhole model \
+             (k1, k2, p1, p2): say --model kannala-brandt or --model opencv",
+            found.distortion_key
+        ),
+        (None, None) => ModelArg::Opencv,
+    };
+    let model = match chosen {
+        ModelArg::KannalaBrandt => opencv_fisheye(intrinsics, d, &found.distortion_key)?,
+        ModelArg::Opencv => opencv_pinhole(intrinsics, d, &found.distortion_key)?,
+        other => bail!(
+            "--model {}: an OpenCV file holds kannala-brandt or opencv",
+            other.name()
+        ),
+    };
+    Ok(Calibration {
+        model,
+        image_size: found.size,
+        description: format!(
+            "{format}, {}",
+            if chosen == ModelArg::KannalaBrandt {
+                "fisheye model"
+            } else {
+                "pinhole model"
+            }
+        ),
+    })
+}

@@ -1,0 +1,419 @@
+//! `lut samples`: the samples a lens model predicts, from parameters on the command line or a
+//! calibration file (gyroflow, Kalibr, OpenCV).
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::{Args, ValueEnum};
+use lut_core::{
+    ExtendedUnified, Ideal, IdealProjection, ImageSize, Intrinsics, LensModel, OCam, OpenCvPinhole,
+    SampleGrid, model_samples,
+};
+use nalgebra::Point2;
+use std::io::Write;
+use std::path::PathBuf;
+
+use crate::calibration;
+use crate::files::{check_output, parse_size, read_text, write_atomically};
+
+/// The lens models of `--model`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ModelArg {
+    /// r = f phi (--focal, or --circle and --fov).
+    Equidistant,
+    /// r = 2 f sin(phi / 2).
+    Equisolid,
+    /// r = 2 f tan(phi / 2).
+    Stereographic,
+    /// r = f sin(phi).
+    Orthographic,
+    /// OpenCV fisheye: --focal, --centre, --k k1,k2,k3,k4.
+    KannalaBrandt,
+    /// OpenCV pinhole: --focal, --centre, --k k1[,...,k6], --p p1,p2.
+    Opencv,
+    /// Unified (Mei): --focal, --centre, --xi, --k k1,k2, --p p1,p2.
+    Unified,
+    /// Double sphere: --focal, --centre, --xi, --alpha.
+    DoubleSphere,
+    /// Extended unified: --focal, --centre, --alpha, --beta.
+    Eucm,
+    /// OCamCalib: --poly a0,a1,... (world-to-camera), --centre, --affine c,d,e.
+    Ocam,
+}
+
+impl ModelArg {
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelArg::Equidistant => "equidistant",
+            ModelArg::Equisolid => "equisolid",
+            ModelArg::Stereographic => "stereographic",
+            ModelArg::Orthographic => "orthographic",
+            ModelArg::KannalaBrandt => "kannala-brandt",
+            ModelArg::Opencv => "opencv",
+            ModelArg::Unified => "unified",
+            ModelArg::DoubleSphere => "double-sphere",
+            ModelArg::Eucm => "eucm",
+            ModelArg::Ocam => "ocam",
+        }
+    }
+}
+
+/// The arguments of `lut samples`.
+#[derive(Debug, Args)]
+pub struct SamplesArgs {
+    /// The lens model (with its parameters below), or with --from the model of an OpenCV file
+    /// whose 4 coefficients could be either kannala-brandt or opencv.
+    #[arg(long, value_enum)]
+    pub model: Option<ModelArg>,
+    /// A calibration file: a gyroflow lens profile (.json), a Kalibr camchain (.yaml), an
+    /// OpenCV calibration (.yaml, .yml or .xml with K and D).
+    #[arg(long, value_name = "FILE")]
+    pub from: Option<PathBuf>,
+    /// The camera of a Kalibr camchain [default: cam0].
+    #[arg(long, value_name = "NAME")]
+    pub camera: Option<String>,
+    /// Image size WIDTHxHEIGHT (required unless the calibration file gives it).
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<String>,
+    /// Grid steps PHI_DEGxTHETA_DEG.
+    #[arg(long, value_name = "PHIxTHETA", default_value = "5x10")]
+    pub step: String,
+    /// Sample no ray beyond this phi, degrees.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub max_phi: Option<f64>,
+    /// Focal length F or FX,FY, pixels.
+    #[arg(long, value_name = "F[,FY]", allow_hyphen_values = true)]
+    pub focal: Option<String>,
+    /// Principal point (image centre) X,Y, pixels [default: the image's centre].
+    #[arg(
+        long,
+        visible_alias = "center",
+        value_name = "X,Y",
+        allow_hyphen_values = true
+    )]
+    pub centre: Option<String>,
+    /// Skew, pixels (u = fx x + skew y + cx).
+    #[arg(long, value_name = "PX", allow_hyphen_values = true)]
+    pub skew: Option<f64>,
+    /// Image-circle diameter, pixels (ideal models, with --fov).
+    #[arg(long, value_name = "PX", allow_hyphen_values = true)]
+    pub circle: Option<f64>,
+    /// The lens' field of view, degrees (ideal models, with --circle).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub fov: Option<f64>,
+    /// Radial coefficients, comma-separated.
+    #[arg(long, value_name = "K1,K2,...", allow_hyphen_values = true)]
+    pub k: Option<String>,
+    /// Tangential coefficients P1,P2.
+    #[arg(long, value_name = "P1,P2", allow_hyphen_values = true)]
+    pub p: Option<String>,
+    /// xi (unified, double sphere).
+    #[arg(long, allow_hyphen_values = true)]
+    pub xi: Option<f64>,
+    /// alpha (double sphere, eucm).
+    #[arg(long, allow_hyphen_values = true)]
+    pub alpha: Option<f64>,
+    /// beta (eucm).
+    #[arg(long, allow_hyphen_values = true)]
+    pub beta: Option<f64>,
+    /// OCamCalib's world-to-camera polynomial (invpol), a0 first.
+    #[arg(long, value_name = "A0,A1,...", allow_hyphen_values = true)]
+    pub poly: Option<String>,
+    /// OCamCalib's affine parameters C,D,E [default: 1,0,0].
+    #[arg(long, value_name = "C,D,E", allow_hyphen_values = true)]
+    pub affine: Option<String>,
+    /// Where to write the samples CSV.
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
+    let grid = parse_step(&args.step)?;
+    let grid = SampleGrid {
+        max_phi_deg: args.max_phi,
+        ..grid
+    };
+    let size = args
+        .size
+        .as_deref()
+        .map(|s| parse_size(s, "--size"))
+        .transpose()?;
+    let (model, size, source): (Box<dyn LensModel>, (u32, u32), String) = match &args.from {
+        Some(path) => {
+            refuse_parameters(args, "--from")?;
+            check_output(&args.output, &[path])?;
+            let text = read_text(path)?;
+            let cal = calibration::read(path, &text, args.model, args.camera.as_deref())
+                .with_context(|| format!("{}", path.display()))?;
+            let size = match (cal.image_size, size) {
+                (Some(file), Some(flag)) if file != flag => bail!(
+                    "--size {}: {} is a calibration of {}x{} images; a calibration applies to \
+                     its own image size",
+                    args.size.as_deref().unwrap_or_default(),
+                    path.display(),
+                    file.0,
+                    file.1
+                ),
+                (Some(s), _) | (None, Some(s)) => s,
+                (None, None) => bail!(
+                    "{} gives no image size: add --size WIDTHxHEIGHT",
+                    path.display()
+                ),
+            };
+            (
+                cal.model,
+                size,
+                format!("{} ({})", path.display(), cal.description),
+            )
+        }
+        None => {
+            let Some(kind) = args.model else {
+                bail!("give --model with its parameters, or --from a calibration file");
+            };
+            if args.camera.is_some() {
+                bail!("--camera applies to --from a Kalibr camchain");
+            }
+            check_output(&args.output, &[])?;
+            let Some(size) = size else {
+                bail!(
+                    "--model {}: add --size WIDTHxHEIGHT, the image size",
+                    kind.name()
+                );
+            };
+            (
+                model_from_flags(kind, args, size)?,
+                size,
+                format!("--model {}", kind.name()),
+            )
+        }
+    };
+    if let Some(m) = args.max_phi
+        && !(m > 0.0 && m <= 180.0)
+    {
+        bail!("--max-phi {m}: expected degrees in (0, 180]");
+    }
+    let image = ImageSize::new(size.0, size.1);
+    let samples = model_samples(model.as_ref(), image, &grid).with_context(|| source.clone())?;
+    let csv = format!(
+        "# samples of the lens model {source}, phi step {} deg, theta step {} deg\n{}",
+        grid.phi_step_deg,
+        grid.theta_step_deg,
+        samples.to_csv()
+    );
+    write_atomically(&args.output, |w| Ok(w.write_all(csv.as_bytes())?))?;
+    let top = samples
+        .as_slice()
+        .iter()
+        .map(|s| s.ray.phi_deg())
+        .fold(0.0, f64::max);
+    writeln!(
+        out,
+        "wrote {} rays of {source} in a {}x{} image to {} (phi up to {top:.1} deg)",
+        samples.len(),
+        size.0,
+        size.1,
+        args.output.display()
+    )?;
+    Ok(())
+}
+
+/// `PHIxTHETA` steps in degrees.
+fn parse_step(text: &str) -> Result<SampleGrid> {
+    let parsed = text
+        .split_once(['x', 'X'])
+        .and_then(|(p, t)| Some((p.trim().parse::<f64>().ok()?, t.trim().parse::<f64>().ok()?)));
+    match parsed {
+        Some((p, t)) if p > 0.0 && t > 0.0 && p.is_finite() && t.is_finite() => Ok(SampleGrid {
+            phi_step_deg: p,
+            theta_step_deg: t,
+            max_phi_deg: None,
+        }),
+        _ => bail!("--step {text}: expected PHI_DEGxTHETA_DEG with positive steps, e.g. 5x10"),
+    }
+}
+
+/// Comma-separated numbers for `flag`.
+pub fn parse_list(text: &str, flag: &str) -> Result<Vec<f64>> {
+    text.split(',')
+        .map(|v| {
+            let v = v.trim();
+            v.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| anyhow!("{flag} {text}: '{v}' is not a number"))
+        })
+        .collect()
+}
+
+/// The model parameter flags that were given, by name.
+fn given(args: &SamplesArgs) -> Vec<&'static str> {
+    let flags = [
+        ("--focal", args.focal.is_some()),
+        ("--centre", args.centre.is_some()),
+        ("--skew", args.skew.is_some()),
+        ("--circle", args.circle.is_some()),
+        ("--fov", args.fov.is_some()),
+        ("--k", args.k.is_some()),
+        ("--p", args.p.is_some()),
+        ("--xi", args.xi.is_some()),
+        ("--alpha", args.alpha.is_some()),
+        ("--beta", args.beta.is_some()),
+        ("--poly", args.poly.is_some()),
+        ("--affine", args.affine.is_some()),
+    ];
+    flags.iter().filter(|f| f.1).map(|f| f.0).collect()
+}
+
+fn refuse_parameters(args: &SamplesArgs, with: &str) -> Result<()> {
+    if let Some(flag) = given(args).first() {
+        bail!("{flag}: with {with} the parameters come from the file");
+    }
+    Ok(())
+}
+
+/// A model from the parameter flags; flags the model does not take are refused.
+fn model_from_flags(
+    kind: ModelArg,
+    args: &SamplesArgs,
+    size: (u32, u32),
+) -> Result<Box<dyn LensModel>> {
+    use ModelArg::*;
+    let accepted: &[&str] = match kind {
+        Equidistant | Equisolid | Stereographic | Orthographic => {
+            &["--focal", "--centre", "--circle", "--fov"]
+        }
+        KannalaBrandt => &["--focal", "--centre", "--skew", "--k"],
+        Opencv => &["--focal", "--centre", "--skew", "--k", "--p"],
+        Unified => &["--focal", "--centre", "--skew", "--xi", "--k", "--p"],
+        DoubleSphere => &["--focal", "--centre", "--skew", "--xi", "--alpha"],
+        Eucm => &["--focal", "--centre", "--skew", "--alpha", "--beta"],
+        Ocam => &["--centre", "--poly", "--affine"],
+    };
+    let name = kind.name();
+    if let Some(flag) = given(args).into_iter().find(|f| !accepted.contains(f)) {
+        bail!(
+            "{flag} does not apply to --model {name} (it takes {})",
+            accepted.join(", ")
+        );
+    }
+    let need = |value: Option<f64>, flag: &str| {
+        value.ok_or_else(|| anyhow!("--model {name} needs {flag}"))
+    };
+    let centre = match &args.centre {
+        Some(text) => match parse_list(text, "--centre")?[..] {
+            [x, y] => Point2::new(x, y),
+            _ => bail!("--centre {text}: expected X,Y"),
+        },
+        None => Point2::new(
+            (f64::from(size.0) - 1.0) / 2.0,
+            (f64::from(size.1) - 1.0) / 2.0,
+        ),
+    };
+    let focal = || -> Result<(f64, f64)> {
+        let text = args
+            .focal
+            .as_deref()
+            .ok_or_else(|| anyhow!("--model {name} needs --focal"))?;
+        match parse_list(text, "--focal")?[..] {
+            [f] => Ok((f, f)),
+            [fx, fy] => Ok((fx, fy)),
+            _ => bail!("--focal {text}: expected F or FX,FY"),
+        }
+    };
+    let intrinsics = || -> Result<Intrinsics> {
+        let (fx, fy) = focal()?;
+        Ok(Intrinsics {
+            skew: args.skew.unwrap_or(0.0),
+            ..Intrinsics::new(fx, fy, centre.x, centre.y)
+        })
+    };
+    let coefficients = |text: &Option<String>, flag: &str, n: usize| -> Result<Vec<f64>> {
+        let values = match text {
+            Some(t) => parse_list(t, flag)?,
+            None => Vec::new(),
+        };
+        if values.len() > n {
+            bail!(
+                "{flag}: --model {name} takes at most {n} values, not {}",
+                values.len()
+            );
+        }
+        Ok((0..n)
+            .map(|i| values.get(i).copied().unwrap_or(0.0))
+            .collect())
+    };
+    let model: Box<dyn LensModel> = match kind {
+        Equidistant | Equisolid | Stereographic | Orthographic => {
+            let projection = match kind {
+                Equidistant => IdealProjection::Equidistant,
+                Equisolid => IdealProjection::Equisolid,
+                Stereographic => IdealProjection::Stereographic,
+                _ => IdealProjection::Orthographic,
+            };
+            match (&args.focal, args.circle, args.fov) {
+                (Some(_), None, None) => {
+                    let (fx, fy) = focal()?;
+                    if fx != fy {
+                        bail!("--focal: an ideal fisheye has one focal length");
+                    }
+                    Box::new(Ideal::new(projection, fx, centre)?)
+                }
+                (None, Some(d), Some(fov)) => Box::new(
+                    Ideal::from_image_circle(projection, d, fov, centre)
+                        .map_err(|e| anyhow!("--circle {d} --fov {fov}: {e}"))?,
+                ),
+                _ => bail!("--model {name} needs --focal, or --circle and --fov"),
+            }
+        }
+        KannalaBrandt => {
+            let k = coefficients(&args.k, "--k", 4)?;
+            Box::new(lut_core::KannalaBrandt::new(
+                intrinsics()?,
+                [k[0], k[1], k[2], k[3]],
+            )?)
+        }
+        Opencv => {
+            let k = coefficients(&args.k, "--k", 6)?;
+            let p = coefficients(&args.p, "--p", 2)?;
+            Box::new(OpenCvPinhole::new(
+                intrinsics()?,
+                [k[0], k[1], k[2], k[3], k[4], k[5]],
+                [p[0], p[1]],
+                [0.0; 4],
+            )?)
+        }
+        Unified => {
+            let k = coefficients(&args.k, "--k", 2)?;
+            let p = coefficients(&args.p, "--p", 2)?;
+            Box::new(lut_core::Unified::new(
+                intrinsics()?,
+                need(args.xi, "--xi")?,
+                [k[0], k[1]],
+                [p[0], p[1]],
+            )?)
+        }
+        DoubleSphere => Box::new(lut_core::DoubleSphere::new(
+            intrinsics()?,
+            need(args.xi, "--xi")?,
+            need(args.alpha, "--alpha")?,
+        )?),
+        Eucm => Box::new(ExtendedUnified::new(
+            intrinsics()?,
+            need(args.alpha, "--alpha")?,
+            need(args.beta, "--beta")?,
+        )?),
+        Ocam => {
+            let poly = args
+                .poly
+                .as_deref()
+                .ok_or_else(|| anyhow!("--model ocam needs --poly"))?;
+            let affine = match &args.affine {
+                Some(t) => match parse_list(t, "--affine")?[..] {
+                    [c, d, e] => [c, d, e],
+                    _ => bail!("--affine {t}: expected C,D,E"),
+                },
+                None => [1.0, 0.0, 0.0],
+            };
+            Box::new(OCam::new(parse_list(poly, "--poly")?, centre, affine)?)
+        }
+    };
+    Ok(model)
+}

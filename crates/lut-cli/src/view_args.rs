@@ -1,0 +1,193 @@
+//! The output geometry of `lut undistort` (`--view` and the flags that shape it), validated
+//! into a `lut_core::View` with errors that name the flag.
+
+use anyhow::{Result, anyhow, bail};
+use clap::{Args, ValueEnum};
+use lut_core::{
+    Cylindrical, Equirectangular, Fisheye, FisheyeProjection, Mask, Orientation, Perspective, View,
+};
+
+use crate::cli::{MaskArg, UndistortArgs};
+use crate::files::parse_size;
+
+/// Which geometry the corrected image has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ViewKind {
+    /// A pinhole view: straight lines stay straight; FOV below 180 degrees.
+    Perspective,
+    /// Longitude across, tan(latitude) down: verticals stay vertical; up to 360 degrees across.
+    Cylindrical,
+    /// Longitude across, latitude down: up to 360 x 180 degrees.
+    Equirectangular,
+    /// An ideal fisheye (see --fisheye): up to 360 degrees.
+    Fisheye,
+}
+
+/// The projection of `--view fisheye`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FisheyeArg {
+    /// r = f phi.
+    Equidistant,
+    /// r = 2 f sin(phi / 2).
+    Equisolid,
+}
+
+/// The flags that choose the output geometry, beside `--fov`, `--radius`, `--size`, `--mask`
+/// and the orientation.
+#[derive(Debug, Args, Clone, Copy)]
+pub struct ViewArgs {
+    /// Output geometry. For the panoramas --fov is the horizontal field of view (up to 360)
+    /// and the canvas is 2W wide; for fisheye --fov may reach 360.
+    #[arg(long, value_enum, default_value_t = ViewKind::Perspective)]
+    pub view: ViewKind,
+    /// Vertical field of view of a panorama, degrees (default: from --size, square pixels).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub vfov: Option<f64>,
+    /// Projection of --view fisheye [default: equidistant].
+    #[arg(long, value_enum)]
+    pub fisheye: Option<FisheyeArg>,
+}
+
+/// The view the flags describe.
+pub fn build_view(args: &UndistortArgs) -> Result<Box<dyn View>> {
+    let v = &args.view_args;
+    let size = args
+        .size
+        .as_deref()
+        .map(|s| parse_size(s, "--size"))
+        .transpose()?;
+    let orientation = Orientation {
+        yaw_deg: args.yaw,
+        pitch_deg: args.pitch,
+        roll_deg: args.roll,
+    };
+    let mask = match args.mask {
+        MaskArg::Circle => Mask::Circle,
+        MaskArg::None => Mask::Full,
+    };
+    let panorama = matches!(v.view, ViewKind::Cylindrical | ViewKind::Equirectangular);
+    if v.vfov.is_some() && !panorama {
+        bail!("--vfov applies to --view cylindrical and equirectangular");
+    }
+    if v.fisheye.is_some() && v.view != ViewKind::Fisheye {
+        bail!("--fisheye applies to --view fisheye");
+    }
+    if panorama && args.mask == MaskArg::Circle {
+        bail!("--mask circle applies to --view perspective and fisheye");
+    }
+    let turn = |e: lut_core::Error| anyhow!("--yaw/--pitch/--roll: {e}");
+    Ok(match v.view {
+        ViewKind::Perspective => Box::new(
+            perspective(args, size)?
+                .with_mask(mask)
+                .with_orientation(orientation)
+                .map_err(turn)?,
+        ),
+        ViewKind::Fisheye => {
+            let projection = match v.fisheye.unwrap_or(FisheyeArg::Equidistant) {
+                FisheyeArg::Equidistant => FisheyeProjection::Equidistant,
+                FisheyeArg::Equisolid => FisheyeProjection::Equisolid,
+            };
+            let view = match size {
+                Some((w, h)) => Fisheye::with_canvas(projection, args.radius, args.fov, w, h),
+                None => Fisheye::new(projection, args.radius, args.fov),
+            };
+            let flag = if !(args.fov > 0.0 && args.fov <= 360.0) {
+                format!("--fov {}", args.fov)
+            } else {
+                format!("--radius {}", args.radius)
+            };
+            Box::new(
+                view.map_err(|e| anyhow!("{flag}: {e}"))?
+                    .with_mask(mask)
+                    .with_orientation(orientation)
+                    .map_err(turn)?,
+            )
+        }
+        ViewKind::Cylindrical | ViewKind::Equirectangular => {
+            let cylindrical = v.view == ViewKind::Cylindrical;
+            let hfov = args.fov;
+            if !(hfov > 0.0 && hfov <= 360.0) {
+                bail!("--fov {hfov}: a panorama's horizontal field of view is in (0, 360]");
+            }
+            let (width, vfov) = match (size, v.vfov) {
+                (Some((w, h)), None) => {
+                    // Square pixels: the vertical angle that fits the height.
+                    let per_rad = f64::from(w) / hfov.to_radians();
+                    let half = f64::from(h) / 2.0 / per_rad;
+                    let vfov = if cylindrical {
+                        2.0 * half.atan().to_degrees()
+                    } else {
+                        2.0 * half.to_degrees()
+                    };
+                    (w, vfov)
+                }
+                (Some((w, _)), Some(vfov)) => (w, vfov),
+                (None, Some(vfov)) => {
+                    let width = (2.0 * args.radius).round();
+                    if !(width >= 1.0 && width <= f64::from(u32::MAX)) {
+                        bail!(
+                            "--radius {}: the panorama would be {width} px wide",
+                            args.radius
+                        );
+                    }
+                    (width as u32, vfov)
+                }
+                (None, None) => bail!(
+                    "--view {}: give --vfov or --size for the vertical extent",
+                    if cylindrical {
+                        "cylindrical"
+                    } else {
+                        "equirectangular"
+                    }
+                ),
+            };
+            let vflag = |e: lut_core::Error| {
+                anyhow!(
+                    "{}: {e}",
+                    match v.vfov {
+                        Some(d) => format!("--vfov {d}"),
+                        None => format!("--size {}", args.size.as_deref().unwrap_or_default()),
+                    }
+                )
+            };
+            if cylindrical {
+                let view = match size {
+                    Some((w, h)) => Cylindrical::with_canvas(hfov, vfov, w, h),
+                    None => Cylindrical::new(hfov, vfov, width),
+                };
+                Box::new(
+                    view.map_err(vflag)?
+                        .with_orientation(orientation)
+                        .map_err(turn)?,
+                )
+            } else {
+                let view = match size {
+                    Some((w, h)) => Equirectangular::with_canvas(hfov, vfov, w, h),
+                    None => Equirectangular::new(hfov, vfov, width),
+                };
+                Box::new(
+                    view.map_err(vflag)?
+                        .with_orientation(orientation)
+                        .map_err(turn)?,
+                )
+            }
+        }
+    })
+}
+
+/// The perspective view of `--fov`, `--radius` and `--size`.
+fn perspective(args: &UndistortArgs, size: Option<(u32, u32)>) -> Result<Perspective> {
+    let view = match size {
+        Some((w, h)) => Perspective::with_canvas(args.radius, args.fov, w, h),
+        None => Perspective::new(args.radius, args.fov),
+    };
+    let flag = if !(args.fov > 0.0 && args.fov < 180.0) {
+        format!("--fov {}", args.fov)
+    } else if size.is_some() && args.radius > 0.0 && args.radius.is_finite() {
+        format!("--size {}", args.size.as_deref().unwrap_or_default())
+    } else {
+        format!("--radius {}", args.radius)
+    };
+    view.map_err(|e| anyhow!("{flag}: {e}"))
+}

@@ -1,0 +1,304 @@
+//! Panoramic views: [`Cylindrical`] and [`Equirectangular`]. Both spread the longitude (the
+//! turn about the lens' vertical axis) evenly over the columns, so their horizontal field of
+//! view may reach 360 degrees and show what a lens of more than 180 degrees sees beside and
+//! behind it.
+//!
+//! Longitude `lon` and latitude `lat` (up positive) are measured in the virtual camera's frame
+//! (x right, y down, z forward): the direction `(cos lat sin lon, -sin lat, cos lat cos lon)`,
+//! so `lon = lat = 0` is the view's axis. Column `c` sees `lon = (c - cx) hfov / w`; row `r` sees
+//! `lat = (cy - r) vfov / h` (equirectangular) or `tan lat = (cy - r) / sy` with
+//! `sy = (h / 2) / tan(vfov / 2)` (cylindrical), `(cx, cy) = ((w - 1) / 2, (h - 1) / 2)`.
+
+use crate::error::{Error, Result};
+use crate::ray::Ray;
+use crate::view::{Orientation, View, canvas_centre, check_canvas, check_orientation};
+use nalgebra::{Point2, Rotation3, Vector3};
+use std::f64::consts::FRAC_PI_2;
+
+/// How rows map to latitude.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Rows {
+    /// Latitude proportional to the row.
+    Linear,
+    /// `tan(latitude)` proportional to the row.
+    Tangent,
+}
+
+/// What the two panoramas share: canvas, fields of view, orientation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Panorama {
+    rows: Rows,
+    hfov_deg: f64,
+    vfov_deg: f64,
+    width: u32,
+    height: u32,
+    orientation: Orientation,
+    rotation: Rotation3<f64>,
+}
+
+impl Panorama {
+    fn new(rows: Rows, hfov_deg: f64, vfov_deg: f64, width: u32, height: u32) -> Result<Self> {
+        if !(hfov_deg > 0.0 && hfov_deg <= 360.0) {
+            return Err(Error::InvalidParameter(format!(
+                "horizontal field of view {hfov_deg} deg is outside (0, 360]"
+            )));
+        }
+        let vertical_ok = match rows {
+            Rows::Linear => vfov_deg > 0.0 && vfov_deg <= 180.0,
+            Rows::Tangent => vfov_deg > 0.0 && vfov_deg < 180.0,
+        };
+        if !vertical_ok {
+            return Err(Error::InvalidParameter(format!(
+                "vertical field of view {vfov_deg} deg is outside {}",
+                match rows {
+                    Rows::Linear => "(0, 180]",
+                    Rows::Tangent => "(0, 180): a cylindrical view cannot show 180 deg or more",
+                }
+            )));
+        }
+        check_canvas(width, height)?;
+        Ok(Panorama {
+            rows,
+            hfov_deg,
+            vfov_deg,
+            width,
+            height,
+            orientation: Orientation::default(),
+            rotation: Rotation3::identity(),
+        })
+    }
+
+    /// The height that gives square pixels (equal angular scale across and, at the horizon,
+    /// along the columns) for a canvas `width` wide.
+    fn square_height(rows: Rows, hfov_deg: f64, vfov_deg: f64, width: u32) -> Result<u32> {
+        // Validate the angles first, on a canvas that is surely fine.
+        Panorama::new(rows, hfov_deg, vfov_deg, width.max(1), 1)?;
+        let px_per_rad = f64::from(width) / hfov_deg.to_radians();
+        let half = (vfov_deg.to_radians() / 2.0).min(FRAC_PI_2);
+        let height = match rows {
+            Rows::Linear => 2.0 * px_per_rad * half,
+            Rows::Tangent => 2.0 * px_per_rad * half.tan(),
+        }
+        .round()
+        .max(1.0);
+        if height > f64::from(u32::MAX) {
+            return Err(Error::InvalidParameter(format!(
+                "a {width} px wide view of {vfov_deg} deg vertically would be {height} px high"
+            )));
+        }
+        Ok(height as u32)
+    }
+
+    fn with_orientation(mut self, orientation: Orientation) -> Result<Self> {
+        check_orientation(&orientation)?;
+        self.orientation = orientation;
+        self.rotation = orientation.rotation();
+        Ok(self)
+    }
+
+    /// Vertical scale: radians of latitude per pixel (linear) or pixels per unit of
+    /// `tan(latitude)` (tangent).
+    fn vertical_scale(&self) -> f64 {
+        let h = f64::from(self.height);
+        let half = self.vfov_deg.to_radians() / 2.0;
+        match self.rows {
+            Rows::Linear => self.vfov_deg.to_radians() / h,
+            Rows::Tangent => (h / 2.0) / half.tan(),
+        }
+    }
+
+    fn ray(&self, pixel: Point2<f64>) -> Option<Ray> {
+        let centre = canvas_centre(self.width, self.height);
+        let lon = (pixel.x - centre.x) * self.hfov_deg.to_radians() / f64::from(self.width);
+        let lat = match self.rows {
+            Rows::Linear => (centre.y - pixel.y) * self.vertical_scale(),
+            Rows::Tangent => ((centre.y - pixel.y) / self.vertical_scale()).atan(),
+        };
+        if lat.abs() > FRAC_PI_2 {
+            return None;
+        }
+        let (sl, cl) = lat.sin_cos();
+        let (so, co) = lon.sin_cos();
+        Ray::from_direction(&(self.rotation * Vector3::new(cl * so, -sl, cl * co)))
+    }
+
+    fn pixel(&self, ray: Ray) -> Option<Point2<f64>> {
+        let d = self.rotation.inverse() * ray.direction();
+        let lon = d.x.atan2(d.z);
+        let lat = (-d.y).atan2(d.x.hypot(d.z));
+        let centre = canvas_centre(self.width, self.height);
+        let row = match self.rows {
+            Rows::Linear => centre.y - lat / self.vertical_scale(),
+            Rows::Tangent => {
+                if lat.abs() >= FRAC_PI_2 {
+                    return None;
+                }
+                centre.y - lat.tan() * self.vertical_scale()
+            }
+        };
+        Some(Point2::new(
+            centre.x + lon * f64::from(self.width) / self.hfov_deg.to_radians(),
+            row,
+        ))
+    }
+}
+
+macro_rules! panorama_view {
+    ($name:ident, $rows:expr, $what:literal, $vrange:literal) => {
+        impl $name {
+            #[doc = concat!("A ", $what, " view `width` pixels wide of `hfov_deg` horizontally \
+                (in (0, 360]) and `vfov_deg` vertically (in ", $vrange, "), with square pixels \
+                at the horizon; the height follows from the angles.")]
+            pub fn new(hfov_deg: f64, vfov_deg: f64, width: u32) -> Result<Self> {
+                let height = Panorama::square_height($rows, hfov_deg, vfov_deg, width)?;
+                Self::with_canvas(hfov_deg, vfov_deg, width, height)
+            }
+
+            #[doc = concat!("A ", $what, " view of `hfov_deg` x `vfov_deg` on a `width x height` \
+                canvas (pixels need not be square).")]
+            pub fn with_canvas(hfov_deg: f64, vfov_deg: f64, width: u32, height: u32) -> Result<Self> {
+                Ok($name(Panorama::new($rows, hfov_deg, vfov_deg, width, height)?))
+            }
+
+            /// The same view, turned (yaw, pitch, roll as for [`Perspective`](crate::Perspective)).
+            pub fn with_orientation(self, orientation: Orientation) -> Result<Self> {
+                Ok($name(self.0.with_orientation(orientation)?))
+            }
+
+            /// Horizontal field of view, degrees.
+            pub fn hfov_deg(&self) -> f64 {
+                self.0.hfov_deg
+            }
+
+            /// Vertical field of view, degrees.
+            pub fn vfov_deg(&self) -> f64 {
+                self.0.vfov_deg
+            }
+
+            /// The orientation.
+            pub fn orientation(&self) -> Orientation {
+                self.0.orientation
+            }
+        }
+
+        impl View for $name {
+            fn size(&self) -> (u32, u32) {
+                (self.0.width, self.0.height)
+            }
+            fn ray(&self, pixel: Point2<f64>) -> Option<Ray> {
+                self.0.ray(pixel)
+            }
+            fn pixel(&self, ray: Ray) -> Option<Point2<f64>> {
+                self.0.pixel(ray)
+            }
+        }
+    };
+}
+
+/// A cylindrical panorama: longitude evenly over the columns, `tan(latitude)` evenly over the
+/// rows, so vertical lines stay straight and vertical. The vertical field of view is below 180
+/// degrees.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cylindrical(Panorama);
+
+/// An equirectangular panorama: longitude evenly over the columns, latitude evenly over the
+/// rows. Up to 360 x 180 degrees: the whole sphere.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Equirectangular(Panorama);
+
+panorama_view!(Cylindrical, Rows::Tangent, "cylindrical", "(0, 180)");
+panorama_view!(Equirectangular, Rows::Linear, "equirectangular", "(0, 180]");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equirectangular_columns_and_rows_are_even_in_angle() {
+        // 360 x 180 degrees on 720 x 360: half a degree per pixel.
+        let v = Equirectangular::new(360.0, 180.0, 720).unwrap();
+        assert_eq!(v.size(), (720, 360));
+        let c = canvas_centre(720, 360);
+        assert_eq!(v.ray(c).unwrap().phi_rad, 0.0);
+        // 90 degrees right of the axis: phi 90, theta 0.
+        let r = v.ray(Point2::new(c.x + 180.0, c.y)).unwrap();
+        assert!((r.phi_deg() - 90.0).abs() < 1e-9 && r.theta_deg().abs() < 1e-9);
+        // 150 degrees left of the axis: behind the lens, phi 150 on the left (theta 180).
+        let r = v.ray(Point2::new(c.x - 300.0, c.y)).unwrap();
+        assert!((r.phi_deg() - 150.0).abs() < 1e-9, "{}", r.phi_deg());
+        assert!((r.theta_deg() - 180.0).abs() < 1e-9);
+        // 30 degrees up: theta 90.
+        let r = v.ray(Point2::new(c.x, c.y - 60.0)).unwrap();
+        assert!((r.phi_deg() - 30.0).abs() < 1e-9 && (r.theta_deg() - 90.0).abs() < 1e-9);
+        // 45 right and 45 up: the direction (cos45 sin45, -sin45, cos45 cos45).
+        let r = v.ray(Point2::new(c.x + 90.0, c.y - 90.0)).unwrap();
+        let d = r.direction();
+        let h = 0.5f64.sqrt();
+        assert!((d - Vector3::new(h * h, -h, h * h)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn cylindrical_rows_follow_the_tangent() {
+        let v = Cylindrical::new(180.0, 90.0, 400).unwrap();
+        // 400 px over pi: sy = 400 / pi px per unit tan; 90 deg vertically gives 2 sy tan 45.
+        let expected = (2.0 * 400.0 / std::f64::consts::PI).round() as u32;
+        assert_eq!(v.size(), (400, expected));
+        let (w, h) = v.size();
+        let c = canvas_centre(w, h);
+        let sy = (f64::from(h) / 2.0) / 45f64.to_radians().tan();
+        let r = v.ray(Point2::new(c.x, c.y - 50.0)).unwrap();
+        assert!((r.phi_rad - (50.0 / sy).atan()).abs() < 1e-12);
+        assert!((r.theta_deg() - 90.0).abs() < 1e-9);
+        // A vertical line of the scene (constant longitude) is one column.
+        for lat_deg in [-40.0f64, -10.0, 0.0, 25.0, 44.0] {
+            let (sl, cl) = lat_deg.to_radians().sin_cos();
+            let (so, co) = 30f64.to_radians().sin_cos();
+            let ray = Ray::from_direction(&Vector3::new(cl * so, -sl, cl * co)).unwrap();
+            let p = v.pixel(ray).unwrap();
+            assert!((p.x - (c.x + 30f64.to_radians() * 400.0 / 180f64.to_radians())).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn pixel_inverts_ray_even_turned() {
+        let o = Orientation {
+            yaw_deg: 20.0,
+            pitch_deg: -15.0,
+            roll_deg: 5.0,
+        };
+        let views: [Box<dyn View>; 2] = [
+            Box::new(
+                Cylindrical::new(300.0, 120.0, 600)
+                    .unwrap()
+                    .with_orientation(o)
+                    .unwrap(),
+            ),
+            Box::new(
+                Equirectangular::new(360.0, 180.0, 600)
+                    .unwrap()
+                    .with_orientation(o)
+                    .unwrap(),
+            ),
+        ];
+        for v in &views {
+            let (w, h) = v.size();
+            for (fx, fy) in [(0.1, 0.2), (0.5, 0.5), (0.93, 0.71), (0.02, 0.98)] {
+                let p = Point2::new(fx * f64::from(w), fy * f64::from(h));
+                let back = v.pixel(v.ray(p).unwrap()).unwrap();
+                assert!((back - p).norm() < 1e-7, "{p} -> {back}");
+            }
+        }
+    }
+
+    #[test]
+    fn bad_fields_of_view() {
+        let e = Cylindrical::new(90.0, 180.0, 100).unwrap_err().to_string();
+        assert!(e.contains("cannot show 180"), "{e}");
+        let e = Equirectangular::new(400.0, 90.0, 100)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "horizontal field of view 400 deg is outside (0, 360]");
+        assert!(Equirectangular::new(90.0, f64::NAN, 100).is_err());
+        assert!(Equirectangular::with_canvas(90.0, 90.0, 0, 10).is_err());
+    }
+}

@@ -1,0 +1,703 @@
+//! The calibration target of METHOD.md section 1: the printed sheet that lines the inside of a
+//! tube of inner diameter `D`, laid out at true scale and split over pages.
+//!
+//! Unrolled, the tube's wall is a sheet `pi D` wide. The ring of `phi` is the horizontal line
+//! at height `h = (D / 2) cot(phi)` above the lens' projection centre (phi = 90 degrees is at
+//! the centre's height; beyond 90 below it), and the column of `theta` the vertical line at arc
+//! length `s = theta D / 2` from the seam (theta = 0 at the left edge, 360 at the right edge,
+//! where the sheet closes on itself). The end cap carries the phi = 0 dot on the axis.
+//!
+//! [`Target::pages`] gives drawings in millimetres, page by page (x right, y down from the
+//! page's top-left corner); [`Page::to_svg`] writes one as SVG at true scale. The command-line
+//! tool writes the same drawings as PDF.
+
+use crate::error::{Error, Result};
+
+/// Millimetres per inch, for formats that count in points.
+pub const MM_PER_INCH: f64 = 25.4;
+
+/// What the sheet shows and how it is paged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetOptions {
+    /// The tube's inner diameter, millimetres.
+    pub diameter_mm: f64,
+    /// Step between rings, degrees: rings at phi = step, 2 step, ... up to `phi_max_deg`.
+    pub phi_step_deg: f64,
+    /// Step between columns, degrees: columns at theta = 0, step, ... below 360.
+    pub theta_step_deg: f64,
+    /// The last ring, degrees (below 180; over 90 for a lens that sees more than a hemisphere).
+    pub phi_max_deg: f64,
+    /// Page width and height, millimetres (A4 portrait: 210 x 297).
+    pub page_mm: (f64, f64),
+    /// The unprinted border of each page, millimetres.
+    pub margin_mm: f64,
+}
+
+impl Default for TargetOptions {
+    fn default() -> Self {
+        TargetOptions {
+            diameter_mm: 170.0,
+            phi_step_deg: 10.0,
+            theta_step_deg: 15.0,
+            phi_max_deg: 90.0,
+            page_mm: (210.0, 297.0),
+            margin_mm: 10.0,
+        }
+    }
+}
+
+/// One drawing element, millimetres on its page.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Item {
+    /// A straight line.
+    Line {
+        /// Start `(x, y)`.
+        from: (f64, f64),
+        /// End `(x, y)`.
+        to: (f64, f64),
+        /// Stroke width.
+        width_mm: f64,
+        /// Dashed (the lens' height, the cut frame) or solid.
+        dashed: bool,
+        /// What the line is.
+        role: LineRole,
+    },
+    /// A circle, filled or outlined.
+    Circle {
+        /// Centre `(x, y)`.
+        centre: (f64, f64),
+        /// Radius.
+        radius_mm: f64,
+        /// Filled (a dot) or outlined.
+        filled: bool,
+    },
+    /// A label, its baseline starting at `at` (or centred on it).
+    Text {
+        /// Anchor point.
+        at: (f64, f64),
+        /// Font size (the height of the em square).
+        size_mm: f64,
+        /// Centred on `at` instead of starting there.
+        centred: bool,
+        /// The words.
+        text: String,
+    },
+}
+
+/// What a line of the target is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum LineRole {
+    /// The ring of this phi, degrees.
+    Ring(f64),
+    /// The column of this theta, degrees.
+    Column(f64),
+    /// The height of the lens' projection centre.
+    Lens,
+    /// The frame to cut along, a scale bar, other marks.
+    Mark,
+}
+
+/// One page of the target.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Page {
+    /// Page width, millimetres.
+    pub width_mm: f64,
+    /// Page height, millimetres.
+    pub height_mm: f64,
+    /// Where the page's origin lies on the unrolled sheet: the sheet point `(s, y)` (arc
+    /// length from the seam, depth below the sheet's top edge) that is drawn at the page's
+    /// `(0, 0)`; `None` for the end cap's page.
+    pub sheet_origin_mm: Option<(f64, f64)>,
+    /// The drawing.
+    pub items: Vec<Item>,
+}
+
+/// The target for a tube: its rings, columns and pages.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Target {
+    options: TargetOptions,
+}
+
+impl Target {
+    /// Checks the options: a positive diameter, steps that give at least one ring and two
+    /// columns, `phi_max` in (0, 180), a page larger than twice its margin (and at least
+    /// 50 mm of drawing each way) and no more than 10,000 pages.
+    pub fn new(options: TargetOptions) -> Result<Self> {
+        let o = options;
+        let bad = |m: String| Err(Error::InvalidParameter(m));
+        if !(o.diameter_mm > 0.0 && o.diameter_mm.is_finite()) {
+            return bad(format!(
+                "tube diameter {} mm must be positive",
+                o.diameter_mm
+            ));
+        }
+        if !(o.phi_max_deg > 0.0 && o.phi_max_deg < 180.0) {
+            return bad(format!("phi max {} deg is outside (0, 180)", o.phi_max_deg));
+        }
+        if !(o.phi_step_deg > 0.0 && o.phi_step_deg <= o.phi_max_deg) {
+            return bad(format!(
+                "phi step {} deg must be positive and at most phi max {} deg",
+                o.phi_step_deg, o.phi_max_deg
+            ));
+        }
+        if !(o.theta_step_deg > 0.0 && o.theta_step_deg <= 180.0) {
+            return bad(format!(
+                "theta step {} deg is outside (0, 180]",
+                o.theta_step_deg
+            ));
+        }
+        let (w, h) = o.page_mm;
+        let drawable =
+            o.margin_mm >= 0.0 && w - 2.0 * o.margin_mm >= 50.0 && h - 2.0 * o.margin_mm >= 50.0;
+        if !(drawable && w.is_finite() && h.is_finite()) {
+            return bad(format!(
+                "page {w} x {h} mm with margin {} mm leaves less than 50 x 50 mm to draw on",
+                o.margin_mm
+            ));
+        }
+        let target = Target { options };
+        let (cols, rows) = target.tiles();
+        if cols * rows > 10_000 {
+            return bad(format!(
+                "the sheet needs {} pages of {w} x {h} mm: more than 10000",
+                cols * rows
+            ));
+        }
+        Ok(target)
+    }
+
+    /// The options.
+    pub fn options(&self) -> &TargetOptions {
+        &self.options
+    }
+
+    /// The rings' phi, degrees, in order (phi = step, 2 step, ... up to phi max).
+    pub fn rings_deg(&self) -> Vec<f64> {
+        let o = &self.options;
+        let n = (o.phi_max_deg / o.phi_step_deg + 1e-9).floor() as usize;
+        (1..=n).map(|k| k as f64 * o.phi_step_deg).collect()
+    }
+
+    /// The columns' theta, degrees (0, step, ... below 360).
+    pub fn columns_deg(&self) -> Vec<f64> {
+        let step = self.options.theta_step_deg;
+        let n = (360.0 / step - 1e-9).ceil() as usize;
+        (0..n).map(|k| k as f64 * step).collect()
+    }
+
+    /// Height of the ring of `phi_deg` above the projection centre: `(D / 2) cot(phi)`, mm.
+    pub fn ring_height_mm(&self, phi_deg: f64) -> f64 {
+        self.options.diameter_mm / 2.0 / phi_deg.to_radians().tan()
+    }
+
+    /// Arc length of the column of `theta_deg` from the seam: `theta D / 2`, mm.
+    pub fn column_arc_mm(&self, theta_deg: f64) -> f64 {
+        theta_deg.to_radians() * self.options.diameter_mm / 2.0
+    }
+
+    /// The unrolled sheet's width (`pi D`) and height, mm. It reaches from the first ring
+    /// down to the lens' height or the last ring, whichever is lower, with a 10 mm band
+    /// above and below for labels.
+    pub fn sheet_mm(&self) -> (f64, f64) {
+        let (top, bottom) = self.height_range_mm();
+        (
+            std::f64::consts::PI * self.options.diameter_mm,
+            top - bottom + 2.0 * SHEET_BAND_MM,
+        )
+    }
+
+    /// Heights above the projection centre of the first ring and of the lowest line.
+    fn height_range_mm(&self) -> (f64, f64) {
+        let rings = self.rings_deg();
+        let top = self.ring_height_mm(rings[0]);
+        let last = self.ring_height_mm(*rings.last().expect("at least one ring"));
+        (top, last.min(0.0))
+    }
+
+    /// The depth below the sheet's top edge of a height above the projection centre, mm.
+    pub fn sheet_y_mm(&self, height_mm: f64) -> f64 {
+        self.height_range_mm().0 + SHEET_BAND_MM - height_mm
+    }
+
+    /// How many pages across and down the sheet takes.
+    fn tiles(&self) -> (usize, usize) {
+        let (w, h) = self.sheet_mm();
+        let (aw, ah) = self.drawable_mm();
+        (
+            (w / aw - 1e-9).ceil() as usize,
+            (h / ah - 1e-9).ceil() as usize,
+        )
+    }
+
+    /// The part of a page that is drawn on, mm.
+    fn drawable_mm(&self) -> (f64, f64) {
+        let o = &self.options;
+        (
+            o.page_mm.0 - 2.0 * o.margin_mm,
+            o.page_mm.1 - 2.0 * o.margin_mm - FOOTER_MM,
+        )
+    }
+
+    /// The pages: the sheet in tiles, row by row from the top left, then the end cap.
+    pub fn pages(&self) -> Vec<Page> {
+        let (cols, rows) = self.tiles();
+        let total = cols * rows + 1;
+        let mut pages = Vec::with_capacity(total);
+        for row in 0..rows {
+            for col in 0..cols {
+                pages.push(self.tile(col, row, (cols, rows), pages.len() + 1, total));
+            }
+        }
+        pages.push(self.end_cap(total));
+        pages
+    }
+
+    fn tile(
+        &self,
+        col: usize,
+        row: usize,
+        tiles: (usize, usize),
+        number: usize,
+        total: usize,
+    ) -> Page {
+        let o = &self.options;
+        let (aw, ah) = self.drawable_mm();
+        let (sheet_w, sheet_h) = self.sheet_mm();
+        let x0 = col as f64 * aw;
+        let y0 = row as f64 * ah;
+        let region = (x0, y0, (x0 + aw).min(sheet_w), (y0 + ah).min(sheet_h));
+        let mut items = Vec::new();
+        self.sheet_part(region, &mut items);
+        self.footer(
+            &mut items,
+            o.page_mm.1,
+            format!(
+                "page {number} of {total}: sheet row {} of {}, column {} of {}; cut along the \
+                 dashed frame",
+                row + 1,
+                tiles.1,
+                col + 1,
+                tiles.0
+            ),
+        );
+        Page {
+            width_mm: o.page_mm.0,
+            height_mm: o.page_mm.1,
+            sheet_origin_mm: Some((x0 - o.margin_mm, y0 - o.margin_mm)),
+            items,
+        }
+    }
+
+    /// The whole sheet on one page of its own size, the end cap beside it (for a plotter or
+    /// a print shop); [`TargetOptions::page_mm`] is not used.
+    pub fn whole_sheet(&self) -> Page {
+        let o = &self.options;
+        let m = o.margin_mm;
+        let (sheet_w, sheet_h) = self.sheet_mm();
+        let d = o.diameter_mm;
+        let width = sheet_w + 3.0 * m + d;
+        let height = sheet_h.max(d) + 2.0 * m + FOOTER_MM;
+        let mut items = Vec::new();
+        self.sheet_part((0.0, 0.0, sheet_w, sheet_h), &mut items);
+        items.extend(self.cap_items((2.0 * m + sheet_w + d / 2.0, m + d / 2.0)));
+        self.footer(
+            &mut items,
+            height,
+            "the whole sheet (left; cut along the dashed frame) and the end cap (right)".into(),
+        );
+        Page {
+            width_mm: width,
+            height_mm: height,
+            sheet_origin_mm: Some((-m, -m)),
+            items,
+        }
+    }
+
+    /// Draws the part `(x0, y0, x1, y1)` of the sheet (arc length, depth) with its top-left
+    /// corner at the page's margin.
+    fn sheet_part(&self, region: (f64, f64, f64, f64), items: &mut Vec<Item>) {
+        let o = &self.options;
+        let (x0, y0, x1, y1) = region;
+        let sheet_w = self.sheet_mm().0;
+        let m = o.margin_mm;
+        // Sheet (s, y) -> page (x, y).
+        let at = |s: f64, y: f64| (m + s - x0, m + y - y0);
+        let line = |items: &mut Vec<Item>, a: (f64, f64), b: (f64, f64), w: f64, dashed, role| {
+            items.push(Item::Line {
+                from: a,
+                to: b,
+                width_mm: w,
+                dashed,
+                role,
+            })
+        };
+        let text = |items: &mut Vec<Item>, at: (f64, f64), size, centred, t: String| {
+            items.push(Item::Text {
+                at,
+                size_mm: size,
+                centred,
+                text: t,
+            })
+        };
+        // The cut frame: the edge of this part of the sheet.
+        let corners = [at(x0, y0), at(x1, y0), at(x1, y1), at(x0, y1)];
+        for k in 0..4 {
+            line(
+                items,
+                corners[k],
+                corners[(k + 1) % 4],
+                0.1,
+                true,
+                LineRole::Mark,
+            );
+        }
+        let rings = self.rings_deg();
+        let columns = self.columns_deg();
+        let inside_y = |y: f64| y >= y0 - 1e-9 && y <= y1 + 1e-9;
+        let inside_s = |s: f64| s >= x0 - 1e-9 && s <= x1 + 1e-9;
+        let (top_h, bottom_h) = self.height_range_mm();
+        let (grid_top, grid_bottom) = (self.sheet_y_mm(top_h), self.sheet_y_mm(bottom_h));
+        let half_step = 0.5 * self.column_arc_mm(o.theta_step_deg);
+        for &phi in &rings {
+            let y = self.sheet_y_mm(self.ring_height_mm(phi));
+            if inside_y(y) {
+                line(items, at(x0, y), at(x1, y), 0.3, false, LineRole::Ring(phi));
+                let label = format!("phi {}", fmt_deg(phi));
+                // Labels at the part's left edge and a quarter-turn apart.
+                let quarter = (0..4).map(|q| self.column_arc_mm(90.0 * f64::from(q)) + half_step);
+                for s in std::iter::once(x0).chain(quarter) {
+                    if inside_s(s) && (s == x0 || s - x0 > 25.0) && x1 - s > 20.0 {
+                        let (px, py) = at(s, y);
+                        text(items, (px + 1.0, py - 1.0), 3.0, false, label.clone());
+                    }
+                }
+            }
+        }
+        let lens_y = self.sheet_y_mm(0.0);
+        if inside_y(lens_y) {
+            line(
+                items,
+                at(x0, lens_y),
+                at(x1, lens_y),
+                0.3,
+                true,
+                LineRole::Lens,
+            );
+            let (px, py) = at(x0, lens_y);
+            text(
+                items,
+                (px + 1.0, py + 4.0),
+                3.0,
+                false,
+                "lens projection centre height".into(),
+            );
+        }
+        let (gy0, gy1) = (grid_top.max(y0), grid_bottom.min(y1));
+        for &theta in &columns {
+            let s = self.column_arc_mm(theta);
+            if inside_s(s) && gy0 < gy1 {
+                line(
+                    items,
+                    at(s, gy0),
+                    at(s, gy1),
+                    0.3,
+                    false,
+                    LineRole::Column(theta),
+                );
+                for y in [grid_top - 3.0, grid_bottom + 6.0] {
+                    if y >= y0 && y <= y1 {
+                        text(
+                            items,
+                            at(s, y),
+                            3.0,
+                            true,
+                            format!("theta {}", fmt_deg(theta)),
+                        );
+                    }
+                }
+                // The grid crossings, as dots.
+                for &phi in &rings {
+                    let y = self.sheet_y_mm(self.ring_height_mm(phi));
+                    if inside_y(y) {
+                        items.push(Item::Circle {
+                            centre: at(s, y),
+                            radius_mm: 0.8,
+                            filled: true,
+                        });
+                    }
+                }
+            }
+        }
+        // The seam: theta 360 is theta 0, where the sheet's right edge meets its left.
+        if inside_s(sheet_w) && inside_y(grid_top - 3.0) {
+            let (px, py) = at(sheet_w - 30.0, grid_top - 7.0);
+            text(items, (px, py), 3.0, false, "seam: 360 = 0".into());
+        }
+    }
+
+    /// The title, a 50 mm scale bar (to check the print's scale) and the page's note, along the
+    /// bottom margin.
+    fn footer(&self, items: &mut Vec<Item>, page_height_mm: f64, note: String) {
+        let o = &self.options;
+        let y = page_height_mm - o.margin_mm - 2.0;
+        let x = o.margin_mm;
+        items.push(Item::Line {
+            from: (x, y),
+            to: (x + SCALE_BAR_MM, y),
+            width_mm: 0.5,
+            dashed: false,
+            role: LineRole::Mark,
+        });
+        for end in [x, x + SCALE_BAR_MM] {
+            items.push(Item::Line {
+                from: (end, y - 1.5),
+                to: (end, y + 1.5),
+                width_mm: 0.3,
+                dashed: false,
+                role: LineRole::Mark,
+            });
+        }
+        items.push(Item::Text {
+            at: (x + SCALE_BAR_MM + 3.0, y + 1.0),
+            size_mm: 3.0,
+            centred: false,
+            text: format!(
+                "{SCALE_BAR_MM} mm: print at 100 % (no fit to page). fisheye-lut target, tube D = {} mm, \
+                 rings every {} deg to {} deg, columns every {} deg",
+                fmt_deg(o.diameter_mm),
+                fmt_deg(o.phi_step_deg),
+                fmt_deg(o.phi_max_deg),
+                fmt_deg(o.theta_step_deg)
+            ),
+        });
+        items.push(Item::Text {
+            at: (x, y - 5.0),
+            size_mm: 3.0,
+            centred: false,
+            text: note,
+        });
+    }
+
+    /// The end cap: a disc of diameter `D` with the phi = 0 dot at its centre.
+    fn end_cap(&self, total: usize) -> Page {
+        let o = &self.options;
+        let (aw, ah) = self.drawable_mm();
+        let centre = (o.margin_mm + aw / 2.0, o.margin_mm + ah / 2.0);
+        let mut items = self.cap_items(centre);
+        if o.diameter_mm > aw.min(ah) {
+            items.push(Item::Text {
+                at: (centre.0, centre.1 + 8.0),
+                size_mm: 3.0,
+                centred: true,
+                text: format!(
+                    "the cap's {} mm circle is larger than the page",
+                    fmt_deg(o.diameter_mm)
+                ),
+            });
+        }
+        self.footer(
+            &mut items,
+            o.page_mm.1,
+            format!(
+                "page {total} of {total}: the end cap; the dot goes on the tube's axis, facing \
+                 the lens"
+            ),
+        );
+        Page {
+            width_mm: o.page_mm.0,
+            height_mm: o.page_mm.1,
+            sheet_origin_mm: None,
+            items,
+        }
+    }
+
+    /// The end cap's circle, dot and label about `centre`.
+    fn cap_items(&self, centre: (f64, f64)) -> Vec<Item> {
+        vec![
+            Item::Circle {
+                centre,
+                radius_mm: self.options.diameter_mm / 2.0,
+                filled: false,
+            },
+            Item::Circle {
+                centre,
+                radius_mm: 1.5,
+                filled: true,
+            },
+            Item::Text {
+                at: (centre.0, centre.1 - 6.0),
+                size_mm: 3.0,
+                centred: true,
+                text: "end cap, phi 0: the lens axis".into(),
+            },
+        ]
+    }
+}
+
+/// Room above the first ring and below the lowest line, for labels, mm.
+const SHEET_BAND_MM: f64 = 10.0;
+/// Room at the bottom of each page for the footer, mm.
+const FOOTER_MM: f64 = 12.0;
+/// The scale bar's length, mm.
+const SCALE_BAR_MM: f64 = 50.0;
+
+/// A number of degrees or millimetres without needless decimals.
+fn fmt_deg(v: f64) -> String {
+    let r = (v * 1000.0).round() / 1000.0;
+    if r.fract() == 0.0 {
+        format!("{}", r as i64)
+    } else {
+        format!("{r}")
+    }
+}
+
+impl Page {
+    /// The page as an SVG document at true scale (`width="210mm"`, one user unit a
+    /// millimetre). Lines carry `class="ring" data-phi-deg=...`, `class="column"
+    /// data-theta-deg=...` or `class="lens"`, and the root `data-sheet-origin-mm="s,y"`.
+    pub fn to_svg(&self) -> String {
+        let mut s = format!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n\
+             <svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}mm\" height=\"{h}mm\" \
+             viewBox=\"0 0 {w} {h}\"{origin}>\n\
+             <rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n",
+            w = num(self.width_mm),
+            h = num(self.height_mm),
+            origin = match self.sheet_origin_mm {
+                Some((x, y)) => format!(" data-sheet-origin-mm=\"{},{}\"", num(x), num(y)),
+                None => String::new(),
+            }
+        );
+        for item in &self.items {
+            match item {
+                Item::Line {
+                    from,
+                    to,
+                    width_mm,
+                    dashed,
+                    role,
+                } => {
+                    let class = match role {
+                        LineRole::Ring(phi) => {
+                            format!(" class=\"ring\" data-phi-deg=\"{}\"", num(*phi))
+                        }
+                        LineRole::Column(t) => {
+                            format!(" class=\"column\" data-theta-deg=\"{}\"", num(*t))
+                        }
+                        LineRole::Lens => " class=\"lens\"".into(),
+                        LineRole::Mark => " class=\"mark\"".into(),
+                    };
+                    s += &format!(
+                        "<line{class} x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\" \
+                         stroke-width=\"{}\"{}/>\n",
+                        num(from.0),
+                        num(from.1),
+                        num(to.0),
+                        num(to.1),
+                        num(*width_mm),
+                        if *dashed {
+                            " stroke-dasharray=\"2 1\""
+                        } else {
+                            ""
+                        }
+                    );
+                }
+                Item::Circle {
+                    centre,
+                    radius_mm,
+                    filled,
+                } => {
+                    s += &format!(
+                        "<circle cx=\"{}\" cy=\"{}\" r=\"{}\" {}/>\n",
+                        num(centre.0),
+                        num(centre.1),
+                        num(*radius_mm),
+                        if *filled {
+                            "fill=\"black\""
+                        } else {
+                            "fill=\"none\" stroke=\"black\" stroke-width=\"0.3\""
+                        }
+                    );
+                }
+                Item::Text {
+                    at,
+                    size_mm,
+                    centred,
+                    text,
+                } => {
+                    s += &format!(
+                        "<text x=\"{}\" y=\"{}\" font-family=\"Helvetica, Arial, sans-serif\" \
+                         font-size=\"{}\"{}>{}</text>\n",
+                        num(at.0),
+                        num(at.1),
+                        num(*size_mm),
+                        if *centred {
+                            " text-anchor=\"middle\""
+                        } else {
+                            ""
+                        },
+                        escape_xml(text)
+                    );
+                }
+            }
+        }
+        s += "</svg>\n";
+        s
+    }
+}
+
+/// A coordinate with a micrometre's precision and no trailing zeros.
+fn num(v: f64) -> String {
+    let s = format!("{v:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.into() }
+}
+
+fn escape_xml(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_report_target_by_hand() {
+        let t = Target::new(TargetOptions::default()).unwrap();
+        assert_eq!(
+            t.rings_deg(),
+            (1..=9).map(|k| f64::from(k) * 10.0).collect::<Vec<_>>()
+        );
+        assert_eq!(t.columns_deg().len(), 24);
+        // phi 45: h = D / 2 = 85 mm; phi 90: h = 0; phi 10: 85 cot 10 = 482.059 mm.
+        assert!((t.ring_height_mm(45.0) - 85.0).abs() < 1e-9);
+        assert!(t.ring_height_mm(90.0).abs() < 1e-9);
+        assert!((t.ring_height_mm(10.0) - 482.059).abs() < 1e-3);
+        // theta 90 is a quarter of the circumference.
+        assert!((t.column_arc_mm(90.0) - std::f64::consts::PI * 170.0 / 4.0).abs() < 1e-9);
+        // 534 mm x (482 + 20) mm on A4 drawing areas of 190 x 265 mm: 3 x 2 pages and the cap.
+        let (w, h) = t.sheet_mm();
+        assert!(
+            (w - 534.07).abs() < 0.01 && (h - 502.059).abs() < 1e-3,
+            "{w} {h}"
+        );
+        assert_eq!(t.pages().len(), 7);
+    }
+
+    #[test]
+    fn bad_options() {
+        let with = |f: fn(&mut TargetOptions)| {
+            let mut o = TargetOptions::default();
+            f(&mut o);
+            Target::new(o).unwrap_err().to_string()
+        };
+        assert!(with(|o| o.diameter_mm = 0.0).contains("must be positive"));
+        assert!(with(|o| o.phi_max_deg = 180.0).contains("outside (0, 180)"));
+        assert!(with(|o| o.page_mm = (60.0, 60.0)).contains("less than 50 x 50"));
+        assert!(with(|o| o.phi_step_deg = 0.001).contains("more than 10000"));
+    }
+}
