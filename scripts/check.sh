@@ -21,6 +21,9 @@ cargo clippy --locked --workspace --all-targets -- -D warnings
 step "cargo test"
 cargo test --locked --workspace
 
+step "lens models against OpenCV (scripts/opencv_check.sh)"
+scripts/opencv_check.sh
+
 step "cargo doc"
 RUSTDOCFLAGS="-D warnings" cargo doc --locked --workspace --no-deps
 

@@ -11,3 +11,4 @@ mod cli;
 mod end_to_end;
 mod fc_e8;
 mod golden;
+mod models;

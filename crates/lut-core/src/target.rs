@@ -406,7 +406,7 @@ impl Target {
                     false,
                     LineRole::Column(theta),
                 );
-                for y in [grid_top - 3.0, grid_bottom + 6.0] {
+                for y in [grid_top - 3.0, grid_bottom + 9.0] {
                     if y >= y0 && y <= y1 {
                         text(
                             items,
@@ -437,8 +437,8 @@ impl Target {
         }
     }
 
-    /// The title, a 50 mm scale bar (to check the print's scale) and the page's note, along the
-    /// bottom margin.
+    /// The page's note, the title and a 50 mm scale bar (to check the print's scale), along
+    /// the bottom margin.
     fn footer(&self, items: &mut Vec<Item>, page_height_mm: f64, note: String) {
         let o = &self.options;
         let y = page_height_mm - o.margin_mm - 2.0;
@@ -459,25 +459,30 @@ impl Target {
                 role: LineRole::Mark,
             });
         }
-        items.push(Item::Text {
-            at: (x + SCALE_BAR_MM + 3.0, y + 1.0),
-            size_mm: 3.0,
-            centred: false,
-            text: format!(
-                "{SCALE_BAR_MM} mm: print at 100 % (no fit to page). fisheye-lut target, tube D = {} mm, \
-                 rings every {} deg to {} deg, columns every {} deg",
+        let mut text = |at, text| {
+            items.push(Item::Text {
+                at,
+                size_mm: 3.0,
+                centred: false,
+                text,
+            })
+        };
+        text(
+            (x + SCALE_BAR_MM + 3.0, y + 1.0),
+            format!("{SCALE_BAR_MM} mm: print at 100 % (no fit to page)"),
+        );
+        text(
+            (x, y - 5.0),
+            format!(
+                "fisheye-lut target: tube D = {} mm, rings every {} deg to {} deg, columns every \
+                 {} deg",
                 fmt_deg(o.diameter_mm),
                 fmt_deg(o.phi_step_deg),
                 fmt_deg(o.phi_max_deg),
                 fmt_deg(o.theta_step_deg)
             ),
-        });
-        items.push(Item::Text {
-            at: (x, y - 5.0),
-            size_mm: 3.0,
-            centred: false,
-            text: note,
-        });
+        );
+        text((x, y - 10.0), note);
     }
 
     /// The end cap: a disc of diameter `D` with the phi = 0 dot at its centre.
@@ -539,7 +544,7 @@ impl Target {
 /// Room above the first ring and below the lowest line, for labels, mm.
 const SHEET_BAND_MM: f64 = 10.0;
 /// Room at the bottom of each page for the footer, mm.
-const FOOTER_MM: f64 = 12.0;
+const FOOTER_MM: f64 = 16.0;
 /// The scale bar's length, mm.
 const SCALE_BAR_MM: f64 = 50.0;
 
@@ -679,7 +684,7 @@ mod tests {
         assert!((t.ring_height_mm(10.0) - 482.059).abs() < 1e-3);
         // theta 90 is a quarter of the circumference.
         assert!((t.column_arc_mm(90.0) - std::f64::consts::PI * 170.0 / 4.0).abs() < 1e-9);
-        // 534 mm x (482 + 20) mm on A4 drawing areas of 190 x 265 mm: 3 x 2 pages and the cap.
+        // 534 mm x (482 + 20) mm on A4 drawing areas of 190 x 261 mm: 3 x 2 pages and the cap.
         let (w, h) = t.sheet_mm();
         assert!(
             (w - 534.07).abs() < 0.01 && (h - 502.059).abs() < 1e-3,

@@ -108,16 +108,29 @@ pub fn read_xml(text: &str, model: Option<ModelArg>) -> Result<Calibration> {
             .find(|n| n.is_element() && n.tag_name().name() == name)
     };
     let line_of = |n: roxmltree::Node| doc.text_pos_at(n.range().start).row;
+    // The numbers of an element's text; a bad one is reported at its own line.
     let numbers = |n: roxmltree::Node, key: &str| -> Result<Vec<f64>> {
-        let text = n.text().unwrap_or("");
-        text.split_whitespace()
-            .map(|v| {
-                v.parse::<f64>()
-                    .ok()
-                    .filter(|x| x.is_finite())
-                    .ok_or_else(|| anyhow!("line {}: {key}: '{v}' is not a number", line_of(n)))
-            })
-            .collect()
+        let Some(text_node) = n.first_child().filter(|c| c.is_text()) else {
+            return Ok(Vec::new());
+        };
+        let text = text_node.text().unwrap_or("");
+        let start = text_node.range().start;
+        let mut values = Vec::new();
+        let mut rest = text;
+        while let Some(at) = rest.find(|c: char| !c.is_whitespace()) {
+            let token_start = text.len() - rest.len() + at;
+            let token = rest[at..].split(char::is_whitespace).next().unwrap_or("");
+            let value = token.parse::<f64>().ok().filter(|x| x.is_finite());
+            let Some(value) = value else {
+                bail!(
+                    "line {}: {key}: '{token}' is not a number",
+                    doc.text_pos_at(start + token_start).row
+                );
+            };
+            values.push(value);
+            rest = &rest[at + token.len()..];
+        }
+        Ok(values)
     };
     let matrix = |key: &str| -> Result<Vec<f64>> {
         let node = child(key).expect("found above");

@@ -49,6 +49,7 @@ pub struct Ideal {
     projection: IdealProjection,
     focal_px: f64,
     centre: Point2<f64>,
+    max_phi_rad: f64,
 }
 
 impl Ideal {
@@ -69,11 +70,13 @@ impl Ideal {
             projection,
             focal_px,
             centre,
+            max_phi_rad: projection.max_phi_rad(),
         })
     }
 
     /// The lens whose image circle of `diameter_px` holds a field of view of `fov_deg`: the
-    /// focal length puts `phi = FOV / 2` at `r = diameter / 2`.
+    /// focal length puts `phi = FOV / 2` at `r = diameter / 2`, and the lens sees no ray
+    /// beyond `FOV / 2`.
     pub fn from_image_circle(
         projection: IdealProjection,
         diameter_px: f64,
@@ -92,8 +95,16 @@ impl Ideal {
                 "image circle diameter {diameter_px} px must be positive"
             )));
         }
-        let r1 = projection.radius(half.min(projection.max_phi_rad()));
-        Self::new(projection, diameter_px / 2.0 / r1, centre)
+        let half = half.min(projection.max_phi_rad());
+        let lens = Self::new(
+            projection,
+            diameter_px / 2.0 / projection.radius(half),
+            centre,
+        )?;
+        Ok(Ideal {
+            max_phi_rad: half,
+            ..lens
+        })
     }
 
     /// The projection.
@@ -114,7 +125,7 @@ impl Ideal {
 
 impl LensModel for Ideal {
     fn project(&self, ray: Ray) -> Option<Point2<f64>> {
-        if ray.phi_rad > self.projection.max_phi_rad() {
+        if ray.phi_rad > self.max_phi_rad {
             return None;
         }
         let r = self.focal_px * self.projection.radius(ray.phi_rad);
@@ -123,7 +134,7 @@ impl LensModel for Ideal {
     }
 
     fn max_phi_rad(&self) -> f64 {
-        self.projection.max_phi_rad()
+        self.max_phi_rad
     }
 }
 
@@ -169,6 +180,7 @@ mod tests {
         assert!((lens.focal_px() - 500.0 / 92.5f64.to_radians()).abs() < 1e-9);
         let p = lens.project(Ray::from_degrees(92.5, 180.0)).unwrap();
         assert!((p - Point2::new(-500.0, 0.0)).norm() < 1e-9);
+        assert!(lens.project(Ray::from_degrees(92.6, 180.0)).is_none());
         let e = Ideal::from_image_circle(
             IdealProjection::Orthographic,
             1000.0,

@@ -201,7 +201,8 @@ pub fn model_samples<M: LensModel + ?Sized>(
             let phi_deg = i as f64 * phi_step_deg;
             let ray = Ray::from_degrees(phi_deg, theta_deg);
             // A ring exactly at the limit is kept despite rounding in degrees -> radians.
-            if ray.phi_rad > unfolded + 1e-12 || (phi_deg == 0.0 && j > 0) {
+            // Samples hold phi below 180 degrees (the ray straight back has no azimuth).
+            if ray.phi_rad > unfolded + 1e-12 || (phi_deg == 0.0 && j > 0) || phi_deg >= 180.0 {
                 continue;
             }
             if let Some(pixel) = model.project(ray).filter(|p| image.contains(*p)) {

@@ -1,0 +1,746 @@
+//! Lens models: samples from a model make a table that reproduces the model, and `lut samples`
+//! reads parameters and calibration files (gyroflow, Kalibr, OpenCV YAML and XML) into the same
+//! projections as the models built by hand. OpenCV's own projections are compared in
+//! `scripts/opencv_check.py`.
+
+use crate::util::*;
+use lut_core::{
+    DoubleSphere, ExtendedUnified, ImageSize, Intrinsics, KannalaBrandt, LensModel, OCam,
+    OpenCvPinhole, Ray, SampleGrid, Samples, Table, TableOptions, Unified, model_samples,
+};
+use nalgebra::Point2;
+
+/// The largest distance between the samples' pixels and the model's projection of their rays,
+/// and the number of samples.
+fn worst_against(samples: &Samples, model: &dyn LensModel) -> (f64, usize) {
+    let worst = samples
+        .as_slice()
+        .iter()
+        .map(|s| (model.project(s.ray).expect("a sampled ray is imaged") - s.pixel).norm())
+        .fold(0.0, f64::max);
+    (worst, samples.len())
+}
+
+fn read_samples(env: &TestEnv, name: &str) -> Samples {
+    Samples::parse(&std::fs::read_to_string(env.path(name)).unwrap()).unwrap()
+}
+
+/// OCamCalib's world-to-camera polynomial in `t` (-pi/2 on the axis) for
+/// `rho = 300 u - 15 u^2 + 2 u^3` with `u = t + pi/2`, the angle from the axis.
+fn ocam_polynomial() -> Vec<f64> {
+    let c = std::f64::consts::FRAC_PI_2;
+    vec![
+        300.0 * c - 15.0 * c * c + 2.0 * c * c * c,
+        300.0 - 30.0 * c + 6.0 * c * c,
+        -15.0 + 6.0 * c,
+        2.0,
+    ]
+}
+
+#[test]
+fn the_core_models_agree_with_the_test_lenses() {
+    // tests/util.rs has its own Kannala-Brandt and Mei projections.
+    let kb = symmetric_lens();
+    let ours = KannalaBrandt::new(Intrinsics::new(kb.f, kb.f, kb.c.x, kb.c.y), kb.k).unwrap();
+    let mei = asymmetric_lens();
+    let unified = Unified::new(
+        Intrinsics {
+            skew: mei.skew,
+            ..Intrinsics::new(mei.fx, mei.fy, mei.c.x, mei.c.y)
+        },
+        mei.xi,
+        mei.k,
+        mei.p,
+    )
+    .unwrap();
+    for ray in random_rays_in_image(&kb, 500, 0.0, 1) {
+        assert!((ours.project(ray).unwrap() - kb.project(ray)).norm() < 1e-9);
+    }
+    for ray in random_rays_in_image(&mei, 500, 0.0, 2) {
+        assert!((unified.project(ray).unwrap() - mei.project(ray)).norm() < 1e-9);
+    }
+}
+
+#[test]
+fn tables_from_model_samples_reproduce_the_models() {
+    // Models of a 1280x960 camera of about 190 degrees, sampled every 5 x 10 degrees; the
+    // table must give each model's pixel at random rays between the samples.
+    let image = ImageSize::new(1280, 960);
+    let c = (639.5, 479.5);
+    let models: Vec<(&str, Box<dyn LensModel>, f64)> = vec![
+        (
+            "double sphere",
+            Box::new(
+                DoubleSphere::new(Intrinsics::new(260.0, 262.0, c.0, c.1), -0.2, 0.59).unwrap(),
+            ),
+            0.001,
+        ),
+        (
+            "extended unified",
+            Box::new(
+                ExtendedUnified::new(Intrinsics::new(330.0, 331.0, c.0, c.1), 0.6, 1.1).unwrap(),
+            ),
+            0.001,
+        ),
+        (
+            "ocam",
+            Box::new(
+                OCam::new(
+                    ocam_polynomial(),
+                    Point2::new(c.0, c.1),
+                    [1.0, 0.001, -0.002],
+                )
+                .unwrap(),
+            ),
+            0.01,
+        ),
+    ];
+    let grid = SampleGrid {
+        phi_step_deg: 5.0,
+        theta_step_deg: 10.0,
+        max_phi_deg: Some(95.0),
+    };
+    for (name, model, tolerance) in &models {
+        let samples = model_samples(model.as_ref(), image, &grid).unwrap();
+        let (worst, n) = worst_against(&samples, model.as_ref());
+        assert!(worst == 0.0, "{name}: samples are the model's own pixels");
+        let table = Table::from_samples(
+            &samples,
+            &TableOptions {
+                max_phi_deg: Some(95.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(
+            table.excluded().is_empty(),
+            "{name}: no outliers in exact samples"
+        );
+        let mut errors = Vec::new();
+        let mut rng_rays = 0;
+        for k in 0..4000 {
+            // A deterministic scatter of rays up to 90 degrees.
+            let phi = 90.0 * ((k as f64 * 0.618_034).fract());
+            let theta = 360.0 * ((k as f64 * 0.414_214).fract());
+            let ray = Ray::from_degrees(phi, theta);
+            let truth = model.project(ray).unwrap();
+            if truth.x < 2.0 || truth.y < 2.0 || truth.x > 1277.0 || truth.y > 957.0 {
+                continue;
+            }
+            rng_rays += 1;
+            let p = table
+                .pixel(ray)
+                .unwrap_or_else(|| panic!("{name}: ray {phi} {theta}"));
+            errors.push((p - truth).norm());
+        }
+        let (rms, max) = rms_max(&errors);
+        eprintln!(
+            "{name}: {n} samples; table vs model at {rng_rays} rays: RMS {rms:.4} px, max {max:.4} px"
+        );
+        assert!(
+            rms < *tolerance && max < 20.0 * tolerance,
+            "{name}: RMS {rms}, max {max}"
+        );
+    }
+}
+
+#[test]
+fn samples_from_parameters_on_the_command_line() {
+    let env = TestEnv::new();
+    let run = env
+        .lut([
+            "samples",
+            "--model",
+            "double-sphere",
+            "--focal",
+            "260,262",
+            "--centre",
+            "640,480",
+            "--xi",
+            "-0.2",
+            "--alpha",
+            "0.59",
+            "--size",
+            "1280x960",
+            "--step",
+            "10x30",
+            "-o",
+            "ds.csv",
+        ])
+        .ok();
+    assert_contains(
+        &run.stdout,
+        "rays of --model double-sphere in a 1280x960 image",
+    );
+    let samples = read_samples(&env, "ds.csv");
+    assert_eq!(samples.image_size(), Some(ImageSize::new(1280, 960)));
+    let model = DoubleSphere::new(Intrinsics::new(260.0, 262.0, 640.0, 480.0), -0.2, 0.59).unwrap();
+    let (worst, n) = worst_against(&samples, &model);
+    assert!(worst < 1e-9 && n > 100, "{worst} {n}");
+
+    // The ideal models from the image circle and the FOV: no ray beyond FOV / 2.
+    env.lut([
+        "samples",
+        "--model",
+        "equisolid",
+        "--circle",
+        "900",
+        "--fov",
+        "180",
+        "--size",
+        "1000x1000",
+        "-o",
+        "es.csv",
+    ])
+    .ok();
+    let samples = read_samples(&env, "es.csv");
+    let top = samples
+        .as_slice()
+        .iter()
+        .map(|s| s.ray.phi_deg())
+        .fold(0.0, f64::max);
+    assert!((top - 90.0).abs() < 1e-9, "{top}");
+    for s in samples.as_slice() {
+        // r = 2 f sin(phi / 2) with f = 450 / (2 sin 45 deg).
+        let r = 2.0 * 450.0 / (2.0 * 45f64.to_radians().sin()) * (s.ray.phi_rad / 2.0).sin();
+        assert!(((s.pixel - Point2::new(499.5, 499.5)).norm() - r).abs() < 1e-9);
+    }
+
+    // OCamCalib with its polynomial and affine terms.
+    let poly = ocam_polynomial();
+    let poly_text: Vec<String> = poly.iter().map(|a| a.to_string()).collect();
+    env.lut([
+        "samples",
+        "--model",
+        "ocam",
+        "--poly",
+        &poly_text.join(","),
+        "--centre",
+        "400,300",
+        "--affine",
+        "1.001,0.002,-0.001",
+        "--size",
+        "800x600",
+        "-o",
+        "ocam.csv",
+    ])
+    .ok();
+    let model = OCam::new(poly, Point2::new(400.0, 300.0), [1.001, 0.002, -0.001]).unwrap();
+    let (worst, n) = worst_against(&read_samples(&env, "ocam.csv"), &model);
+    assert!(worst < 1e-9 && n > 100, "{worst} {n}");
+}
+
+#[test]
+fn samples_flags_are_checked_with_the_flag_named() {
+    let env = TestEnv::new();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &[
+                "--model", "opencv", "--focal", "300", "--xi", "1", "--size", "100x100",
+            ],
+            "--xi does not apply to --model opencv",
+        ),
+        (
+            &[
+                "--model",
+                "double-sphere",
+                "--focal",
+                "300",
+                "--xi",
+                "0.1",
+                "--size",
+                "100x100",
+            ],
+            "--model double-sphere needs --alpha",
+        ),
+        (
+            &[
+                "--model",
+                "kannala-brandt",
+                "--focal",
+                "300",
+                "--k",
+                "1,2,3,4,5",
+                "--size",
+                "100x100",
+            ],
+            "--k: --model kannala-brandt takes at most 4 values, not 5",
+        ),
+        (
+            &[
+                "--model",
+                "kannala-brandt",
+                "--focal",
+                "300",
+                "--k",
+                "0.1,abc",
+                "--size",
+                "100x100",
+            ],
+            "--k 0.1,abc: 'abc' is not a number",
+        ),
+        (
+            &["--model", "kannala-brandt", "--focal", "300"],
+            "--model kannala-brandt: add --size WIDTHxHEIGHT",
+        ),
+        (
+            &[
+                "--model",
+                "equidistant",
+                "--focal",
+                "300",
+                "--size",
+                "100x100",
+                "--step",
+                "5",
+            ],
+            "--step 5: expected PHI_DEGxTHETA_DEG",
+        ),
+        (
+            &["--model", "equidistant", "--size", "100x100"],
+            "--model equidistant needs --focal, or --circle and --fov",
+        ),
+        (
+            &[
+                "--model",
+                "orthographic",
+                "--circle",
+                "90",
+                "--fov",
+                "200",
+                "--size",
+                "100x100",
+            ],
+            "--circle 90 --fov 200: field of view 200 deg is outside (0, 180]",
+        ),
+        (
+            &["--size", "100x100"],
+            "give --model with its parameters, or --from a calibration file",
+        ),
+        (
+            &[
+                "--model",
+                "equidistant",
+                "--focal",
+                "1000",
+                "--size",
+                "100x100",
+            ],
+            "only 1 ray(s) of the grid land in the 100x100 image",
+        ),
+    ];
+    for (args, message) in cases {
+        let mut all = vec!["samples"];
+        all.extend_from_slice(args);
+        all.extend(["-o", "out.csv"]);
+        let run = env.lut(&all).failed();
+        assert_contains(&run.stderr, message);
+    }
+    assert!(!env.path("out.csv").exists());
+}
+
+const GYROFLOW: &str = r#"{
+  "name": "Test_Cam_Wide_4by3",
+  "camera_brand": "Test", "camera_model": "Cam", "lens_model": "Wide",
+  "calib_dimension": { "w": 2704, "h": 2028 },
+  "orig_dimension": { "w": 2704, "h": 2028 },
+  "input_horizontal_stretch": 1.0,
+  "fisheye_params": {
+    "RMS_error": 0.51,
+    "camera_matrix": [[1186.5, 0.0, 1351.2], [0.0, 1184.9, 1013.8], [0.0, 0.0, 1.0]],
+    "distortion_coeffs": [0.0512, 0.0123, -0.0031, 0.0007]
+  }
+}"#;
+
+#[test]
+fn a_gyroflow_profile_is_opencv_fisheye_at_its_calibration_size() {
+    let env = TestEnv::new();
+    env.write("profile.json", GYROFLOW);
+    let run = env
+        .lut(["samples", "--from", "profile.json", "-o", "s.csv"])
+        .ok();
+    assert_contains(
+        &run.stdout,
+        "gyroflow profile 'Test_Cam_Wide_4by3', opencv_fisheye",
+    );
+    let samples = read_samples(&env, "s.csv");
+    assert_eq!(samples.image_size(), Some(ImageSize::new(2704, 2028)));
+    let model = KannalaBrandt::new(
+        Intrinsics::new(1186.5, 1184.9, 1351.2, 1013.8),
+        [0.0512, 0.0123, -0.0031, 0.0007],
+    )
+    .unwrap();
+    let (worst, n) = worst_against(&samples, &model);
+    assert!(worst < 1e-9 && n > 300, "{worst} {n}");
+
+    // A size other than the calibration's, a model flag, a stretched profile, a bad number.
+    let run = env
+        .lut([
+            "samples",
+            "--from",
+            "profile.json",
+            "--size",
+            "1920x1080",
+            "-o",
+            "x.csv",
+        ])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "--size 1920x1080: profile.json is a calibration of 2704x2028 images",
+    );
+    let run = env
+        .lut([
+            "samples",
+            "--from",
+            "profile.json",
+            "--focal",
+            "3",
+            "-o",
+            "x.csv",
+        ])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "--focal: with --from the parameters come from the file",
+    );
+    env.write(
+        "stretched.json",
+        GYROFLOW.replace(
+            "\"input_horizontal_stretch\": 1.0",
+            "\"input_horizontal_stretch\": 1.33",
+        ),
+    );
+    let run = env
+        .lut(["samples", "--from", "stretched.json", "-o", "x.csv"])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "stretched.json: input_horizontal_stretch = 1.33",
+    );
+    env.write("bad.json", GYROFLOW.replace("1186.5", "\"wide\""));
+    let run = env
+        .lut(["samples", "--from", "bad.json", "-o", "x.csv"])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "bad.json: fisheye_params.camera_matrix: '\"wide\"' is not a number",
+    );
+    env.write("broken.json", "{\n  \"calib_dimension\": {\n  oops\n}");
+    let run = env
+        .lut(["samples", "--from", "broken.json", "-o", "x.csv"])
+        .failed();
+    assert_contains(&run.stderr, "broken.json: line 3, column 3: not valid JSON");
+}
+
+const CAMCHAIN: &str = "\
+cam0:
+  cam_overlaps: [1]
+  camera_model: ds
+  distortion_coeffs: []
+  distortion_model: none
+  intrinsics: [-0.1996, 0.5925, 317.55, 316.17, 724.86, 546.57]
+  resolution: [1440, 1080]
+  rostopic: /cam0/image_raw
+cam1:
+  T_cn_cnm1:
+  - [1.0, 0.0, 0.0, -0.1]
+  - [0.0, 1.0, 0.0, 0.0]
+  - [0.0, 0.0, 1.0, 0.0]
+  - [0.0, 0.0, 0.0, 1.0]
+  camera_model: pinhole
+  distortion_coeffs: [-0.28, 0.07, 0.0002, 0.00002]
+  distortion_model: radtan
+  intrinsics: [458.65, 457.30, 367.21, 248.37]
+  resolution: [752, 480]
+cam2:
+  camera_model: omni
+  distortion_coeffs: [-0.05, 0.01, 0.002, -0.0015]
+  distortion_model: radtan
+  intrinsics: [0.9, 180.0, 176.0, 320.0, 240.0]
+  resolution: [640, 480]
+cam3:
+  camera_model: eucm
+  distortion_coeffs: []
+  distortion_model: none
+  intrinsics: [0.6, 1.1, 330.0, 331.0, 640.0, 480.0]
+  resolution: [1280, 960]
+cam4:
+  camera_model: pinhole
+  distortion_coeffs: [0.01, -0.002, 0.0003, -0.00002]
+  distortion_model: equidistant
+  intrinsics: [380.0, 381.0, 640.0, 400.0]
+  resolution: [1280, 800]
+";
+
+#[test]
+fn a_kalibr_camchain_gives_each_camera_its_model() {
+    let env = TestEnv::new();
+    env.write("camchain.yaml", CAMCHAIN);
+    type Case = (&'static str, Box<dyn LensModel>, (u32, u32));
+    let cases: Vec<Case> = vec![
+        (
+            "cam0",
+            Box::new(
+                DoubleSphere::new(
+                    Intrinsics::new(317.55, 316.17, 724.86, 546.57),
+                    -0.1996,
+                    0.5925,
+                )
+                .unwrap(),
+            ),
+            (1440, 1080),
+        ),
+        (
+            "cam1",
+            Box::new(
+                OpenCvPinhole::from_opencv(
+                    Intrinsics::new(458.65, 457.30, 367.21, 248.37),
+                    &[-0.28, 0.07, 0.0002, 0.00002],
+                )
+                .unwrap(),
+            ),
+            (752, 480),
+        ),
+        (
+            "cam2",
+            Box::new(
+                Unified::new(
+                    Intrinsics::new(180.0, 176.0, 320.0, 240.0),
+                    0.9,
+                    [-0.05, 0.01],
+                    [0.002, -0.0015],
+                )
+                .unwrap(),
+            ),
+            (640, 480),
+        ),
+        (
+            "cam3",
+            Box::new(
+                ExtendedUnified::new(Intrinsics::new(330.0, 331.0, 640.0, 480.0), 0.6, 1.1)
+                    .unwrap(),
+            ),
+            (1280, 960),
+        ),
+        (
+            "cam4",
+            Box::new(
+                KannalaBrandt::new(
+                    Intrinsics::new(380.0, 381.0, 640.0, 400.0),
+                    [0.01, -0.002, 0.0003, -0.00002],
+                )
+                .unwrap(),
+            ),
+            (1280, 800),
+        ),
+    ];
+    for (cam, model, size) in &cases {
+        let out = format!("{cam}.csv");
+        let run = env
+            .lut([
+                "samples",
+                "--from",
+                "camchain.yaml",
+                "--camera",
+                cam,
+                "-o",
+                &out,
+            ])
+            .ok();
+        assert_contains(&run.stdout, &format!("Kalibr {cam}"));
+        let samples = read_samples(&env, &out);
+        assert_eq!(samples.image_size(), Some(ImageSize::new(size.0, size.1)));
+        let (worst, n) = worst_against(&samples, model.as_ref());
+        assert!(worst < 1e-9 && n > 50, "{cam}: {worst} {n}");
+    }
+    // cam0 by default.
+    env.lut(["samples", "--from", "camchain.yaml", "-o", "default.csv"])
+        .ok();
+    assert_eq!(
+        std::fs::read(env.path("default.csv")).unwrap(),
+        std::fs::read(env.path("cam0.csv")).unwrap()
+    );
+    let run = env
+        .lut([
+            "samples",
+            "--from",
+            "camchain.yaml",
+            "--camera",
+            "cam7",
+            "-o",
+            "x.csv",
+        ])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "no camera 'cam7' (the camchain has cam0, cam1, cam2, cam3, cam4)",
+    );
+    env.write(
+        "short.yaml",
+        CAMCHAIN.replace("[0.6, 1.1, 330.0", "[1.1, 330.0"),
+    );
+    let run = env
+        .lut([
+            "samples",
+            "--from",
+            "short.yaml",
+            "--camera",
+            "cam3",
+            "-o",
+            "x.csv",
+        ])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "cam3.intrinsics: the eucm model has 6 intrinsics (alpha, beta, fu, fv, pu, pv), found 5",
+    );
+    env.write(
+        "fov.yaml",
+        CAMCHAIN.replace("distortion_model: equidistant", "distortion_model: fov"),
+    );
+    let run = env
+        .lut([
+            "samples", "--from", "fov.yaml", "--camera", "cam4", "-o", "x.csv",
+        ])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "camera_model 'pinhole' with distortion_model 'fov' is not supported",
+    );
+    env.write(
+        "broken.yaml",
+        "cam0:\n  camera_model: [ds\n  intrinsics: 3\n",
+    );
+    let run = env
+        .lut(["samples", "--from", "broken.yaml", "-o", "x.csv"])
+        .failed();
+    assert_contains(&run.stderr, "broken.yaml: line 3: not valid YAML");
+}
+
+/// What OpenCV's `FileStorage` writes for a pinhole calibration (5 coefficients).
+const OPENCV_YAML: &str = "%YAML:1.0
+---
+calibration_time: \"Sat Dec 12 10:00:00 2026\"
+image_width: 1280
+image_height: 720
+camera_matrix: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 9.1e+02, 0., 6.4e+02, 0., 9.05e+02, 3.6e+02, 0., 0., 1. ]
+distortion_coefficients: !!opencv-matrix
+   rows: 1
+   cols: 5
+   dt: d
+   data: [ -0.21, 0.048, 0.0012, -0.0007, -0.004 ]
+";
+
+const OPENCV_XML: &str = r#"<?xml version="1.0"?>
+<opencv_storage>
+<image_width>1280</image_width>
+<image_height>720</image_height>
+<K type_id="opencv-matrix">
+  <rows>3</rows>
+  <cols>3</cols>
+  <dt>d</dt>
+  <data>
+    4.1e+02 0. 6.4e+02 0. 4.12e+02 3.6e+02 0. 0. 1.</data></K>
+<D type_id="opencv-matrix">
+  <rows>4</rows>
+  <cols>1</cols>
+  <dt>d</dt>
+  <data>
+    0.012 -0.003 0.0004 -0.00005</data></D>
+</opencv_storage>
+"#;
+
+#[test]
+fn opencv_yaml_and_xml_calibrations() {
+    let env = TestEnv::new();
+    env.write("cal.yml", OPENCV_YAML);
+    let run = env
+        .lut(["samples", "--from", "cal.yml", "-o", "y.csv"])
+        .ok();
+    assert_contains(&run.stdout, "OpenCV YAML, pinhole model");
+    let pinhole = OpenCvPinhole::from_opencv(
+        Intrinsics::new(910.0, 905.0, 640.0, 360.0),
+        &[-0.21, 0.048, 0.0012, -0.0007, -0.004],
+    )
+    .unwrap();
+    let (worst, n) = worst_against(&read_samples(&env, "y.csv"), &pinhole);
+    assert!(worst < 1e-9 && n > 50, "{worst} {n}");
+
+    // Four coefficients: the fisheye or the pinhole model, so --model must say which.
+    env.write("cal.xml", OPENCV_XML);
+    let run = env
+        .lut(["samples", "--from", "cal.xml", "-o", "x.csv"])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "cal.xml: D: 4 coefficients are either OpenCV's fisheye model",
+    );
+    let run = env
+        .lut([
+            "samples",
+            "--from",
+            "cal.xml",
+            "--model",
+            "kannala-brandt",
+            "-o",
+            "x.csv",
+        ])
+        .ok();
+    assert_contains(&run.stdout, "OpenCV XML, fisheye model");
+    let fisheye = KannalaBrandt::new(
+        Intrinsics::new(410.0, 412.0, 640.0, 360.0),
+        [0.012, -0.003, 0.0004, -0.00005],
+    )
+    .unwrap();
+    let samples = read_samples(&env, "x.csv");
+    assert_eq!(samples.image_size(), Some(ImageSize::new(1280, 720)));
+    let (worst, n) = worst_against(&samples, &fisheye);
+    assert!(worst < 1e-9 && n > 100, "{worst} {n}");
+
+    // ROS camera_info names its model.
+    env.write(
+        "ros.yaml",
+        "image_width: 1280\nimage_height: 720\ncamera_name: fisheye\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [410.0, 0, 640.0, 0, 412.0, 360.0, 0, 0, 1]\ndistortion_model: equidistant\ndistortion_coefficients:\n  rows: 1\n  cols: 4\n  data: [0.012, -0.003, 0.0004, -0.00005]\n",
+    );
+    env.lut(["samples", "--from", "ros.yaml", "-o", "ros.csv"])
+        .ok();
+    assert_eq!(read_samples(&env, "ros.csv"), read_samples(&env, "x.csv"));
+    let (worst, _) = worst_against(&read_samples(&env, "ros.csv"), &fisheye);
+    assert!(worst < 1e-9);
+
+    // Bad values are named.
+    env.write("bad.xml", OPENCV_XML.replace("4.12e+02", "4.12e+0x"));
+    let run = env
+        .lut([
+            "samples", "--from", "bad.xml", "--model", "opencv", "-o", "x.csv",
+        ])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "bad.xml: line 10: K: '4.12e+0x' is not a number",
+    );
+    env.write(
+        "nine.yml",
+        OPENCV_YAML.replace(
+            "cols: 3\n   dt: d\n   data: [ 9.1e+02, 0.,",
+            "cols: 3\n   dt: d\n   data: [ 9.1e+02,",
+        ),
+    );
+    let run = env
+        .lut(["samples", "--from", "nine.yml", "-o", "x.csv"])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "nine.yml: camera_matrix: 3x3 matrix with 8 values in data",
+    );
+    env.write("cal.txt", "K: 1");
+    let run = env
+        .lut(["samples", "--from", "cal.txt", "-o", "x.csv"])
+        .failed();
+    assert_contains(&run.stderr, "cannot tell the format from the name");
+}
