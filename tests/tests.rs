@@ -12,3 +12,5 @@ mod end_to_end;
 mod fc_e8;
 mod golden;
 mod models;
+mod target;
+mod views;
