@@ -98,10 +98,12 @@ pub struct UndistortArgs {
     /// Output folder (created if missing).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Field of view of the corrected view, degrees, in (0, 180).
+    /// Field of view of the corrected view, degrees, in (0, 180) (horizontal, up to 360, for
+    /// the panoramas and the fisheye view: see --view).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub fov: f64,
-    /// Radius W of the corrected view, pixels: f = W / tan(FOV / 2).
+    /// Radius W of the corrected view, pixels: f = W / tan(FOV / 2) (half the width of a
+    /// panorama).
     #[arg(long, value_name = "PX", allow_hyphen_values = true)]
     pub radius: f64,
     /// Output size WIDTHxHEIGHT (default 2W x 2W).

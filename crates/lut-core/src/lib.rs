@@ -10,6 +10,12 @@
 //! `METHOD.md`: a ray is `(phi, theta)`, `phi` from the optical axis, `theta` counter-clockwise
 //! from +x with y up; pixel `(0, 0)` is the centre of the top-left pixel, y down.
 //!
+//! Besides the perspective view, [`Map::new`] takes any [`View`]: the panoramas
+//! [`Cylindrical`] and [`Equirectangular`] and the ideal [`Fisheye`]. Without a measurement,
+//! [`model_samples`] makes samples from a published [`LensModel`] ([`KannalaBrandt`],
+//! [`OpenCvPinhole`], [`Unified`], [`DoubleSphere`], [`ExtendedUnified`], [`OCam`], [`Ideal`]);
+//! [`Target`] lays out the printable calibration target for a tube.
+//!
 //! This crate does no file I/O and prints nothing: it takes text, bytes and in-memory images and
 //! returns tables, maps and images.
 //!
