@@ -15,7 +15,11 @@ use super::{Calibration, image_size, yaml_numbers, yaml_text};
 pub fn is_camchain(doc: &Yaml) -> bool {
     doc.as_hash().is_some_and(|h| {
         h.iter().any(|(k, v)| {
-            k.as_str().is_some_and(|k| k.starts_with("cam")) && !v["camera_model"].is_badvalue()
+            let numbered = k
+                .as_str()
+                .and_then(|k| k.strip_prefix("cam"))
+                .is_some_and(|n| !n.is_empty() && n.chars().all(|c| c.is_ascii_digit()));
+            numbered && !v["camera_model"].is_badvalue()
         })
     })
 }
