@@ -1,7 +1,10 @@
-//! Property tests of the geometry round trips: view -> ray -> view, and pixel -> ray -> table
-//! -> pixel on a synthetic lens.
+//! Property tests of the geometry round trips: view -> ray -> view (every kind of view), and
+//! pixel -> ray -> table -> pixel on a synthetic lens.
 
-use lut_core::{ImageSize, Orientation, Perspective, Ray, Sample, Samples, Table, TableOptions};
+use lut_core::{
+    Cylindrical, Equirectangular, Fisheye, FisheyeProjection, ImageSize, Orientation, Perspective,
+    Ray, Sample, Samples, Table, TableOptions, View,
+};
 use nalgebra::Point2;
 use proptest::prelude::*;
 use std::sync::OnceLock;
@@ -58,6 +61,45 @@ proptest! {
         let ray = view.ray(p).unwrap();
         let back = view.pixel(ray).unwrap();
         prop_assert!((back - p).norm() < 1e-6 * radius.max(1.0), "{p} -> {ray:?} -> {back}");
+    }
+
+    #[test]
+    fn panorama_and_fisheye_ray_and_pixel_invert_each_other(
+        hfov in 10.0f64..360.0,
+        vfov in 10.0f64..170.0,
+        width in 20u32..2000,
+        radius in 5.0f64..1000.0,
+        fisheye_fov in 10.0f64..340.0,
+        yaw in -180.0f64..180.0,
+        pitch in -90.0f64..90.0,
+        roll in -180.0f64..180.0,
+        u in 0.02f64..0.98,
+        v in 0.02f64..0.98,
+    ) {
+        let o = Orientation { yaw_deg: yaw, pitch_deg: pitch, roll_deg: roll };
+        let cylindrical = Cylindrical::new(hfov, vfov, width).unwrap().with_orientation(o).unwrap();
+        let equirectangular =
+            Equirectangular::new(hfov, vfov, width).unwrap().with_orientation(o).unwrap();
+        let views: [&dyn View; 2] = [&cylindrical, &equirectangular];
+        for view in views {
+            let (w, h) = view.size();
+            let p = Point2::new(u * f64::from(w) - 0.5, v * f64::from(h) - 0.5);
+            let back = view.pixel(view.ray(p).unwrap()).unwrap();
+            prop_assert!((back - p).norm() < 1e-6 * f64::from(w), "{p} -> {back}");
+        }
+        for projection in [FisheyeProjection::Equidistant, FisheyeProjection::Equisolid] {
+            let view = Fisheye::new(projection, radius, fisheye_fov)
+                .unwrap()
+                .with_orientation(o)
+                .unwrap();
+            // A point inside the disc of radius 0.95 W, away from the pole behind the lens.
+            let (a, r) = (u * std::f64::consts::TAU, 0.95 * v * radius);
+            let (w, h) = view.size();
+            let c = Point2::new((f64::from(w) - 1.0) / 2.0, (f64::from(h) - 1.0) / 2.0);
+            let p = Point2::new(c.x + r * a.cos(), c.y + r * a.sin());
+            let back = view.pixel(view.ray(p).unwrap()).unwrap();
+            prop_assert!((back - p).norm() < 1e-6 * radius, "{projection:?}: {p} -> {back}");
+        }
     }
 
     #[test]
