@@ -86,5 +86,5 @@ pub use remap::{Image, Interpolation, RemapOptions, remap, remap_into};
 pub use report::{CheckReport, ErrorSummary, SampleCheck};
 pub use samples::{ImageSize, MERGE_TOLERANCE_PX, RayRow, Sample, Samples, parse_rays};
 pub use table::{DEFAULT_EXTRAPOLATION_DEG, Lookup, OutlierPolicy, Table, TableOptions};
-pub use target::{Item, LineRole, MM_PER_INCH, Page, Target, TargetOptions};
+pub use target::{LineRole, MM_PER_INCH, Target, TargetItem, TargetOptions, TargetPage};
 pub use view::{MAX_CANVAS_PIXELS, Mask, Orientation, Perspective, View};

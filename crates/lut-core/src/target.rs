@@ -8,7 +8,7 @@
 //! where the sheet closes on itself). The end cap carries the phi = 0 dot on the axis.
 //!
 //! [`Target::pages`] gives drawings in millimetres, page by page (x right, y down from the
-//! page's top-left corner); [`Page::to_svg`] writes one as SVG at true scale. The command-line
+//! page's top-left corner); [`TargetPage::to_svg`] writes one as SVG at true scale. The command-line
 //! tool writes the same drawings as PDF.
 
 use crate::error::{Error, Result};
@@ -49,7 +49,7 @@ impl Default for TargetOptions {
 /// One drawing element, millimetres on its page.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
-pub enum Item {
+pub enum TargetItem {
     /// A straight line.
     Line {
         /// Start `(x, y)`.
@@ -101,7 +101,7 @@ pub enum LineRole {
 
 /// One page of the target.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Page {
+pub struct TargetPage {
     /// Page width, millimetres.
     pub width_mm: f64,
     /// Page height, millimetres.
@@ -111,7 +111,7 @@ pub struct Page {
     /// `(0, 0)`; `None` for the end cap's page.
     pub sheet_origin_mm: Option<(f64, f64)>,
     /// The drawing.
-    pub items: Vec<Item>,
+    pub items: Vec<TargetItem>,
 }
 
 /// The target for a tube: its rings, columns and pages.
@@ -241,7 +241,7 @@ impl Target {
     }
 
     /// The pages: the sheet in tiles, row by row from the top left, then the end cap.
-    pub fn pages(&self) -> Vec<Page> {
+    pub fn pages(&self) -> Vec<TargetPage> {
         let (cols, rows) = self.tiles();
         let total = cols * rows + 1;
         let mut pages = Vec::with_capacity(total);
@@ -261,7 +261,7 @@ impl Target {
         tiles: (usize, usize),
         number: usize,
         total: usize,
-    ) -> Page {
+    ) -> TargetPage {
         let o = &self.options;
         let (aw, ah) = self.drawable_mm();
         let (sheet_w, sheet_h) = self.sheet_mm();
@@ -282,7 +282,7 @@ impl Target {
                 tiles.0
             ),
         );
-        Page {
+        TargetPage {
             width_mm: o.page_mm.0,
             height_mm: o.page_mm.1,
             sheet_origin_mm: Some((x0 - o.margin_mm, y0 - o.margin_mm)),
@@ -292,7 +292,7 @@ impl Target {
 
     /// The whole sheet on one page of its own size, the end cap beside it (for a plotter or
     /// a print shop); [`TargetOptions::page_mm`] is not used.
-    pub fn whole_sheet(&self) -> Page {
+    pub fn whole_sheet(&self) -> TargetPage {
         let o = &self.options;
         let m = o.margin_mm;
         let (sheet_w, sheet_h) = self.sheet_mm();
@@ -307,7 +307,7 @@ impl Target {
             height,
             "the whole sheet (left; cut along the dashed frame) and the end cap (right)".into(),
         );
-        Page {
+        TargetPage {
             width_mm: width,
             height_mm: height,
             sheet_origin_mm: Some((-m, -m)),
@@ -317,24 +317,25 @@ impl Target {
 
     /// Draws the part `(x0, y0, x1, y1)` of the sheet (arc length, depth) with its top-left
     /// corner at the page's margin.
-    fn sheet_part(&self, region: (f64, f64, f64, f64), items: &mut Vec<Item>) {
+    fn sheet_part(&self, region: (f64, f64, f64, f64), items: &mut Vec<TargetItem>) {
         let o = &self.options;
         let (x0, y0, x1, y1) = region;
         let sheet_w = self.sheet_mm().0;
         let m = o.margin_mm;
         // Sheet (s, y) -> page (x, y).
         let at = |s: f64, y: f64| (m + s - x0, m + y - y0);
-        let line = |items: &mut Vec<Item>, a: (f64, f64), b: (f64, f64), w: f64, dashed, role| {
-            items.push(Item::Line {
-                from: a,
-                to: b,
-                width_mm: w,
-                dashed,
-                role,
-            })
-        };
-        let text = |items: &mut Vec<Item>, at: (f64, f64), size, centred, t: String| {
-            items.push(Item::Text {
+        let line =
+            |items: &mut Vec<TargetItem>, a: (f64, f64), b: (f64, f64), w: f64, dashed, role| {
+                items.push(TargetItem::Line {
+                    from: a,
+                    to: b,
+                    width_mm: w,
+                    dashed,
+                    role,
+                })
+            };
+        let text = |items: &mut Vec<TargetItem>, at: (f64, f64), size, centred, t: String| {
+            items.push(TargetItem::Text {
                 at,
                 size_mm: size,
                 centred,
@@ -421,7 +422,7 @@ impl Target {
                 for &phi in &rings {
                     let y = self.sheet_y_mm(self.ring_height_mm(phi));
                     if inside_y(y) {
-                        items.push(Item::Circle {
+                        items.push(TargetItem::Circle {
                             centre: at(s, y),
                             radius_mm: 0.8,
                             filled: true,
@@ -439,11 +440,11 @@ impl Target {
 
     /// The page's note, the title and a 50 mm scale bar (to check the print's scale), along
     /// the bottom margin.
-    fn footer(&self, items: &mut Vec<Item>, page_height_mm: f64, note: String) {
+    fn footer(&self, items: &mut Vec<TargetItem>, page_height_mm: f64, note: String) {
         let o = &self.options;
         let y = page_height_mm - o.margin_mm - 2.0;
         let x = o.margin_mm;
-        items.push(Item::Line {
+        items.push(TargetItem::Line {
             from: (x, y),
             to: (x + SCALE_BAR_MM, y),
             width_mm: 0.5,
@@ -451,7 +452,7 @@ impl Target {
             role: LineRole::Mark,
         });
         for end in [x, x + SCALE_BAR_MM] {
-            items.push(Item::Line {
+            items.push(TargetItem::Line {
                 from: (end, y - 1.5),
                 to: (end, y + 1.5),
                 width_mm: 0.3,
@@ -460,7 +461,7 @@ impl Target {
             });
         }
         let mut text = |at, text| {
-            items.push(Item::Text {
+            items.push(TargetItem::Text {
                 at,
                 size_mm: 3.0,
                 centred: false,
@@ -486,13 +487,13 @@ impl Target {
     }
 
     /// The end cap: a disc of diameter `D` with the phi = 0 dot at its centre.
-    fn end_cap(&self, total: usize) -> Page {
+    fn end_cap(&self, total: usize) -> TargetPage {
         let o = &self.options;
         let (aw, ah) = self.drawable_mm();
         let centre = (o.margin_mm + aw / 2.0, o.margin_mm + ah / 2.0);
         let mut items = self.cap_items(centre);
         if o.diameter_mm > aw.min(ah) {
-            items.push(Item::Text {
+            items.push(TargetItem::Text {
                 at: (centre.0, centre.1 + 8.0),
                 size_mm: 3.0,
                 centred: true,
@@ -510,7 +511,7 @@ impl Target {
                  the lens"
             ),
         );
-        Page {
+        TargetPage {
             width_mm: o.page_mm.0,
             height_mm: o.page_mm.1,
             sheet_origin_mm: None,
@@ -519,19 +520,19 @@ impl Target {
     }
 
     /// The end cap's circle, dot and label about `centre`.
-    fn cap_items(&self, centre: (f64, f64)) -> Vec<Item> {
+    fn cap_items(&self, centre: (f64, f64)) -> Vec<TargetItem> {
         vec![
-            Item::Circle {
+            TargetItem::Circle {
                 centre,
                 radius_mm: self.options.diameter_mm / 2.0,
                 filled: false,
             },
-            Item::Circle {
+            TargetItem::Circle {
                 centre,
                 radius_mm: 1.5,
                 filled: true,
             },
-            Item::Text {
+            TargetItem::Text {
                 at: (centre.0, centre.1 - 6.0),
                 size_mm: 3.0,
                 centred: true,
@@ -558,7 +559,7 @@ fn fmt_deg(v: f64) -> String {
     }
 }
 
-impl Page {
+impl TargetPage {
     /// The page as an SVG document at true scale (`width="210mm"`, one user unit a
     /// millimetre). Lines carry `class="ring" data-phi-deg=...`, `class="column"
     /// data-theta-deg=...` or `class="lens"`, and the root `data-sheet-origin-mm="s,y"`.
@@ -577,7 +578,7 @@ impl Page {
         );
         for item in &self.items {
             match item {
-                Item::Line {
+                TargetItem::Line {
                     from,
                     to,
                     width_mm,
@@ -609,7 +610,7 @@ impl Page {
                         }
                     );
                 }
-                Item::Circle {
+                TargetItem::Circle {
                     centre,
                     radius_mm,
                     filled,
@@ -626,7 +627,7 @@ impl Page {
                         }
                     );
                 }
-                Item::Text {
+                TargetItem::Text {
                     at,
                     size_mm,
                     centred,

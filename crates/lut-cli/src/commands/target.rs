@@ -2,7 +2,7 @@
 
 use anyhow::{Result, anyhow, bail};
 use clap::Args;
-use lut_core::{Item, MM_PER_INCH, Page, Target, TargetOptions};
+use lut_core::{MM_PER_INCH, Target, TargetItem, TargetOptions, TargetPage};
 use pdf_writer::{Content, Finish, Name, Pdf, Rect, Ref, Str};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -160,7 +160,7 @@ fn parse_page(text: &str) -> Result<(f64, f64)> {
 const PT_PER_MM: f32 = (72.0 / MM_PER_INCH) as f32;
 
 /// The pages as one PDF, each at true scale, text in the standard Helvetica font.
-fn to_pdf(pages: &[Page]) -> Vec<u8> {
+fn to_pdf(pages: &[TargetPage]) -> Vec<u8> {
     let catalog = Ref::new(1);
     let tree = Ref::new(2);
     let font = Ref::new(3);
@@ -194,10 +194,10 @@ fn to_pdf(pages: &[Page]) -> Vec<u8> {
     pdf.finish()
 }
 
-fn draw(c: &mut Content, item: &Item, font: Name) {
+fn draw(c: &mut Content, item: &TargetItem, font: Name) {
     let pt = |v: f64| v as f32;
     match item {
-        Item::Line {
+        TargetItem::Line {
             from,
             to,
             width_mm,
@@ -214,7 +214,7 @@ fn draw(c: &mut Content, item: &Item, font: Name) {
                 .line_to(pt(to.0), pt(to.1))
                 .stroke();
         }
-        Item::Circle {
+        TargetItem::Circle {
             centre,
             radius_mm,
             filled,
@@ -234,7 +234,7 @@ fn draw(c: &mut Content, item: &Item, font: Name) {
                 c.set_line_width(0.3).set_dash_pattern([], 0.0).stroke();
             }
         }
-        Item::Text {
+        TargetItem::Text {
             at,
             size_mm,
             centred,
