@@ -24,6 +24,20 @@ pub trait View: Sync {
     fn pixel(&self, ray: Ray) -> Option<Point2<f64>>;
 }
 
+/// A boxed view is a view (a front end that picks the view at run time keeps a
+/// `Box<dyn View>`).
+impl<V: View + ?Sized> View for Box<V> {
+    fn size(&self) -> (u32, u32) {
+        (**self).size()
+    }
+    fn ray(&self, pixel: Point2<f64>) -> Option<Ray> {
+        (**self).ray(pixel)
+    }
+    fn pixel(&self, ray: Ray) -> Option<Point2<f64>> {
+        (**self).pixel(ray)
+    }
+}
+
 impl View for Perspective {
     fn size(&self) -> (u32, u32) {
         Perspective::size(self)

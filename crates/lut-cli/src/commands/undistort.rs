@@ -189,12 +189,9 @@ fn correct_one(
     let size = (photo.width(), photo.height());
     let map = match maps.entry(size) {
         std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
-        std::collections::hash_map::Entry::Vacant(e) => e.insert(Map::new(
-            &settings.table,
-            settings.view.as_ref(),
-            size.0,
-            size.1,
-        )?),
+        std::collections::hash_map::Entry::Vacant(e) => {
+            e.insert(Map::new(&settings.table, &settings.view, size.0, size.1)?)
+        }
     };
     let corrected = remap_dynamic(&photo, map, settings)?;
     let corrected = match (settings.format, corrected) {
