@@ -68,6 +68,7 @@ proptest! {
         hfov in 10.0f64..360.0,
         vfov in 10.0f64..170.0,
         width in 20u32..2000,
+        height in 20u32..2000,
         radius in 5.0f64..1000.0,
         fisheye_fov in 10.0f64..340.0,
         yaw in -180.0f64..180.0,
@@ -77,9 +78,14 @@ proptest! {
         v in 0.02f64..0.98,
     ) {
         let o = Orientation { yaw_deg: yaw, pitch_deg: pitch, roll_deg: roll };
-        let cylindrical = Cylindrical::new(hfov, vfov, width).unwrap().with_orientation(o).unwrap();
-        let equirectangular =
-            Equirectangular::new(hfov, vfov, width).unwrap().with_orientation(o).unwrap();
+        let cylindrical = Cylindrical::with_canvas(hfov, vfov, width, height)
+            .unwrap()
+            .with_orientation(o)
+            .unwrap();
+        let equirectangular = Equirectangular::with_canvas(hfov, vfov, width, height)
+            .unwrap()
+            .with_orientation(o)
+            .unwrap();
         let views: [&dyn View; 2] = [&cylindrical, &equirectangular];
         for view in views {
             let (w, h) = view.size();
