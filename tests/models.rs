@@ -738,9 +738,60 @@ fn opencv_yaml_and_xml_calibrations() {
         &run.stderr,
         "nine.yml: camera_matrix: 3x3 matrix with 8 values in data",
     );
-    env.write("cal.txt", "K: 1");
+    env.write("cal.ini", "K: 1");
     let run = env
-        .lut(["samples", "--from", "cal.txt", "-o", "x.csv"])
+        .lut(["samples", "--from", "cal.ini", "-o", "x.csv"])
         .failed();
     assert_contains(&run.stderr, "cannot tell the format from the name");
+}
+
+#[test]
+fn an_ocamcalib_results_file() {
+    let env = TestEnv::new();
+    let invpol: Vec<String> = ocam_polynomial()
+        .iter()
+        .map(|a| format!("{a:.6}"))
+        .collect();
+    let text = format!(
+        "#polynomial coefficients for the DIRECT mapping function (ocam_model.ss in MATLAB). \
+         These are used by cam2world\n\n5 -2.9e+02 0.000000e+00 1.1e-03 -2.0e-07 1.5e-09 \n\n\
+         #polynomial coefficients for the inverse mapping function (ocam_model.invpol in \
+         MATLAB). These are used by world2cam\n\n{} {} \n\n\
+         #center: \"row\" and \"column\", starting from 0 (C convention)\n\n383.4 512.5\n\n\
+         #affine parameters \"c\", \"d\", \"e\"\n\n1.000245 0.000065 -0.000251\n\n\
+         #image size: \"height\" and \"width\"\n\n768 1024\n",
+        invpol.len(),
+        invpol.join(" ")
+    );
+    env.write("calib_results.txt", &text);
+    let run = env
+        .lut(["samples", "--from", "calib_results.txt", "-o", "o.csv"])
+        .ok();
+    assert_contains(&run.stdout, "OCamCalib calib_results.txt");
+    let samples = read_samples(&env, "o.csv");
+    assert_eq!(samples.image_size(), Some(ImageSize::new(1024, 768)));
+    let poly: Vec<f64> = invpol.iter().map(|a| a.parse().unwrap()).collect();
+    // Row 383.4, column 512.5: x = 512.5, y = 383.4.
+    let model = OCam::new(
+        poly,
+        Point2::new(512.5, 383.4),
+        [1.000245, 0.000065, -0.000251],
+    )
+    .unwrap();
+    let (worst, n) = worst_against(&samples, &model);
+    assert!(worst < 1e-9 && n > 100, "{worst} {n}");
+    env.write(
+        "short.txt",
+        text.replace(
+            &format!("{} {}", invpol.len(), invpol.join(" ")),
+            &format!("7 {}", invpol.join(" ")),
+        ),
+    );
+    let run = env
+        .lut(["samples", "--from", "short.txt", "-o", "x.csv"])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "short.txt: line 7: the inverse polynomial starts with its length 7, but 4 coefficients follow",
+    );
 }

@@ -1,9 +1,11 @@
 //! Calibration files read into lens models: gyroflow lens profiles (JSON), Kalibr camchains
-//! (YAML) and OpenCV calibrations (`cv::FileStorage` YAML or XML, ROS `camera_info` YAML).
+//! (YAML), OpenCV calibrations (`cv::FileStorage` YAML or XML, ROS `camera_info` YAML) and
+//! OCamCalib's `calib_results.txt`.
 //! Each reader takes the file's text; errors say which key or line holds the bad value.
 
 mod gyroflow;
 mod kalibr;
+mod ocamcalib;
 mod opencv;
 
 use anyhow::{Result, bail};
@@ -24,7 +26,7 @@ pub struct Calibration {
 
 /// Reads a calibration file's `text`, choosing the reader by the file's extension (`.json`,
 /// `.xml`, `.yaml`/`.yml`: a Kalibr camchain if it has `camN` entries with a
-/// `camera_model`, else an OpenCV file). `model` settles an OpenCV file's 4 coefficients;
+/// `camera_model`, else an OpenCV file; `.txt`: OCamCalib). `model` settles an OpenCV file's 4 coefficients;
 /// `camera` picks a Kalibr camera.
 pub fn read(
     path: &Path,
@@ -51,6 +53,11 @@ pub fn read(
             refuse_camera(camera, "a gyroflow lens profile")?;
             gyroflow::read(text)
         }
+        "txt" => {
+            refuse_model("OCamCalib file")?;
+            refuse_camera(camera, "an OCamCalib file")?;
+            ocamcalib::read(text)
+        }
         "xml" => {
             refuse_camera(camera, "an OpenCV file")?;
             opencv::read_xml(text, model)
@@ -67,7 +74,8 @@ pub fn read(
         }
         _ => bail!(
             "cannot tell the format from the name: expected .json (gyroflow lens profile), \
-             .yaml / .yml (Kalibr camchain, OpenCV) or .xml (OpenCV)"
+             .yaml / .yml (Kalibr camchain, OpenCV), .xml (OpenCV) or .txt (OCamCalib's \
+             calib_results.txt)"
         ),
     }
 }

@@ -64,7 +64,7 @@ pub struct SamplesArgs {
     #[arg(long, value_enum)]
     pub model: Option<ModelArg>,
     /// A calibration file: a gyroflow lens profile (.json), a Kalibr camchain (.yaml), an
-    /// OpenCV calibration (.yaml, .yml or .xml with K and D).
+    /// OpenCV calibration (.yaml, .yml or .xml with K and D), OCamCalib's calib_results.txt.
     #[arg(long, value_name = "FILE")]
     pub from: Option<PathBuf>,
     /// The camera of a Kalibr camchain [default: cam0].

@@ -13,8 +13,9 @@
 //! col = (x / norm) rho e + (y / norm) rho + yc
 //! ```
 //!
-//! and the pixel is `(col, row)`. The centre `(xc, yc)` here is in this project's pixel
-//! coordinates; the MATLAB toolbox counts from 1, so subtract 1 from its values.
+//! and the pixel is `(col, row)`. The centre here is in this project's pixel coordinates
+//! (x = column, y = row, from 0): the values of `calib_results.txt`, which counts from 0 ("C
+//! convention"); the MATLAB toolbox's own `ocam_model.xc, yc` count from 1.
 
 use super::{LensModel, check_finite, direction};
 use crate::error::{Error, Result};
