@@ -795,3 +795,76 @@ fn an_ocamcalib_results_file() {
         "short.txt: line 7: the inverse polynomial starts with its length 7, but 4 coefficients follow",
     );
 }
+
+#[test]
+fn a_basalt_calibration() {
+    let env = TestEnv::new();
+    env.write(
+        "calib.json",
+        r#"{
+  "value0": {
+    "T_imu_cam": [],
+    "intrinsics": [
+      { "camera_type": "ds",
+        "intrinsics": { "fx": 349.7, "fy": 349.9, "cx": 365.6, "cy": 249.9, "xi": -0.23, "alpha": 0.57 } },
+      { "camera_type": "kb4",
+        "intrinsics": { "fx": 380.1, "fy": 380.4, "cx": 640.2, "cy": 400.8,
+                        "k1": 0.011, "k2": -0.002, "k3": 0.0003, "k4": -0.00002 } },
+      { "camera_type": "ucm",
+        "intrinsics": { "fx": 250.0, "fy": 251.0, "cx": 320.0, "cy": 240.0, "alpha": 0.6 } }
+    ],
+    "resolution": [[752, 480], [1280, 800], [640, 480]]
+  }
+}"#,
+    );
+    let ds = DoubleSphere::new(Intrinsics::new(349.7, 349.9, 365.6, 249.9), -0.23, 0.57).unwrap();
+    let kb = KannalaBrandt::new(
+        Intrinsics::new(380.1, 380.4, 640.2, 400.8),
+        [0.011, -0.002, 0.0003, -0.00002],
+    )
+    .unwrap();
+    // Basalt's ucm is the unified model with xi = alpha / (1 - alpha), f / (1 - alpha).
+    let ucm = Unified::new(
+        Intrinsics::new(250.0 / 0.4, 251.0 / 0.4, 320.0, 240.0),
+        0.6 / 0.4,
+        [0.0; 2],
+        [0.0; 2],
+    )
+    .unwrap();
+    let cases: [(&str, &dyn LensModel, (u32, u32)); 3] = [
+        ("cam0", &ds, (752, 480)),
+        ("cam1", &kb, (1280, 800)),
+        ("cam2", &ucm, (640, 480)),
+    ];
+    for (cam, model, size) in cases {
+        let out = format!("{cam}.csv");
+        let run = env
+            .lut([
+                "samples",
+                "--from",
+                "calib.json",
+                "--camera",
+                cam,
+                "-o",
+                &out,
+            ])
+            .ok();
+        assert_contains(&run.stdout, &format!("Basalt {cam}"));
+        let samples = read_samples(&env, &out);
+        assert_eq!(samples.image_size(), Some(ImageSize::new(size.0, size.1)));
+        let (worst, n) = worst_against(&samples, model);
+        assert!(worst < 1e-6 && n > 50, "{cam}: {worst} {n}");
+    }
+    let run = env
+        .lut([
+            "samples",
+            "--from",
+            "calib.json",
+            "--camera",
+            "cam3",
+            "-o",
+            "x.csv",
+        ])
+        .failed();
+    assert_contains(&run.stderr, "no camera 'cam3' (the file has 3 camera(s)");
+}

@@ -7,14 +7,18 @@ use serde_json::Value;
 
 use super::{Calibration, image_size, intrinsics_of_matrix, opencv_fisheye, opencv_pinhole};
 
-pub fn read(text: &str) -> Result<Calibration> {
-    let json: Value = serde_json::from_str(text).map_err(|e| {
+/// Parses JSON text; errors give the line and column.
+pub fn parse(text: &str) -> Result<Value> {
+    serde_json::from_str(text).map_err(|e| {
         anyhow!(
             "line {}, column {}: not valid JSON: {e}",
             e.line(),
             e.column()
         )
-    })?;
+    })
+}
+
+pub fn read(json: &Value) -> Result<Calibration> {
     let number = |v: &Value, key: &str| -> Result<f64> {
         v.as_f64()
             .filter(|x| x.is_finite())

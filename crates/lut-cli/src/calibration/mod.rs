@@ -1,8 +1,10 @@
-//! Calibration files read into lens models: gyroflow lens profiles (JSON), Kalibr camchains
+//! Calibration files read into lens models: gyroflow lens profiles and Basalt calibrations
+//! (JSON), Kalibr camchains
 //! (YAML), OpenCV calibrations (`cv::FileStorage` YAML or XML, ROS `camera_info` YAML) and
 //! OCamCalib's `calib_results.txt`.
 //! Each reader takes the file's text; errors say which key or line holds the bad value.
 
+mod basalt;
 mod gyroflow;
 mod kalibr;
 mod ocamcalib;
@@ -24,10 +26,11 @@ pub struct Calibration {
     pub description: String,
 }
 
-/// Reads a calibration file's `text`, choosing the reader by the file's extension (`.json`,
-/// `.xml`, `.yaml`/`.yml`: a Kalibr camchain if it has `camN` entries with a
-/// `camera_model`, else an OpenCV file; `.txt`: OCamCalib). `model` settles an OpenCV file's 4 coefficients;
-/// `camera` picks a Kalibr camera.
+/// Reads a calibration file's `text`, choosing the reader by the file's extension: `.json`, a
+/// Basalt calibration if it has `value0.intrinsics`, else a gyroflow profile; `.xml`; `.yaml` or
+/// `.yml`, a Kalibr camchain if it has `camN` entries with a `camera_model`, else an OpenCV
+/// file; `.txt`, OCamCalib. `model` settles an OpenCV file's 4 coefficients; `camera` picks a
+/// Kalibr or Basalt camera.
 pub fn read(
     path: &Path,
     text: &str,
@@ -49,9 +52,15 @@ pub fn read(
     };
     match extension.as_str() {
         "json" => {
-            refuse_model("gyroflow lens profile")?;
-            refuse_camera(camera, "a gyroflow lens profile")?;
-            gyroflow::read(text)
+            let json = gyroflow::parse(text)?;
+            if basalt::is_basalt(&json) {
+                refuse_model("Basalt calibration")?;
+                basalt::read(&json, camera)
+            } else {
+                refuse_model("gyroflow lens profile")?;
+                refuse_camera(camera, "a gyroflow lens profile")?;
+                gyroflow::read(&json)
+            }
         }
         "txt" => {
             refuse_model("OCamCalib file")?;
@@ -73,7 +82,7 @@ pub fn read(
             }
         }
         _ => bail!(
-            "cannot tell the format from the name: expected .json (gyroflow lens profile), \
+            "cannot tell the format from the name: expected .json (gyroflow lens profile, Basalt), \
              .yaml / .yml (Kalibr camchain, OpenCV), .xml (OpenCV) or .txt (OCamCalib's \
              calib_results.txt)"
         ),

@@ -63,11 +63,12 @@ pub struct SamplesArgs {
     /// whose 4 coefficients could be either kannala-brandt or opencv.
     #[arg(long, value_enum)]
     pub model: Option<ModelArg>,
-    /// A calibration file: a gyroflow lens profile (.json), a Kalibr camchain (.yaml), an
+    /// A calibration file: a gyroflow lens profile or Basalt calib (.json), a Kalibr camchain
+    /// (.yaml), an
     /// OpenCV calibration (.yaml, .yml or .xml with K and D), OCamCalib's calib_results.txt.
     #[arg(long, value_name = "FILE")]
     pub from: Option<PathBuf>,
-    /// The camera of a Kalibr camchain [default: cam0].
+    /// The camera of a Kalibr camchain or a Basalt calibration [default: cam0].
     #[arg(long, value_name = "NAME")]
     pub camera: Option<String>,
     /// Image size WIDTHxHEIGHT (required unless the calibration file gives it).
@@ -169,7 +170,7 @@ pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
                 bail!("give --model with its parameters, or --from a calibration file");
             };
             if args.camera.is_some() {
-                bail!("--camera applies to --from a Kalibr camchain");
+                bail!("--camera applies to --from a Kalibr camchain or a Basalt calibration");
             }
             check_output(&args.output, &[])?;
             let Some(size) = size else {
