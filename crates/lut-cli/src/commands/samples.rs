@@ -64,8 +64,8 @@ pub struct SamplesArgs {
     #[arg(long, value_enum)]
     pub model: Option<ModelArg>,
     /// A calibration file: a gyroflow lens profile or Basalt calib (.json), a Kalibr camchain
-    /// (.yaml), an
-    /// OpenCV calibration (.yaml, .yml or .xml with K and D), OCamCalib's calib_results.txt.
+    /// (.yaml), an OpenCV calibration (.yaml, .yml or .xml with K and D), OCamCalib's
+    /// calib_results.txt.
     #[arg(long, value_name = "FILE")]
     pub from: Option<PathBuf>,
     /// The camera of a Kalibr camchain or a Basalt calibration [default: cam0].
