@@ -27,7 +27,8 @@ pub enum ModelArg {
     Orthographic,
     /// OpenCV fisheye: --focal, --centre, --k k1,k2,k3,k4.
     KannalaBrandt,
-    /// OpenCV pinhole: --focal, --centre, --k k1[,...,k6], --p p1,p2.
+    /// OpenCV pinhole: --focal, --centre, --k k1[,...,k6], --p p1,p2 (radial terms in order,
+    /// not OpenCV's D order, which puts p1, p2 after k2).
     Opencv,
     /// Unified (Mei): --focal, --centre, --xi, --k k1,k2, --p p1,p2.
     Unified,
