@@ -25,6 +25,9 @@ export LUT_REQUIRE_TEST_TOOLS=1
 step "cargo test"
 cargo test --locked --workspace
 
+step "lens models against OpenCV (scripts/opencv_check.sh)"
+scripts/opencv_check.sh
+
 step "cargo doc"
 RUSTDOCFLAGS="-D warnings" cargo doc --locked --workspace --no-deps
 

@@ -13,3 +13,6 @@ mod end_to_end;
 mod export;
 mod fc_e8;
 mod golden;
+mod models;
+mod target;
+mod views;

@@ -4,6 +4,8 @@
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
+use crate::view_args::{FisheyeArg, ViewKind};
+
 /// Correct fisheye photos with a measured relation-mapping table.
 #[derive(Debug, Parser)]
 #[command(name = "lut", version, about, long_about = None)]
@@ -33,8 +35,9 @@ pub enum Command {
         #[command(flatten)]
         table_args: TableArgs,
     },
-    /// Correct photos into perspective views, one output per input: files, folders and glob
-    /// patterns, in parallel, skipping outputs that exist.
+    /// Correct photos into perspective views (or panoramas, ideal fisheyes: see --view), one
+    /// output per input: files, folders and glob patterns, in parallel, skipping outputs that
+    /// exist.
     Undistort(UndistortArgs),
     /// Write the map of a view for other tools: OpenCV's `remap` (.npy), ffmpeg's `remap`
     /// filter (.pgm) and Nuke/Natron STMaps (.exr).
@@ -74,6 +77,10 @@ pub enum Command {
         #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
         max_phi: Option<f64>,
     },
+    /// Write the samples a lens model predicts (from parameters or a calibration file).
+    Samples(crate::commands::samples::SamplesArgs),
+    /// Draw the printable calibration target for a tube (SVG or PDF, true scale).
+    Target(crate::commands::target::TargetArgs),
 }
 
 /// How a table is built from samples (for commands that accept a samples CSV as the table).
@@ -178,13 +185,15 @@ pub enum ExportFormat {
     Stmap,
 }
 
-/// The perspective view to correct into.
+/// The view to correct into (and its geometry, `--view`).
 #[derive(Debug, Args)]
 pub struct ViewArgs {
-    /// Field of view of the corrected view, degrees, in (0, 180).
+    /// Field of view of the corrected view, degrees, in (0, 180) (horizontal, up to 360, for
+    /// the panoramas and the fisheye view: see --view).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub fov: f64,
-    /// Radius W of the corrected view, pixels: f = W / tan(FOV / 2).
+    /// Radius W of the corrected view, pixels: f = W / tan(FOV / 2) (half the width of a
+    /// panorama).
     #[arg(long, value_name = "PX", allow_hyphen_values = true)]
     pub radius: f64,
     /// Output size WIDTHxHEIGHT (default 2W x 2W).
@@ -217,6 +226,16 @@ pub struct ViewArgs {
         allow_hyphen_values = true
     )]
     pub roll: f64,
+    /// Output geometry. For the panoramas --fov is the horizontal field of view (up to 360)
+    /// and the canvas is 2W wide; for fisheye --fov may reach 360.
+    #[arg(long, value_enum, default_value_t = ViewKind::Perspective)]
+    pub view: ViewKind,
+    /// Vertical field of view of a panorama, degrees (default: from --size, square pixels).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub vfov: Option<f64>,
+    /// Projection of --view fisheye [default: equidistant].
+    #[arg(long, value_enum)]
+    pub fisheye: Option<FisheyeArg>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

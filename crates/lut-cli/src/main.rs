@@ -1,5 +1,6 @@
 //! `lut`: batch correction of fisheye photos with a measured relation-mapping table.
 
+mod calibration;
 mod cli;
 mod commands;
 mod files;
@@ -49,6 +50,10 @@ fn main() -> ExitCode {
             max_phi,
         } => commands::grid::import(datax, datay, image.as_deref(), *max_phi, output, &mut out)
             .map(|()| ExitCode::SUCCESS),
+        Command::Samples(args) => {
+            commands::samples::run(args, &mut out).map(|()| ExitCode::SUCCESS)
+        }
+        Command::Target(args) => commands::target::run(args, &mut out).map(|()| ExitCode::SUCCESS),
     };
     let result = result.and_then(|code| {
         out.flush()?;

@@ -4,7 +4,7 @@ use crate::error::{Error, Result};
 use crate::parallel::for_each_row;
 use crate::samples::ImageSize;
 use crate::table::{Lookup, Table};
-use crate::view::Perspective;
+use crate::view::View;
 use nalgebra::Point2;
 
 /// Source coordinates for every output pixel of a view, for one table and one source size.
@@ -21,12 +21,13 @@ pub struct Map {
 }
 
 impl Map {
-    /// The map of `view` onto a `source_width x source_height` photo taken through the lens of
+    /// The map of `view` (a [`Perspective`](crate::Perspective), a panorama, a fisheye view:
+    /// any [`View`]) onto a `source_width x source_height` photo taken through the lens of
     /// `table`. The table is scaled to the photo's size if its samples declare theirs (see
     /// [`Table::for_image_size`]); otherwise the photo is taken to be the samples' image.
-    pub fn new(
+    pub fn new<V: View + ?Sized>(
         table: &Table,
-        view: &Perspective,
+        view: &V,
         source_width: u32,
         source_height: u32,
     ) -> Result<Self> {
@@ -42,11 +43,15 @@ impl Map {
 
     /// The reverse: the map that puts a `view` back into the fisheye frame of a
     /// `width x height` photo taken through the lens of `table`. Its output is the photo's
-    /// frame and its source is the view's canvas, so remapping a view (a perspective image
-    /// of [`Perspective::size`]) with it re-distorts that image as the lens would have seen
-    /// it. Photo pixels whose ray the table does not cover, or that fall off the view's canvas
+    /// frame and its source is the view's canvas ([`View::size`]), so remapping an image of
+    /// the view with it re-distorts that image as the lens would have seen it. Photo pixels whose ray the table does not cover, or that fall off the view's canvas
     /// (or outside its mask), show nothing.
-    pub fn redistort(table: &Table, view: &Perspective, width: u32, height: u32) -> Result<Self> {
+    pub fn redistort<V: View + ?Sized>(
+        table: &Table,
+        view: &V,
+        width: u32,
+        height: u32,
+    ) -> Result<Self> {
         let table = scaled_to(table, width, height)?;
         Ok(Map::build(
             (width, height),
@@ -66,8 +71,8 @@ impl Map {
     /// `position` is evaluated exactly on a grid of nodes every [`NODE_SPACING`] pixels. The
     /// pixels of a grid cell whose 16 surrounding nodes all have a position are interpolated
     /// with Catmull-Rom splines through them, which costs a few multiplications instead of a
-    /// natural-neighbour query; each such cell is checked at two pixels (a quarter of the way
-    /// in from opposite corners, where a spline's error peaks), and where the spline is more
+    /// natural-neighbour query; each such cell is checked at four pixels (a quarter of the way
+    /// in from each corner, where a spline's error peaks), and where the spline is more
     /// than [`INTERPOLATION_TOLERANCE_PX`] off there (a very wide view's edge), the cell is
     /// evaluated exactly. A cell where some nodes have a position and others not (the edge of
     /// the coverage, the mask or the view) is evaluated exactly pixel by pixel, so the map's
@@ -177,7 +182,7 @@ pub const NODE_SPACING: usize = 8;
 
 /// How far an interpolated position may be from the exact one at a grid cell's check pixels
 /// before the whole cell is evaluated exactly (see [`Map::new`]), pixels.
-pub const INTERPOLATION_TOLERANCE_PX: f64 = 5e-3;
+pub const INTERPOLATION_TOLERANCE_PX: f64 = 3e-3;
 
 /// How the pixels of one grid cell get their positions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -253,19 +258,21 @@ impl Nodes {
                         _ => Cell::Exact,
                     };
                 }
-                for offset in checks {
-                    let r = (j * NODE_SPACING + offset).min(height - 1);
+                for row_offset in checks {
+                    let r = (j * NODE_SPACING + row_offset).min(height - 1);
                     self.interpolate_row(r, row_values);
                     for (i, cell) in cells.iter_mut().enumerate() {
-                        if *cell != Cell::Spline {
-                            continue;
-                        }
-                        let c = (i * NODE_SPACING + offset).min(width - 1);
-                        let p = self.interpolate(row_values, c);
-                        let off = position(lookup, Point2::new(c as f64, r as f64))
-                            .is_none_or(|q| (p - q).norm() > INTERPOLATION_TOLERANCE_PX);
-                        if off {
-                            *cell = Cell::Exact;
+                        for column_offset in checks {
+                            if *cell != Cell::Spline {
+                                break;
+                            }
+                            let c = (i * NODE_SPACING + column_offset).min(width - 1);
+                            let p = self.interpolate(row_values, c);
+                            let off = position(lookup, Point2::new(c as f64, r as f64))
+                                .is_none_or(|q| (p - q).norm() > INTERPOLATION_TOLERANCE_PX);
+                            if off {
+                                *cell = Cell::Exact;
+                            }
                         }
                     }
                 }
@@ -341,7 +348,7 @@ fn scaled_to(table: &Table, width: u32, height: u32) -> Result<std::borrow::Cow<
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Ray, Sample, Samples, TableOptions, view::Mask};
+    use crate::{Perspective, Ray, Sample, Samples, TableOptions, view::Mask};
 
     /// An ideal equidistant lens, 100 px per radian, axis at (199.5, 199.5) of a 400x400 image.
     pub(super) fn equidistant() -> Table {

@@ -27,7 +27,7 @@ const PGM_NOTHING: u16 = u16::MAX;
 
 pub fn run(args: &ExportArgs, out: &mut dyn Write) -> Result<()> {
     let (width, height) = parse_size(&args.source, "--for")?;
-    let view = args.view.perspective()?;
+    let view = crate::view_args::build_view(&args.view)?;
     let formats = if args.to.is_empty() {
         vec![
             ExportFormat::Opencv,

@@ -5,4 +5,6 @@ pub mod check;
 pub mod export;
 pub mod grid;
 pub mod lookup;
+pub mod samples;
+pub mod target;
 pub mod undistort;

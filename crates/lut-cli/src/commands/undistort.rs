@@ -1,8 +1,9 @@
-//! `lut undistort`: correct batches of photos into perspective views.
+//! `lut undistort`: correct batches of photos into perspective views, panoramas or ideal
+//! fisheyes.
 
 use anyhow::{Context, Result, anyhow, bail};
 use image::{DynamicImage, Luma, LumaA, Pixel, Rgb, Rgba};
-use lut_core::{Image, Interpolation, Map, Perspective, RemapOptions, Table};
+use lut_core::{Image, Interpolation, Map, RemapOptions, Table, View};
 use std::collections::{HashMap, HashSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -23,19 +24,29 @@ const DEFAULT_JPEG_QUALITY: u8 = 90;
 /// The validated settings of one run.
 struct Settings {
     table: Table,
-    view: Perspective,
+    view: Box<dyn View>,
     interpolation: Interpolation,
     fill: [u8; 4],
     format: FormatArg,
     quality: u8,
     max_pixels: u64,
+    /// The `--jobs` threads that build maps and remap.
+    pool: rayon::ThreadPool,
 }
 
 impl Settings {
     fn new(args: &UndistortArgs, log: &mut dyn Write) -> Result<Self> {
         // Every flag is checked before the table is loaded (which can mean building it).
         let fill = parse_fill(&args.fill)?;
-        let view = args.view.perspective()?;
+        let threads = args.jobs.map_or_else(
+            || std::thread::available_parallelism().map_or(1, |n| n.get()),
+            usize::from,
+        );
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .context("cannot start the worker threads")?;
+        let view = crate::view_args::build_view(&args.view)?;
         let table = load_table(&args.table, &args.table_args, log)?;
         if table.image_size().is_none() {
             writeln!(
@@ -57,6 +68,7 @@ impl Settings {
             format: args.format,
             quality: args.quality.unwrap_or(DEFAULT_JPEG_QUALITY),
             max_pixels: (args.max_megapixels * 1e6) as u64,
+            pool,
         })
     }
 }
@@ -137,7 +149,9 @@ impl Maps {
                 "building the map for {}x{} photos",
                 size.0, size.1
             ));
-            let map = Map::new(&settings.table, &settings.view, size.0, size.1)
+            let map = settings
+                .pool
+                .install(|| Map::new(&settings.table, &settings.view, size.0, size.1))
                 .map_err(|e| e.to_string());
             reporter.status("");
             map
@@ -192,16 +206,12 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     let maps = Maps::default();
     let outcomes: Vec<Mutex<Option<Outcome>>> = work.iter().map(|_| Mutex::new(None)).collect();
     let next = AtomicUsize::new(0);
-    let threads = args.jobs.map_or_else(
-        || std::thread::available_parallelism().map_or(1, |n| n.get()),
-        usize::from,
-    );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("cannot start the worker threads")?;
-    // `threads` workers take photos in list order; each photo's map and remap run on the
-    // pool. (Workers outside the pool keep the number of photos in memory at `threads`.)
+    let threads = settings.pool.current_num_threads();
+    // `threads` workers take photos in list order (so the number of photos in memory is at
+    // most `threads`); each photo's map and remap run on the pool. The workers stay outside
+    // the pool: a pool thread waiting inside a parallel loop runs other queued pool jobs,
+    // which must never be whole photos (it could start a second photo, or wait for the map
+    // it is itself building).
     std::thread::scope(|scope| {
         for _ in 0..threads.min(work.len()) {
             scope.spawn(|| {
@@ -210,7 +220,7 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
                     let Some((job, plan)) = work.get(index) else {
                         break;
                     };
-                    let outcome = pool.install(|| process(&settings, &maps, job, plan, &reporter));
+                    let outcome = process(&settings, &maps, job, plan, &reporter);
                     reporter.advance();
                     *outcomes[index].lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
                 }
@@ -386,7 +396,9 @@ fn correct_one(
         Some(Err(e)) => bail!("{e}"),
         None => unreachable!("the map was just built"),
     };
-    let corrected = remap_dynamic(&photo, map, settings)?;
+    let corrected = settings
+        .pool
+        .install(|| remap_dynamic(&photo, map, settings))?;
     drop(photo);
     check_interrupt()?;
     if let Some(dir) = output.parent() {
