@@ -3,6 +3,7 @@
 use crate::loo::loo_errors;
 use crate::report::median;
 use crate::samples::Sample;
+use nalgebra::Vector2;
 
 /// A sample is an outlier when its leave-one-out error exceeds this many robust standard
 /// deviations of all the samples' errors...
@@ -18,9 +19,10 @@ const MAX_OUTLIER_SHARE: f64 = 0.1;
 pub(crate) struct Screening {
     /// Indices of the outliers, ascending.
     pub(crate) outliers: Vec<usize>,
-    /// The leave-one-out error length of every other sample (in order), predicted from the
-    /// samples that are not outliers; NaN where no prediction could be made.
-    pub(crate) kept_errors: Vec<f64>,
+    /// The leave-one-out error of every other sample (in order), predicted from the samples
+    /// that are not outliers, as the vector prediction minus measurement; `None` where no
+    /// prediction could be made.
+    pub(crate) kept_errors: Vec<Option<Vector2<f64>>>,
     /// The threshold of the last round, pixels.
     pub(crate) threshold_px: f64,
 }
@@ -42,8 +44,9 @@ pub(crate) fn screen(samples: &[Sample]) -> Screening {
     let limit = (samples.len() as f64 * MAX_OUTLIER_SHARE).floor() as usize;
     loop {
         let subset: Vec<Sample> = remaining.iter().map(|&i| samples[i]).collect();
-        let lengths: Vec<f64> = loo_errors(&subset)
-            .into_iter()
+        let errors = loo_errors(&subset);
+        let lengths: Vec<f64> = errors
+            .iter()
             .map(|e| e.map_or(f64::NAN, |e| e.norm()))
             .collect();
         let threshold = threshold_px(&lengths);
@@ -60,7 +63,7 @@ pub(crate) fn screen(samples: &[Sample]) -> Screening {
                 outliers.sort_unstable();
                 return Screening {
                     outliers,
-                    kept_errors: lengths,
+                    kept_errors: errors,
                     threshold_px: threshold,
                 };
             }

@@ -6,6 +6,7 @@ use crate::fit::Fit;
 use crate::loo::leave_one_out;
 use crate::outliers;
 use crate::samples::{Sample, Samples};
+use nalgebra::Vector2;
 
 /// One sample's line in the report.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,6 +17,10 @@ pub struct SampleCheck {
     /// measured, pixels. For an outlier, "the other samples" are the samples that are not
     /// outliers.
     pub loo_error_px: f64,
+    /// The same error as a vector, pixels: where the table built from the other samples puts
+    /// this ray minus where it was measured (`loo_error_px` is its length); `None` where no
+    /// prediction could be made.
+    pub loo_residual_px: Option<Vector2<f64>>,
     /// The same for the radial-polynomial baseline.
     pub baseline_loo_error_px: f64,
     /// Whether the sample was flagged as an outlier.
@@ -89,11 +94,9 @@ impl CheckReport {
             .iter()
             .enumerate()
             .map(|(i, s)| {
-                let (loo_error_px, baseline_loo_error_px) = if is_outlier(i) {
+                let (loo_residual_px, baseline_loo_error_px) = if is_outlier(i) {
                     (
-                        query
-                            .as_mut()
-                            .map_or(f64::NAN, |q| (q.pixel(s.ray.azimuthal()) - s.pixel).norm()),
+                        query.as_mut().map(|q| q.pixel(s.ray.azimuthal()) - s.pixel),
                         baseline
                             .as_ref()
                             .map_or(f64::NAN, |b| (b.pixel(&s.ray) - s.pixel).norm()),
@@ -104,7 +107,8 @@ impl CheckReport {
                 };
                 SampleCheck {
                     sample: *s,
-                    loo_error_px,
+                    loo_error_px: loo_residual_px.map_or(f64::NAN, |e| e.norm()),
+                    loo_residual_px,
                     baseline_loo_error_px,
                     outlier: is_outlier(i),
                 }
@@ -118,7 +122,13 @@ impl CheckReport {
         };
         CheckReport {
             samples: checks,
-            table: ErrorSummary::new(&finite(&screening.kept_errors)),
+            table: ErrorSummary::new(&finite(
+                &screening
+                    .kept_errors
+                    .iter()
+                    .map(|e| e.map_or(f64::NAN, |e| e.norm()))
+                    .collect::<Vec<_>>(),
+            )),
             baseline: ErrorSummary::new(&finite(&baseline_loo)),
             outlier_threshold_px: screening.threshold_px,
         }
@@ -149,4 +159,50 @@ fn baseline_loo_errors(samples: &[Sample]) -> Vec<f64> {
     .into_iter()
     .map(|e| e.map_or(f64::NAN, |e| e.norm()))
     .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An ideal equidistant lens on the report's grid, with one sample moved 6 px to the right.
+    fn samples_with_a_slip() -> (Samples, usize) {
+        let mut csv = String::from("# image: 400x400\nphi_deg,theta_deg,x,y\n");
+        let mut slipped = 0;
+        for phi in (0..=90).step_by(10) {
+            for theta in (0..360).step_by(15) {
+                if phi == 0 && theta > 0 {
+                    continue;
+                }
+                let (p, t) = (f64::from(phi).to_radians(), f64::from(theta).to_radians());
+                let mut x = 199.5 + 120.0 * p * t.cos();
+                let y = 199.5 - 120.0 * p * t.sin();
+                if (phi, theta) == (40, 120) {
+                    x += 6.0;
+                    slipped = csv.lines().count() + 1;
+                }
+                csv += &format!("{phi},{theta},{x},{y}\n");
+            }
+        }
+        (Samples::parse(&csv).unwrap(), slipped)
+    }
+
+    #[test]
+    fn residual_vectors_point_from_the_measurement_to_the_prediction() {
+        let (samples, line) = samples_with_a_slip();
+        let report = CheckReport::new(&samples);
+        for s in &report.samples {
+            let r = s.loo_residual_px.expect("every sample predicted");
+            assert!((r.norm() - s.loo_error_px).abs() < 1e-12);
+        }
+        let slip = report
+            .samples
+            .iter()
+            .find(|s| s.sample.line == line)
+            .unwrap();
+        assert!(slip.outlier);
+        // The others put it 6 px to the left of where it was "measured".
+        let r = slip.loo_residual_px.unwrap();
+        assert!((r.x + 6.0).abs() < 0.05 && r.y.abs() < 0.05, "{r:?}");
+    }
 }
