@@ -44,6 +44,7 @@
 
 mod base_model;
 mod baseline;
+mod control;
 mod degree_grid;
 mod error;
 mod fit;
@@ -60,6 +61,9 @@ mod samples;
 mod table;
 mod view;
 
+pub use control::{
+    CONTROL_COLUMNS, ControlCheck, ControlFrame, ControlPoint, ControlReport, parse_control_points,
+};
 pub use degree_grid::{DegreeGrid, GRID_PHI_COUNT, GRID_THETA_COUNT};
 pub use error::{Error, Line, Result};
 pub use lut_file::{FORMAT_VERSION, MAGIC};

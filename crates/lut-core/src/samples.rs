@@ -247,7 +247,7 @@ fn parse_image_comment(comment: &str, line: usize) -> Result<Option<ImageSize>> 
     }))
 }
 
-fn parse_number(field: &str, name: &str, line: usize) -> Result<f64> {
+pub(crate) fn parse_number(field: &str, name: &str, line: usize) -> Result<f64> {
     let field = field.trim();
     let value: f64 = field
         .parse()
@@ -294,7 +294,7 @@ fn raw_sample([phi_deg, theta_deg, x, y]: [f64; 4], line: usize) -> Result<Sampl
 }
 
 /// The ray of angles read from text: phi in `[0, 180)`, theta in `[0, 360]`.
-fn ray_in_range(phi_deg: f64, theta_deg: f64, line: usize) -> Result<Ray> {
+pub(crate) fn ray_in_range(phi_deg: f64, theta_deg: f64, line: usize) -> Result<Ray> {
     if !(0.0..180.0).contains(&phi_deg) {
         return Err(Error::parse(
             line,
