@@ -7,7 +7,9 @@
 mod util;
 
 mod accuracy;
+mod check_plot;
 mod cli;
+mod control_points;
 mod end_to_end;
 mod fc_e8;
 mod golden;

@@ -35,15 +35,10 @@ pub enum Command {
     },
     /// Correct photos into perspective views, one output per input.
     Undistort(UndistortArgs),
-    /// Leave-one-out accuracy report of a samples file, with outliers and the polynomial
-    /// baseline.
-    Check {
-        /// Samples: CSV `phi_deg,theta_deg,x,y` or the report's appendix form.
-        samples: PathBuf,
-        /// Print JSON instead of text.
-        #[arg(long)]
-        json: bool,
-    },
+    /// Leave-one-out accuracy report of a samples file, with outliers, the polynomial
+    /// baseline and (--plot) a picture; or (--control) the errors of control points in a
+    /// corrected view.
+    Check(CheckArgs),
     /// Write a table as the report's `datax.txt` and `datay.txt` (1-degree grid).
     ExportGrid {
         /// A .lut table, or a samples CSV.
@@ -70,6 +65,65 @@ pub enum Command {
         #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
         max_phi: Option<f64>,
     },
+}
+
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// Samples: CSV `phi_deg,theta_deg,x,y` or the report's appendix form.
+    #[arg(required_unless_present = "control", conflicts_with = "control")]
+    pub samples: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Also draw the report as a PNG: the samples with their leave-one-out residuals and the
+    /// outliers, and the table's x(phi, theta) and y(phi, theta) as colour maps.
+    #[arg(long, value_name = "FILE.png")]
+    pub plot: Option<PathBuf>,
+    /// The calibration photo to draw the samples over (default: a blank canvas).
+    #[arg(long, value_name = "PHOTO", requires = "plot")]
+    pub image: Option<PathBuf>,
+    /// How many times the residual arrows are magnified (default: chosen from the errors so
+    /// that the arrows are visible; the plot's legend states it).
+    #[arg(long, value_name = "K", requires = "plot", allow_hyphen_values = true)]
+    pub arrow_scale: Option<f64>,
+    /// Control points: CSV with the columns phi_deg,theta_deg,x_measured,y_measured, positions
+    /// measured in a corrected view of --fov and --radius.
+    #[arg(long, value_name = "FILE.csv", requires_all = ["fov", "radius"], conflicts_with_all = ["plot"])]
+    pub control: Option<PathBuf>,
+    /// Field of view of the corrected view the control points were measured in, degrees.
+    #[arg(
+        long,
+        value_name = "DEG",
+        requires = "control",
+        allow_hyphen_values = true
+    )]
+    pub fov: Option<f64>,
+    /// Radius W of that view, pixels: f = W / tan(FOV / 2).
+    #[arg(
+        long,
+        value_name = "PX",
+        requires = "control",
+        allow_hyphen_values = true
+    )]
+    pub radius: Option<f64>,
+    /// That view's canvas, WIDTHxHEIGHT (default 2W x 2W); its centre ((w - 1) / 2,
+    /// (h - 1) / 2) is the optical centre unless --centre says otherwise.
+    #[arg(long, value_name = "WxH", requires = "control")]
+    pub size: Option<String>,
+    /// The coordinate of the first pixel in the control-point file: 0 (this project's
+    /// convention) or 1 (the report's program).
+    #[arg(long, value_name = "0|1", default_value_t = 0, requires = "control",
+          value_parser = clap::value_parser!(u8).range(0..=1))]
+    pub origin: u8,
+    /// The optical centre X,Y in the control-point file's coordinates (the report's is
+    /// 201,201 counted from 1).
+    #[arg(
+        long,
+        value_name = "X,Y",
+        requires = "control",
+        allow_hyphen_values = true
+    )]
+    pub centre: Option<String>,
 }
 
 /// How a table is built from samples (for commands that accept a samples CSV as the table).

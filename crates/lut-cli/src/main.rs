@@ -26,9 +26,7 @@ fn main() -> ExitCode {
             table_args,
         } => commands::lookup::run(table, rays, table_args, &mut out).map(|()| true),
         Command::Undistort(args) => commands::undistort::run(args, &mut std::io::stderr().lock()),
-        Command::Check { samples, json } => {
-            commands::check::run(samples, *json, &mut out).map(|()| true)
-        }
+        Command::Check(args) => commands::check::run(args, &mut out).map(|()| true),
         Command::ExportGrid {
             table,
             output,

@@ -1,22 +1,58 @@
 //! `lut check`: the leave-one-out report.
 
-use anyhow::Result;
-use lut_core::{CheckReport, ErrorSummary, SampleCheck};
+use anyhow::{Context, Result};
+use lut_core::{CheckReport, ErrorSummary, SampleCheck, Table, TableOptions};
 use serde_json::{Value, json};
 use std::io::Write;
-use std::path::Path;
 
-use crate::files::{note_slow_screening, read_samples};
+use super::{control, plot};
+use crate::cli::CheckArgs;
+use crate::files::{check_output, note_slow_screening, read_samples};
 
 /// How many of the largest errors among the samples that are not outliers the text report lists.
 const WORST_LISTED: usize = 10;
 
-pub fn run(samples_path: &Path, json: bool, out: &mut dyn Write) -> Result<()> {
+pub fn run(args: &CheckArgs, out: &mut dyn Write) -> Result<()> {
+    let Some(samples_path) = &args.samples else {
+        return control::run(args, out);
+    };
     let samples = read_samples(samples_path)?;
+    // Before the long work: the plot's destination and photo.
+    let plot_setup = match &args.plot {
+        Some(path) => {
+            let mut inputs = vec![samples_path.as_path()];
+            inputs.extend(args.image.as_deref());
+            check_output(path, &inputs)?;
+            Some(plot::Setup::new(
+                path,
+                args.image.as_deref(),
+                args.arrow_scale,
+            )?)
+        }
+        None => None,
+    };
     note_slow_screening(samples_path, &samples, false, &mut std::io::stderr().lock())?;
     let report = CheckReport::new(&samples);
-    if json {
-        writeln!(out, "{}", serde_json::to_string_pretty(&to_json(&report))?)?;
+    let plotted = match plot_setup {
+        Some(setup) => {
+            let table = Table::from_report(&samples, &report, &TableOptions::default())
+                .with_context(|| format!("cannot build a table from {}", samples_path.display()))?;
+            let title = format!("lut check {}", samples_path.display());
+            Some(setup.write(&samples, &report, &table, &title)?)
+        }
+        None => None,
+    };
+    if args.json {
+        let mut value = to_json(&report);
+        if let Some(p) = &plotted {
+            value["plot"] = json!({
+                "file": p.path.display().to_string(),
+                "width": p.width,
+                "height": p.height,
+                "arrow_scale": p.arrow_scale,
+            });
+        }
+        writeln!(out, "{}", serde_json::to_string_pretty(&value)?)?;
     } else {
         write_summary(&report, out)?;
         let mut kept: Vec<&SampleCheck> = report
@@ -31,6 +67,16 @@ pub fn run(samples_path: &Path, json: bool, out: &mut dyn Write) -> Result<()> {
         )?;
         for s in kept.iter().take(WORST_LISTED) {
             writeln!(out, "  {}", describe(s))?;
+        }
+        if let Some(p) = &plotted {
+            writeln!(
+                out,
+                "plot: {} ({}x{}, residual arrows magnified {}x)",
+                p.path.display(),
+                p.width,
+                p.height,
+                p.arrow_scale
+            )?;
         }
     }
     Ok(())
@@ -68,7 +114,7 @@ pub fn write_summary(report: &CheckReport, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
-fn summary_line(s: &ErrorSummary) -> String {
+pub fn summary_line(s: &ErrorSummary) -> String {
     if s.count == 0 {
         return "none: too few samples to predict one from the others".into();
     }
@@ -99,13 +145,13 @@ fn describe(s: &SampleCheck) -> String {
 }
 
 /// Angles and pixels as short as they can be without losing what a file said.
-fn fmt_num(v: f64) -> String {
+pub fn fmt_num(v: f64) -> String {
     let rounded = (v * 1e6).round() / 1e6;
     format!("{rounded}")
 }
 
 /// A summary as JSON; `null` figures when there were no errors to summarise.
-fn summary_json(s: &ErrorSummary) -> Value {
+pub fn summary_json(s: &ErrorSummary) -> Value {
     if s.count == 0 {
         return json!({
             "count": 0,

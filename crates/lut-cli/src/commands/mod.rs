@@ -2,6 +2,8 @@
 
 pub mod build;
 pub mod check;
+pub mod control;
 pub mod grid;
 pub mod lookup;
+pub mod plot;
 pub mod undistort;
