@@ -13,3 +13,4 @@ mod control_points;
 mod end_to_end;
 mod fc_e8;
 mod golden;
+mod view_chain_props;
