@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Everything CI checks, in one script (run it before you push): formatting, lints, the whole
-# test suite, the docs, and a wasm32 build of lut-core without its default features.
+# test suite, the docs, a wasm32 build of lut-core without its default features, and the fuzz
+# targets' lints.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -26,5 +27,11 @@ RUSTDOCFLAGS="-D warnings" cargo doc --locked --workspace --no-deps
 
 step "lut-core for wasm32 (no default features)"
 cargo check --locked -p lut-core --no-default-features --target wasm32-unknown-unknown
+
+# Running the fuzz targets needs nightly and cargo-fuzz (minutes to install and build with
+# sanitizers), so CI only lints them on stable; README.md, "Fuzzing", says how to run them.
+step "fuzz targets (lint only)"
+rustfmt --check --edition 2024 fuzz/fuzz_targets/*.rs
+cargo clippy --locked --manifest-path fuzz/Cargo.toml -- -D warnings
 
 step "all checks passed"
