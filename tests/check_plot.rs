@@ -117,6 +117,41 @@ fn plot_rings_the_fc_e8_outliers_and_maps_both_surfaces() {
 }
 
 #[test]
+fn plot_without_an_image_size_shows_the_samples_bounding_box() {
+    let env = TestEnv::new();
+    let text: String = crate::util::asset_text("fc-e8-samples.csv")
+        .lines()
+        .filter(|l| !l.starts_with("# image:"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    env.write("no-size.csv", text);
+    let run = env
+        .lut(["check", "no-size.csv", "--plot", "p.png", "--json"])
+        .ok();
+    let json: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    let picture = image::open(env.path("p.png")).unwrap().to_rgb8();
+    assert_eq!(picture.dimensions(), SIZE);
+    // The panel shows the samples' bounding box with a margin of 5% of its larger side.
+    let samples = json["samples"].as_array().unwrap();
+    let xy = |s: &serde_json::Value| (s["x"].as_f64().unwrap(), s["y"].as_f64().unwrap());
+    let (mut lo, mut hi) = ((f64::MAX, f64::MAX), (f64::MIN, f64::MIN));
+    for s in samples {
+        let (x, y) = xy(s);
+        lo = (lo.0.min(x), lo.1.min(y));
+        hi = (hi.0.max(x), hi.1.max(y));
+    }
+    let margin = 0.05 * (hi.0 - lo.0).max(hi.1 - lo.1);
+    let size = (hi.0 - lo.0 + 2.0 * margin, hi.1 - lo.1 + 2.0 * margin);
+    for s in samples.iter().filter(|s| s["outlier"] == true) {
+        let (x, y) = xy(s);
+        // `in_picture` takes pixels of an image whose corner is at (-0.5, -0.5).
+        let at = in_picture(size, x - (lo.0 - margin) - 0.5, y - (lo.1 - margin) - 0.5);
+        let red = red_on_ring(&picture, at);
+        assert!(red >= 60, "line {}: {red} of 72 ring points red", s["line"]);
+    }
+}
+
+#[test]
 fn plot_draws_the_samples_over_the_photo() {
     let env = TestEnv::new();
     env.copy_asset("samyang-12mm/samples.csv", "samples.csv");
