@@ -255,7 +255,9 @@ fn plot_inputs_are_checked_and_never_replaced() {
         ])
         .failed();
     assert_contains(&run.stderr, "--arrow-scale -2: the magnification must be");
-    assert!(!env.path("p.png").exists());
+    let run = env.lut(["check", "fc-e8.csv", "--plot", "p.jpg"]).failed();
+    assert_contains(&run.stderr, "--plot p.jpg: the plot is a PNG picture");
+    assert!(!env.path("p.png").exists() && !env.path("p.jpg").exists());
 
     // The plot may replace neither the samples nor the photo.
     let run = env

@@ -82,6 +82,15 @@ pub struct Plotted {
 impl Setup {
     /// Reads the photo (if any) and checks the arrow scale.
     pub fn new(path: &Path, photo: Option<&Path>, arrow_scale: Option<f64>) -> Result<Self> {
+        if !path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+        {
+            bail!(
+                "--plot {}: the plot is a PNG picture; give it a name ending in .png",
+                path.display()
+            );
+        }
         if let Some(k) = arrow_scale
             && !(k > 0.0 && k.is_finite())
         {
