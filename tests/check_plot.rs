@@ -216,7 +216,7 @@ fn plot_inputs_are_checked_and_never_replaced() {
         .failed();
     assert_contains(
         &run.stderr,
-        "error: --image notes.txt: cannot decode the photo",
+        "error: --image notes.txt: not an image in a format `lut` reads",
     );
     let run = env
         .lut([

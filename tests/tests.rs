@@ -7,10 +7,12 @@
 mod util;
 
 mod accuracy;
+mod batch;
 mod check_plot;
 mod cli;
 mod control_points;
 mod end_to_end;
+mod export;
 mod fc_e8;
 mod golden;
 mod view_chain_props;

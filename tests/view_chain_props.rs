@@ -14,6 +14,10 @@ use std::sync::OnceLock;
 /// 0.00000 px (Kannala-Brandt) and 0.0096 px (Mei) there.
 const SYMMETRIC_TOLERANCE_PX: f64 = 1e-3;
 const ASYMMETRIC_TOLERANCE_PX: f64 = 0.03;
+/// The `Map` computes exact positions on a node grid and interpolates between them, promising
+/// 5e-3 px at each cell's check pixels (`INTERPOLATION_TOLERANCE_PX` in lut-core's map.rs);
+/// elsewhere in a cell it may be a little further off.
+const MAP_TOLERANCE_PX: f64 = 0.01;
 
 type Case = (Box<dyn Lens + Send + Sync>, Table, f64);
 
@@ -81,7 +85,7 @@ proptest! {
             prop_assert!((p - truth).norm() < *tolerance, "{ray:?}: table {p}, lens {truth}");
             let m = mapped.expect("the map has the pixel too");
             prop_assert!(
-                (f64::from(m.x) - p.x).abs() < 1e-3 && (f64::from(m.y) - p.y).abs() < 1e-3,
+                (Point2::new(f64::from(m.x), f64::from(m.y)) - p).norm() < MAP_TOLERANCE_PX,
                 "map {m} vs table {p}"
             );
         }

@@ -33,8 +33,12 @@ pub enum Command {
         #[command(flatten)]
         table_args: TableArgs,
     },
-    /// Correct photos into perspective views, one output per input.
+    /// Correct photos into perspective views, one output per input: files, folders and glob
+    /// patterns, in parallel, skipping outputs that exist.
     Undistort(UndistortArgs),
+    /// Write the map of a view for other tools: OpenCV's `remap` (.npy), ffmpeg's `remap`
+    /// filter (.pgm) and Nuke/Natron STMaps (.exr).
+    Export(ExportArgs),
     /// Leave-one-out accuracy report of a samples file, with outliers, the polynomial
     /// baseline and (--plot) a picture; or (--control) the errors of control points in a
     /// corrected view.
@@ -142,12 +146,95 @@ pub struct TableArgs {
 pub struct UndistortArgs {
     /// A .lut table, or a samples CSV (built on the fly).
     pub table: PathBuf,
-    /// Fisheye photos.
-    #[arg(required = true)]
+    /// Fisheye photos: files, folders (their JPEG, PNG, TIFF and WebP files) and glob patterns
+    /// such as 'shoot/**/*.jpg' (quoted, so that `lut` expands them).
+    #[arg(required_unless_present = "files_from")]
     pub images: Vec<PathBuf>,
-    /// Output folder (created if missing).
+    /// Also look through the sub-folders of folders.
+    #[arg(short, long)]
+    pub recursive: bool,
+    /// Read more photo paths from FILE, one per line (`-` reads standard input).
+    #[arg(long, value_name = "FILE")]
+    pub files_from: Option<PathBuf>,
+    /// Correct only every N-th photo of the whole list, starting with photo K (counted from
+    /// 0), so that N machines can share one list.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Output folder (created if missing). Each output keeps its photo's path relative to the
+    /// folder or pattern it was found through; a photo named directly keeps its name.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Added to each output's name before the extension (e.g. `_rect`).
+    #[arg(long, default_value = "")]
+    pub suffix: String,
+    /// Replace outputs that exist (by default they are skipped).
+    #[arg(long)]
+    pub overwrite: bool,
+    /// How many threads work on photos (default: one per core).
+    #[arg(short, long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub jobs: Option<u16>,
+    /// Print a line for every photo.
+    #[arg(short, long)]
+    pub verbose: bool,
+    /// Refuse photos larger than this, megapixels.
+    #[arg(long, value_name = "MPX", default_value_t = 250.0)]
+    pub max_megapixels: f64,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Sampling method.
+    #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
+    pub interp: InterpArg,
+    /// Colour for pixels the lens does not see: GRAY, R,G,B or R,G,B,A, 0-255.
+    #[arg(long, value_name = "R,G,B", default_value = "0,0,0")]
+    pub fill: String,
+    /// Output format. PNG and TIFF keep 16-bit photos 16-bit; JPEG and WebP are 8-bit.
+    #[arg(long, value_enum, default_value_t = FormatArg::Png)]
+    pub format: FormatArg,
+    /// JPEG quality, 1-100 (default 90). PNG, TIFF and WebP are written lossless.
+    #[arg(long, value_name = "Q", value_parser = clap::value_parser!(u8).range(1..=100))]
+    pub quality: Option<u8>,
+    #[command(flatten)]
+    pub table_args: TableArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// A .lut table, or a samples CSV (built on the fly).
+    pub table: PathBuf,
+    /// The size of the fisheye photos the maps apply to, WIDTHxHEIGHT.
+    #[arg(long = "for", value_name = "WxH")]
+    pub source: String,
+    /// Prefix of the files written: PREFIX_map_x.npy and PREFIX_map_y.npy, PREFIX_xmap.pgm
+    /// and PREFIX_ymap.pgm, PREFIX_stmap.exr.
+    #[arg(short, long, value_name = "PREFIX")]
+    pub output: PathBuf,
+    /// Which tools' maps to write, comma-separated (default: all three).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub to: Vec<ExportFormat>,
+    /// Write the maps that re-distort a view back into the fisheye frame (their size is the
+    /// photo's) instead of those that correct a photo into the view.
+    #[arg(long)]
+    pub redistort: bool,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    #[command(flatten)]
+    pub table_args: TableArgs,
+}
+
+/// A map format of another tool.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExportFormat {
+    /// `map_x`/`map_y` float32 `.npy` arrays for `cv2.remap`.
+    Opencv,
+    /// 16-bit binary PGM `xmap`/`ymap` for ffmpeg's `remap` filter.
+    Ffmpeg,
+    /// An OpenEXR STMap: normalised source coordinates in R and G, coverage in A.
+    Stmap,
+}
+
+/// The perspective view to correct into.
+#[derive(Debug, Args)]
+pub struct ViewArgs {
     /// Field of view of the corrected view, degrees, in (0, 180).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub fov: f64,
@@ -160,9 +247,6 @@ pub struct UndistortArgs {
     /// Fill only the disc of radius W (circle) or the whole canvas (none).
     #[arg(long, value_enum, default_value_t = MaskArg::None)]
     pub mask: MaskArg,
-    /// Sampling method.
-    #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
-    pub interp: InterpArg,
     /// Turn the view right (positive) or left, degrees.
     #[arg(
         long,
@@ -187,14 +271,6 @@ pub struct UndistortArgs {
         allow_hyphen_values = true
     )]
     pub roll: f64,
-    /// Colour for pixels the lens does not see: GRAY, R,G,B or R,G,B,A, 0-255.
-    #[arg(long, value_name = "R,G,B", default_value = "0,0,0")]
-    pub fill: String,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = FormatArg::Png)]
-    pub format: FormatArg,
-    #[command(flatten)]
-    pub table_args: TableArgs,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -215,6 +291,7 @@ pub enum FormatArg {
     Png,
     Jpeg,
     Tiff,
+    Webp,
 }
 
 impl FormatArg {
@@ -223,6 +300,7 @@ impl FormatArg {
             FormatArg::Png => "png",
             FormatArg::Jpeg => "jpg",
             FormatArg::Tiff => "tiff",
+            FormatArg::Webp => "webp",
         }
     }
 
@@ -231,6 +309,7 @@ impl FormatArg {
             FormatArg::Png => image::ImageFormat::Png,
             FormatArg::Jpeg => image::ImageFormat::Jpeg,
             FormatArg::Tiff => image::ImageFormat::Tiff,
+            FormatArg::Webp => image::ImageFormat::WebP,
         }
     }
 }

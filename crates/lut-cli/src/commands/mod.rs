@@ -3,6 +3,7 @@
 pub mod build;
 pub mod check;
 pub mod control;
+pub mod export;
 pub mod grid;
 pub mod lookup;
 pub mod plot;

@@ -24,6 +24,11 @@ use std::path::{Path, PathBuf};
 use std::sync::Once;
 
 use crate::files::{read_bytes, write_atomically};
+use crate::photo;
+
+/// The largest calibration photo drawn, pixels: the default limit of `lut undistort`
+/// (`--max-megapixels`).
+const MAX_PHOTO_PIXELS: u64 = 250_000_000;
 
 /// The picture's width, pixels.
 pub const WIDTH: u32 = 1600;
@@ -99,8 +104,8 @@ impl Setup {
         let photo = match photo {
             Some(p) => {
                 let bytes = read_bytes(p)?;
-                let decoded = image::load_from_memory(&bytes)
-                    .with_context(|| format!("--image {}: cannot decode the photo", p.display()))?;
+                let decoded = photo::decode(&bytes, MAX_PHOTO_PIXELS)
+                    .with_context(|| format!("--image {}", p.display()))?;
                 Some((p.to_path_buf(), decoded.to_rgb8()))
             }
             None => None,
