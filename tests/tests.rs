@@ -8,11 +8,14 @@ mod util;
 
 mod accuracy;
 mod batch;
+mod check_plot;
 mod cli;
+mod control_points;
 mod end_to_end;
 mod export;
 mod fc_e8;
 mod golden;
 mod models;
 mod target;
+mod view_chain_props;
 mod views;

@@ -32,9 +32,7 @@ fn main() -> ExitCode {
         } => commands::lookup::run(table, rays, table_args, &mut out).map(|()| ExitCode::SUCCESS),
         Command::Undistort(args) => commands::undistort::run(args),
         Command::Export(args) => commands::export::run(args, &mut out).map(|()| ExitCode::SUCCESS),
-        Command::Check { samples, json } => {
-            commands::check::run(samples, *json, &mut out).map(|()| ExitCode::SUCCESS)
-        }
+        Command::Check(args) => commands::check::run(args, &mut out).map(|()| ExitCode::SUCCESS),
         Command::ExportGrid {
             table,
             output,

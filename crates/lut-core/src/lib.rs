@@ -50,6 +50,7 @@
 
 mod base_model;
 mod baseline;
+mod control;
 mod degree_grid;
 mod error;
 mod fisheye_view;
@@ -70,6 +71,9 @@ mod table;
 mod target;
 mod view;
 
+pub use control::{
+    CONTROL_COLUMNS, ControlCheck, ControlFrame, ControlPoint, ControlReport, parse_control_points,
+};
 pub use degree_grid::{DegreeGrid, GRID_PHI_COUNT, GRID_THETA_COUNT};
 pub use error::{Error, Line, Result};
 pub use fisheye_view::{Fisheye, FisheyeProjection};
