@@ -1,0 +1,827 @@
+//! [`LutApp`]: the report's two-picture window. Left, the corrected view (drawn on the GPU);
+//! right, the photo with the outline of what the view shows; the controls above.
+
+use crate::files::{self, Opened};
+use crate::grid::{GRID_SIDE, RayGrid};
+use crate::{assets, export, gpu, overlay};
+use eframe::egui::{self, Color32, Rect, Sense, Stroke, Vec2};
+use eframe::egui_wgpu::RenderState;
+use lut_core::{Interpolation, Mask, Orientation, Perspective, Samples, Table, TableOptions};
+use std::sync::{Arc, Mutex};
+use web_time::Instant;
+
+/// The lenses the page ships with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Demo {
+    /// The Samyang 12 mm samples with its street photo.
+    Street,
+    /// The report's Nikon FC-E8 samples, correcting a test pattern (no FC-E8 photo is shipped).
+    FcE8,
+}
+
+impl Demo {
+    /// The name the demo menu shows.
+    pub fn label(self) -> &'static str {
+        match self {
+            Demo::Street => "Samyang 12 mm + street photo",
+            Demo::FcE8 => "Nikon FC-E8 samples + test pattern",
+        }
+    }
+}
+
+/// The settings of the view, as the controls set them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewSettings {
+    /// Field of view, degrees.
+    pub fov_deg: f64,
+    /// Radius W, pixels.
+    pub radius_px: f64,
+    /// Canvas width, pixels.
+    pub width: u32,
+    /// Canvas height, pixels.
+    pub height: u32,
+    /// Fill only the disc of radius W.
+    pub circle_mask: bool,
+    /// Turn right, degrees.
+    pub yaw_deg: f64,
+    /// Tilt up, degrees.
+    pub pitch_deg: f64,
+    /// How the photo is sampled.
+    pub interpolation: Interpolation,
+}
+
+impl Default for ViewSettings {
+    /// The README's correction: FOV 130, W = 360, 960x560.
+    fn default() -> Self {
+        ViewSettings {
+            fov_deg: 130.0,
+            radius_px: 360.0,
+            width: 960,
+            height: 560,
+            circle_mask: false,
+            yaw_deg: 0.0,
+            pitch_deg: 0.0,
+            interpolation: Interpolation::Bilinear,
+        }
+    }
+}
+
+impl ViewSettings {
+    /// The `lut-core` view.
+    pub fn view(&self) -> Result<Perspective, String> {
+        let mask = if self.circle_mask {
+            Mask::Circle
+        } else {
+            Mask::Full
+        };
+        Perspective::with_canvas(self.radius_px, self.fov_deg, self.width, self.height)
+            .and_then(|v| {
+                v.with_mask(mask).with_orientation(Orientation {
+                    yaw_deg: self.yaw_deg,
+                    pitch_deg: self.pitch_deg,
+                    roll_deg: 0.0,
+                })
+            })
+            .map_err(|e| e.to_string())
+    }
+}
+
+struct Photo {
+    name: String,
+    full: image::RgbImage,
+    texture: egui::TextureHandle,
+}
+
+struct Lens {
+    name: String,
+    table: Table,
+}
+
+/// A table scaled to the photo and its grid on the GPU.
+struct Ready {
+    table: Table,
+    grid: RayGrid,
+}
+
+/// Work that blocks the page for a moment; it runs one frame after it is asked for, so the
+/// spinner that says so is on screen meanwhile.
+enum Job {
+    Demo(Demo),
+    Open(Vec<(String, Result<Vec<u8>, String>)>),
+    Download,
+}
+
+type Inbox = Arc<Mutex<Vec<(String, Result<Vec<u8>, String>)>>>;
+
+/// Timings of the last changes, seconds.
+#[derive(Debug, Default, Clone, Copy)]
+struct Timings {
+    table: Option<f64>,
+    grid: Option<f64>,
+    download: Option<f64>,
+    update: f64,
+    frame: f64,
+}
+
+/// The app: the state of the page and its drawing.
+pub struct LutApp {
+    gpu: Option<RenderState>,
+    photo: Option<Photo>,
+    lens: Option<Lens>,
+    ready: Option<Ready>,
+    demo: Option<Demo>,
+    /// The view's settings; tests and the page's controls change them.
+    pub settings: ViewSettings,
+    show_samples: bool,
+    error: Option<String>,
+    notice: Option<String>,
+    jobs: Vec<Job>,
+    job_shown: bool,
+    inbox: Inbox,
+    timings: Timings,
+    last_frame: Option<Instant>,
+    view_rect: Option<Rect>,
+    fov_slider_rect: Option<Rect>,
+}
+
+impl LutApp {
+    /// Creates the app with the street photo and its samples loaded.
+    pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
+        let gpu = cc.wgpu_render_state.clone();
+        if let Some(gpu) = &gpu {
+            gpu::init(gpu);
+        }
+        let mut app = LutApp {
+            gpu,
+            photo: None,
+            lens: None,
+            ready: None,
+            demo: None,
+            settings: ViewSettings::default(),
+            show_samples: false,
+            error: None,
+            notice: None,
+            jobs: Vec::new(),
+            job_shown: false,
+            inbox: Inbox::default(),
+            timings: Timings::default(),
+            last_frame: None,
+            view_rect: None,
+            fov_slider_rect: None,
+        };
+        app.load_demo(&cc.egui_ctx, Demo::Street);
+        app
+    }
+
+    /// The error the page shows, if any.
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+
+    /// Where the corrected view was drawn in the last frame, points.
+    pub fn view_rect(&self) -> Option<Rect> {
+        self.view_rect
+    }
+
+    /// Whether a photo and a table that fits it are loaded (the view is drawn).
+    pub fn is_ready(&self) -> bool {
+        self.ready.is_some()
+    }
+
+    /// The corrected image the download gives, as PNG bytes.
+    pub fn corrected_png(&self) -> Result<Vec<u8>, String> {
+        let (Some(ready), Some(photo)) = (&self.ready, &self.photo) else {
+            return Err("no photo with a table that fits it is loaded".to_owned());
+        };
+        let view = self.settings.view()?;
+        export::corrected_png(
+            &ready.table,
+            &view,
+            &photo.full,
+            self.settings.interpolation,
+        )
+    }
+
+    /// Opens files as if they were dropped on the page (the photo first, then the table).
+    pub fn open_files(
+        &mut self,
+        ctx: &egui::Context,
+        files: Vec<(String, Result<Vec<u8>, String>)>,
+    ) {
+        let mut photo = None;
+        let mut lens = None;
+        let mut errors = Vec::new();
+        for (name, bytes) in files {
+            let opened = bytes
+                .map_err(|e| format!("cannot read {name}: {e}"))
+                .and_then(|b| files::open(&name, &b));
+            match opened {
+                Ok(Opened::Photo(p)) => photo = Some((name, p)),
+                Ok(Opened::Table(t)) => lens = Some(Lens { name, table: t }),
+                Ok(Opened::Samples(s)) => match self.build_table(&name, &s, None) {
+                    Ok(t) => lens = Some(Lens { name, table: t }),
+                    Err(e) => errors.push(e),
+                },
+                Err(e) => errors.push(e),
+            }
+        }
+        if photo.is_some() || lens.is_some() {
+            self.demo = None;
+        }
+        if let Some((name, p)) = photo {
+            self.set_photo(ctx, name, p);
+        }
+        if let Some(l) = lens {
+            self.lens = Some(l);
+        }
+        self.notice = self.lens.as_ref().and_then(outliers_note);
+        self.prepare();
+        if !errors.is_empty() {
+            self.error = Some(errors.join("\n"));
+        }
+    }
+
+    fn build_table(
+        &mut self,
+        name: &str,
+        samples: &Samples,
+        max_phi_deg: Option<f64>,
+    ) -> Result<Table, String> {
+        let start = Instant::now();
+        let options = TableOptions {
+            max_phi_deg,
+            ..TableOptions::default()
+        };
+        let table = Table::from_samples(samples, &options)
+            .map_err(|e| format!("cannot build a table from {name}: {e}"))?;
+        self.timings.table = Some(start.elapsed().as_secs_f64());
+        Ok(table)
+    }
+
+    fn load_demo(&mut self, ctx: &egui::Context, demo: Demo) {
+        let (name, text, max_phi) = match demo {
+            Demo::Street => ("samyang-12mm/samples.csv", assets::STREET_SAMPLES, None),
+            Demo::FcE8 => (
+                "fc-e8-samples.csv",
+                assets::FC_E8_SAMPLES,
+                Some(assets::FC_E8_MAX_PHI_DEG),
+            ),
+        };
+        let table = Samples::parse(text)
+            .map_err(|e| format!("{name}: {e}"))
+            .and_then(|s| self.build_table(name, &s, max_phi));
+        let photo = match demo {
+            Demo::Street => image::load_from_memory(assets::STREET_PHOTO)
+                .map(|p| p.to_rgb8())
+                .map_err(|e| format!("street.jpg: {e}")),
+            Demo::FcE8 => Ok(assets::test_pattern(400, 400, 10)),
+        };
+        match (table, photo) {
+            (Ok(table), Ok(photo)) => {
+                let photo_name = match demo {
+                    Demo::Street => "samyang-12mm/street.jpg",
+                    Demo::FcE8 => "test pattern (400x400)",
+                };
+                self.set_photo(ctx, photo_name.to_owned(), photo);
+                self.lens = Some(Lens {
+                    name: name.to_owned(),
+                    table,
+                });
+                self.demo = Some(demo);
+                if demo == Demo::FcE8 {
+                    self.settings = ViewSettings {
+                        fov_deg: 120.0,
+                        radius_px: 200.0,
+                        width: 600,
+                        height: 400,
+                        ..self.settings
+                    };
+                } else {
+                    self.settings = ViewSettings {
+                        interpolation: self.settings.interpolation,
+                        ..ViewSettings::default()
+                    };
+                }
+                self.notice = self.lens.as_ref().and_then(outliers_note);
+                self.prepare();
+            }
+            (Err(e), _) | (_, Err(e)) => self.error = Some(e),
+        }
+    }
+
+    fn set_photo(&mut self, ctx: &egui::Context, name: String, full: image::RgbImage) {
+        let limit = self
+            .gpu
+            .as_ref()
+            .map_or(2048, gpu::max_texture_side)
+            .min(4096);
+        let shown = if full.width().max(full.height()) > limit {
+            let s = f64::from(limit) / f64::from(full.width().max(full.height()));
+            let w = ((f64::from(full.width()) * s).round() as u32).max(1);
+            let h = ((f64::from(full.height()) * s).round() as u32).max(1);
+            image::imageops::resize(&full, w, h, image::imageops::FilterType::Triangle)
+        } else {
+            full.clone()
+        };
+        let rgba = image::DynamicImage::ImageRgb8(shown).to_rgba8();
+        if let Some(gpu) = &self.gpu {
+            gpu::set_photo(gpu, &rgba);
+        }
+        let size = [rgba.width() as usize, rgba.height() as usize];
+        let color = egui::ColorImage::from_rgba_unmultiplied(size, rgba.as_raw());
+        let texture = ctx.load_texture("photo", color, egui::TextureOptions::LINEAR);
+        self.photo = Some(Photo {
+            name,
+            full,
+            texture,
+        });
+    }
+
+    /// Scales the table to the photo and samples its grid for the GPU.
+    fn prepare(&mut self) {
+        self.ready = None;
+        self.error = None;
+        let (Some(photo), Some(lens)) = (&self.photo, &self.lens) else {
+            return;
+        };
+        let (w, h) = photo.full.dimensions();
+        let table = if lens.table.image_size().is_some() {
+            match lens.table.for_image_size(w, h) {
+                Ok(t) => t,
+                Err(e) => {
+                    self.error = Some(format!("{} does not fit {}: {e}", lens.name, photo.name));
+                    return;
+                }
+            }
+        } else {
+            lens.table.clone()
+        };
+        let start = Instant::now();
+        let grid = RayGrid::new(&table, w, h, GRID_SIDE);
+        self.timings.grid = Some(start.elapsed().as_secs_f64());
+        if let Some(gpu) = &self.gpu {
+            gpu::set_grid(gpu, &grid);
+        }
+        self.ready = Some(Ready { table, grid });
+    }
+
+    fn run_job(&mut self, ctx: &egui::Context, job: Job) {
+        match job {
+            Job::Demo(d) => self.load_demo(ctx, d),
+            Job::Open(files) => self.open_files(ctx, files),
+            Job::Download => {
+                let start = Instant::now();
+                let name = self.photo.as_ref().map_or("corrected".to_owned(), |p| {
+                    let stem = p.name.rsplit('/').next().unwrap_or(&p.name);
+                    let stem = stem.rsplit_once('.').map_or(stem, |(s, _)| s);
+                    format!("{stem}-corrected")
+                });
+                let result = self
+                    .corrected_png()
+                    .and_then(|png| export::save(&format!("{name}.png"), &png));
+                self.timings.download = Some(start.elapsed().as_secs_f64());
+                match result {
+                    Ok(Some(saved)) => self.notice = Some(format!("saved {saved}")),
+                    Ok(None) => {}
+                    Err(e) => self.error = Some(e),
+                }
+            }
+        }
+    }
+
+    fn receive_files(&mut self, ctx: &egui::Context) {
+        let dropped = ctx.input(|i| i.raw.dropped_files.clone());
+        for file in dropped {
+            let name = file.path().file_name().map_or_else(
+                || file.path().display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            );
+            read_dropped(ctx, &self.inbox, name, file);
+        }
+        let received: Vec<_> =
+            std::mem::take(&mut *self.inbox.lock().unwrap_or_else(|e| e.into_inner()));
+        if !received.is_empty() {
+            self.jobs.push(Job::Open(received));
+        }
+    }
+
+    fn controls(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            if ui.button("Open photo / samples / .lut…").clicked() {
+                pick_files(ui.ctx(), &self.inbox);
+            }
+            let current = self.demo.map_or("your files", Demo::label);
+            egui::ComboBox::from_label("demo")
+                .selected_text(current)
+                .show_ui(ui, |ui| {
+                    for d in [Demo::Street, Demo::FcE8] {
+                        if ui
+                            .selectable_label(self.demo == Some(d), d.label())
+                            .clicked()
+                        {
+                            self.jobs.push(Job::Demo(d));
+                        }
+                    }
+                });
+            let (w, h) = (self.settings.width, self.settings.height);
+            if ui
+                .add_enabled(
+                    self.ready.is_some(),
+                    egui::Button::new(format!("Download PNG ({w}x{h})")),
+                )
+                .clicked()
+            {
+                self.jobs.push(Job::Download);
+            }
+            if !self.jobs.is_empty() {
+                ui.spinner();
+                ui.label("working…");
+            }
+        });
+        ui.horizontal_wrapped(|ui| {
+            let s = &mut self.settings;
+            let fov = ui.add(
+                egui::Slider::new(&mut s.fov_deg, 1.0..=179.0)
+                    .text("FOV (deg)")
+                    .fixed_decimals(1),
+            );
+            self.fov_slider_rect = Some(fov.rect);
+            ui.add(
+                egui::Slider::new(&mut s.radius_px, 10.0..=2000.0)
+                    .logarithmic(true)
+                    .text("radius W (px)")
+                    .fixed_decimals(0),
+            );
+            ui.label("canvas");
+            ui.add(
+                egui::DragValue::new(&mut s.width)
+                    .range(16..=8192)
+                    .suffix(" px"),
+            );
+            ui.label("x");
+            ui.add(
+                egui::DragValue::new(&mut s.height)
+                    .range(16..=8192)
+                    .suffix(" px"),
+            );
+        });
+        ui.horizontal_wrapped(|ui| {
+            let s = &mut self.settings;
+            ui.add(
+                egui::DragValue::new(&mut s.yaw_deg)
+                    .range(-180.0..=180.0)
+                    .speed(0.5)
+                    .prefix("yaw ")
+                    .suffix("°"),
+            );
+            ui.add(
+                egui::DragValue::new(&mut s.pitch_deg)
+                    .range(-90.0..=90.0)
+                    .speed(0.5)
+                    .prefix("pitch ")
+                    .suffix("°"),
+            );
+            if ui.button("look ahead").clicked() {
+                s.yaw_deg = 0.0;
+                s.pitch_deg = 0.0;
+            }
+            ui.checkbox(&mut s.circle_mask, "circle mask");
+            egui::ComboBox::from_label("sampling")
+                .selected_text(interpolation_name(s.interpolation))
+                .show_ui(ui, |ui| {
+                    for i in [
+                        Interpolation::Nearest,
+                        Interpolation::Bilinear,
+                        Interpolation::Bicubic,
+                    ] {
+                        ui.selectable_value(&mut s.interpolation, i, interpolation_name(i));
+                    }
+                });
+            ui.checkbox(&mut self.show_samples, "sample points");
+        });
+        ui.horizontal_wrapped(|ui| {
+            ui.small(self.describe());
+        });
+        if let Some(notice) = &self.notice {
+            ui.small(notice.as_str());
+        }
+        if let Some(error) = self.error.clone() {
+            ui.horizontal_wrapped(|ui| {
+                ui.colored_label(ui.visuals().error_fg_color, format!("error: {error}"));
+                if ui.small_button("dismiss").clicked() {
+                    self.error = None;
+                }
+            });
+        }
+    }
+
+    fn describe(&self) -> String {
+        let mut parts = Vec::new();
+        if let (Some(photo), Some(lens)) = (&self.photo, &self.lens) {
+            parts.push(format!(
+                "{} ({}x{}) with {}: {} samples, {} outliers left out, max phi {:.1}°",
+                photo.name,
+                photo.full.width(),
+                photo.full.height(),
+                lens.name,
+                lens.table.samples().len(),
+                lens.table.excluded().len(),
+                lens.table.max_phi_deg()
+            ));
+        }
+        let t = self.timings;
+        let ms = |s: f64| format!("{:.1} ms", s * 1000.0);
+        if let Some(s) = t.table {
+            parts.push(format!("table built in {}", ms(s)));
+        }
+        if let Some(s) = t.grid {
+            parts.push(format!("grid {GRID_SIDE}² in {}", ms(s)));
+        }
+        parts.push(format!(
+            "update {} on the CPU, frame every {}",
+            ms(t.update),
+            ms(t.frame)
+        ));
+        if let Some(s) = t.download {
+            parts.push(format!("last download {}", ms(s)));
+        }
+        parts.join(" · ")
+    }
+
+    fn corrected_view(&mut self, ui: &mut egui::Ui) {
+        let (w, h) = (
+            f64::from(self.settings.width),
+            f64::from(self.settings.height),
+        );
+        let rect = fit(ui.available_rect_before_wrap(), w / h);
+        let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        self.view_rect = Some(rect);
+        if response.dragged() {
+            // Dragging moves the picture with the pointer: the camera turns the other way.
+            let deg_per_point = self.settings.fov_deg / (2.0 * self.settings.radius_px) * w
+                / f64::from(rect.width());
+            let d = response.drag_delta();
+            let s = &mut self.settings;
+            s.yaw_deg = wrap_180(s.yaw_deg - f64::from(d.x) * deg_per_point);
+            s.pitch_deg = (s.pitch_deg + f64::from(d.y) * deg_per_point).clamp(-90.0, 90.0);
+        }
+        if response.double_clicked() {
+            self.settings.yaw_deg = 0.0;
+            self.settings.pitch_deg = 0.0;
+        }
+        let painter = ui.painter_at(rect);
+        painter.rect_filled(rect, 0.0, Color32::BLACK);
+        match (&self.ready, self.settings.view()) {
+            (Some(ready), Ok(view)) if self.gpu.is_some() => {
+                let params = gpu::ViewParams::new(&view, &ready.grid, self.settings.interpolation);
+                painter.add(eframe::egui_wgpu::Callback::new_paint_callback(
+                    rect,
+                    gpu::ViewCallback(params),
+                ));
+            }
+            (_, Err(e)) => {
+                painter.text(
+                    rect.center(),
+                    egui::Align2::CENTER_CENTER,
+                    e,
+                    egui::FontId::proportional(14.0),
+                    Color32::LIGHT_RED,
+                );
+            }
+            _ => {
+                let why = if self.gpu.is_none() {
+                    "no wgpu renderer: the view cannot be drawn"
+                } else {
+                    "open a photo and a table that fits it"
+                };
+                painter.text(
+                    rect.center(),
+                    egui::Align2::CENTER_CENTER,
+                    why,
+                    egui::FontId::proportional(14.0),
+                    Color32::GRAY,
+                );
+            }
+        }
+    }
+
+    fn photo_view(&self, ui: &mut egui::Ui) {
+        let Some(photo) = &self.photo else {
+            return;
+        };
+        let (pw, ph) = photo.full.dimensions();
+        let rect = fit(
+            ui.available_rect_before_wrap(),
+            f64::from(pw) / f64::from(ph),
+        );
+        ui.allocate_rect(rect, Sense::hover());
+        let painter = ui.painter_at(rect);
+        painter.image(
+            photo.texture.id(),
+            rect,
+            Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+            Color32::WHITE,
+        );
+        let to_screen = |p: nalgebra::Point2<f64>| {
+            rect.min
+                + Vec2::new(
+                    ((p.x + 0.5) / f64::from(pw)) as f32 * rect.width(),
+                    ((p.y + 0.5) / f64::from(ph)) as f32 * rect.height(),
+                )
+        };
+        let (Some(ready), Ok(view)) = (&self.ready, self.settings.view()) else {
+            return;
+        };
+        let outlines = overlay::Outlines::new(&ready.table, &view);
+        for line in outlines.canvas {
+            painter.add(egui::Shape::line(
+                line.into_iter().map(to_screen).collect(),
+                Stroke::new(1.0, Color32::LIGHT_BLUE),
+            ));
+        }
+        for line in outlines.half_fov {
+            painter.add(egui::Shape::line(
+                line.into_iter().map(to_screen).collect(),
+                Stroke::new(2.0, Color32::YELLOW),
+            ));
+        }
+        if let (true, Some(lens)) = (self.show_samples, &self.lens) {
+            let scale = overlay::sample_scale(&lens.table, pw, ph);
+            for s in lens.table.samples() {
+                painter.circle_filled(to_screen(scale(s.pixel)), 2.0, Color32::GREEN);
+            }
+            for s in lens.table.excluded() {
+                painter.circle_stroke(
+                    to_screen(scale(s.pixel)),
+                    5.0,
+                    Stroke::new(2.0, Color32::RED),
+                );
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "wasm32")]
+impl LutApp {
+    /// Writes where the corrected view and the FOV slider are (CSS pixels) and which graphics
+    /// backend draws, as `data-` attributes of the page's body, for the end-to-end test.
+    fn publish_layout(&self) {
+        let Some(body) = web_sys::window()
+            .and_then(|w| w.document())
+            .and_then(|d| d.body())
+        else {
+            return;
+        };
+        let rect = |r: Option<Rect>| {
+            r.map_or(String::new(), |r| {
+                format!("{},{},{},{}", r.min.x, r.min.y, r.width(), r.height())
+            })
+        };
+        let backend = self.gpu.as_ref().map_or("none".to_owned(), |g| {
+            format!("{:?}", g.adapter.get_info().backend)
+        });
+        let data = body.dataset();
+        let _ = data.set("view", &rect(self.view_rect));
+        let _ = data.set("fovSlider", &rect(self.fov_slider_rect));
+        let _ = data.set("backend", &backend);
+        let _ = data.set("fov", &self.settings.fov_deg.to_string());
+        let _ = data.set(
+            "ready",
+            if self.ready.is_some() && self.jobs.is_empty() {
+                "1"
+            } else {
+                "0"
+            },
+        );
+        let _ = data.set("error", self.error.as_deref().unwrap_or(""));
+    }
+}
+
+fn outliers_note(lens: &Lens) -> Option<String> {
+    let excluded = lens.table.excluded();
+    if excluded.is_empty() {
+        return None;
+    }
+    let lines: Vec<String> = excluded
+        .iter()
+        .map(|s| format!("line {}", s.line))
+        .collect();
+    Some(format!(
+        "{}: {} outlier(s) left out of the table ({}); tick 'sample points' to see them in red",
+        lens.name,
+        lines.len(),
+        lines.join(", ")
+    ))
+}
+
+fn interpolation_name(i: Interpolation) -> &'static str {
+    match i {
+        Interpolation::Nearest => "nearest",
+        Interpolation::Bilinear => "bilinear",
+        _ => "bicubic",
+    }
+}
+
+fn wrap_180(deg: f64) -> f64 {
+    (deg + 180.0).rem_euclid(360.0) - 180.0
+}
+
+/// The largest rect of aspect ratio `aspect` (width / height) centred in `outer`.
+fn fit(outer: Rect, aspect: f64) -> Rect {
+    let aspect = aspect as f32;
+    let size = if outer.width() / outer.height().max(1.0) > aspect {
+        Vec2::new(outer.height() * aspect, outer.height())
+    } else {
+        Vec2::new(outer.width(), outer.width() / aspect)
+    };
+    Rect::from_center_size(outer.center(), size)
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+fn read_dropped(_ctx: &egui::Context, inbox: &Inbox, name: String, file: egui::DroppedFileHandle) {
+    let bytes = file.bytes();
+    inbox
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .push((name, bytes));
+}
+
+#[cfg(target_arch = "wasm32")]
+fn read_dropped(ctx: &egui::Context, inbox: &Inbox, name: String, file: egui::DroppedFileHandle) {
+    let (ctx, inbox) = (ctx.clone(), inbox.clone());
+    wasm_bindgen_futures::spawn_local(async move {
+        let bytes = file.bytes_async().await;
+        inbox
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push((name, bytes));
+        ctx.request_repaint();
+    });
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+fn pick_files(_ctx: &egui::Context, inbox: &Inbox) {
+    let Some(paths) = rfd::FileDialog::new().pick_files() else {
+        return;
+    };
+    let mut inbox = inbox.lock().unwrap_or_else(|e| e.into_inner());
+    for path in paths {
+        let name = path.file_name().map_or_else(
+            || path.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        inbox.push((name, std::fs::read(&path).map_err(|e| e.to_string())));
+    }
+}
+
+#[cfg(target_arch = "wasm32")]
+fn pick_files(ctx: &egui::Context, inbox: &Inbox) {
+    let (ctx, inbox) = (ctx.clone(), inbox.clone());
+    wasm_bindgen_futures::spawn_local(async move {
+        let Some(files) = rfd::AsyncFileDialog::new().pick_files().await else {
+            return;
+        };
+        for f in files {
+            let bytes = f.read().await;
+            inbox
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push((f.file_name(), Ok(bytes)));
+        }
+        ctx.request_repaint();
+    });
+}
+
+impl eframe::App for LutApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let start = Instant::now();
+        if let Some(last) = self.last_frame.replace(start) {
+            self.timings.frame = start.duration_since(last).as_secs_f64();
+        }
+        let ctx = ui.ctx().clone();
+        self.receive_files(&ctx);
+        if !self.jobs.is_empty() {
+            if self.job_shown {
+                let job = self.jobs.remove(0);
+                self.run_job(&ctx, job);
+                self.job_shown = false;
+            } else {
+                self.job_shown = true;
+            }
+            ctx.request_repaint();
+        }
+        egui::Panel::top("controls").show(ui, |ui| self.controls(ui));
+        egui::CentralPanel::default().show(ui, |ui| {
+            if ctx.input(|i| !i.raw.hovered_files.is_empty()) {
+                ui.label("drop a photo, a samples CSV or a .lut table to open it");
+            }
+            ui.columns(2, |columns| {
+                self.corrected_view(&mut columns[0]);
+                self.photo_view(&mut columns[1]);
+            });
+        });
+        self.timings.update = start.elapsed().as_secs_f64();
+        #[cfg(target_arch = "wasm32")]
+        self.publish_layout();
+    }
+}

@@ -1,0 +1,303 @@
+//! The corrected view on the GPU: the photo and the table's [`RayGrid`] as textures, the view
+//! as a uniform, drawn by `view.wgsl` inside egui through an `egui_wgpu` paint callback.
+
+use crate::grid::RayGrid;
+use eframe::egui_wgpu::{self, RenderState, wgpu};
+use lut_core::{Interpolation, Mask, Perspective};
+use nalgebra::Point2;
+
+/// The view's uniform block, laid out as `Params` in `view.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ViewParams {
+    rot_x: [f32; 4],
+    rot_y: [f32; 4],
+    rot_z: [f32; 4],
+    centre: [f32; 2],
+    canvas: [f32; 2],
+    focal: f32,
+    radius: f32,
+    circle_mask: u32,
+    interpolation: u32,
+    grid_min: f32,
+    grid_step: f32,
+    grid_side: u32,
+    _pad0: u32,
+    fill: [f32; 4],
+}
+
+impl ViewParams {
+    /// The uniforms for `view` read through `grid`. The rotation is taken from the view's own
+    /// geometry (the rays of its centre and of two pixels one focal length beside it), so the
+    /// shader turns pixels into rays exactly as `Perspective::ray` does.
+    pub fn new(view: &Perspective, grid: &RayGrid, interpolation: Interpolation) -> Self {
+        let full = view.with_mask(Mask::Full);
+        let c = full.centre();
+        let f = full.focal_px();
+        let dir = |dx: f64, dy: f64| {
+            full.ray(Point2::new(c.x + dx, c.y + dy))
+                .map(|r| r.direction())
+                .unwrap_or_default()
+        };
+        // R (0, 0, f) / f, and R (f, 0, f) / (f sqrt 2) = (R ex + R ez) / sqrt 2.
+        let z = dir(0.0, 0.0);
+        let x = dir(f, 0.0) * std::f64::consts::SQRT_2 - z;
+        let y = dir(0.0, f) * std::f64::consts::SQRT_2 - z;
+        let col = |v: nalgebra::Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32, 0.0];
+        let (w, h) = view.size();
+        ViewParams {
+            rot_x: col(x),
+            rot_y: col(y),
+            rot_z: col(z),
+            centre: [c.x as f32, c.y as f32],
+            canvas: [w as f32, h as f32],
+            focal: f as f32,
+            radius: view.radius_px() as f32,
+            circle_mask: u32::from(view.mask() == Mask::Circle),
+            interpolation: match interpolation {
+                Interpolation::Nearest => 0,
+                Interpolation::Bilinear => 1,
+                _ => 2,
+            },
+            grid_min: grid.min_rad,
+            grid_step: grid.step_rad,
+            grid_side: grid.side,
+            _pad0: 0,
+            fill: [0.0, 0.0, 0.0, 1.0],
+        }
+    }
+}
+
+/// The GPU objects, kept in egui_wgpu's callback resources.
+struct Resources {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    uniforms: wgpu::Buffer,
+    grid: Option<wgpu::Texture>,
+    photo: Option<wgpu::Texture>,
+    bind_group: Option<wgpu::BindGroup>,
+}
+
+/// Creates the pipeline for the render target of `render_state`. Call once at start.
+pub fn init(render_state: &RenderState) {
+    let device = &render_state.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("lut-web view"),
+        source: wgpu::ShaderSource::Wgsl(include_str!("view.wgsl").into()),
+    });
+    let texture_entry = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            multisampled: false,
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+        },
+        count: None,
+    };
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("lut-web view"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: std::num::NonZeroU64::new(
+                        std::mem::size_of::<ViewParams>() as u64
+                    ),
+                },
+                count: None,
+            },
+            texture_entry(1),
+            texture_entry(2),
+        ],
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("lut-web view"),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("lut-web view"),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_main"),
+            buffers: &[],
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_main"),
+            targets: &[Some(render_state.target_format.into())],
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("lut-web view"),
+        size: std::mem::size_of::<ViewParams>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    render_state
+        .renderer
+        .write()
+        .callback_resources
+        .insert(Resources {
+            pipeline,
+            layout,
+            uniforms,
+            grid: None,
+            photo: None,
+            bind_group: None,
+        });
+}
+
+/// The largest photo side the GPU takes; a larger photo is shown from a smaller copy (the
+/// download always uses the photo itself).
+pub fn max_texture_side(render_state: &RenderState) -> u32 {
+    render_state.device.limits().max_texture_dimension_2d
+}
+
+fn upload(
+    render_state: &RenderState,
+    format: wgpu::TextureFormat,
+    (width, height): (u32, u32),
+    bytes: &[u8],
+) -> wgpu::Texture {
+    let size = wgpu::Extent3d {
+        width,
+        height,
+        depth_or_array_layers: 1,
+    };
+    let texture = render_state
+        .device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some("lut-web"),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+    let texel = format.block_copy_size(None).unwrap_or(4);
+    render_state.queue.write_texture(
+        wgpu::TexelCopyTextureInfo {
+            texture: &texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        bytes,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(texel * width),
+            rows_per_image: Some(height),
+        },
+        size,
+    );
+    texture
+}
+
+/// Uploads the photo (RGBA8, gamma-encoded as egui expects it).
+pub fn set_photo(render_state: &RenderState, photo: &image::RgbaImage) {
+    // On an sRGB target the photo must be read linear, so that the target encodes it back.
+    let format = if render_state.target_format.is_srgb() {
+        wgpu::TextureFormat::Rgba8UnormSrgb
+    } else {
+        wgpu::TextureFormat::Rgba8Unorm
+    };
+    let texture = upload(render_state, format, photo.dimensions(), photo.as_raw());
+    let mut renderer = render_state.renderer.write();
+    if let Some(r) = renderer.callback_resources.get_mut::<Resources>() {
+        r.photo = Some(texture);
+        rebind(&render_state.device, r);
+    }
+}
+
+/// Uploads the table's grid.
+pub fn set_grid(render_state: &RenderState, grid: &RayGrid) {
+    let texture = upload(
+        render_state,
+        wgpu::TextureFormat::Rgba32Float,
+        (grid.side, grid.side),
+        bytemuck::cast_slice(&grid.nodes),
+    );
+    let mut renderer = render_state.renderer.write();
+    if let Some(r) = renderer.callback_resources.get_mut::<Resources>() {
+        r.grid = Some(texture);
+        rebind(&render_state.device, r);
+    }
+}
+
+fn rebind(device: &wgpu::Device, r: &mut Resources) {
+    let (Some(grid), Some(photo)) = (&r.grid, &r.photo) else {
+        r.bind_group = None;
+        return;
+    };
+    let grid_view = grid.create_view(&wgpu::TextureViewDescriptor::default());
+    let photo_view = photo.create_view(&wgpu::TextureViewDescriptor::default());
+    r.bind_group = Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("lut-web view"),
+        layout: &r.layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: r.uniforms.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::TextureView(&grid_view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::TextureView(&photo_view),
+            },
+        ],
+    }));
+}
+
+/// The paint callback of one frame: the view's uniforms.
+pub struct ViewCallback(pub ViewParams);
+
+impl egui_wgpu::CallbackTrait for ViewCallback {
+    fn prepare(
+        &self,
+        _device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        _screen_descriptor: &egui_wgpu::ScreenDescriptor,
+        _egui_encoder: &mut wgpu::CommandEncoder,
+        resources: &mut egui_wgpu::CallbackResources,
+    ) -> Vec<wgpu::CommandBuffer> {
+        if let Some(r) = resources.get::<Resources>() {
+            queue.write_buffer(&r.uniforms, 0, bytemuck::bytes_of(&self.0));
+        }
+        Vec::new()
+    }
+
+    fn paint(
+        &self,
+        _info: eframe::egui::PaintCallbackInfo,
+        render_pass: &mut wgpu::RenderPass<'static>,
+        resources: &egui_wgpu::CallbackResources,
+    ) {
+        let Some(r) = resources.get::<Resources>() else {
+            return;
+        };
+        let Some(bind_group) = &r.bind_group else {
+            return;
+        };
+        render_pass.set_pipeline(&r.pipeline);
+        render_pass.set_bind_group(0, bind_group, &[]);
+        render_pass.draw(0..3, 0..1);
+    }
+}

@@ -1,0 +1,189 @@
+//! The app driven by egui_kittest and drawn by wgpu (lavapipe on machines without a GPU):
+//! the corrected view is the GPU's picture of what lut-core computes, follows the FOV slider,
+//! and bad files give the CLI's error text in the page.
+
+use eframe::egui;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use lut_web::{Demo, LutApp};
+use std::path::{Path, PathBuf};
+
+fn harness() -> Harness<'static, LutApp> {
+    let mut harness = Harness::builder()
+        .with_size(egui::vec2(1400.0, 800.0))
+        .wgpu()
+        .build_eframe(|cc| LutApp::new(cc));
+    harness.run_ok();
+    harness
+}
+
+/// The corrected view's pixels as rendered.
+fn view_pixels(harness: &mut Harness<'_, LutApp>) -> image::RgbImage {
+    let screen = harness.render().expect("the harness renders");
+    let rect = harness.state().view_rect().expect("the view was laid out");
+    // Leave the anti-aliased rim out.
+    let (x, y) = (rect.min.x.ceil() as u32 + 1, rect.min.y.ceil() as u32 + 1);
+    let (w, h) = (
+        rect.width().floor() as u32 - 2,
+        rect.height().floor() as u32 - 2,
+    );
+    image::DynamicImage::ImageRgba8(image::imageops::crop_imm(&screen, x, y, w, h).to_image())
+        .to_rgb8()
+}
+
+fn luminance_spread(img: &image::RgbImage) -> f64 {
+    let lum: Vec<f64> = img
+        .pixels()
+        .map(|p| 0.299 * f64::from(p[0]) + 0.587 * f64::from(p[1]) + 0.114 * f64::from(p[2]))
+        .collect();
+    let mean = lum.iter().sum::<f64>() / lum.len() as f64;
+    (lum.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / lum.len() as f64).sqrt()
+}
+
+fn mean_difference(a: &image::RgbImage, b: &image::RgbImage) -> f64 {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let sum: f64 = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| f64::from(x.abs_diff(*y)))
+        .sum();
+    sum / a.as_raw().len() as f64
+}
+
+/// What lut-core's CPU path (the downloaded PNG) gives, scaled to the view's size on screen.
+fn cpu_picture(harness: &Harness<'_, LutApp>, size: (u32, u32)) -> image::RgbImage {
+    let png = harness
+        .state()
+        .corrected_png()
+        .expect("the CPU path corrects");
+    let full = image::load_from_memory(&png).expect("a PNG").to_rgb8();
+    image::imageops::resize(&full, size.0, size.1, image::imageops::FilterType::Triangle)
+}
+
+#[test]
+fn opens_with_the_street_photo_corrected_like_the_cpu_path() {
+    let mut harness = harness();
+    assert!(harness.state().is_ready());
+    assert_eq!(harness.state().error(), None);
+    let gpu = view_pixels(&mut harness);
+    let spread = luminance_spread(&gpu);
+    assert!(
+        spread > 20.0,
+        "the view looks blank (luminance spread {spread:.1})"
+    );
+    let cpu = cpu_picture(&harness, gpu.dimensions());
+    let d = mean_difference(&gpu, &cpu);
+    assert!(
+        d < 6.0,
+        "GPU view and CPU correction differ by {d:.2} levels on average"
+    );
+}
+
+#[test]
+fn moving_the_fov_slider_changes_the_corrected_image() {
+    let mut harness = harness();
+    let before = view_pixels(&mut harness);
+    harness
+        .get_by_role_and_label(egui::accesskit::Role::Slider, "FOV (deg)")
+        .set_value_accesskit(90.0);
+    harness.run_ok();
+    assert_eq!(harness.state().settings.fov_deg, 90.0);
+    let after = view_pixels(&mut harness);
+    let d = mean_difference(&before, &after);
+    assert!(
+        d > 10.0,
+        "FOV 130 -> 90 changed the view by only {d:.2} levels on average"
+    );
+    // And the new picture is still lut-core's.
+    let cpu = cpu_picture(&harness, after.dimensions());
+    let d = mean_difference(&after, &cpu);
+    assert!(
+        d < 6.0,
+        "GPU view and CPU correction differ by {d:.2} levels at FOV 90"
+    );
+}
+
+#[derive(Debug)]
+struct Dropped {
+    path: PathBuf,
+    bytes: Vec<u8>,
+}
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        Ok(self.bytes.clone())
+    }
+}
+
+fn drop_file(harness: &mut Harness<'_, LutApp>, name: &str, bytes: Vec<u8>) {
+    harness
+        .input_mut()
+        .dropped_files
+        .push(std::sync::Arc::new(Dropped {
+            path: PathBuf::from(name),
+            bytes,
+        }));
+    harness.run_ok();
+}
+
+#[test]
+fn a_bad_samples_file_shows_the_error_and_keeps_the_view() {
+    let mut harness = harness();
+    let bad = b"# image: 722x482\nphi_deg,theta_deg,x,y\n10,20,300,200\n10,abc,1,2\n".to_vec();
+    drop_file(&mut harness, "bad-samples.csv", bad);
+    let error = harness
+        .state()
+        .error()
+        .expect("an error is shown")
+        .to_owned();
+    assert!(error.starts_with("bad-samples.csv: line 4"), "{error}");
+    assert!(error.contains("'abc'"), "{error}");
+    harness.get_by_label_contains("bad-samples.csv: line 4");
+    // The last good correction stays on screen.
+    assert!(harness.state().is_ready());
+    let spread = luminance_spread(&view_pixels(&mut harness));
+    assert!(
+        spread > 20.0,
+        "the view went blank (luminance spread {spread:.1})"
+    );
+}
+
+#[test]
+fn a_photo_of_another_aspect_ratio_is_refused_with_the_cli_message() {
+    let mut harness = harness();
+    let mut png = Vec::new();
+    image::RgbImage::new(400, 400)
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    drop_file(&mut harness, "square.png", png);
+    let error = harness
+        .state()
+        .error()
+        .expect("an error is shown")
+        .to_owned();
+    assert!(error.contains("the photo is 400x400"), "{error}");
+    assert!(error.contains("same aspect ratio"), "{error}");
+    harness.get_by_label_contains("the photo is 400x400");
+    assert!(!harness.state().is_ready());
+}
+
+#[test]
+fn the_fc_e8_demo_shows_its_three_outliers() {
+    let mut harness = harness();
+    harness.get_by_label("demo").click();
+    harness.run_ok();
+    harness.get_by_label(Demo::FcE8.label()).click();
+    harness.run_ok();
+    assert!(harness.state().is_ready());
+    harness.get_by_label_contains("3 outlier(s) left out");
+    let spread = luminance_spread(&view_pixels(&mut harness));
+    assert!(
+        spread > 20.0,
+        "the FC-E8 view looks blank (luminance spread {spread:.1})"
+    );
+}
