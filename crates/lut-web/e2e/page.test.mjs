@@ -1,7 +1,8 @@
 // End-to-end test of the built page (scripts/build-web.sh) in Debian's headless Chromium,
 // once on WebGL2 (SwiftShader through ANGLE, what wgpu falls back to without WebGPU) and once
 // on WebGPU (SwiftShader's Vulkan): the corrected view is drawn (not a blank canvas), dragging
-// the FOV slider changes it, and the page logs no console error.
+// the FOV slider changes it, the PNG download is the full canvas, and the page logs no console
+// error.
 //
 //   node page.test.mjs [SITE_DIR] [SCREENSHOT_DIR]
 //
@@ -144,6 +145,18 @@ async function runMode(url, mode, results) {
     check("dragging the FOV slider changes the picture", d > 5, `mean difference ${d.toFixed(1)} levels`);
     const s2 = spread(after);
     check("the view is still drawn after the drag", s2 > 20, `luminance spread ${s2.toFixed(1)}`);
+
+    // The download is lut-core's CPU path at the canvas' full size.
+    const button = rectOf(await page.evaluate(() => document.body.dataset.download));
+    const [download] = await Promise.all([
+      page.waitForEvent("download", { timeout: 60000 }),
+      page.mouse.click(button.x + button.width / 2, button.y + button.height / 2),
+    ]);
+    const png = PNG.sync.read(fs.readFileSync(await download.path()));
+    check("the download is the full 960x560 canvas", png.width === 960 && png.height === 560,
+      `${download.suggestedFilename()}: ${png.width}x${png.height}`);
+    const s3 = spread(png);
+    check("the download is a picture", s3 > 20, `luminance spread ${s3.toFixed(1)}`);
     check("no console errors", errors.length === 0, errors.join(" | "));
   } catch (e) {
     check("the page runs", false, String(e));

@@ -142,6 +142,7 @@ pub struct LutApp {
     last_frame: Option<Instant>,
     view_rect: Option<Rect>,
     fov_slider_rect: Option<Rect>,
+    download_rect: Option<Rect>,
 }
 
 impl LutApp {
@@ -168,6 +169,7 @@ impl LutApp {
             last_frame: None,
             view_rect: None,
             fov_slider_rect: None,
+            download_rect: None,
         };
         app.load_demo(&cc.egui_ctx, Demo::Street);
         app
@@ -424,13 +426,12 @@ impl LutApp {
                     }
                 });
             let (w, h) = (self.settings.width, self.settings.height);
-            if ui
-                .add_enabled(
-                    self.ready.is_some(),
-                    egui::Button::new(format!("Download PNG ({w}x{h})")),
-                )
-                .clicked()
-            {
+            let download = ui.add_enabled(
+                self.ready.is_some(),
+                egui::Button::new(format!("Download PNG ({w}x{h})")),
+            );
+            self.download_rect = Some(download.rect);
+            if download.clicked() {
                 self.jobs.push(Job::Download);
             }
             if !self.jobs.is_empty() {
@@ -683,6 +684,7 @@ impl LutApp {
         let data = body.dataset();
         let _ = data.set("view", &rect(self.view_rect));
         let _ = data.set("fovSlider", &rect(self.fov_slider_rect));
+        let _ = data.set("download", &rect(self.download_rect));
         let _ = data.set("backend", &backend);
         let _ = data.set("fov", &self.settings.fov_deg.to_string());
         let _ = data.set(
