@@ -184,7 +184,7 @@ pub struct UndistortArgs {
     #[arg(short, long)]
     pub verbose: bool,
     /// Refuse photos larger than this, megapixels.
-    #[arg(long, value_name = "MPX", default_value_t = 250.0)]
+    #[arg(long, value_name = "MPX", default_value_t = crate::photo::DEFAULT_MAX_MEGAPIXELS)]
     pub max_megapixels: f64,
     #[command(flatten)]
     pub view: ViewArgs,

@@ -6,7 +6,10 @@ use std::io::{Cursor, Seek, Write};
 
 use crate::cli::FormatArg;
 
-/// The most memory one decoded photo may take, whatever `--max-pixels` says.
+/// The default of `--max-megapixels`: the largest photo `lut` decodes, megapixels.
+pub const DEFAULT_MAX_MEGAPIXELS: f64 = 250.0;
+
+/// The most memory one decoded photo may take, whatever `--max-megapixels` says.
 const MAX_DECODED_BYTES: u64 = 4 << 30;
 
 /// Decodes a photo from its bytes, refusing one of more than `max_pixels` pixels before any

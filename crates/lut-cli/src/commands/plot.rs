@@ -26,10 +26,6 @@ use std::sync::Once;
 use crate::files::{read_bytes, write_atomically};
 use crate::photo;
 
-/// The largest calibration photo drawn, pixels: the default limit of `lut undistort`
-/// (`--max-megapixels`).
-const MAX_PHOTO_PIXELS: u64 = 250_000_000;
-
 /// The picture's width, pixels.
 pub const WIDTH: u32 = 1600;
 /// The picture's height, pixels.
@@ -104,7 +100,7 @@ impl Setup {
         let photo = match photo {
             Some(p) => {
                 let bytes = read_bytes(p)?;
-                let decoded = photo::decode(&bytes, MAX_PHOTO_PIXELS)
+                let decoded = photo::decode(&bytes, (photo::DEFAULT_MAX_MEGAPIXELS * 1e6) as u64)
                     .with_context(|| format!("--image {}", p.display()))?;
                 Some((p.to_path_buf(), decoded.to_rgb8()))
             }
