@@ -2,6 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::parallel::for_each_row;
+use crate::remap::catmull_rom;
 use crate::samples::ImageSize;
 use crate::table::{Lookup, Table};
 use crate::view::View;
@@ -317,18 +318,6 @@ impl Nodes {
         }
         Point2::new(sum[0], sum[1])
     }
-}
-
-/// Catmull-Rom weights for the nodes at -1, 0, 1, 2 of a position `t` in [0, 1).
-fn catmull_rom(t: f64) -> [f64; 4] {
-    let t2 = t * t;
-    let t3 = t2 * t;
-    [
-        0.5 * (-t3 + 2.0 * t2 - t),
-        0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
-        0.5 * (-3.0 * t3 + 4.0 * t2 + t),
-        0.5 * (t3 - t2),
-    ]
 }
 
 /// `table` scaled to a photo of `width x height` if its samples declare their image size (see

@@ -262,15 +262,18 @@ impl<S: Primitive> Sampler<'_, S> {
     }
 }
 
-/// Catmull-Rom weights for the taps at -1, 0, 1, 2 of a position `t` in [0, 1).
-fn catmull_rom(t: f32) -> [f32; 4] {
+/// Catmull-Rom weights for the taps at -1, 0, 1, 2 of a position `t` in [0, 1) (`f32` for
+/// sampling photos, `f64` for [`Map`]'s node grid).
+pub(crate) fn catmull_rom<T: num_traits::Float>(t: T) -> [T; 4] {
+    let c = |v: f64| T::from(v).unwrap_or_else(T::zero);
+    let (half, two, three, four, five) = (c(0.5), c(2.0), c(3.0), c(4.0), c(5.0));
     let t2 = t * t;
     let t3 = t2 * t;
     [
-        0.5 * (-t3 + 2.0 * t2 - t),
-        0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
-        0.5 * (-3.0 * t3 + 4.0 * t2 + t),
-        0.5 * (t3 - t2),
+        half * (-t3 + two * t2 - t),
+        half * (three * t3 - five * t2 + two),
+        half * (-three * t3 + four * t2 + t),
+        half * (t3 - t2),
     ]
 }
 
