@@ -20,10 +20,12 @@ pub fn decode(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage> {
             .with_guessed_format()
             .context("cannot read")
     };
-    if reader()?.format().is_none() {
+    // The header first: the format and the size, before any pixel is decoded.
+    let header = reader()?;
+    if header.format().is_none() {
         bail!("not an image in a format `lut` reads (PNG, JPEG, TIFF, WebP)");
     }
-    let (width, height) = reader()?
+    let (width, height) = header
         .into_dimensions()
         .context("cannot decode the image")?;
     let pixels = u64::from(width) * u64::from(height);
