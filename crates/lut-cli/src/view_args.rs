@@ -95,37 +95,10 @@ pub fn build_view(args: &ViewArgs) -> Result<Box<dyn View>> {
             if !(hfov > 0.0 && hfov <= 360.0) {
                 bail!("--fov {hfov}: a panorama's horizontal field of view is in (0, 360]");
             }
-            let (width, vfov) = match (size, v.vfov) {
-                (Some((w, h)), None) => {
-                    // Square pixels: the vertical angle that fits the height.
-                    let per_rad = f64::from(w) / hfov.to_radians();
-                    let half = f64::from(h) / 2.0 / per_rad;
-                    let vfov = if cylindrical {
-                        2.0 * half.atan().to_degrees()
-                    } else {
-                        2.0 * half.to_degrees()
-                    };
-                    (w, vfov)
-                }
-                (Some((w, _)), Some(vfov)) => (w, vfov),
-                (None, Some(vfov)) => {
-                    let width = (2.0 * args.radius).round();
-                    if !(width >= 1.0 && width <= f64::from(u32::MAX)) {
-                        bail!(
-                            "--radius {}: the panorama would be {width} px wide",
-                            args.radius
-                        );
-                    }
-                    (width as u32, vfov)
-                }
-                (None, None) => bail!(
-                    "--view {}: give --vfov or --size for the vertical extent",
-                    if cylindrical {
-                        "cylindrical"
-                    } else {
-                        "equirectangular"
-                    }
-                ),
+            let name = if cylindrical {
+                "cylindrical"
+            } else {
+                "equirectangular"
             };
             let vflag = |e: lut_core::Error| {
                 anyhow!(
@@ -136,29 +109,42 @@ pub fn build_view(args: &ViewArgs) -> Result<Box<dyn View>> {
                     }
                 )
             };
+            // With --size and no --vfov, the vertical FOV is what fits the height with square
+            // pixels; with --vfov and no --size, the width is 2W and the height follows.
+            macro_rules! panorama {
+                ($view:ident) => {
+                    match (size, v.vfov) {
+                        (Some((w, h)), None) => $view::filling(hfov, w, h),
+                        (Some((w, h)), Some(vfov)) => $view::with_canvas(hfov, vfov, w, h),
+                        (None, Some(vfov)) => $view::new(hfov, vfov, panorama_width(args)?),
+                        (None, None) => {
+                            bail!("--view {name}: give --vfov or --size for the vertical extent")
+                        }
+                    }
+                    .map_err(vflag)?
+                    .with_orientation(orientation)
+                    .map_err(turn)?
+                };
+            }
             if cylindrical {
-                let view = match size {
-                    Some((w, h)) => Cylindrical::with_canvas(hfov, vfov, w, h),
-                    None => Cylindrical::new(hfov, vfov, width),
-                };
-                Box::new(
-                    view.map_err(vflag)?
-                        .with_orientation(orientation)
-                        .map_err(turn)?,
-                )
+                Box::new(panorama!(Cylindrical))
             } else {
-                let view = match size {
-                    Some((w, h)) => Equirectangular::with_canvas(hfov, vfov, w, h),
-                    None => Equirectangular::new(hfov, vfov, width),
-                };
-                Box::new(
-                    view.map_err(vflag)?
-                        .with_orientation(orientation)
-                        .map_err(turn)?,
-                )
+                Box::new(panorama!(Equirectangular))
             }
         }
     })
+}
+
+/// A panorama's width without --size: 2W.
+fn panorama_width(args: &ViewArgs) -> Result<u32> {
+    let width = (2.0 * args.radius).round();
+    if !(width >= 1.0 && width <= f64::from(u32::MAX)) {
+        bail!(
+            "--radius {}: the panorama would be {width} px wide",
+            args.radius
+        );
+    }
+    Ok(width as u32)
 }
 
 /// The perspective view of `--fov`, `--radius` and `--size`.

@@ -126,6 +126,16 @@ impl Fisheye {
         Ok(self)
     }
 
+    /// The mask.
+    pub fn mask(&self) -> Mask {
+        self.mask
+    }
+
+    /// The orientation.
+    pub fn orientation(&self) -> Orientation {
+        self.orientation
+    }
+
     /// The projection.
     pub fn projection(&self) -> FisheyeProjection {
         self.projection

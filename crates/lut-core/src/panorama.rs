@@ -89,6 +89,17 @@ impl Panorama {
         Ok(height as u32)
     }
 
+    /// The vertical FOV that a `width x height` canvas of `hfov_deg` across shows with square
+    /// pixels at the horizon.
+    fn square_vfov_deg(rows: Rows, hfov_deg: f64, width: u32, height: u32) -> Result<f64> {
+        Panorama::new(rows, hfov_deg, 90.0, width, height)?;
+        let half = f64::from(height) / 2.0 * hfov_deg.to_radians() / f64::from(width);
+        Ok(match rows {
+            Rows::Linear => 2.0 * half.to_degrees(),
+            Rows::Tangent => 2.0 * half.atan().to_degrees(),
+        })
+    }
+
     fn with_orientation(mut self, orientation: Orientation) -> Result<Self> {
         check_orientation(&orientation)?;
         self.orientation = orientation;
@@ -158,6 +169,14 @@ macro_rules! panorama_view {
                 canvas (pixels need not be square).")]
             pub fn with_canvas(hfov_deg: f64, vfov_deg: f64, width: u32, height: u32) -> Result<Self> {
                 Ok($name(Panorama::new($rows, hfov_deg, vfov_deg, width, height)?))
+            }
+
+            #[doc = concat!("A ", $what, " view of `hfov_deg` across a `width x height` \
+                canvas with square pixels at the horizon; the vertical FOV follows from the \
+                height (and must be in ", $vrange, ").")]
+            pub fn filling(hfov_deg: f64, width: u32, height: u32) -> Result<Self> {
+                let vfov_deg = Panorama::square_vfov_deg($rows, hfov_deg, width, height)?;
+                Self::with_canvas(hfov_deg, vfov_deg, width, height)
             }
 
             /// The same view, turned (yaw, pitch, roll as for [`Perspective`](crate::Perspective)).
@@ -288,6 +307,30 @@ mod tests {
                 assert!((back - p).norm() < 1e-7, "{p} -> {back}");
             }
         }
+    }
+
+    #[test]
+    fn filling_a_canvas_gives_square_pixels_at_the_horizon() {
+        let v = Equirectangular::filling(360.0, 720, 360).unwrap();
+        assert!((v.vfov_deg() - 180.0).abs() < 1e-12);
+        let e = Equirectangular::filling(360.0, 720, 400).unwrap_err();
+        assert!(e.to_string().contains("200 deg is outside (0, 180]"), "{e}");
+        let v = Cylindrical::filling(120.0, 960, 560).unwrap();
+        let (w, h) = v.size();
+        let c = canvas_centre(w, h);
+        // One pixel right of the centre and one pixel up are the same angle (to first order,
+        // atan(x) = x) from it.
+        let right = v.ray(Point2::new(c.x + 1.0, c.y)).unwrap();
+        let up = v.ray(Point2::new(c.x, c.y - 1.0)).unwrap();
+        assert!((right.phi_rad - up.phi_rad).abs() < 1e-5 * right.phi_rad);
+        // And the top row is at the vertical FOV's edge.
+        let top = v.ray(Point2::new(c.x, -0.5)).unwrap();
+        assert!((top.phi_deg() - v.vfov_deg() / 2.0).abs() < 1e-9);
+        // It is the height that `new` would derive for that vertical FOV.
+        assert_eq!(
+            Cylindrical::new(120.0, v.vfov_deg(), 960).unwrap().size(),
+            (960, 560)
+        );
     }
 
     #[test]

@@ -130,7 +130,9 @@ pub struct Orientation {
 }
 
 impl Orientation {
-    pub(crate) fn rotation(&self) -> Rotation3<f64> {
+    /// The rotation that turns the view's own directions (x right, y down, z ahead) into
+    /// the lens' directions.
+    pub fn rotation(&self) -> Rotation3<f64> {
         let yaw = Rotation3::from_axis_angle(&Vector3::y_axis(), self.yaw_deg.to_radians());
         // y points down, so a positive rotation about +x turns +z towards -y: up.
         let pitch = Rotation3::from_axis_angle(&Vector3::x_axis(), self.pitch_deg.to_radians());

@@ -3,10 +3,11 @@
 
 use crate::files::{self, Opened};
 use crate::grid::{GRID_SIDE, RayGrid};
+use crate::views::{ViewKind, ViewSettings};
 use crate::{assets, export, gpu, overlay};
 use eframe::egui::{self, Color32, Rect, Sense, Stroke, Vec2};
 use eframe::egui_wgpu::RenderState;
-use lut_core::{Interpolation, Mask, Orientation, Perspective, Samples, Table, TableOptions};
+use lut_core::{Interpolation, Samples, Table, TableOptions};
 use std::sync::{Arc, Mutex};
 use web_time::Instant;
 
@@ -26,63 +27,6 @@ impl Demo {
             Demo::Street => "Samyang 12 mm + street photo",
             Demo::FcE8 => "Nikon FC-E8 samples + test pattern",
         }
-    }
-}
-
-/// The settings of the view, as the controls set them.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ViewSettings {
-    /// Field of view, degrees.
-    pub fov_deg: f64,
-    /// Radius W, pixels.
-    pub radius_px: f64,
-    /// Canvas width, pixels.
-    pub width: u32,
-    /// Canvas height, pixels.
-    pub height: u32,
-    /// Fill only the disc of radius W.
-    pub circle_mask: bool,
-    /// Turn right, degrees.
-    pub yaw_deg: f64,
-    /// Tilt up, degrees.
-    pub pitch_deg: f64,
-    /// How the photo is sampled.
-    pub interpolation: Interpolation,
-}
-
-impl Default for ViewSettings {
-    /// The README's correction: FOV 130, W = 360, 960x560.
-    fn default() -> Self {
-        ViewSettings {
-            fov_deg: 130.0,
-            radius_px: 360.0,
-            width: 960,
-            height: 560,
-            circle_mask: false,
-            yaw_deg: 0.0,
-            pitch_deg: 0.0,
-            interpolation: Interpolation::Bilinear,
-        }
-    }
-}
-
-impl ViewSettings {
-    /// The `lut-core` view.
-    pub fn view(&self) -> Result<Perspective, String> {
-        let mask = if self.circle_mask {
-            Mask::Circle
-        } else {
-            Mask::Full
-        };
-        Perspective::with_canvas(self.radius_px, self.fov_deg, self.width, self.height)
-            .and_then(|v| {
-                v.with_mask(mask).with_orientation(Orientation {
-                    yaw_deg: self.yaw_deg,
-                    pitch_deg: self.pitch_deg,
-                    roll_deg: 0.0,
-                })
-            })
-            .map_err(|e| e.to_string())
     }
 }
 
@@ -198,7 +142,7 @@ impl LutApp {
         let view = self.settings.view()?;
         export::corrected_png(
             &ready.table,
-            &view,
+            view.as_view(),
             &photo.full,
             self.settings.interpolation,
         )
@@ -292,6 +236,7 @@ impl LutApp {
                 self.demo = Some(demo);
                 if demo == Demo::FcE8 {
                     self.settings = ViewSettings {
+                        kind: ViewKind::Perspective,
                         fov_deg: 120.0,
                         radius_px: 200.0,
                         width: 600,
@@ -300,6 +245,7 @@ impl LutApp {
                     };
                 } else {
                     self.settings = ViewSettings {
+                        kind: ViewKind::Perspective,
                         interpolation: self.settings.interpolation,
                         ..ViewSettings::default()
                     };
@@ -441,13 +387,27 @@ impl LutApp {
         });
         ui.horizontal_wrapped(|ui| {
             let s = &mut self.settings;
+            egui::ComboBox::from_label("view")
+                .selected_text(s.kind.label())
+                .show_ui(ui, |ui| {
+                    for kind in ViewKind::ALL {
+                        ui.selectable_value(&mut s.kind, kind, kind.label());
+                    }
+                });
+            s.fov_deg = s.fov_deg.min(s.kind.max_fov_deg());
+            let fov_name = if s.kind.has_radius() {
+                "FOV (deg)"
+            } else {
+                "horizontal FOV (deg)"
+            };
             let fov = ui.add(
-                egui::Slider::new(&mut s.fov_deg, 1.0..=179.0)
-                    .text("FOV (deg)")
+                egui::Slider::new(&mut s.fov_deg, 1.0..=s.kind.max_fov_deg())
+                    .text(fov_name)
                     .fixed_decimals(1),
             );
             self.fov_slider_rect = Some(fov.rect);
-            ui.add(
+            ui.add_enabled(
+                s.kind.has_radius(),
                 egui::Slider::new(&mut s.radius_px, 10.0..=2000.0)
                     .logarithmic(true)
                     .text("radius W (px)")
@@ -486,7 +446,10 @@ impl LutApp {
                 s.yaw_deg = 0.0;
                 s.pitch_deg = 0.0;
             }
-            ui.checkbox(&mut s.circle_mask, "circle mask");
+            ui.add_enabled(
+                s.kind.has_radius(),
+                egui::Checkbox::new(&mut s.circle_mask, "circle mask"),
+            );
             egui::ComboBox::from_label("sampling")
                 .selected_text(interpolation_name(s.interpolation))
                 .show_ui(ui, |ui| {
@@ -559,8 +522,8 @@ impl LutApp {
         self.view_rect = Some(rect);
         if response.dragged() {
             // Dragging moves the picture with the pointer: the camera turns the other way.
-            let deg_per_point = self.settings.fov_deg / (2.0 * self.settings.radius_px) * w
-                / f64::from(rect.width());
+            let deg_per_pixel = self.settings.view().map_or(0.0, |v| v.deg_per_pixel());
+            let deg_per_point = deg_per_pixel * w / f64::from(rect.width());
             let d = response.drag_delta();
             let s = &mut self.settings;
             s.yaw_deg = wrap_180(s.yaw_deg - f64::from(d.x) * deg_per_point);

@@ -1,12 +1,12 @@
 //! The downloaded picture: the CPU path of `lut-core` at the view's full canvas size.
 
-use lut_core::{Interpolation, Map, Perspective, RemapOptions, Table};
+use lut_core::{Interpolation, Map, RemapOptions, Table, View};
 
 /// Corrects `photo` through `table` (scaled to the photo) into `view` with `lut-core`'s
 /// `Map` and `remap`, as `lut undistort` does, and encodes it as PNG.
 pub fn corrected_png(
     table: &Table,
-    view: &Perspective,
+    view: &dyn View,
     photo: &image::RgbImage,
     interpolation: Interpolation,
 ) -> Result<Vec<u8>, String> {
@@ -70,7 +70,7 @@ pub fn save(name: &str, bytes: &[u8]) -> Result<Option<String>, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lut_core::{Samples, TableOptions};
+    use lut_core::{Perspective, Samples, TableOptions};
 
     #[test]
     fn png_is_the_full_canvas() {

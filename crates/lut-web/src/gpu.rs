@@ -2,9 +2,9 @@
 //! as a uniform, drawn by `view.wgsl` inside egui through an `egui_wgpu` paint callback.
 
 use crate::grid::RayGrid;
+use crate::views::PageView;
 use eframe::egui_wgpu::{self, RenderState, wgpu};
-use lut_core::{Interpolation, Mask, Perspective};
-use nalgebra::Point2;
+use lut_core::{FisheyeProjection, Interpolation, Mask, View};
 
 /// The view's uniform block, laid out as `Params` in `view.wgsl`.
 #[repr(C)]
@@ -15,45 +15,71 @@ pub struct ViewParams {
     rot_z: [f32; 4],
     centre: [f32; 2],
     canvas: [f32; 2],
-    focal: f32,
+    scale: [f32; 2],
     radius: f32,
+    kind: u32,
     circle_mask: u32,
     interpolation: u32,
     grid_min: f32,
     grid_step: f32,
     grid_side: u32,
-    _pad0: u32,
+    _pad: [u32; 3],
     fill: [f32; 4],
 }
 
+/// `kind` in `view.wgsl`.
+const PERSPECTIVE: u32 = 0;
+const CYLINDRICAL: u32 = 1;
+const EQUIRECTANGULAR: u32 = 2;
+const EQUIDISTANT: u32 = 3;
+const EQUISOLID: u32 = 4;
+
 impl ViewParams {
-    /// The uniforms for `view` read through `grid`. The rotation is taken from the view's own
-    /// geometry (the rays of its centre and of two pixels one focal length beside it), so the
-    /// shader turns pixels into rays exactly as `Perspective::ray` does.
-    pub fn new(view: &Perspective, grid: &RayGrid, interpolation: Interpolation) -> Self {
-        let full = view.with_mask(Mask::Full);
-        let c = full.centre();
-        let f = full.focal_px();
-        let dir = |dx: f64, dy: f64| {
-            full.ray(Point2::new(c.x + dx, c.y + dy))
-                .map(|r| r.direction())
-                .unwrap_or_default()
+    /// The uniforms for `view` read through `grid`: the view's kind and the constants of its
+    /// pixel -> ray formula (the shader repeats `lut-core`'s formulas), and its rotation.
+    pub fn new(view: &PageView, grid: &RayGrid, interpolation: Interpolation) -> Self {
+        let (kind, scale, mask, orientation) = match view {
+            PageView::Perspective(v) => {
+                (PERSPECTIVE, [v.focal_px(), 0.0], v.mask(), v.orientation())
+            }
+            PageView::Cylindrical(v) => {
+                // Longitude per pixel across; pixels per unit of tan(latitude) down.
+                let (w, h) = v.size();
+                let across = v.hfov_deg().to_radians() / f64::from(w);
+                let down = f64::from(h) / 2.0 / (v.vfov_deg().to_radians() / 2.0).tan();
+                (CYLINDRICAL, [across, down], Mask::Full, v.orientation())
+            }
+            PageView::Equirectangular(v) => {
+                // Longitude and latitude per pixel.
+                let (w, h) = v.size();
+                let across = v.hfov_deg().to_radians() / f64::from(w);
+                let down = v.vfov_deg().to_radians() / f64::from(h);
+                (EQUIRECTANGULAR, [across, down], Mask::Full, v.orientation())
+            }
+            PageView::Fisheye(v) => {
+                let kind = match v.projection() {
+                    FisheyeProjection::Equisolid => EQUISOLID,
+                    _ => EQUIDISTANT,
+                };
+                (kind, [v.focal_px(), 0.0], v.mask(), v.orientation())
+            }
         };
-        // R (0, 0, f) / f, and R (f, 0, f) / (f sqrt 2) = (R ex + R ez) / sqrt 2.
-        let z = dir(0.0, 0.0);
-        let x = dir(f, 0.0) * std::f64::consts::SQRT_2 - z;
-        let y = dir(0.0, f) * std::f64::consts::SQRT_2 - z;
-        let col = |v: nalgebra::Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32, 0.0];
-        let (w, h) = view.size();
+        let r = orientation.rotation();
+        let col = |i: usize| {
+            let c = r.matrix().column(i);
+            [c[0] as f32, c[1] as f32, c[2] as f32, 0.0]
+        };
+        let (w, h) = view.as_view().size();
         ViewParams {
-            rot_x: col(x),
-            rot_y: col(y),
-            rot_z: col(z),
-            centre: [c.x as f32, c.y as f32],
+            rot_x: col(0),
+            rot_y: col(1),
+            rot_z: col(2),
+            centre: [(w as f32 - 1.0) / 2.0, (h as f32 - 1.0) / 2.0],
             canvas: [w as f32, h as f32],
-            focal: f as f32,
-            radius: view.radius_px() as f32,
-            circle_mask: u32::from(view.mask() == Mask::Circle),
+            scale: scale.map(|s| s as f32),
+            radius: view.radius_px().unwrap_or(0.0) as f32,
+            kind,
+            circle_mask: u32::from(mask == Mask::Circle),
             interpolation: match interpolation {
                 Interpolation::Nearest => 0,
                 Interpolation::Bilinear => 1,
@@ -62,7 +88,7 @@ impl ViewParams {
             grid_min: grid.min_rad,
             grid_step: grid.step_rad,
             grid_side: grid.side,
-            _pad0: 0,
+            _pad: [0; 3],
             fill: [0.0, 0.0, 0.0, 1.0],
         }
     }

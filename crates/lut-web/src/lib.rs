@@ -12,5 +12,7 @@ pub mod files;
 pub mod gpu;
 pub mod grid;
 pub mod overlay;
+pub mod views;
 
-pub use app::{Demo, LutApp, ViewSettings};
+pub use app::{Demo, LutApp};
+pub use views::{PageView, ViewKind, ViewSettings};

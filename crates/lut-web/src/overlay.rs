@@ -1,12 +1,14 @@
 //! What the photo side draws over the photo: where the view's edges land, through the table.
 
-use lut_core::{Mask, Perspective, Table};
+use crate::views::PageView;
+use lut_core::{Table, View};
 use nalgebra::Point2;
 
 /// Polylines in photo pixels (split where the table does not cover the ray).
 pub struct Outlines {
     /// The rays at `phi = FOV / 2` from the view's axis (the disc of radius W), every degree
-    /// of theta: the report's circle, which is no circle on the photo of a real lens.
+    /// of theta: the report's circle, which is no circle on the photo of a real lens. Empty
+    /// for the panoramas, which have no such disc.
     pub half_fov: Vec<Vec<Point2<f64>>>,
     /// The edge of the canvas.
     pub canvas: Vec<Vec<Point2<f64>>>,
@@ -14,15 +16,17 @@ pub struct Outlines {
 
 impl Outlines {
     /// The outlines of `view` on the photo that `table` is scaled to.
-    pub fn new(table: &Table, view: &Perspective) -> Self {
-        let view = view.with_mask(Mask::Full);
-        let c = view.centre();
-        let w = view.radius_px();
-        let disc = (0..=360).map(|k| {
-            let t = f64::from(k).to_radians();
-            Point2::new(c.x + w * t.cos(), c.y - w * t.sin())
-        });
+    pub fn new(table: &Table, view: &PageView) -> Self {
+        let unmasked = view.unmasked();
+        let view = unmasked.as_view();
         let (cw, ch) = view.size();
+        let c = Point2::new((f64::from(cw) - 1.0) / 2.0, (f64::from(ch) - 1.0) / 2.0);
+        let disc = unmasked.radius_px().into_iter().flat_map(|w| {
+            (0..=360).map(move |k| {
+                let t = f64::from(k).to_radians();
+                Point2::new(c.x + w * t.cos(), c.y - w * t.sin())
+            })
+        });
         let (x1, y1) = (f64::from(cw) - 0.5, f64::from(ch) - 0.5);
         let corners = [(-0.5, -0.5), (x1, -0.5), (x1, y1), (-0.5, y1), (-0.5, -0.5)];
         let edge = corners.windows(2).flat_map(|pair| {
@@ -33,10 +37,10 @@ impl Outlines {
             })
         });
         Outlines {
-            half_fov: through(table, &view, disc),
+            half_fov: through(table, view, disc),
             canvas: through(
                 table,
-                &view,
+                view,
                 edge.chain(std::iter::once(Point2::new(-0.5, -0.5))),
             ),
         }
@@ -45,7 +49,7 @@ impl Outlines {
 
 fn through(
     table: &Table,
-    view: &Perspective,
+    view: &dyn View,
     pixels: impl Iterator<Item = Point2<f64>>,
 ) -> Vec<Vec<Point2<f64>>> {
     let mut lookup = table.lookup();

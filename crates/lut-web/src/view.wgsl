@@ -1,5 +1,6 @@
-// The corrected view, drawn by the GPU: every fragment is an output pixel of the perspective
-// view; its ray is turned into the azimuthal plane, the table's grid gives the photo position
+// The corrected view, drawn by the GPU: every fragment is an output pixel of the view
+// (perspective, cylindrical, equirectangular or an ideal fisheye, with lut-core's formulas);
+// its ray is turned into the azimuthal plane, the table's grid gives the photo position
 // (bilinear between grid nodes) and the photo is sampled there with the chosen method.
 // Nothing is filtered by the hardware (textureLoad only), so nearest, bilinear and bicubic
 // mean what they mean in lut-core's remap.
@@ -10,16 +11,24 @@ struct Params {
     rot_z: vec4<f32>,
     centre: vec2<f32>,      // optical centre, canvas pixels
     canvas: vec2<f32>,      // canvas width, height
-    focal: f32,             // f = W / tan(FOV / 2), pixels
+    scale: vec2<f32>,       // perspective, fisheye: (f, -); cylindrical: (longitude per
+                            // pixel, pixels per unit tan(latitude)); equirectangular:
+                            // (longitude, latitude per pixel)
     radius: f32,            // W, pixels
+    kind: u32,              // 0 perspective, 1 cylindrical, 2 equirectangular,
+                            // 3 equidistant fisheye, 4 equisolid fisheye
     circle_mask: u32,       // 1: only the disc of radius W
     interpolation: u32,     // 0 nearest, 1 bilinear, 2 bicubic
     grid_min: f32,          // azimuthal plane coordinate of grid node 0, radians
     grid_step: f32,         // node spacing, radians
     grid_side: u32,
     _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
     fill: vec4<f32>,
 };
+
+const PI: f32 = 3.14159265358979;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var grid: texture_2d<f32>;
@@ -87,14 +96,57 @@ fn sample_photo(p: vec2<f32>) -> vec4<f32> {
     return clamp(sum, vec4<f32>(0.0), vec4<f32>(1.0));
 }
 
+// The view's direction (x right, y down, z ahead, not normalised) of the pixel `offset` from
+// the optical centre; w = 0 where the view shows nothing.
+fn view_direction(offset: vec2<f32>) -> vec4<f32> {
+    let none = vec4<f32>(0.0);
+    if params.circle_mask == 1u && length(offset) > params.radius {
+        return none;
+    }
+    switch params.kind {
+        case 0u: {
+            return vec4<f32>(offset, params.scale.x, 1.0);
+        }
+        case 1u, 2u: {
+            let lon = offset.x * params.scale.x;
+            var lat = atan(-offset.y / params.scale.y);
+            if params.kind == 2u {
+                lat = -offset.y * params.scale.y;
+            }
+            if abs(lat) > 0.5 * PI {
+                return none;
+            }
+            return vec4<f32>(cos(lat) * sin(lon), -sin(lat), cos(lat) * cos(lon), 1.0);
+        }
+        default: {
+            let rho = length(offset);
+            let r = rho / params.scale.x;
+            var phi = r;
+            if params.kind == 4u {
+                if r > 2.0 {
+                    return none;
+                }
+                phi = 2.0 * asin(0.5 * r);
+            }
+            if phi > PI {
+                return none;
+            }
+            if rho == 0.0 {
+                return vec4<f32>(0.0, 0.0, 1.0, 1.0);
+            }
+            return vec4<f32>(sin(phi) * offset / rho, cos(phi), 1.0);
+        }
+    }
+}
+
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let pixel = in.uv * params.canvas - 0.5;
-    let offset = pixel - params.centre;
-    if params.circle_mask == 1u && length(offset) > params.radius {
+    let v = view_direction(pixel - params.centre);
+    if v.w == 0.0 {
         return params.fill;
     }
-    let d = params.rot_x.xyz * offset.x + params.rot_y.xyz * offset.y + params.rot_z.xyz * params.focal;
+    let d = params.rot_x.xyz * v.x + params.rot_y.xyz * v.y + params.rot_z.xyz * v.z;
     let sideways = length(d.xy);
     let phi = atan2(sideways, d.z);
     var plane = vec2<f32>(0.0);

@@ -5,7 +5,7 @@
 use eframe::egui;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use lut_web::{Demo, LutApp};
+use lut_web::{Demo, LutApp, ViewKind};
 use std::path::{Path, PathBuf};
 
 fn harness() -> Harness<'static, LutApp> {
@@ -186,4 +186,43 @@ fn the_fc_e8_demo_shows_its_three_outliers() {
         spread > 20.0,
         "the FC-E8 view looks blank (luminance spread {spread:.1})"
     );
+}
+
+#[test]
+fn the_view_menu_draws_every_view_like_the_cpu_path() {
+    let mut harness = harness();
+    let perspective = view_pixels(&mut harness);
+    // Through the menu, as a user picks it.
+    harness.get_by_label("view").click();
+    harness.run_ok();
+    harness.get_by_label(ViewKind::Cylindrical.label()).click();
+    harness.run_ok();
+    assert_eq!(harness.state().settings.kind, ViewKind::Cylindrical);
+    // Then each kind at a FOV only it can show (the Samyang sees about 180 degrees).
+    for (kind, fov) in [
+        (ViewKind::Cylindrical, 200.0),
+        (ViewKind::Equirectangular, 190.0),
+        (ViewKind::FisheyeEquidistant, 185.0),
+        (ViewKind::FisheyeEquisolid, 185.0),
+    ] {
+        let settings = &mut harness.state_mut().settings;
+        settings.kind = kind;
+        settings.fov_deg = fov;
+        harness.run_ok();
+        assert_eq!(harness.state().error(), None, "{kind:?}");
+        let gpu = view_pixels(&mut harness);
+        let spread = luminance_spread(&gpu);
+        assert!(spread > 20.0, "{kind:?} looks blank (spread {spread:.1})");
+        let cpu = cpu_picture(&harness, gpu.dimensions());
+        let d = mean_difference(&gpu, &cpu);
+        assert!(
+            d < 6.0,
+            "{kind:?}: GPU view and CPU correction differ by {d:.2} levels on average"
+        );
+        let d = mean_difference(&gpu, &perspective);
+        assert!(
+            d > 10.0,
+            "{kind:?} looks like the perspective view ({d:.2})"
+        );
+    }
 }
