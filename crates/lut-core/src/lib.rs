@@ -86,7 +86,7 @@ pub use models::{
 pub use outliers::{OUTLIER_FLOOR_PX, OUTLIER_SIGMAS};
 pub use panorama::{Cylindrical, Equirectangular};
 pub use ray::Ray;
-pub use remap::{Image, Interpolation, RemapOptions, remap, remap_into};
+pub use remap::{Channel, Image, Interpolation, RemapOptions, remap, remap_into};
 pub use report::{CheckReport, ErrorSummary, SampleCheck};
 pub use samples::{ImageSize, MERGE_TOLERANCE_PX, RayRow, Sample, Samples, parse_rays};
 pub use table::{DEFAULT_EXTRAPOLATION_DEG, Lookup, OutlierPolicy, Table, TableOptions};

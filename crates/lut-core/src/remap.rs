@@ -29,6 +29,83 @@ pub struct RemapOptions<P> {
     pub fill: P,
 }
 
+/// A channel type that [`remap`] samples: any of `image`'s subpixel types. 8-bit channels
+/// sample bilinearly in fixed point.
+pub trait Channel: Primitive + Send + Sync + sealed::Sealed {
+    /// Bilinear sampling of a `C`-channel pixel at `(x, y)` of a `width x height` image in
+    /// fixed point, where all four taps lie on the image; `false`, writing nothing, where the
+    /// type has no fixed-point path or at the image's edge.
+    #[doc(hidden)]
+    fn bilinear_fixed<const C: usize>(
+        _data: &[Self],
+        _size: (usize, usize),
+        _x: f32,
+        _y: f32,
+        _dst: &mut [Self],
+    ) -> bool {
+        false
+    }
+}
+
+mod sealed {
+    pub trait Sealed {}
+}
+
+macro_rules! float_channels {
+    ($($t:ty),*) => {
+        $(
+            impl sealed::Sealed for $t {}
+            impl Channel for $t {}
+        )*
+    };
+}
+
+float_channels!(u16, u32, u64, usize, i8, i16, i32, i64, isize, f32, f64);
+
+/// Fractional bits of the fixed-point bilinear weights (1/256 pixel; OpenCV's maps have 1/32).
+const WEIGHT_BITS: u32 = 8;
+
+impl sealed::Sealed for u8 {}
+
+impl Channel for u8 {
+    #[inline(always)]
+    fn bilinear_fixed<const C: usize>(
+        data: &[u8],
+        (width, height): (usize, usize),
+        x: f32,
+        y: f32,
+        dst: &mut [u8],
+    ) -> bool {
+        const ONE: i32 = 1 << WEIGHT_BITS;
+        if !(x >= 0.0 && y >= 0.0) {
+            return false;
+        }
+        // Rounded to the nearest 1/256 pixel (positive, so adding a half and truncating
+        // rounds); `as` saturates.
+        let q = |v: f32| (v * ONE as f32 + 0.5) as u32;
+        let (xq, yq) = (q(x), q(y));
+        let (xi, yi) = ((xq >> WEIGHT_BITS) as usize, (yq >> WEIGHT_BITS) as usize);
+        if xi + 1 >= width || yi + 1 >= height {
+            return false;
+        }
+        let (fx, fy) = ((xq as i32) & (ONE - 1), (yq as i32) & (ONE - 1));
+        let stride = width * C;
+        let i = yi * stride + xi * C;
+        let taps = &data[i..i + stride + 2 * C];
+        let (t, b) = (&taps[..2 * C], &taps[stride..]);
+        // a (1 - f) + b f as a + (b - a) f: one multiplication per interpolation; the sums
+        // stay below 2^24 in magnitude.
+        let lerp = |a: u8, b: u8| ((a as i32) << WEIGHT_BITS) + (b as i32 - a as i32) * fx;
+        for c in 0..C {
+            let top = lerp(t[c], t[c + C]);
+            let bottom = lerp(b[c], b[c + C]);
+            let sum = (top << WEIGHT_BITS) + (bottom - top) * fy + (1 << (2 * WEIGHT_BITS - 1));
+            dst[c] = (sum >> (2 * WEIGHT_BITS)) as u8;
+        }
+        true
+    }
+}
+
 /// An image of pixel type `P` in a `Vec`, as `image` decodes it.
 pub type Image<P> = ImageBuffer<P, Vec<<P as Pixel>::Subpixel>>;
 
@@ -36,7 +113,7 @@ pub type Image<P> = ImageBuffer<P, Vec<<P as Pixel>::Subpixel>>;
 pub fn remap<P>(source: &Image<P>, map: &Map, options: &RemapOptions<P>) -> Result<Image<P>>
 where
     P: Pixel + Send + Sync,
-    P::Subpixel: Send + Sync,
+    P::Subpixel: Channel,
 {
     let (w, h) = map.size();
     // remap_into writes every pixel.
@@ -54,7 +131,7 @@ pub fn remap_into<P>(
 ) -> Result<()>
 where
     P: Pixel + Send + Sync,
-    P::Subpixel: Send + Sync,
+    P::Subpixel: Channel,
 {
     if source.dimensions() != map.source_size() {
         let (mw, mh) = map.source_size();
@@ -97,13 +174,13 @@ where
         || vec![0f32; channels],
         |acc, r, row_out| {
             let coords = &coords[r * width as usize..(r + 1) * width as usize];
-            // The channel count as a constant, so that the per-channel loops unroll.
             let row = Row {
                 sampler: &sampler,
                 interpolation: options.interpolation,
                 fill,
                 coords,
             };
+            // The channel count as a constant, so that the per-channel loops unroll.
             match channels {
                 1 => row.remap::<1>(row_out, acc),
                 2 => row.remap::<2>(row_out, acc),
@@ -124,28 +201,48 @@ struct Row<'a, S> {
     coords: &'a [[f32; 2]],
 }
 
-impl<S: Primitive> Row<'_, S> {
+impl<S: Channel> Row<'_, S> {
     /// Fills `out` (one output row); `C` is the channel count, or 0 for "not known at compile
     /// time" (any count, slower).
     fn remap<const C: usize>(&self, out: &mut [S], acc: &mut [f32]) {
         let sampler = self.sampler;
-        let channels = sampler.channels;
-        for (dst, &[x, y]) in out.chunks_exact_mut(channels).zip(self.coords) {
-            if x.is_nan() {
-                dst.copy_from_slice(self.fill);
-                continue;
+        // A constant where `C` is known, so that every copy and loop below unrolls.
+        let channels = if C > 0 { C } else { sampler.channels };
+        let fill = &self.fill[..channels];
+        let size = (sampler.width, sampler.height);
+        match self.interpolation {
+            Interpolation::Nearest => {
+                for (dst, &[x, y]) in out.chunks_exact_mut(channels).zip(self.coords) {
+                    if x.is_nan() {
+                        dst.copy_from_slice(fill);
+                    } else {
+                        dst.copy_from_slice(&sampler.nearest(x, y)[..channels]);
+                    }
+                }
             }
-            match self.interpolation {
-                Interpolation::Nearest => sampler.nearest(x, y, dst),
-                Interpolation::Bilinear => {
-                    if !(C > 0 && sampler.bilinear_inside::<C>(x, y, dst)) {
+            Interpolation::Bilinear => {
+                for (dst, &[x, y]) in out.chunks_exact_mut(channels).zip(self.coords) {
+                    if x.is_nan() {
+                        dst.copy_from_slice(fill);
+                        continue;
+                    }
+                    let inside = C > 0
+                        && (S::bilinear_fixed::<C>(sampler.data, size, x, y, dst)
+                            || sampler.bilinear_inside::<C>(x, y, dst));
+                    if !inside {
                         sampler.bilinear(x, y, acc);
                         sampler.store(acc, dst);
                     }
                 }
-                Interpolation::Bicubic => {
-                    sampler.bicubic(x, y, acc);
-                    sampler.store(acc, dst);
+            }
+            Interpolation::Bicubic => {
+                for (dst, &[x, y]) in out.chunks_exact_mut(channels).zip(self.coords) {
+                    if x.is_nan() {
+                        dst.copy_from_slice(fill);
+                    } else {
+                        sampler.bicubic(x, y, acc);
+                        sampler.store(acc, dst);
+                    }
                 }
             }
         }
@@ -163,6 +260,7 @@ struct Sampler<'a, S> {
 }
 
 impl<S: Primitive> Sampler<'_, S> {
+    #[inline(always)]
     fn at(&self, x: isize, y: isize) -> &[S] {
         let x = x.clamp(0, self.width as isize - 1) as usize;
         let y = y.clamp(0, self.height as isize - 1) as usize;
@@ -170,11 +268,12 @@ impl<S: Primitive> Sampler<'_, S> {
         &self.data[i..i + self.channels]
     }
 
-    fn nearest(&self, x: f32, y: f32, dst: &mut [S]) {
+    /// The pixel nearest to `(x, y)`.
+    #[inline(always)]
+    fn nearest(&self, x: f32, y: f32) -> &[S] {
         // Map positions are >= -0.5, so truncation is the floor (see `bilinear_inside`);
         // `as` saturates anything else into `at`'s clamping.
-        let px = self.at((x + 0.5) as isize, (y + 0.5) as isize);
-        dst.copy_from_slice(px);
+        self.at((x + 0.5) as isize, (y + 0.5) as isize)
     }
 
     fn bilinear(&self, x: f32, y: f32, acc: &mut [f32]) {
@@ -317,6 +416,43 @@ mod tests {
         // At the border the outermost pixel is repeated.
         assert_eq!(sample(Interpolation::Bilinear, -0.5, 0.0), 0);
         assert_eq!(sample(Interpolation::Bilinear, 3.5, 2.5), 230);
+    }
+
+    #[test]
+    fn eight_bit_fixed_point_bilinear_is_within_one_level_of_exact() {
+        // A noisy 3-channel image, sampled at positions that are not on the 1/256 grid.
+        let src = image::RgbImage::from_fn(37, 23, |x, y| {
+            let v = |k: u32| ((x * 97 + y * 57 + k * 31).wrapping_mul(2_654_435_761) >> 24) as u8;
+            image::Rgb([v(0), v(1), v(2)])
+        });
+        let position = |c: u32, r: u32| {
+            let t = (c * 23 + r) as f64 * 0.618_034;
+            Point2::new((t * 7.3 % 36.0) as f32, (t * 3.1 % 22.0) as f32)
+        };
+        let map = Map::from_fn(40, 30, 37, 23, |c, r| Some(position(c, r)));
+        let options = RemapOptions {
+            interpolation: Interpolation::Bilinear,
+            fill: image::Rgb([0, 0, 0]),
+        };
+        let out = remap(&src, &map, &options).unwrap();
+        let mut worst = 0.0f64;
+        for (c, r, px) in out.enumerate_pixels() {
+            let p = position(c, r);
+            let (x, y) = (p.x as f64, p.y as f64);
+            let (x0, y0) = (x.floor(), y.floor());
+            let (fx, fy) = (x - x0, y - y0);
+            let at = |dx: u32, dy: u32, k: usize| {
+                let xx = (x0 as u32 + dx).min(36);
+                let yy = (y0 as u32 + dy).min(22);
+                <f64 as From<u8>>::from(src.get_pixel(xx, yy)[k])
+            };
+            for k in 0..3 {
+                let exact = (1.0 - fy) * ((1.0 - fx) * at(0, 0, k) + fx * at(1, 0, k))
+                    + fy * ((1.0 - fx) * at(0, 1, k) + fx * at(1, 1, k));
+                worst = worst.max((<f64 as From<u8>>::from(px[k]) - exact).abs());
+            }
+        }
+        assert!(worst <= 1.0, "{worst}");
     }
 
     #[test]

@@ -421,7 +421,7 @@ fn remap_dynamic(photo: &DynamicImage, map: &Map, s: &Settings) -> Result<Dynami
     fn go<P>(src: &Image<P>, map: &Map, interpolation: Interpolation, fill: P) -> Result<Image<P>>
     where
         P: Pixel + Send + Sync,
-        P::Subpixel: Send + Sync,
+        P::Subpixel: lut_core::Channel,
     {
         Ok(lut_core::remap(
             src,
