@@ -59,7 +59,7 @@ fn map(c: &mut Criterion) {
 fn remap_each<P>(c: &mut Criterion, name: &str, photo: &Image<P>, map: &Map, fill: P)
 where
     P: Pixel + Send + Sync,
-    P::Subpixel: Send + Sync,
+    P::Subpixel: lut_core::Channel,
 {
     let (w, h) = map.size();
     let mut group = c.benchmark_group(format!("remap/{name}"));
