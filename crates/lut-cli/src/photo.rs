@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use image::{DynamicImage, ImageReader};
+use jpeg_encoder::ColorType;
 use std::io::{Cursor, Seek, Write};
 
 use crate::cli::FormatArg;
@@ -77,14 +78,32 @@ pub fn encode(
             (false, true) => image.to_rgba8().into(),
         },
     };
-    match format {
-        FormatArg::Jpeg => image.write_with_encoder(
-            image::codecs::jpeg::JpegEncoder::new_with_quality(out, quality),
-        )?,
-        FormatArg::Webp => {
+    match (format, &image) {
+        // jpeg-encoder is about 2.5x as fast as the `image` crate's encoder.
+        (FormatArg::Jpeg, DynamicImage::ImageLuma8(i)) => {
+            encode_jpeg(i, ColorType::Luma, quality, out)?
+        }
+        (FormatArg::Jpeg, DynamicImage::ImageRgb8(i)) => {
+            encode_jpeg(i, ColorType::Rgb, quality, out)?
+        }
+        (FormatArg::Webp, _) => {
             image.write_with_encoder(image::codecs::webp::WebPEncoder::new_lossless(out))?
         }
         _ => image.write_to(out, format.image_format())?,
     }
+    Ok(())
+}
+
+fn encode_jpeg<P: image::Pixel<Subpixel = u8>>(
+    image: &image::ImageBuffer<P, Vec<u8>>,
+    color: ColorType,
+    quality: u8,
+    out: &mut impl Write,
+) -> Result<()> {
+    let (w, h) = image.dimensions();
+    let (Ok(width), Ok(height)) = (u16::try_from(w), u16::try_from(h)) else {
+        bail!("a {w}x{h} image is larger than a JPEG can be (65535 pixels a side)");
+    };
+    jpeg_encoder::Encoder::new(out, quality).encode(image.as_raw(), width, height, color)?;
     Ok(())
 }
