@@ -481,3 +481,47 @@ fn ctrl_c_stops_cleanly_between_photos() {
 fn tree_or_empty(dir: &Path) -> Vec<String> {
     if dir.is_dir() { tree(dir) } else { Vec::new() }
 }
+
+#[test]
+fn gpu_corrects_like_the_cpu_and_refuses_sixteen_bit_photos() {
+    let env = shoot(2);
+    let run = undistort(&env, ["shoot", "-r", "-o", "gpu", "--gpu", "-v"]);
+    if run.status.code() != Some(0)
+        && run.stderr.contains("no GPU adapter")
+        && std::env::var_os("LUT_REQUIRE_TEST_TOOLS").is_none()
+    {
+        eprintln!("skipped: {}", run.stderr.trim());
+        return;
+    }
+    let run = run.ok();
+    assert_contains(&run.stderr, "remapping on ");
+    undistort(&env, ["shoot", "-r", "-o", "cpu"]).ok();
+    for name in ["day1/a.png", "day1/b.png"] {
+        let gpu = image::open(env.path(&format!("gpu/{name}")))
+            .unwrap()
+            .to_rgb8();
+        let cpu = image::open(env.path(&format!("cpu/{name}")))
+            .unwrap()
+            .to_rgb8();
+        let max = gpu
+            .as_raw()
+            .iter()
+            .zip(cpu.as_raw())
+            .map(|(a, b)| a.abs_diff(*b))
+            .max();
+        assert!(max <= Some(1), "{name}: the GPU differs by {max:?} levels");
+    }
+    // A 16-bit photo is refused with --gpu, by name, and the others are still corrected.
+    let photo = image::open(env.path("shoot/day1/a.jpg")).unwrap();
+    image::DynamicImage::ImageRgb16(photo.to_rgb16())
+        .save(env.path("shoot/day1/deep.png"))
+        .unwrap();
+    let run = undistort(&env, ["shoot", "-r", "-o", "gpu2", "--gpu"]);
+    assert_eq!(run.status.code(), Some(1));
+    assert_contains(&run.stderr, "deep.png");
+    assert_contains(
+        &run.stderr,
+        "--gpu corrects 8-bit photos; this one is Rgb16",
+    );
+    assert_eq!(tree(&env.path("gpu2")), ["day1/a.png", "day1/b.png"]);
+}

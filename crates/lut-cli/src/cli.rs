@@ -191,6 +191,11 @@ pub struct UndistortArgs {
     /// Sampling method.
     #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
     pub interp: InterpArg,
+    /// Resample on the GPU (wgpu: Vulkan, Metal, DX12 or OpenGL; WGPU_BACKEND and
+    /// WGPU_ADAPTER_NAME pick one), within one grey level of the CPU. 8-bit photos only; the
+    /// maps are still built on the CPU.
+    #[arg(long)]
+    pub gpu: bool,
     /// Colour for pixels the lens does not see: GRAY, R,G,B or R,G,B,A, 0-255.
     #[arg(long, value_name = "R,G,B", default_value = "0,0,0")]
     pub fill: String,

@@ -63,6 +63,9 @@ pub enum Error {
     /// A `datax.txt` / `datay.txt` pair cannot be read or written.
     #[error("{0}")]
     BadGrid(String),
+    /// The GPU path (the `gpu` feature) has no adapter, or cannot take the job.
+    #[error("GPU: {0}")]
+    Gpu(String),
 }
 
 /// `Result` with the [`Error`] of this crate.

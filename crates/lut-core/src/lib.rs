@@ -55,6 +55,8 @@ mod degree_grid;
 mod error;
 mod fisheye_view;
 mod fit;
+#[cfg(feature = "gpu")]
+mod gpu;
 mod loo;
 mod lut_file;
 mod map;
@@ -77,6 +79,8 @@ pub use control::{
 pub use degree_grid::{DegreeGrid, GRID_PHI_COUNT, GRID_THETA_COUNT};
 pub use error::{Error, Line, Result};
 pub use fisheye_view::{Fisheye, FisheyeProjection};
+#[cfg(feature = "gpu")]
+pub use gpu::GpuRemapper;
 pub use lut_file::{FORMAT_VERSION, MAGIC};
 pub use map::Map;
 pub use models::{

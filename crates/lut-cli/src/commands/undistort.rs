@@ -3,7 +3,7 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use image::{DynamicImage, Luma, LumaA, Pixel, Rgb, Rgba};
-use lut_core::{Image, Interpolation, Map, RemapOptions, Table, View};
+use lut_core::{GpuRemapper, Image, Interpolation, Map, RemapOptions, Table, View};
 use std::collections::{HashMap, HashSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -32,6 +32,8 @@ struct Settings {
     max_pixels: u64,
     /// The `--jobs` threads that build maps and remap.
     pool: rayon::ThreadPool,
+    /// `--gpu`: the device that remaps instead of the pool.
+    gpu: Option<GpuRemapper>,
 }
 
 impl Settings {
@@ -47,6 +49,14 @@ impl Settings {
             .build()
             .context("cannot start the worker threads")?;
         let view = crate::view_args::build_view(&args.view)?;
+        let gpu = args
+            .gpu
+            .then(GpuRemapper::new)
+            .transpose()
+            .context("--gpu")?;
+        if let (Some(gpu), true) = (&gpu, args.verbose) {
+            writeln!(log, "remapping on {}", gpu.adapter_name())?;
+        }
         let table = load_table(&args.table, &args.table_args, log)?;
         if table.image_size().is_none() {
             writeln!(
@@ -69,6 +79,7 @@ impl Settings {
             quality: args.quality.unwrap_or(DEFAULT_JPEG_QUALITY),
             max_pixels: (args.max_megapixels * 1e6) as u64,
             pool,
+            gpu,
         })
     }
 }
@@ -413,44 +424,72 @@ fn correct_one(
 }
 
 /// Remaps a decoded photo in its own pixel format (8- or 16-bit gray, gray+alpha, RGB, RGBA;
-/// floating-point photos are corrected as 16-bit).
+/// floating-point photos are corrected as 16-bit), on the GPU with `--gpu` (8-bit only).
 fn remap_dynamic(photo: &DynamicImage, map: &Map, s: &Settings) -> Result<DynamicImage> {
     let [r, g, b, a] = s.fill;
     let gray = ((u16::from(r) * 77 + u16::from(g) * 150 + u16::from(b) * 29) >> 8) as u8;
     let wide = |v: u8| u16::from(v) * 257;
-    fn go<P>(src: &Image<P>, map: &Map, interpolation: Interpolation, fill: P) -> Result<Image<P>>
-    where
-        P: Pixel + Send + Sync,
-        P::Subpixel: lut_core::Channel,
-    {
-        Ok(lut_core::remap(
-            src,
-            map,
-            &RemapOptions {
-                interpolation,
-                fill,
-            },
-        )?)
+    let eight_bit = matches!(
+        photo,
+        DynamicImage::ImageLuma8(_)
+            | DynamicImage::ImageLumaA8(_)
+            | DynamicImage::ImageRgb8(_)
+            | DynamicImage::ImageRgba8(_)
+    );
+    if s.gpu.is_some() && !eight_bit {
+        bail!(
+            "--gpu corrects 8-bit photos; this one is {:?} (correct it without --gpu)",
+            photo.color()
+        );
     }
-    let i = s.interpolation;
     Ok(match photo {
-        DynamicImage::ImageLuma8(src) => go(src, map, i, Luma([gray]))?.into(),
-        DynamicImage::ImageLumaA8(src) => go(src, map, i, LumaA([gray, a]))?.into(),
-        DynamicImage::ImageRgb8(src) => go(src, map, i, Rgb([r, g, b]))?.into(),
-        DynamicImage::ImageRgba8(src) => go(src, map, i, Rgba([r, g, b, a]))?.into(),
-        DynamicImage::ImageLuma16(src) => go(src, map, i, Luma([wide(gray)]))?.into(),
-        DynamicImage::ImageLumaA16(src) => go(src, map, i, LumaA([wide(gray), wide(a)]))?.into(),
-        DynamicImage::ImageRgb16(src) => go(src, map, i, Rgb([wide(r), wide(g), wide(b)]))?.into(),
+        DynamicImage::ImageLuma8(src) => go8(src, map, s, Luma([gray]))?.into(),
+        DynamicImage::ImageLumaA8(src) => go8(src, map, s, LumaA([gray, a]))?.into(),
+        DynamicImage::ImageRgb8(src) => go8(src, map, s, Rgb([r, g, b]))?.into(),
+        DynamicImage::ImageRgba8(src) => go8(src, map, s, Rgba([r, g, b, a]))?.into(),
+        DynamicImage::ImageLuma16(src) => go(src, map, s, Luma([wide(gray)]))?.into(),
+        DynamicImage::ImageLumaA16(src) => go(src, map, s, LumaA([wide(gray), wide(a)]))?.into(),
+        DynamicImage::ImageRgb16(src) => go(src, map, s, Rgb([wide(r), wide(g), wide(b)]))?.into(),
         DynamicImage::ImageRgba16(src) => {
-            go(src, map, i, Rgba([wide(r), wide(g), wide(b), wide(a)]))?.into()
+            go(src, map, s, Rgba([wide(r), wide(g), wide(b), wide(a)]))?.into()
         }
         other if other.color().has_alpha() => go(
             &other.to_rgba16(),
             map,
-            i,
+            s,
             Rgba([wide(r), wide(g), wide(b), wide(a)]),
         )?
         .into(),
-        other => go(&other.to_rgb16(), map, i, Rgb([wide(r), wide(g), wide(b)]))?.into(),
+        other => go(&other.to_rgb16(), map, s, Rgb([wide(r), wide(g), wide(b)]))?.into(),
     })
+}
+
+/// `remap` on the CPU.
+fn go<P>(src: &Image<P>, map: &Map, s: &Settings, fill: P) -> Result<Image<P>>
+where
+    P: Pixel + Send + Sync,
+    P::Subpixel: lut_core::Channel,
+{
+    let options = RemapOptions {
+        interpolation: s.interpolation,
+        fill,
+    };
+    Ok(lut_core::remap(src, map, &options)?)
+}
+
+/// `remap` of an 8-bit photo, on the GPU with `--gpu`.
+fn go8<P>(src: &Image<P>, map: &Map, s: &Settings, fill: P) -> Result<Image<P>>
+where
+    P: Pixel<Subpixel = u8> + Send + Sync,
+{
+    match &s.gpu {
+        Some(gpu) => {
+            let options = RemapOptions {
+                interpolation: s.interpolation,
+                fill,
+            };
+            Ok(gpu.remap(src, map, &options)?)
+        }
+        None => go(src, map, s, fill),
+    }
 }

@@ -1,0 +1,152 @@
+//! `GpuRemapper` (the `gpu` feature) against the CPU's `remap`: the same pictures within one
+//! grey level, for every sampling method and 8-bit pixel type, on whatever adapter wgpu finds
+//! (Mesa's lavapipe on machines without a GPU). Skipped, saying why, only where no adapter can
+//! be opened at all, and never when `LUT_REQUIRE_TEST_TOOLS` is set (as in CI).
+#![cfg(feature = "gpu")]
+#![allow(clippy::print_stderr)]
+
+use image::{Luma, LumaA, Pixel, Rgb, Rgba};
+use lut_core::{
+    GpuRemapper, Image, Interpolation, Map, Orientation, Perspective, RemapOptions, Samples, Table,
+    TableOptions,
+};
+use std::sync::OnceLock;
+
+fn gpu() -> Option<&'static GpuRemapper> {
+    static GPU: OnceLock<Option<GpuRemapper>> = OnceLock::new();
+    GPU.get_or_init(|| match GpuRemapper::new() {
+        Ok(gpu) => {
+            eprintln!("GPU tests on {}", gpu.adapter_name());
+            Some(gpu)
+        }
+        Err(e) if std::env::var_os("LUT_REQUIRE_TEST_TOOLS").is_some() => {
+            panic!("LUT_REQUIRE_TEST_TOOLS is set but {e}")
+        }
+        Err(e) => {
+            eprintln!("skipping the GPU tests: {e}");
+            None
+        }
+    })
+    .as_ref()
+}
+
+/// The FC-E8 table (1200x1200 photos) and a map of a turned view that also looks past the
+/// lens' coverage, so that some pixels show the fill.
+fn map() -> Map {
+    let text = include_str!("../../../assets/fc-e8-samples.csv");
+    let samples = Samples::parse(text).unwrap();
+    let options = TableOptions {
+        max_phi_deg: Some(91.5),
+        ..TableOptions::default()
+    };
+    let table = Table::from_samples(&samples, &options).unwrap();
+    let view = Perspective::with_canvas(300.0, 130.0, 640, 400)
+        .unwrap()
+        .with_orientation(Orientation {
+            yaw_deg: 35.0,
+            pitch_deg: 10.0,
+            roll_deg: 5.0,
+        })
+        .unwrap();
+    Map::new(&table, &view, 600, 600).unwrap()
+}
+
+/// A photo with detail at every scale: rings, a checkerboard and noise, per channel.
+fn photo<P: Pixel<Subpixel = u8>>() -> Image<P> {
+    Image::<P>::from_fn(600, 600, |x, y| {
+        let channels: Vec<u8> = (0..u32::from(P::CHANNEL_COUNT))
+            .map(|k| {
+                let (dx, dy) = (f64::from(x) - 300.0, f64::from(y) - 300.0);
+                let rings = (dx.hypot(dy) / (3.0 + f64::from(k))).sin() * 60.0;
+                let check = if (x / 7 + y / 11 + k) % 2 == 0 {
+                    40.0
+                } else {
+                    -40.0
+                };
+                let noise = f64::from((x * 31 + y * 17 + k * 7).wrapping_mul(2_654_435_761) >> 27);
+                (128.0 + rings + check + noise).clamp(0.0, 255.0) as u8
+            })
+            .collect();
+        *P::from_slice(&channels)
+    })
+}
+
+/// The largest difference of any channel, and the share of channel values that differ.
+fn compare<P: Pixel<Subpixel = u8>>(a: &Image<P>, b: &Image<P>) -> (u8, f64) {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let diffs: Vec<u8> = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| x.abs_diff(*y))
+        .collect();
+    let differ = diffs.iter().filter(|&&d| d > 0).count();
+    (
+        diffs.iter().copied().max().unwrap_or(0),
+        differ as f64 / diffs.len() as f64,
+    )
+}
+
+fn check<P>(gpu: &GpuRemapper, map: &Map, fill: P)
+where
+    P: Pixel<Subpixel = u8> + Send + Sync + std::fmt::Debug,
+{
+    let photo = photo::<P>();
+    for interpolation in [
+        Interpolation::Nearest,
+        Interpolation::Bilinear,
+        Interpolation::Bicubic,
+    ] {
+        let options = RemapOptions {
+            interpolation,
+            fill,
+        };
+        let cpu = lut_core::remap(&photo, map, &options).unwrap();
+        let on_gpu = gpu.remap(&photo, map, &options).unwrap();
+        let (max, share) = compare(&cpu, &on_gpu);
+        let what = format!("{interpolation:?}, {} channel(s)", P::CHANNEL_COUNT);
+        assert!(max <= 1, "{what}: the GPU differs by up to {max} levels");
+        // Nearest and the fixed-point bilinear are the same integer arithmetic on both; only
+        // floating-point sums (bicubic, the photo's edge) may round the other way.
+        let allowed = if interpolation == Interpolation::Bicubic {
+            1e-3
+        } else {
+            1e-5
+        };
+        assert!(share <= allowed, "{what}: {share} of the values differ");
+        // The fill is where the CPU puts it.
+        let filled = |img: &Image<P>| {
+            img.pixels()
+                .filter(|p| p.channels() == fill.channels())
+                .count()
+        };
+        assert!(
+            filled(&cpu) > 1000,
+            "{what}: the view should look past the lens"
+        );
+        assert_eq!(filled(&cpu), filled(&on_gpu), "{what}");
+    }
+}
+
+#[test]
+fn the_gpu_remaps_like_the_cpu_for_every_method_and_pixel_type() {
+    let Some(gpu) = gpu() else { return };
+    let map = map();
+    check(gpu, &map, Rgb([255, 0, 255]));
+    check(gpu, &map, Rgba([1, 2, 3, 4]));
+    check(gpu, &map, Luma([77]));
+    check(gpu, &map, LumaA([5, 200]));
+}
+
+#[test]
+fn a_photo_of_another_size_is_refused() {
+    let Some(gpu) = gpu() else { return };
+    let map = map();
+    let small = image::RgbImage::new(300, 300);
+    let options = RemapOptions {
+        interpolation: Interpolation::Bilinear,
+        fill: Rgb([0, 0, 0]),
+    };
+    let e = gpu.remap(&small, &map, &options).unwrap_err().to_string();
+    assert_eq!(e, "the photo is 300x300 but the map was built for 600x600");
+}
