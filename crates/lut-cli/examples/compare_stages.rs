@@ -7,7 +7,9 @@
 //!
 //! Stages: building the map for the view (`map`), remapping with it (`remap_nearest`,
 //! `remap_bilinear`) and both together for one photo (`whole`: map + bilinear remap). The
-//! bilinear output is written to OUT.png for the agreement check.
+//! bilinear output is written to OUT.png for the agreement check. With `LUT_BENCH_GPU=1`,
+//! also `remap_gpu` (`GpuRemapper`, bilinear, uploads and read-back included) and the
+//! adapter's name.
 
 #![allow(clippy::print_stdout)]
 
@@ -64,8 +66,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let map = Map::new(&table, &view, pw, ph)?;
         lut_core::remap(&photo, &map, &options(Interpolation::Bilinear))
     });
+    // With LUT_BENCH_GPU set: the GPU's bilinear remap too, uploads and read-back included.
+    let gpu = match std::env::var_os("LUT_BENCH_GPU") {
+        Some(_) => {
+            let gpu = lut_core::GpuRemapper::new()?;
+            let (s, result) = median_time(runs, || {
+                gpu.remap(&photo, &map, &options(Interpolation::Bilinear))
+            });
+            result?;
+            format!(
+                ", \"remap_gpu\": {s}, \"gpu\": {:?}",
+                gpu.adapter_name()
+            )
+        }
+        None => String::new(),
+    };
     println!(
-        "{{\"map\": {map_s}, \"remap_nearest\": {nearest_s}, \"remap_bilinear\": {bilinear_s}, \"whole\": {whole_s}}}"
+        "{{\"map\": {map_s}, \"remap_nearest\": {nearest_s}, \"remap_bilinear\": {bilinear_s}, \"whole\": {whole_s}{gpu}}}"
     );
     Ok(())
 }
