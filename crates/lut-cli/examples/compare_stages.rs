@@ -74,10 +74,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 gpu.remap(&photo, &map, &options(Interpolation::Bilinear))
             });
             result?;
-            format!(
-                ", \"remap_gpu\": {s}, \"gpu\": {:?}",
-                gpu.adapter_name()
-            )
+            format!(", \"remap_gpu\": {s}, \"gpu\": {:?}", gpu.adapter_name())
         }
         None => String::new(),
     };

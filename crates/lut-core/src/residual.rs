@@ -3,7 +3,11 @@
 //! the samples' convex hull.
 
 use crate::error::{Error, Result};
-use spade::{DelaunayTriangulation, HasPosition, Point2 as SpadePoint, Triangulation};
+use spade::handles::FixedVertexHandle;
+use spade::{
+    DelaunayTriangulation, HasPosition, HintGenerator, Point2 as SpadePoint, Triangulation,
+};
+use std::cell::Cell;
 
 /// Sibson's original C1 interpolant (spade's `flatness` 0.5).
 const FLATNESS: f64 = 0.5;
@@ -35,9 +39,54 @@ impl HasPosition for Node {
 }
 
 /// A smooth field `(u, v) -> (dx, dy)` that passes through the given values.
+/// The triangulation of the samples, with the walk's hint kept per thread.
+type Delaunay = DelaunayTriangulation<Node, (), (), (), ThreadHint>;
+
+/// spade's default hint (start each point location's walk at the vertex the last one found),
+/// kept per thread instead of in the shared triangulation, so that threads querying one table
+/// neither write to one shared cache line on every query nor start from each other's far-away
+/// vertices. A hint left by another table is only a worse start: spade checks every hint.
+#[derive(Debug, Default, Clone, Copy)]
+struct ThreadHint;
+
+thread_local! {
+    static LAST_VERTEX: Cell<usize> = const { Cell::new(0) };
+}
+
+impl HintGenerator<f64> for ThreadHint {
+    fn get_hint(&self, _: SpadePoint<f64>) -> FixedVertexHandle {
+        FixedVertexHandle::from_index(LAST_VERTEX.with(Cell::get))
+    }
+
+    fn notify_vertex_lookup(&self, vertex: FixedVertexHandle) {
+        LAST_VERTEX.with(|last| last.set(vertex.index()));
+    }
+
+    fn notify_vertex_inserted(&mut self, vertex: FixedVertexHandle, _: SpadePoint<f64>) {
+        self.notify_vertex_lookup(vertex);
+    }
+
+    fn notify_vertex_removed(
+        &mut self,
+        _: Option<SpadePoint<f64>>,
+        _: FixedVertexHandle,
+        _: SpadePoint<f64>,
+    ) {
+        self.notify_vertex_lookup(FixedVertexHandle::from_index(0));
+    }
+
+    fn initialize_from_triangulation<TR, V>(_: &TR) -> Self
+    where
+        TR: Triangulation<Vertex = V>,
+        V: HasPosition<Scalar = f64>,
+    {
+        ThreadHint
+    }
+}
+
 #[derive(Debug, Clone)]
 pub(crate) struct ResidualField {
-    triangulation: DelaunayTriangulation<Node>,
+    triangulation: Delaunay,
     /// The convex hull, counter-clockwise.
     hull: Vec<[f64; 2]>,
     /// A point inside the hull, towards which points on the hull are nudged.
@@ -48,7 +97,7 @@ pub(crate) struct ResidualField {
 /// scratch space that is not `Sync`).
 pub(crate) struct Query<'a> {
     field: &'a ResidualField,
-    nn: spade::NaturalNeighbor<'a, DelaunayTriangulation<Node>>,
+    nn: spade::NaturalNeighbor<'a, Delaunay>,
     weights: Vec<(spade::handles::FixedVertexHandle, f64)>,
 }
 
@@ -66,10 +115,9 @@ impl ResidualField {
             .collect();
         // Validated samples are finite and within (-pi, pi), and positions are snapped away from
         // spade's underflow limit, so this refusal is for samples that skipped validation.
-        let mut triangulation =
-            DelaunayTriangulation::<Node>::bulk_load_stable(nodes).map_err(|e| {
-                Error::InvalidParameter(format!("the samples cannot be triangulated: {e:?}"))
-            })?;
+        let mut triangulation = Delaunay::bulk_load_stable(nodes).map_err(|e| {
+            Error::InvalidParameter(format!("the samples cannot be triangulated: {e:?}"))
+        })?;
         let gradients: Vec<[[f64; 2]; 2]> = {
             let nn = triangulation.natural_neighbor();
             triangulation
