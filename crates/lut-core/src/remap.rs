@@ -51,7 +51,8 @@ mod sealed {
     pub trait Sealed {}
 }
 
-macro_rules! float_channels {
+/// Channel types without a fixed-point path: sampled in floating point.
+macro_rules! floating_point_sampled {
     ($($t:ty),*) => {
         $(
             impl sealed::Sealed for $t {}
@@ -60,7 +61,7 @@ macro_rules! float_channels {
     };
 }
 
-float_channels!(u16, u32, u64, usize, i8, i16, i32, i64, isize, f32, f64);
+floating_point_sampled!(u16, u32, u64, usize, i8, i16, i32, i64, isize, f32, f64);
 
 /// Fractional bits of the fixed-point bilinear weights (1/256 pixel; OpenCV's maps have 1/32).
 const WEIGHT_BITS: u32 = 8;

@@ -54,11 +54,7 @@ impl ViewKind {
 
     /// Whether the view has a radius W (the panoramas are set by their FOV and canvas alone).
     pub fn has_radius(self) -> bool {
-        !self.is_panorama()
-    }
-
-    fn is_panorama(self) -> bool {
-        matches!(self, ViewKind::Cylindrical | ViewKind::Equirectangular)
+        !matches!(self, ViewKind::Cylindrical | ViewKind::Equirectangular)
     }
 }
 
