@@ -9,8 +9,12 @@ use crate::remap::{Image, Interpolation, RemapOptions};
 use image::Pixel;
 use wgpu::util::DeviceExt;
 
-/// Pixels of a workgroup side in `remap.wgsl`.
-const WORKGROUP: u32 = 16;
+/// Invocations of a workgroup in `remap.wgsl`; each writes four output pixels.
+const WORKGROUP: u32 = 64;
+
+/// The most workgroups a dispatch has along one dimension (WebGPU's limit); more are laid out
+/// in rows of this many.
+const MAX_GROUPS: u32 = 65_535;
 
 /// A GPU device ready to remap photos. Create it once and reuse it: creating it starts the
 /// driver and compiles the shader. It may be shared between threads.
@@ -30,8 +34,8 @@ pub struct GpuRemapper {
 struct Params {
     source_width: u32,
     source_height: u32,
-    width: u32,
-    height: u32,
+    pixels: u32,
+    channels: u32,
     interpolation: u32,
     fill: u32,
     _pad: [u32; 2],
@@ -148,8 +152,13 @@ impl GpuRemapper {
         }
         let (width, height) = map.size();
         let pixels = width as usize * height as usize;
-        let largest =
-            (pixels as u64 * 8).max(u64::from(source.width()) * u64::from(source.height()) * 4);
+        let Ok(pixel_count) = u32::try_from(pixels) else {
+            return Err(Error::Gpu(format!("a {width}x{height} map is too large")));
+        };
+        // The output in whole words of four pixels each.
+        let quads = pixels.div_ceil(4);
+        let output_size = (quads * channels * 4) as u64;
+        let largest = (pixels as u64 * 8).max(source.as_raw().len() as u64);
         if largest > self.max_buffer {
             return Err(Error::Gpu(format!(
                 "a {width}x{height} map from a {}x{} photo needs {} MB buffers; {} takes at most {} MB",
@@ -160,28 +169,23 @@ impl GpuRemapper {
                 self.max_buffer >> 20
             )));
         }
-        let pack = |px: &[u8]| {
-            px.iter()
-                .enumerate()
-                .fold(0u32, |word, (k, &v)| word | u32::from(v) << (8 * k))
-        };
-        let packed: Vec<u32> = source.as_raw().chunks_exact(channels).map(pack).collect();
-        let positions: Vec<[f32; 2]> = map
-            .positions()
+        let fill = options
+            .fill
+            .channels()
             .iter()
-            .map(|&p| if p[0].is_nan() { [-1e30, -1e30] } else { p })
-            .collect();
+            .enumerate()
+            .fold(0u32, |word, (k, &v)| word | u32::from(v) << (8 * k));
         let params = Params {
             source_width: source.width(),
             source_height: source.height(),
-            width,
-            height,
+            pixels: pixel_count,
+            channels: channels as u32,
             interpolation: match options.interpolation {
                 Interpolation::Nearest => 0,
                 Interpolation::Bilinear => 1,
                 _ => 2,
             },
-            fill: pack(options.fill.channels()),
+            fill,
             _pad: [0; 2],
         };
         let init = |label, contents: &[u8], usage| {
@@ -192,31 +196,27 @@ impl GpuRemapper {
                     usage,
                 })
         };
+        // The photo's and the map's own bytes (padded to whole words by wgpu).
         let uniforms = init(
             "params",
             bytemuck::bytes_of(&params),
             wgpu::BufferUsages::UNIFORM,
         );
-        let photo = init(
-            "photo",
-            bytemuck::cast_slice(&packed),
-            wgpu::BufferUsages::STORAGE,
-        );
+        let photo = init("photo", source.as_raw(), wgpu::BufferUsages::STORAGE);
         let map_buffer = init(
             "map",
-            bytemuck::cast_slice(&positions),
+            bytemuck::cast_slice(map.positions()),
             wgpu::BufferUsages::STORAGE,
         );
-        let size = (pixels * 4) as u64;
         let output = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("output"),
-            size,
+            size: output_size,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
-            size,
+            size: output_size,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -242,6 +242,7 @@ impl GpuRemapper {
                 },
             ],
         });
+        let groups = (quads as u32).div_ceil(WORKGROUP);
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
@@ -249,9 +250,9 @@ impl GpuRemapper {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &bind_group, &[]);
-            pass.dispatch_workgroups(width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP), 1);
+            pass.dispatch_workgroups(groups.min(MAX_GROUPS), groups.div_ceil(MAX_GROUPS), 1);
         }
-        encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, size);
+        encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, output_size);
         self.queue.submit([encoder.finish()]);
         let (sender, receiver) = std::sync::mpsc::channel();
         readback.map_async(wgpu::MapMode::Read, .., move |result| {
@@ -268,10 +269,7 @@ impl GpuRemapper {
         let words = readback
             .get_mapped_range(..)
             .map_err(|e| Error::Gpu(format!("cannot read the result back: {e}")))?;
-        let mut data = Vec::with_capacity(pixels * channels);
-        for word in bytemuck::cast_slice::<u8, u32>(&words) {
-            data.extend_from_slice(&word.to_le_bytes()[..channels]);
-        }
+        let data = words[..pixels * channels].to_vec();
         drop(words);
         readback.unmap();
         Image::<P>::from_raw(width, height, data)

@@ -1,62 +1,64 @@
-// `remap` on the GPU (lut-core's `gpu` feature): one invocation per output pixel samples the
-// photo at the map's position with the same arithmetic as the CPU path in remap.rs: nearest,
-// 8-bit bilinear in fixed point (1/256 pixel) where all four taps are on the photo and in
-// floating point at its edge, and Catmull-Rom bicubic. Pixels are RGBA8 packed in a u32,
-// R in the low byte; unused channels are zero.
+// `remap` on the GPU (lut-core's `gpu` feature): the photo, the map and the output are the
+// CPU's own bytes (no conversion before or after), and each invocation writes four output
+// pixels (whole words), sampling the photo at the map's positions with the same arithmetic
+// as the CPU path in remap.rs: nearest, 8-bit bilinear in fixed point (1/256 pixel) where all
+// four taps are on the photo and in floating point at its edge, and Catmull-Rom bicubic.
 
 struct Params {
     source_width: u32,
     source_height: u32,
-    width: u32,
-    height: u32,
+    pixels: u32,         // output pixels, width x height
+    channels: u32,       // 1 to 4, bytes per pixel of photo and output
     interpolation: u32,  // 0 nearest, 1 bilinear, 2 bicubic
-    fill: u32,           // packed like a pixel
+    fill: u32,           // the fill's channels, byte k at bits 8k
     _pad0: u32,
     _pad1: u32,
 };
 
 @group(0) @binding(0) var<uniform> params: Params;
+// The photo's bytes, row-major, `channels` per pixel, four to a word (byte k at bits 8k).
 @group(0) @binding(1) var<storage, read> source: array<u32>;
-// Source positions; x < -1 marks a pixel that shows nothing (the CPU's NaN).
-@group(0) @binding(2) var<storage, read> positions: array<vec2<f32>>;
+// The map's positions as the bits of their f32 coordinates: a NaN (checked on the bits, since
+// WGSL may assume floats are never NaN) marks a pixel that shows nothing.
+@group(0) @binding(2) var<storage, read> positions: array<vec2<u32>>;
+// The output's bytes, like the photo's.
 @group(0) @binding(3) var<storage, read_write> output: array<u32>;
 
 const WEIGHT_BITS: u32 = 8u;
-const ONE: i32 = 256;
 
-fn unpack(word: u32) -> vec4<i32> {
-    return vec4<i32>(
-        i32(word & 255u),
-        i32((word >> 8u) & 255u),
-        i32((word >> 16u) & 255u),
-        i32(word >> 24u),
-    );
+fn source_byte(k: u32) -> u32 {
+    return (source[k >> 2u] >> ((k & 3u) * 8u)) & 255u;
 }
 
-fn pack(v: vec4<u32>) -> u32 {
-    return v.x | (v.y << 8u) | (v.z << 16u) | (v.w << 24u);
+// The channels of photo pixel (x, y); unused channels are zero.
+fn pixel(x: u32, y: u32) -> vec4<i32> {
+    let k = (y * params.source_width + x) * params.channels;
+    var v = vec4<i32>(0);
+    for (var c = 0u; c < params.channels; c++) {
+        v[c] = i32(source_byte(k + c));
+    }
+    return v;
 }
 
 fn texel(x: i32, y: i32) -> vec4<f32> {
     let cx = u32(clamp(x, 0, i32(params.source_width) - 1));
     let cy = u32(clamp(y, 0, i32(params.source_height) - 1));
-    return vec4<f32>(unpack(source[cy * params.source_width + cx]));
+    return vec4<f32>(pixel(cx, cy));
 }
 
-// A channel sum rounded and clamped to 0..255, as the CPU's `store_one`.
-fn store(acc: vec4<f32>) -> u32 {
-    let v = vec4<u32>(clamp(acc + 0.5, vec4<f32>(0.0), vec4<f32>(255.0)));
-    return pack(v);
+// Channel sums rounded and clamped to 0..255, as the CPU's `store_one`.
+fn store(acc: vec4<f32>) -> vec4<u32> {
+    return vec4<u32>(clamp(acc + 0.5, vec4<f32>(0.0), vec4<f32>(255.0)));
 }
 
-fn nearest(p: vec2<f32>) -> u32 {
+fn nearest(p: vec2<f32>) -> vec4<u32> {
     let q = vec2<i32>(p + 0.5);
     let x = u32(clamp(q.x, 0, i32(params.source_width) - 1));
     let y = u32(clamp(q.y, 0, i32(params.source_height) - 1));
-    return source[y * params.source_width + x];
+    return vec4<u32>(pixel(x, y));
 }
 
-fn bilinear(p: vec2<f32>) -> u32 {
+fn bilinear(p: vec2<f32>) -> vec4<u32> {
     if p.x >= 0.0 && p.y >= 0.0 {
         let xq = u32(p.x * 256.0 + 0.5);
         let yq = u32(p.y * 256.0 + 0.5);
@@ -65,15 +67,14 @@ fn bilinear(p: vec2<f32>) -> u32 {
         if xi + 1u < params.source_width && yi + 1u < params.source_height {
             let fx = i32(xq & 255u);
             let fy = i32(yq & 255u);
-            let i = yi * params.source_width + xi;
-            let t0 = unpack(source[i]);
-            let t1 = unpack(source[i + 1u]);
-            let b0 = unpack(source[i + params.source_width]);
-            let b1 = unpack(source[i + params.source_width + 1u]);
+            let t0 = pixel(xi, yi);
+            let t1 = pixel(xi + 1u, yi);
+            let b0 = pixel(xi, yi + 1u);
+            let b1 = pixel(xi + 1u, yi + 1u);
             let top = (t0 << vec4<u32>(WEIGHT_BITS)) + (t1 - t0) * fx;
             let bottom = (b0 << vec4<u32>(WEIGHT_BITS)) + (b1 - b0) * fx;
             let sum = (top << vec4<u32>(WEIGHT_BITS)) + (bottom - top) * fy + (1 << 15u);
-            return pack(vec4<u32>(sum >> vec4<u32>(16u)));
+            return vec4<u32>(sum >> vec4<u32>(16u));
         }
     }
     // The edge: taps repeated from the border, in floating point.
@@ -106,7 +107,7 @@ fn catmull_rom(t: f32) -> vec4<f32> {
     );
 }
 
-fn bicubic(p: vec2<f32>) -> u32 {
+fn bicubic(p: vec2<f32>) -> vec4<u32> {
     let base = floor(p);
     let wx = catmull_rom(p.x - base.x);
     let wy = catmull_rom(p.y - base.y);
@@ -121,26 +122,54 @@ fn bicubic(p: vec2<f32>) -> u32 {
     return store(acc);
 }
 
-@compute @workgroup_size(16, 16)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= params.width || id.y >= params.height {
-        return;
+// The channels of output pixel k.
+fn sample(k: u32) -> vec4<u32> {
+    let bits = positions[k];
+    if (bits.x & 0x7f800000u) == 0x7f800000u {
+        return vec4<u32>(
+            params.fill & 255u,
+            (params.fill >> 8u) & 255u,
+            (params.fill >> 16u) & 255u,
+            params.fill >> 24u,
+        );
     }
-    let k = id.y * params.width + id.x;
-    let p = positions[k];
-    if p.x < -1.0 {
-        output[k] = params.fill;
-        return;
-    }
+    let p = bitcast<vec2<f32>>(bits);
     switch params.interpolation {
         case 0u: {
-            output[k] = nearest(p);
+            return nearest(p);
         }
         case 1u: {
-            output[k] = bilinear(p);
+            return bilinear(p);
         }
         default: {
-            output[k] = bicubic(p);
+            return bicubic(p);
         }
+    }
+}
+
+// Invocation `quad` writes output pixels 4 quad .. 4 quad + 3, the `channels` words they fill.
+@compute @workgroup_size(64)
+fn main(
+    @builtin(workgroup_id) group: vec3<u32>,
+    @builtin(num_workgroups) groups: vec3<u32>,
+    @builtin(local_invocation_index) local: u32,
+) {
+    let quad = (group.y * groups.x + group.x) * 64u + local;
+    if quad * 4u >= params.pixels {
+        return;
+    }
+    var words = array<u32, 4>(0u, 0u, 0u, 0u);
+    for (var p = 0u; p < 4u; p++) {
+        let k = quad * 4u + p;
+        if k < params.pixels {
+            let v = sample(k);
+            for (var c = 0u; c < params.channels; c++) {
+                let b = p * params.channels + c;
+                words[b >> 2u] |= v[c] << ((b & 3u) * 8u);
+            }
+        }
+    }
+    for (var w = 0u; w < params.channels; w++) {
+        output[quad * params.channels + w] = words[w];
     }
 }

@@ -12,6 +12,9 @@ use lut_core::{
 };
 use std::sync::OnceLock;
 
+/// The photo's side, pixels.
+const PHOTO: u32 = 601;
+
 fn gpu() -> Option<&'static GpuRemapper> {
     static GPU: OnceLock<Option<GpuRemapper>> = OnceLock::new();
     GPU.get_or_init(|| match GpuRemapper::new() {
@@ -30,8 +33,9 @@ fn gpu() -> Option<&'static GpuRemapper> {
     .as_ref()
 }
 
-/// The FC-E8 table (1200x1200 photos) and a map of a turned view that also looks past the
-/// lens' coverage, so that some pixels show the fill.
+/// The FC-E8 table and a map of a turned view that also looks past the lens' coverage, so
+/// that some pixels show the fill; odd sizes, so that neither the photo's bytes nor the
+/// output's pixels come in whole words or groups of four.
 fn map() -> Map {
     let text = include_str!("../../../assets/fc-e8-samples.csv");
     let samples = Samples::parse(text).unwrap();
@@ -40,7 +44,7 @@ fn map() -> Map {
         ..TableOptions::default()
     };
     let table = Table::from_samples(&samples, &options).unwrap();
-    let view = Perspective::with_canvas(300.0, 130.0, 640, 400)
+    let view = Perspective::with_canvas(300.0, 130.0, 641, 399)
         .unwrap()
         .with_orientation(Orientation {
             yaw_deg: 35.0,
@@ -48,12 +52,12 @@ fn map() -> Map {
             roll_deg: 5.0,
         })
         .unwrap();
-    Map::new(&table, &view, 600, 600).unwrap()
+    Map::new(&table, &view, PHOTO, PHOTO).unwrap()
 }
 
 /// A photo with detail at every scale: rings, a checkerboard and noise, per channel.
 fn photo<P: Pixel<Subpixel = u8>>() -> Image<P> {
-    Image::<P>::from_fn(600, 600, |x, y| {
+    Image::<P>::from_fn(PHOTO, PHOTO, |x, y| {
         let channels: Vec<u8> = (0..u32::from(P::CHANNEL_COUNT))
             .map(|k| {
                 let (dx, dy) = (f64::from(x) - 300.0, f64::from(y) - 300.0);
@@ -148,5 +152,5 @@ fn a_photo_of_another_size_is_refused() {
         fill: Rgb([0, 0, 0]),
     };
     let e = gpu.remap(&small, &map, &options).unwrap_err().to_string();
-    assert_eq!(e, "the photo is 300x300 but the map was built for 600x600");
+    assert_eq!(e, "the photo is 300x300 but the map was built for 601x601");
 }
