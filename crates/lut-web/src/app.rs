@@ -245,7 +245,6 @@ impl LutApp {
                     };
                 } else {
                     self.settings = ViewSettings {
-                        kind: ViewKind::Perspective,
                         interpolation: self.settings.interpolation,
                         ..ViewSettings::default()
                     };
