@@ -142,16 +142,13 @@ impl GpuRemapper {
                 "the GPU path takes 1 to 4 channels, not {channels}"
             )));
         }
-        if source.dimensions() != map.source_size() {
-            let (mw, mh) = map.source_size();
-            return Err(Error::SizeMismatch(format!(
-                "the photo is {}x{} but the map was built for {mw}x{mh}",
-                source.width(),
-                source.height()
-            )));
-        }
+        map.check_photo(source.width(), source.height())?;
         let (width, height) = map.size();
         let pixels = width as usize * height as usize;
+        if pixels == 0 {
+            // Nothing to draw (wgpu refuses empty buffers).
+            return Ok(Image::<P>::new(width, height));
+        }
         let Ok(pixel_count) = u32::try_from(pixels) else {
             return Err(Error::Gpu(format!("a {width}x{height} map is too large")));
         };

@@ -160,6 +160,21 @@ impl Map {
         (self.source_width, self.source_height)
     }
 
+    /// Checks that a `width x height` photo is one this map applies to (and not empty), with
+    /// the message the remaps give.
+    pub(crate) fn check_photo(&self, width: u32, height: u32) -> Result<()> {
+        if (width, height) != self.source_size() {
+            let (mw, mh) = self.source_size();
+            return Err(Error::SizeMismatch(format!(
+                "the photo is {width}x{height} but the map was built for {mw}x{mh}"
+            )));
+        }
+        if width == 0 || height == 0 {
+            return Err(Error::SizeMismatch("the photo is empty".into()));
+        }
+        Ok(())
+    }
+
     /// The source position for output pixel `(column, row)`; `None` if that pixel shows
     /// nothing (its ray is not covered, or it is masked) or lies off the map.
     pub fn get(&self, column: u32, row: u32) -> Option<Point2<f32>> {

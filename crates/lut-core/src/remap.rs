@@ -134,17 +134,7 @@ where
     P: Pixel + Send + Sync,
     P::Subpixel: Channel,
 {
-    if source.dimensions() != map.source_size() {
-        let (mw, mh) = map.source_size();
-        return Err(Error::SizeMismatch(format!(
-            "the photo is {}x{} but the map was built for {mw}x{mh}",
-            source.width(),
-            source.height()
-        )));
-    }
-    if source.width() == 0 || source.height() == 0 {
-        return Err(Error::SizeMismatch("the photo is empty".into()));
-    }
+    map.check_photo(source.width(), source.height())?;
     if out.dimensions() != map.size() {
         let (mw, mh) = map.size();
         return Err(Error::SizeMismatch(format!(

@@ -210,18 +210,9 @@ impl Perspective {
 
     /// The same view, turned.
     pub fn with_orientation(mut self, orientation: Orientation) -> Result<Self> {
-        let o = orientation;
-        if ![o.yaw_deg, o.pitch_deg, o.roll_deg]
-            .iter()
-            .all(|a| a.is_finite())
-        {
-            return Err(Error::InvalidParameter(format!(
-                "orientation yaw {} / pitch {} / roll {} deg is not finite",
-                o.yaw_deg, o.pitch_deg, o.roll_deg
-            )));
-        }
-        self.orientation = o;
-        self.rotation = o.rotation();
+        check_orientation(&orientation)?;
+        self.orientation = orientation;
+        self.rotation = orientation.rotation();
         Ok(self)
     }
 

@@ -153,4 +153,15 @@ fn a_photo_of_another_size_is_refused() {
     };
     let e = gpu.remap(&small, &map, &options).unwrap_err().to_string();
     assert_eq!(e, "the photo is 300x300 but the map was built for 601x601");
+    // A map of no pixels gives an empty image, as on the CPU.
+    let empty = Map::from_fn(0, 5, PHOTO, PHOTO, |_, _| None);
+    let photo = photo::<Rgb<u8>>();
+    let out = gpu.remap(&photo, &empty, &options).unwrap();
+    assert_eq!(out.dimensions(), (0, 5));
+    assert_eq!(
+        lut_core::remap(&photo, &empty, &options)
+            .unwrap()
+            .dimensions(),
+        (0, 5)
+    );
 }
