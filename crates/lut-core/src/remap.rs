@@ -6,6 +6,9 @@ use crate::parallel::for_each_row;
 use image::{ImageBuffer, Pixel, Primitive};
 use num_traits::{NumCast, ToPrimitive};
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
 /// How a photo is sampled between its pixel centres.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[non_exhaustive]
@@ -42,6 +45,22 @@ pub trait Channel: Primitive + Send + Sync + sealed::Sealed {
         _x: f32,
         _y: f32,
         _dst: &mut [Self],
+    ) -> bool {
+        false
+    }
+
+    /// Samples a whole row of `C`-channel pixels with SIMD where the type and the CPU have a
+    /// path for `interpolation`, computing exactly what the scalar code does; each pixel it
+    /// leaves (the photo's edge, the map's NaN) goes to `fallback(index, pixel)`. `false`,
+    /// doing nothing, where there is no such path.
+    #[doc(hidden)]
+    fn remap_row_simd<const C: usize, F: FnMut(usize, &mut [Self])>(
+        _interpolation: Interpolation,
+        _data: &[Self],
+        _size: (usize, usize),
+        _coords: &[[f32; 2]],
+        _out: &mut [Self],
+        _fallback: F,
     ) -> bool {
         false
     }
@@ -104,6 +123,30 @@ impl Channel for u8 {
             dst[c] = (sum >> (2 * WEIGHT_BITS)) as u8;
         }
         true
+    }
+
+    #[inline(always)]
+    fn remap_row_simd<const C: usize, F: FnMut(usize, &mut [u8])>(
+        interpolation: Interpolation,
+        data: &[u8],
+        size: (usize, usize),
+        coords: &[[f32; 2]],
+        out: &mut [u8],
+        fallback: F,
+    ) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        match interpolation {
+            Interpolation::Nearest => avx2::nearest_row::<C, F>(data, size, coords, out, fallback),
+            Interpolation::Bilinear => {
+                avx2::bilinear_row::<C, F>(data, size, coords, out, fallback)
+            }
+            Interpolation::Bicubic => false,
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (interpolation, data, size, coords, out, fallback);
+            false
+        }
     }
 }
 
@@ -202,40 +245,58 @@ impl<S: Channel> Row<'_, S> {
         let fill = &self.fill[..channels];
         let size = (sampler.width, sampler.height);
         match self.interpolation {
-            Interpolation::Nearest => {
-                for (dst, &[x, y]) in out.chunks_exact_mut(channels).zip(self.coords) {
-                    if x.is_nan() {
-                        dst.copy_from_slice(fill);
-                    } else {
-                        dst.copy_from_slice(&sampler.nearest(x, y)[..channels]);
-                    }
+            Interpolation::Nearest => self.each_pixel::<C>(out, |dst, x, y| {
+                if x.is_nan() {
+                    dst.copy_from_slice(fill);
+                } else {
+                    dst.copy_from_slice(&sampler.nearest(x, y)[..channels]);
                 }
-            }
-            Interpolation::Bilinear => {
-                for (dst, &[x, y]) in out.chunks_exact_mut(channels).zip(self.coords) {
-                    if x.is_nan() {
-                        dst.copy_from_slice(fill);
-                        continue;
-                    }
-                    let inside = C > 0
-                        && (S::bilinear_fixed::<C>(sampler.data, size, x, y, dst)
-                            || sampler.bilinear_inside::<C>(x, y, dst));
-                    if !inside {
-                        sampler.bilinear(x, y, acc);
-                        sampler.store(acc, dst);
-                    }
+            }),
+            Interpolation::Bilinear => self.each_pixel::<C>(out, |dst, x, y| {
+                if x.is_nan() {
+                    dst.copy_from_slice(fill);
+                    return;
                 }
-            }
-            Interpolation::Bicubic => {
-                for (dst, &[x, y]) in out.chunks_exact_mut(channels).zip(self.coords) {
-                    if x.is_nan() {
-                        dst.copy_from_slice(fill);
-                    } else {
-                        sampler.bicubic(x, y, acc);
-                        sampler.store(acc, dst);
-                    }
+                let inside = C > 0
+                    && (S::bilinear_fixed::<C>(sampler.data, size, x, y, dst)
+                        || sampler.bilinear_inside::<C>(x, y, dst));
+                if !inside {
+                    sampler.bilinear(x, y, acc);
+                    sampler.store(acc, dst);
                 }
-            }
+            }),
+            Interpolation::Bicubic => self.each_pixel::<C>(out, |dst, x, y| {
+                if x.is_nan() {
+                    dst.copy_from_slice(fill);
+                } else {
+                    sampler.bicubic(x, y, acc);
+                    sampler.store(acc, dst);
+                }
+            }),
+        }
+    }
+
+    /// Calls `pixel(dst, x, y)` for every output pixel of the row, except those the channel
+    /// type's SIMD path ([`Channel::remap_row_simd`]) samples itself.
+    #[inline(always)]
+    fn each_pixel<const C: usize>(&self, out: &mut [S], mut pixel: impl FnMut(&mut [S], f32, f32)) {
+        let sampler = self.sampler;
+        let coords = self.coords;
+        if C > 0
+            && S::remap_row_simd::<C, _>(
+                self.interpolation,
+                sampler.data,
+                (sampler.width, sampler.height),
+                coords,
+                out,
+                |i, dst| pixel(dst, coords[i][0], coords[i][1]),
+            )
+        {
+            return;
+        }
+        let channels = if C > 0 { C } else { sampler.channels };
+        for (dst, &[x, y]) in out.chunks_exact_mut(channels).zip(coords) {
+            pixel(dst, x, y);
         }
     }
 }
