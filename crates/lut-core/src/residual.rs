@@ -9,9 +9,6 @@ use spade::{
 };
 use std::cell::Cell;
 
-/// Sibson's original C1 interpolant (spade's `flatness` 0.5).
-const FLATNESS: f64 = 0.5;
-
 /// Coordinates closer to zero than this are zero: spade refuses magnitudes below about
 /// 1e-43, and a ray this close to the axis is the axis (the samples merge rays to a
 /// micro-degree).
@@ -233,7 +230,9 @@ impl Query<'_> {
             if r2 == 0.0 {
                 return Some(node.value);
             }
-            let c1_weight = weight / r2.powf(FLATNESS);
+            // Sibson's original C1 interpolant, spade's `flatness` 0.5: the weight over
+            // r2^0.5, as a square root: `powf` took about 7 % of a map's time.
+            let c1_weight = weight / r2.sqrt();
             alpha += c1_weight * r2;
             beta += weight * r2;
             sum_c1_weights += c1_weight;
