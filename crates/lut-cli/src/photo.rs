@@ -104,6 +104,12 @@ fn encode_jpeg<P: image::Pixel<Subpixel = u8>>(
     let (Ok(width), Ok(height)) = (u16::try_from(w), u16::try_from(h)) else {
         bail!("a {w}x{h} image is larger than a JPEG can be (65535 pixels a side)");
     };
-    jpeg_encoder::Encoder::new(out, quality).encode(image.as_raw(), width, height, color)?;
+    let mut encoder = jpeg_encoder::Encoder::new(out, quality);
+    // Chroma at half resolution both ways, box-averaged: libjpeg's default at every quality,
+    // and so what OpenCV, PIL and cjpeg write (jpeg-encoder keeps full-resolution chroma from
+    // quality 90 up, which doubles the work and the file).
+    encoder.set_sampling_factor(jpeg_encoder::SamplingFactor::F_2_2);
+    encoder.set_chroma_subsampling_method(jpeg_encoder::ChromaSubsamplingMethod::Average);
+    encoder.encode(image.as_raw(), width, height, color)?;
     Ok(())
 }
