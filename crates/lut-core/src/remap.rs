@@ -135,12 +135,8 @@ impl Channel for u8 {
         fallback: F,
     ) -> bool {
         #[cfg(target_arch = "x86_64")]
-        match interpolation {
-            Interpolation::Nearest => avx2::nearest_row::<C, F>(data, size, coords, out, fallback),
-            Interpolation::Bilinear => {
-                avx2::bilinear_row::<C, F>(data, size, coords, out, fallback)
-            }
-            Interpolation::Bicubic => false,
+        {
+            avx2::remap_row::<C, F>(interpolation, data, size, coords, out, fallback)
         }
         #[cfg(not(target_arch = "x86_64"))]
         {

@@ -8,6 +8,7 @@
 //! through raw pointers, at offsets checked against the slices' lengths first.
 #![allow(unsafe_code)]
 
+use super::Interpolation;
 use std::arch::x86_64::*;
 
 /// Whether the kernels can run on `data`, a `width x height` photo of `C`-channel pixels: the
@@ -23,65 +24,45 @@ fn usable<const C: usize>(data: &[u8], (width, height): (usize, usize)) -> bool 
         && std::arch::is_x86_feature_detected!("avx2")
 }
 
-/// Bilinear sampling of one output row: `coords` holds its positions and `out` its
+/// Nearest or bilinear sampling of one output row: `coords` holds its positions and `out` its
 /// `C`-channel pixels. Groups of eight pixels wholly inside the photo are sampled here with
-/// `u8::bilinear_fixed`'s arithmetic; every other pixel `i` is left to `fallback(i, pixel)`.
-/// Returns `false`, doing nothing, where AVX2 is missing or the photo is too large or small.
-pub(super) fn bilinear_row<const C: usize, F: FnMut(usize, &mut [u8])>(
+/// the scalar code's arithmetic (`Sampler::nearest`, `u8::bilinear_fixed`); every other pixel
+/// `i` is left to `fallback(i, pixel)`. Returns `false`, doing nothing, for bicubic, where AVX2
+/// is missing, or where the photo is too large or small.
+pub(super) fn remap_row<const C: usize, F: FnMut(usize, &mut [u8])>(
+    interpolation: Interpolation,
     data: &[u8],
     size: (usize, usize),
     coords: &[[f32; 2]],
     out: &mut [u8],
     fallback: F,
 ) -> bool {
-    if !usable::<C>(data, size) {
+    if interpolation == Interpolation::Bicubic || !usable::<C>(data, size) {
         return false;
     }
     // SAFETY: the CPU has AVX2 (checked in `usable`).
-    unsafe { bilinear_row_avx2::<C, F>(data, size, coords, out, fallback) };
-    true
-}
-
-/// Nearest-pixel sampling of one output row, like [`bilinear_row`].
-pub(super) fn nearest_row<const C: usize, F: FnMut(usize, &mut [u8])>(
-    data: &[u8],
-    size: (usize, usize),
-    coords: &[[f32; 2]],
-    out: &mut [u8],
-    fallback: F,
-) -> bool {
-    if !usable::<C>(data, size) {
-        return false;
-    }
-    // SAFETY: the CPU has AVX2 (checked in `usable`).
-    unsafe { nearest_row_avx2::<C, F>(data, size, coords, out, fallback) };
+    unsafe { remap_row_avx2::<C, F>(interpolation, data, size, coords, out, fallback) };
     true
 }
 
 #[target_feature(enable = "avx2")]
-fn bilinear_row_avx2<const C: usize, F: FnMut(usize, &mut [u8])>(
+fn remap_row_avx2<const C: usize, F: FnMut(usize, &mut [u8])>(
+    interpolation: Interpolation,
     data: &[u8],
     size: (usize, usize),
     coords: &[[f32; 2]],
     out: &mut [u8],
     fallback: F,
 ) {
-    for_each_group::<C, F>(coords, out, fallback, |c, dst| {
-        bilinear_eight::<C>(data, size, c, dst)
-    });
-}
-
-#[target_feature(enable = "avx2")]
-fn nearest_row_avx2<const C: usize, F: FnMut(usize, &mut [u8])>(
-    data: &[u8],
-    size: (usize, usize),
-    coords: &[[f32; 2]],
-    out: &mut [u8],
-    fallback: F,
-) {
-    for_each_group::<C, F>(coords, out, fallback, |c, dst| {
-        nearest_eight::<C>(data, size, c, dst)
-    });
+    if interpolation == Interpolation::Nearest {
+        for_each_group::<C, F>(coords, out, fallback, |c, dst| {
+            nearest_eight::<C>(data, size, c, dst)
+        });
+    } else {
+        for_each_group::<C, F>(coords, out, fallback, |c, dst| {
+            bilinear_eight::<C>(data, size, c, dst)
+        });
+    }
 }
 
 /// Runs `eight` on every whole group of eight pixels, and `fallback` on each pixel of the
@@ -373,23 +354,26 @@ mod tests {
             .collect()
     }
 
-    /// `bilinear_row` or `nearest_row`.
-    type RowKernel =
-        fn(&[u8], (usize, usize), &[[f32; 2]], &mut [u8], &mut dyn FnMut(usize, &mut [u8])) -> bool;
-
     /// What the kernels wrote, with `None` where they left the pixel to the fallback.
     fn run<const C: usize>(
-        row: RowKernel,
+        interpolation: Interpolation,
         data: &[u8],
         size: (usize, usize),
         coords: &[[f32; 2]],
     ) -> Vec<Option<Vec<u8>>> {
         let mut out = vec![0u8; coords.len() * C];
         let mut left = vec![false; coords.len()];
-        assert!(row(data, size, coords, &mut out, &mut |i, px| {
-            assert_eq!(px.len(), C);
-            left[i] = true;
-        }));
+        assert!(remap_row::<C, _>(
+            interpolation,
+            data,
+            size,
+            coords,
+            &mut out,
+            |i, px| {
+                assert_eq!(px.len(), C);
+                left[i] = true;
+            }
+        ));
         out.chunks(C)
             .zip(left)
             .map(|(px, left)| (!left).then(|| px.to_vec()))
@@ -411,18 +395,8 @@ mod tests {
                 max: 255.0,
                 integer: true,
             };
-            let bilinear = run::<C>(
-                |d, s, c, o, f| bilinear_row::<C, _>(d, s, c, o, f),
-                &data,
-                size,
-                &coords,
-            );
-            let nearest = run::<C>(
-                |d, s, c, o, f| nearest_row::<C, _>(d, s, c, o, f),
-                &data,
-                size,
-                &coords,
-            );
+            let bilinear = run::<C>(Interpolation::Bilinear, &data, size, &coords);
+            let nearest = run::<C>(Interpolation::Nearest, &data, size, &coords);
             let (mut simd_bilinear, mut simd_nearest) = (0, 0);
             for (i, &[x, y]) in coords.iter().enumerate() {
                 if let Some(px) = &bilinear[i] {
