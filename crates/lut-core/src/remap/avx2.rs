@@ -73,16 +73,13 @@ fn for_each_group<const C: usize, F: FnMut(usize, &mut [u8])>(
     coords: &[[f32; 2]],
     out: &mut [u8],
     mut fallback: F,
-    mut eight: impl FnMut(&[[f32; 2]; 8], &mut [u8; 32]) -> bool,
+    mut eight: impl FnMut(&[[f32; 2]; 8], &mut [u8]) -> bool,
 ) {
     let groups = coords.len() / 8;
-    let mut pixels = [0u8; 32];
     for g in 0..groups {
         let c: &[[f32; 2]; 8] = coords[g * 8..g * 8 + 8].try_into().expect("eight");
         let dst = &mut out[g * 8 * C..(g + 1) * 8 * C];
-        if eight(c, &mut pixels) {
-            dst.copy_from_slice(&pixels[..8 * C]);
-        } else {
+        if !eight(c, dst) {
             for (k, px) in dst.chunks_exact_mut(C).enumerate() {
                 fallback(g * 8 + k, px);
             }
@@ -142,26 +139,34 @@ fn gather(data: &[u8], offsets: __m256i) -> __m256i {
     unsafe { _mm256_i32gather_epi32::<1>(data.as_ptr().cast::<i32>(), offsets) }
 }
 
-/// The eight pixels' bytes: the first `C` of each lane's four, in order.
+/// The `pshufb` indices that pack, within each 128-bit half, the first `C` bytes of each
+/// 4-byte lane to the front.
+struct Packing<const C: usize>;
+
+impl<const C: usize> Packing<C> {
+    const INDICES: [i8; 32] = {
+        let mut idx = [-1i8; 32];
+        let mut k = 0;
+        while k < 8 * C {
+            let (half, p, c) = (k / (4 * C), k % (4 * C) / C, k % C);
+            idx[half * 16 + p * C + c] = (p * 4 + c) as i8;
+            k += 1;
+        }
+        idx
+    };
+}
+
+/// Writes the eight pixels' bytes, the first `C` of each lane's four, in order, to
+/// `dst[..8 * C]`.
 #[inline]
 #[target_feature(enable = "avx2")]
-fn store_pixels<const C: usize>(v: __m256i, dst: &mut [u8; 32]) {
-    let v = match C {
-        4 => v,
-        // Within each 128-bit half, the first C bytes of each 4-byte lane, packed to the front.
-        _ => {
-            let mut idx = [-1i8; 32];
-            for half in 0..2 {
-                for p in 0..4 {
-                    for c in 0..C {
-                        idx[half * 16 + p * C + c] = (p * 4 + c) as i8;
-                    }
-                }
-            }
-            // SAFETY: 32 bytes into a 32-byte vector.
-            let idx = unsafe { _mm256_loadu_si256(idx.as_ptr().cast()) };
-            _mm256_shuffle_epi8(v, idx)
-        }
+fn store_pixels<const C: usize>(v: __m256i, dst: &mut [u8]) {
+    let v = if C == 4 {
+        v
+    } else {
+        // SAFETY: 32 bytes into a 32-byte vector.
+        let idx = unsafe { _mm256_loadu_si256(Packing::<C>::INDICES.as_ptr().cast()) };
+        _mm256_shuffle_epi8(v, idx)
     };
     let mut bytes = [0u8; 32];
     // SAFETY: 32 bytes into a 32-byte array; unaligned store.
@@ -172,14 +177,14 @@ fn store_pixels<const C: usize>(v: __m256i, dst: &mut [u8; 32]) {
 }
 
 /// Bilinear sampling of eight pixels, all four taps of each on the photo: `u8::bilinear_fixed`
-/// for each, into `dst`'s first `8 * C` bytes. `false`, writing nothing, if any is not.
+/// for each, into `dst` (`8 * C` bytes). `false`, writing nothing, if any is not.
 #[inline]
 #[target_feature(enable = "avx2")]
 fn bilinear_eight<const C: usize>(
     data: &[u8],
     (width, height): (usize, usize),
     c: &[[f32; 2]; 8],
-    dst: &mut [u8; 32],
+    dst: &mut [u8],
 ) -> bool {
     let (x, y) = load_positions(c);
     // `bilinear_fixed`'s tests: x >= 0 and y >= 0 (false for NaN), then the position rounded
@@ -289,14 +294,14 @@ fn bilinear_eight<const C: usize>(
 }
 
 /// Nearest-pixel sampling of eight pixels, each on the photo: `Sampler::nearest` for each,
-/// into `dst`'s first `8 * C` bytes. `false`, writing nothing, if any is not (or is NaN).
+/// into `dst` (`8 * C` bytes). `false`, writing nothing, if any is not (or is NaN).
 #[inline]
 #[target_feature(enable = "avx2")]
 fn nearest_eight<const C: usize>(
     data: &[u8],
     (width, height): (usize, usize),
     c: &[[f32; 2]; 8],
-    dst: &mut [u8; 32],
+    dst: &mut [u8],
 ) -> bool {
     let (x, y) = load_positions(c);
     // `Sampler::nearest` truncates x + 0.5 and clamps it to the photo; here every lane must
