@@ -7,11 +7,10 @@ use lut_core::{Table, TableOptions};
 /// pixel, except that a ray whose true pixel lies within 0.1 px of the frame's edge may be put
 /// just outside by the table's own error (at most 10 of them).
 fn errors(lens: &dyn Lens, table: &Table) -> Vec<f64> {
-    let mut lookup = table.lookup();
     let mut errors = Vec::new();
     for ray in random_rays_in_image(lens, 20_000, 0.0, 7) {
         let truth = lens.project(ray);
-        match lookup.pixel(ray) {
+        match table.pixel(ray) {
             Some(got) => errors.push((got - truth).norm()),
             None => {
                 let to_edge = [

@@ -46,7 +46,13 @@ fn lookup_prints_pixels_and_leaves_uncovered_rays_empty() {
         }
         let lines: Vec<&str> = run.stdout.lines().collect();
         assert_eq!(lines[0], "phi_deg,theta_deg,x,y");
-        assert!(lines[1].starts_with("0,0,199.0"), "{}", lines[1]);
+        // The table passes within 0.01 px of every kept sample: the axis is at (199, 200).
+        let axis: Vec<f64> = lines[1].split(',').map(|f| f.parse().unwrap()).collect();
+        assert!(
+            (axis[2] - 199.0).abs() < 0.01 && (axis[3] - 200.0).abs() < 0.01,
+            "{}",
+            lines[1]
+        );
         let fields: Vec<f64> = lines[2].split(',').map(|f| f.parse().unwrap()).collect();
         assert!(
             (fields[2] - 243.0).abs() < 0.01 && (fields[3] - 200.0).abs() < 0.01,

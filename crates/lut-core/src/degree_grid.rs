@@ -26,11 +26,10 @@ pub struct DegreeGrid {
 impl DegreeGrid {
     /// Samples a table at every whole degree.
     pub fn from_table(table: &Table) -> Self {
-        let mut lookup = table.lookup();
         let (mut x, mut y) = (Vec::new(), Vec::new());
         for phi in 0..GRID_PHI_COUNT {
             for theta in 0..GRID_THETA_COUNT {
-                let p = lookup.pixel(Ray::from_degrees(phi as f64, theta as f64));
+                let p = table.pixel(Ray::from_degrees(phi as f64, theta as f64));
                 x.push(p.map(|p| p.x));
                 y.push(p.map(|p| p.y));
             }

@@ -48,26 +48,21 @@
 //! - `parallel` (default): build maps, remap and run the leave-one-out checks over rows in
 //!   parallel with rayon. Without it the crate builds for `wasm32-unknown-unknown`.
 
-mod base_model;
 mod baseline;
 mod control;
 mod degree_grid;
 mod error;
 mod fisheye_view;
-mod fit;
 #[cfg(feature = "gpu")]
 mod gpu;
 mod loo;
-mod lut_file;
 mod map;
 mod models;
-mod outliers;
 mod panorama;
 mod parallel;
 mod ray;
 mod remap;
 mod report;
-mod residual;
 mod samples;
 mod table;
 mod target;
@@ -81,18 +76,19 @@ pub use error::{Error, Line, Result};
 pub use fisheye_view::{Fisheye, FisheyeProjection};
 #[cfg(feature = "gpu")]
 pub use gpu::GpuRemapper;
-pub use lut_file::{FORMAT_VERSION, MAGIC};
 pub use map::Map;
 pub use models::{
     DoubleSphere, ExtendedUnified, Ideal, IdealProjection, Intrinsics, KannalaBrandt, LensModel,
     OCam, OpenCvPinhole, SampleGrid, Unified, model_samples, unfolded_phi_rad,
 };
-pub use outliers::{OUTLIER_FLOOR_PX, OUTLIER_SIGMAS};
 pub use panorama::{Cylindrical, Equirectangular};
 pub use ray::Ray;
 pub use remap::{Channel, Image, Interpolation, RemapOptions, remap, remap_into};
 pub use report::{CheckReport, ErrorSummary, SampleCheck};
 pub use samples::{ImageSize, MERGE_TOLERANCE_PX, RayRow, Sample, Samples, parse_rays};
-pub use table::{DEFAULT_EXTRAPOLATION_DEG, Lookup, OutlierPolicy, Table, TableOptions};
+pub use table::{
+    DEFAULT_EXTRAPOLATION_DEG, OUTLIER_FLOOR_PX, OUTLIER_SIGMAS, OutlierPolicy, Table, TableOptions,
+};
+pub use table::{FORMAT_VERSION, MAGIC};
 pub use target::{LineRole, MM_PER_INCH, Target, TargetItem, TargetOptions, TargetPage};
 pub use view::{MAX_CANVAS_PIXELS, Mask, Orientation, Perspective, View};

@@ -1,6 +1,5 @@
 //! Leave-one-out checks: predict every sample from all the others.
 
-use crate::fit::Fit;
 use crate::parallel::map_range;
 use crate::samples::Sample;
 use nalgebra::{Point2, Vector2};
@@ -20,13 +19,5 @@ where
             .map(|(_, s)| *s)
             .collect();
         predict(&others, &samples[i]).map(|p| p - samples[i].pixel)
-    })
-}
-
-/// Leave-one-out errors of the table's fit (base model plus residual interpolation).
-pub(crate) fn loo_errors(samples: &[Sample]) -> Vec<Option<Vector2<f64>>> {
-    leave_one_out(samples, |others, s| {
-        let fit = Fit::new(others).ok()?;
-        Some(fit.query().pixel(s.ray.azimuthal()))
     })
 }

@@ -4,7 +4,7 @@ use crate::error::{Error, Result};
 use crate::parallel::for_each_row;
 use crate::remap::catmull_rom;
 use crate::samples::ImageSize;
-use crate::table::{Lookup, Table};
+use crate::table::Table;
 use crate::view::View;
 use nalgebra::Point2;
 
@@ -33,12 +33,13 @@ impl Map {
         source_height: u32,
     ) -> Result<Self> {
         let table = scaled_to(table, source_width, source_height)?;
-        let (width, height) = view.size();
         Ok(Map::build(
-            (width, height),
+            view.size(),
             (source_width, source_height),
-            &table,
-            |lookup, p| view.ray(p).and_then(|ray| lookup.pixel(ray)),
+            &Forward {
+                table: &table,
+                view,
+            },
         ))
     }
 
@@ -57,57 +58,70 @@ impl Map {
         Ok(Map::build(
             (width, height),
             view.size(),
-            &table,
-            |lookup, p| {
-                let q = lookup.ray(p).and_then(|ray| view.pixel(ray))?;
-                // Off the canvas, or where the mask leaves the view empty.
-                view.ray(q).map(|_| q)
+            &Reverse {
+                table: &table,
+                view,
             },
         ))
     }
 
-    /// The map of `size` whose position for output pixel `p` is `position(lookup, p)`, kept
-    /// only where it lies on a `source`-sized image.
+    /// The map of `size` whose position for output pixel `p` is `source.exact(p)`, kept only
+    /// where it lies on a `photo`-sized image.
     ///
-    /// `position` is evaluated exactly on a grid of nodes every [`NODE_SPACING`] pixels. The
-    /// pixels of a grid cell whose 16 surrounding nodes all have a position are interpolated
-    /// with Catmull-Rom splines through them, which costs a few multiplications instead of a
-    /// natural-neighbour query; each such cell is checked at four pixels (a quarter of the way
-    /// in from each corner, where a spline's error peaks), and where the spline is more
-    /// than [`INTERPOLATION_TOLERANCE_PX`] off there (a very wide view's edge), the cell is
-    /// evaluated exactly. A cell where some nodes have a position and others not (the edge of
-    /// the coverage, the mask or the view) is evaluated exactly pixel by pixel, so the map's
-    /// edges are exact and nothing is extrapolated past them; one where no node has a
-    /// position is empty.
-    fn build(
-        (width, height): (u32, u32),
-        (source_width, source_height): (u32, u32),
-        table: &Table,
-        position: impl Fn(&mut Lookup<'_>, Point2<f64>) -> Option<Point2<f64>> + Sync + Send,
-    ) -> Self {
+    /// Positions are exact on a grid of nodes every [`NODE_SPACING`] pixels. Each grid cell is
+    /// then filled by the cheapest way that the nodes around it show to be within
+    /// [`INTERPOLATION_TOLERANCE_PX`] of exact (see [`Cell`]): Catmull-Rom splines of the
+    /// positions through its 16 nodes; or, where the table is finer than the nodes, the
+    /// table's own pixel at rays interpolated through the nodes; or exact evaluation, pixel by
+    /// pixel, at the edge of the coverage, the mask or the view, so the map's edges are exact
+    /// and nothing is extrapolated past them.
+    fn build((width, height): (u32, u32), photo: (u32, u32), source: &impl Source) -> Self {
         let (w, h) = (width as usize, height as usize);
         let mut coords = vec![[f32::NAN; 2]; w * h];
-        let source = ImageSize::new(source_width, source_height);
-        let nodes = Nodes::new(w, h, table, &position);
-        let cells = nodes.cells(w, h, table, &position);
+        let on_photo = ImageSize::new(photo.0, photo.1);
+        let nodes = Nodes::new(w, h, source);
+        let cells = nodes.cells(w, h, source);
         let cells_across = w.div_ceil(NODE_SPACING);
+        let weights: [[f64; 4]; NODE_SPACING] =
+            std::array::from_fn(|k| catmull_rom(k as f64 / NODE_SPACING as f64));
         for_each_row(
             &mut coords,
             w,
-            || (table.lookup(), Vec::new()),
-            |(lookup, across), r, row| {
+            || (Vec::new(), Vec::new()),
+            |(positions, rays), r, row| {
                 let cells = &cells[r / NODE_SPACING * cells_across..][..cells_across];
+                let w_row = &weights[r % NODE_SPACING];
                 if cells.contains(&Cell::Spline) {
-                    nodes.interpolate_row(r, across);
+                    nodes.interpolate_row(&nodes.positions, r, w_row, positions);
                 }
-                for (c, out) in row.iter_mut().enumerate() {
-                    let p = match cells[c / NODE_SPACING] {
-                        Cell::Spline => Some(nodes.interpolate(across, c)),
-                        Cell::Exact => position(lookup, Point2::new(c as f64, r as f64)),
-                        Cell::Empty => None,
-                    };
-                    if let Some(p) = p.filter(|p| source.contains(*p)) {
+                if cells.contains(&Cell::Rays) {
+                    nodes.interpolate_row(&nodes.rays, r, w_row, rays);
+                }
+                let put = |out: &mut [f32; 2], p: Option<Point2<f64>>| {
+                    if let Some(p) = p.filter(|p| on_photo.contains(*p)) {
                         *out = [p.x as f32, p.y as f32];
+                    }
+                };
+                for ((i, cell), out) in cells.iter().enumerate().zip(row.chunks_mut(NODE_SPACING)) {
+                    match cell {
+                        Cell::Spline => {
+                            for (out, w) in out.iter_mut().zip(&weights) {
+                                let [x, y] = spline(&positions[i..i + 4], w);
+                                put(out, Some(Point2::new(x, y)));
+                            }
+                        }
+                        Cell::Rays => {
+                            for (out, w) in out.iter_mut().zip(&weights) {
+                                put(out, source.at_ray(spline(&rays[i..i + 4], w)));
+                            }
+                        }
+                        Cell::Exact => {
+                            for (k, out) in out.iter_mut().enumerate() {
+                                let c = i * NODE_SPACING + k;
+                                put(out, source.exact(Point2::new(c as f64, r as f64)));
+                            }
+                        }
+                        Cell::Empty => {}
                     }
                 }
             },
@@ -115,8 +129,8 @@ impl Map {
         Map {
             width,
             height,
-            source_width,
-            source_height,
+            source_width: photo.0,
+            source_height: photo.1,
             coords,
         }
     }
@@ -196,15 +210,155 @@ impl Map {
 /// (see [`Map::new`]); with 8, about one pixel in 64 is a table lookup.
 pub const NODE_SPACING: usize = 8;
 
-/// How far an interpolated position may be from the exact one at a grid cell's check pixels
-/// before the whole cell is evaluated exactly (see [`Map::new`]), pixels.
-pub const INTERPOLATION_TOLERANCE_PX: f64 = 3e-3;
+/// The largest error a map's interpolated cells may have against exact evaluation, by the
+/// bounds the nodes give ([`Cell`]), pixels: half of the 1/64 px the map promises, for the
+/// bounds' own error.
+pub const INTERPOLATION_TOLERANCE_PX: f64 = 1.0 / 128.0;
+
+/// How much of the table's third difference over a cell ([`Table::roughness`]) a spline of
+/// positions through nodes `s` apart can miss, per `(s / spacing)^2`: measured on every view
+/// kind over the shipped tables (`maps_are_within_a_64th_of_a_pixel_of_the_table`), with a
+/// margin.
+const ROUGHNESS_PER_SPACING_SQUARED: f64 = 0.08;
+
+/// An estimate of the largest error of Catmull-Rom interpolation through a cell's 4x4 nodes:
+/// `|third difference| / 62` along each row and column of nodes (the spline is exact for
+/// quadratics; for a cubic it is off by at most `0.0962 f''' h^3 / 6` between the middle two
+/// nodes, and the third difference is `f''' h^3`), the largest of the rows plus the largest of
+/// the columns.
+fn spline_error_bound(nodes: &[[[f64; 2]; 4]; 4]) -> f64 {
+    let third = |a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]| {
+        (d[0] - 3.0 * c[0] + 3.0 * b[0] - a[0]).hypot(d[1] - 3.0 * c[1] + 3.0 * b[1] - a[1])
+    };
+    let (mut rows, mut columns) = (0f64, 0f64);
+    for (k, r) in nodes.iter().enumerate() {
+        rows = rows.max(third(r[0], r[1], r[2], r[3]));
+        columns = columns.max(third(nodes[0][k], nodes[1][k], nodes[2][k], nodes[3][k]));
+    }
+    (rows + columns) / 62.0
+}
+
+/// The largest distance between neighbouring nodes, along rows or columns.
+fn largest_step(nodes: &[[[f64; 2]; 4]; 4]) -> f64 {
+    let distance = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]).hypot(b[1] - a[1]);
+    let mut step = 0f64;
+    for (j, row) in nodes.iter().enumerate() {
+        for i in 0..3 {
+            step = step
+                .max(distance(row[i], row[i + 1]))
+                .max(distance(nodes[i][j], nodes[i + 1][j]));
+        }
+    }
+    step
+}
+
+/// The Catmull-Rom spline through four values with the weights of one place between them.
+fn spline(values: &[[f64; 2]], w: &[f64; 4]) -> [f64; 2] {
+    let [a, b, c, d] = [values[0], values[1], values[2], values[3]];
+    [
+        w[0] * a[0] + w[1] * b[0] + w[2] * c[0] + w[3] * d[0],
+        w[0] * a[1] + w[1] * b[1] + w[2] * c[1] + w[3] * d[1],
+    ]
+}
+
+/// Where a map's positions come from.
+trait Source: Sync {
+    /// The exact position for output pixel `p`, and the azimuthal-plane point of the ray it
+    /// shows (NaN for maps whose positions are not the table's pixels of rays).
+    fn node(&self, p: Point2<f64>) -> Option<(Point2<f64>, [f64; 2])>;
+
+    /// The exact position for output pixel `p`.
+    fn exact(&self, p: Point2<f64>) -> Option<Point2<f64>> {
+        self.node(p).map(|(q, _)| q)
+    }
+
+    /// The table's pixel for the ray at an azimuthal-plane point, where the table covers it.
+    fn at_ray(&self, ray: [f64; 2]) -> Option<Point2<f64>>;
+
+    /// How a cell whose 16 nodes all have positions is filled.
+    fn cell(&self, positions: &[[[f64; 2]; 4]; 4], rays: &[[[f64; 2]; 4]; 4]) -> Cell;
+}
+
+/// A view's map: rays of the view's pixels, through the table.
+struct Forward<'a, V: ?Sized> {
+    table: &'a Table,
+    view: &'a V,
+}
+
+impl<V: View + ?Sized> Source for Forward<'_, V> {
+    fn node(&self, p: Point2<f64>) -> Option<(Point2<f64>, [f64; 2])> {
+        let ray = self.view.ray(p)?;
+        Some((self.table.pixel(ray)?, ray.azimuthal()))
+    }
+
+    fn at_ray(&self, ray: [f64; 2]) -> Option<Point2<f64>> {
+        self.table.pixel_of_azimuthal(ray)
+    }
+
+    /// A spline of positions where the nodes bound its error, the table's bends finer than the
+    /// nodes included; else the table's pixel at splined rays where the nodes bound the rays'
+    /// error (times the table's largest pixels per radian); else exact.
+    fn cell(&self, positions: &[[[f64; 2]; 4]; 4], rays: &[[[f64; 2]; 4]; 4]) -> Cell {
+        let finer = ROUGHNESS_PER_SPACING_SQUARED * self.detail(rays);
+        if spline_error_bound(positions) + finer <= INTERPOLATION_TOLERANCE_PX {
+            Cell::Spline
+        } else if spline_error_bound(rays) * self.table.px_per_rad() <= INTERPOLATION_TOLERANCE_PX {
+            Cell::Rays
+        } else {
+            Cell::Exact
+        }
+    }
+}
+
+impl<V: ?Sized> Forward<'_, V> {
+    /// How much detail the table has between nodes at these rays: its roughness over their
+    /// box times the square of their largest step in grid spacings, pixels.
+    fn detail(&self, rays: &[[[f64; 2]; 4]; 4]) -> f64 {
+        let flat = rays.iter().flatten();
+        let lo = flat
+            .clone()
+            .fold([f64::INFINITY; 2], |m, r| [m[0].min(r[0]), m[1].min(r[1])]);
+        let hi = flat.fold([f64::NEG_INFINITY; 2], |m, r| {
+            [m[0].max(r[0]), m[1].max(r[1])]
+        });
+        let (roughness, spacing) = self.table.roughness(lo, hi);
+        roughness * (largest_step(rays) / spacing).powi(2)
+    }
+}
+
+/// The reverse map ([`Map::redistort`]): the view's pixel of the ray each photo pixel saw.
+struct Reverse<'a, V: ?Sized> {
+    table: &'a Table,
+    view: &'a V,
+}
+
+impl<V: View + ?Sized> Source for Reverse<'_, V> {
+    fn node(&self, p: Point2<f64>) -> Option<(Point2<f64>, [f64; 2])> {
+        let q = self.table.ray(p).and_then(|ray| self.view.pixel(ray))?;
+        // Off the canvas, or where the mask leaves the view empty.
+        self.view.ray(q).map(|_| (q, [f64::NAN; 2]))
+    }
+
+    fn at_ray(&self, _: [f64; 2]) -> Option<Point2<f64>> {
+        None
+    }
+
+    fn cell(&self, positions: &[[[f64; 2]; 4]; 4], _: &[[[f64; 2]; 4]; 4]) -> Cell {
+        if spline_error_bound(positions) <= INTERPOLATION_TOLERANCE_PX {
+            Cell::Spline
+        } else {
+            Cell::Exact
+        }
+    }
+}
 
 /// How the pixels of one grid cell get their positions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Cell {
-    /// Interpolated through the 16 nodes around it.
+    /// Positions splined through the 16 nodes around it.
     Spline,
+    /// The table's pixel at rays splined through the 16 nodes around it.
+    Rays,
     /// Evaluated exactly, pixel by pixel.
     Exact,
     /// No node around it has a position: neither has any pixel.
@@ -217,121 +371,86 @@ struct Nodes {
     /// Node columns: at x = (i - 1) * NODE_SPACING for i in 0..columns.
     columns: usize,
     /// Row-major positions, NaN where there is none.
-    values: Vec<[f64; 2]>,
+    positions: Vec<[f64; 2]>,
+    /// The azimuthal-plane points of the nodes' rays, NaN where there is none.
+    rays: Vec<[f64; 2]>,
 }
 
 impl Nodes {
-    fn new(
-        width: usize,
-        height: usize,
-        table: &Table,
-        position: &(impl Fn(&mut Lookup<'_>, Point2<f64>) -> Option<Point2<f64>> + Sync + Send),
-    ) -> Self {
+    fn new(width: usize, height: usize, source: &impl Source) -> Self {
         let count = |n: usize| n.saturating_sub(1).div_ceil(NODE_SPACING) + 4;
         let (columns, rows) = (count(width), count(height));
-        let mut values = vec![[f64::NAN; 2]; columns * rows];
+        let mut both = vec![([f64::NAN; 2], [f64::NAN; 2]); columns * rows];
         let at = |i: usize| (i as f64 - 1.0) * NODE_SPACING as f64;
         for_each_row(
-            &mut values,
+            &mut both,
             columns,
-            || table.lookup(),
-            |lookup, j, row| {
+            || (),
+            |(), j, row| {
                 for (i, out) in row.iter_mut().enumerate() {
-                    if let Some(p) = position(lookup, Point2::new(at(i), at(j))) {
-                        *out = [p.x, p.y];
+                    if let Some((p, ray)) = source.node(Point2::new(at(i), at(j))) {
+                        *out = ([p.x, p.y], ray);
                     }
                 }
             },
         );
-        Nodes { columns, values }
+        let (positions, rays) = both.into_iter().unzip();
+        Nodes {
+            columns,
+            positions,
+            rays,
+        }
     }
 
     /// How every grid cell (row-major, `NODE_SPACING` pixels square) is filled.
-    fn cells(
-        &self,
-        width: usize,
-        height: usize,
-        table: &Table,
-        position: &(impl Fn(&mut Lookup<'_>, Point2<f64>) -> Option<Point2<f64>> + Sync + Send),
-    ) -> Vec<Cell> {
+    fn cells(&self, width: usize, height: usize, source: &impl Source) -> Vec<Cell> {
         let (across, down) = (width.div_ceil(NODE_SPACING), height.div_ceil(NODE_SPACING));
-        let mut cells = vec![Cell::Spline; across * down];
-        let checks = [NODE_SPACING / 4, NODE_SPACING - 1 - NODE_SPACING / 4];
+        let mut cells = vec![Cell::Empty; across * down];
         for_each_row(
             &mut cells,
             across,
-            || (table.lookup(), Vec::new()),
-            |(lookup, row_values), j, cells| {
+            || (),
+            |(), j, cells| {
                 for (i, cell) in cells.iter_mut().enumerate() {
-                    let known = (0..16)
-                        .filter(|k| {
-                            !self.values[(j + k / 4) * self.columns + i + k % 4][0].is_nan()
-                        })
+                    let positions = self.around(&self.positions, i, j);
+                    let known = positions
+                        .iter()
+                        .flatten()
+                        .filter(|v| !v[0].is_nan())
                         .count();
                     *cell = match known {
-                        16 => Cell::Spline,
+                        16 => source.cell(&positions, &self.around(&self.rays, i, j)),
                         0 => Cell::Empty,
                         _ => Cell::Exact,
                     };
-                }
-                for row_offset in checks {
-                    let r = (j * NODE_SPACING + row_offset).min(height - 1);
-                    self.interpolate_row(r, row_values);
-                    for (i, cell) in cells.iter_mut().enumerate() {
-                        for column_offset in checks {
-                            if *cell != Cell::Spline {
-                                break;
-                            }
-                            let c = (i * NODE_SPACING + column_offset).min(width - 1);
-                            let p = self.interpolate(row_values, c);
-                            let off = position(lookup, Point2::new(c as f64, r as f64))
-                                .is_none_or(|q| (p - q).norm() > INTERPOLATION_TOLERANCE_PX);
-                            if off {
-                                *cell = Cell::Exact;
-                            }
-                        }
-                    }
                 }
             },
         );
         cells
     }
 
-    /// Fills `across` with the positions of output row `r` at every node column, interpolated
-    /// down the columns (NaN where one of the four nodes has none).
-    fn interpolate_row(&self, r: usize, across: &mut Vec<[f64; 2]>) {
-        let (j, t) = (
-            r / NODE_SPACING,
-            (r % NODE_SPACING) as f64 / NODE_SPACING as f64,
-        );
-        let w = catmull_rom(t);
-        across.clear();
-        across.extend((0..self.columns).map(|i| {
-            let mut sum = [0.0; 2];
-            for (k, w) in w.iter().enumerate() {
-                let [x, y] = self.values[(j + k) * self.columns + i];
-                sum[0] += w * x;
-                sum[1] += w * y;
-            }
-            sum
-        }));
+    /// The 4x4 `values` (positions or rays) around cell `(i, j)`.
+    fn around(&self, values: &[[f64; 2]], i: usize, j: usize) -> [[[f64; 2]; 4]; 4] {
+        std::array::from_fn(|dj| std::array::from_fn(|di| values[(j + dj) * self.columns + i + di]))
     }
 
-    /// The interpolated position of pixel `c` of the row that `across` holds, in a
-    /// [`Cell::Spline`] cell.
-    fn interpolate(&self, across: &[[f64; 2]], c: usize) -> Point2<f64> {
-        let (i, t) = (
-            c / NODE_SPACING,
-            (c % NODE_SPACING) as f64 / NODE_SPACING as f64,
+    /// Fills `across` with `values` (positions or rays) of an output row at every node column,
+    /// interpolated down the columns with the weights `w` of its place between node rows (NaN
+    /// where one of the four nodes has none).
+    fn interpolate_row(
+        &self,
+        values: &[[f64; 2]],
+        r: usize,
+        w: &[f64; 4],
+        across: &mut Vec<[f64; 2]>,
+    ) {
+        let j = r / NODE_SPACING;
+        let rows: [&[[f64; 2]]; 4] =
+            std::array::from_fn(|k| &values[(j + k) * self.columns..][..self.columns]);
+        across.clear();
+        across.extend(
+            (0..self.columns).map(|i| spline(&[rows[0][i], rows[1][i], rows[2][i], rows[3][i]], w)),
         );
-        let w = catmull_rom(t);
-        let mut sum = [0.0; 2];
-        for (k, w) in w.iter().enumerate() {
-            let [x, y] = across[i + k];
-            sum[0] += w * x;
-            sum[1] += w * y;
-        }
-        Point2::new(sum[0], sum[1])
     }
 }
 
@@ -350,12 +469,12 @@ fn scaled_to(table: &Table, width: u32, height: u32) -> Result<std::borrow::Cow<
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::{Perspective, Ray, Sample, Samples, TableOptions, view::Mask};
 
     /// An ideal equidistant lens, 100 px per radian, axis at (199.5, 199.5) of a 400x400 image.
-    pub(super) fn equidistant() -> Table {
+    pub(crate) fn equidistant() -> Table {
         let project = |ray: Ray| {
             let r = 100.0 * ray.phi_rad;
             Point2::new(
@@ -481,6 +600,86 @@ mod tests {
         (worst, mismatched)
     }
 
+    /// The map's promise: within 1/64 px of the table wherever the table covers, with the same
+    /// pixels covered, on every view kind (wide ones, turned ones, masked ones), on the two
+    /// measured lenses. Prints the share of pixels evaluated exactly.
+    #[test]
+    fn maps_are_within_a_64th_of_a_pixel_of_the_table() {
+        use crate::{Cylindrical, Equirectangular, Fisheye, FisheyeProjection, Orientation};
+        let turned = Orientation {
+            yaw_deg: 25.0,
+            pitch_deg: -10.0,
+            roll_deg: 7.0,
+        };
+        let perspective = |w: f64, fov: f64| Perspective::new(w, fov).unwrap();
+        let views: Vec<(&str, Box<dyn View>)> = vec![
+            ("perspective 120 deg", Box::new(perspective(300.0, 120.0))),
+            (
+                "perspective 170 deg",
+                Box::new(Perspective::with_canvas(200.0, 170.0, 640, 400).unwrap()),
+            ),
+            (
+                "masked turned perspective",
+                Box::new(
+                    perspective(150.0, 100.0)
+                        .with_mask(Mask::Circle)
+                        .with_orientation(turned)
+                        .unwrap(),
+                ),
+            ),
+            (
+                "cylindrical 200 deg",
+                Box::new(Cylindrical::filling(200.0, 700, 300).unwrap()),
+            ),
+            (
+                "equirectangular 190 deg",
+                Box::new(Equirectangular::filling(190.0, 570, 500).unwrap()),
+            ),
+            (
+                "turned equirectangular 360 deg",
+                Box::new(
+                    Equirectangular::filling(360.0, 720, 360)
+                        .unwrap()
+                        .with_orientation(turned)
+                        .unwrap(),
+                ),
+            ),
+            (
+                "equidistant fisheye 185 deg",
+                Box::new(Fisheye::new(FisheyeProjection::Equidistant, 250.0, 185.0).unwrap()),
+            ),
+            (
+                "turned equisolid fisheye 160 deg",
+                Box::new(
+                    Fisheye::new(FisheyeProjection::Equisolid, 200.0, 160.0)
+                        .unwrap()
+                        .with_orientation(turned)
+                        .unwrap(),
+                ),
+            ),
+        ];
+        let fc_e8 = Samples::parse(include_str!("../../../assets/fc-e8-samples.csv")).unwrap();
+        let samyang =
+            Samples::parse(include_str!("../../../assets/samyang-12mm/samples.csv")).unwrap();
+        for (samples, (pw, ph)) in [(fc_e8, (1200, 1200)), (samyang, (1444, 964))] {
+            let table = Table::from_samples(&samples, &TableOptions::default())
+                .unwrap()
+                .for_image_size(pw, ph)
+                .unwrap();
+            let source = ImageSize::new(pw, ph);
+            for (name, view) in &views {
+                let map = Map::new(&table, view, pw, ph).unwrap();
+                let (worst, mismatched) = worst_error(&map, |c, r| {
+                    view.ray(Point2::new(f64::from(c), f64::from(r)))
+                        .and_then(|ray| table.pixel(ray))
+                        .filter(|p| source.contains(*p))
+                });
+                assert!(worst <= 1.0 / 64.0, "{name}: {worst} px");
+                assert_eq!(mismatched, 0, "{name}");
+            }
+        }
+    }
+
     #[test]
     fn interpolated_maps_match_exact_lookups() {
         let table = equidistant();
@@ -524,5 +723,112 @@ mod tests {
         });
         assert!(worst < 1e-2, "redistort: {worst} px");
         assert_eq!(mismatched, 0);
+    }
+}
+/// How [`ROUGHNESS_PER_SPACING_SQUARED`] was measured.
+#[cfg(test)]
+mod calibration {
+    use super::*;
+    use crate::{Cylindrical, Fisheye, FisheyeProjection, Perspective, Samples, TableOptions};
+
+    /// For every cell of several views over the shipped tables whose 16 nodes are covered: the
+    /// actual largest error of splining its positions, against the bound the nodes give and
+    /// the table's detail over it. Prints, per view, the factor the detail term needs and the
+    /// share of cells each way fills: `cargo test --release -p lut-core --lib roughness_factor
+    /// -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "a measurement, not a test"]
+    #[allow(clippy::print_stderr)]
+    fn measure_the_roughness_factor() {
+        let views: Vec<(&str, Box<dyn View>)> = vec![
+            (
+                "perspective 120",
+                Box::new(Perspective::new(300.0, 120.0).unwrap()),
+            ),
+            (
+                "perspective 170",
+                Box::new(Perspective::with_canvas(200.0, 170.0, 640, 400).unwrap()),
+            ),
+            (
+                "perspective 60",
+                Box::new(Perspective::new(300.0, 60.0).unwrap()),
+            ),
+            (
+                "perspective 30",
+                Box::new(Perspective::new(600.0, 30.0).unwrap()),
+            ),
+            (
+                "cylindrical 200",
+                Box::new(Cylindrical::filling(200.0, 700, 300).unwrap()),
+            ),
+            (
+                "fisheye 185",
+                Box::new(Fisheye::new(FisheyeProjection::Equidistant, 250.0, 185.0).unwrap()),
+            ),
+        ];
+        let weights: [[f64; 4]; NODE_SPACING] =
+            std::array::from_fn(|k| catmull_rom(k as f64 / NODE_SPACING as f64));
+        for text in [
+            include_str!("../../../assets/fc-e8-samples.csv"),
+            include_str!("../../../assets/samyang-12mm/samples.csv"),
+        ] {
+            let samples = Samples::parse(text).unwrap();
+            let base = Table::from_samples(&samples, &TableOptions::default()).unwrap();
+            let size = base.image_size().unwrap();
+            for scale in [1.0, 3.0] {
+                let (pw, ph) = ((size.width * scale) as u32, (size.height * scale) as u32);
+                let table = base.for_image_size(pw, ph).unwrap();
+                for (name, view) in &views {
+                    let src = Forward {
+                        table: &table,
+                        view,
+                    };
+                    let (w, h) = view.size();
+                    let (w, h) = (w as usize, h as usize);
+                    let nodes = Nodes::new(w, h, &src);
+                    let (mut needed, mut splined, mut rays, mut all) = (0f64, 0u32, 0u32, 0u32);
+                    for j in 0..h.div_ceil(NODE_SPACING) {
+                        for i in 0..w.div_ceil(NODE_SPACING) {
+                            let positions = nodes.around(&nodes.positions, i, j);
+                            if positions.iter().flatten().any(|v| v[0].is_nan()) {
+                                continue;
+                            }
+                            let around = nodes.around(&nodes.rays, i, j);
+                            all += 1;
+                            match src.cell(&positions, &around) {
+                                Cell::Spline => splined += 1,
+                                Cell::Rays => rays += 1,
+                                _ => {}
+                            }
+                            let mut error = 0f64;
+                            for dy in 0..NODE_SPACING.min(h - j * NODE_SPACING) {
+                                let column: Vec<[f64; 2]> = (0..4)
+                                    .map(|q| spline(&positions.map(|row| row[q]), &weights[dy]))
+                                    .collect();
+                                let across = NODE_SPACING.min(w - i * NODE_SPACING);
+                                for (dx, weights) in weights.iter().enumerate().take(across) {
+                                    let p = spline(&column, weights);
+                                    let (c, r) = (i * NODE_SPACING + dx, j * NODE_SPACING + dy);
+                                    if let Some(e) = src.exact(Point2::new(c as f64, r as f64)) {
+                                        error = error.max((p[0] - e.x).hypot(p[1] - e.y));
+                                    }
+                                }
+                            }
+                            let excess = error - spline_error_bound(&positions);
+                            let detail = src.detail(&around);
+                            if excess > 0.0 && error > 1e-3 && detail > 0.0 {
+                                needed = needed.max(excess / detail);
+                            }
+                        }
+                    }
+                    eprintln!(
+                        "{name} x{scale}: factor needed {needed:.2e}; of {all} cells, {:.3} \
+                         splined, {:.3} through rays",
+                        f64::from(splined) / f64::from(all),
+                        f64::from(rays) / f64::from(all)
+                    );
+                }
+            }
+        }
     }
 }

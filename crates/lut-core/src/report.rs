@@ -2,10 +2,9 @@
 //! baseline, and the outliers.
 
 use crate::baseline::RadialPolynomial;
-use crate::fit::Fit;
 use crate::loo::leave_one_out;
-use crate::outliers;
 use crate::samples::{Sample, Samples};
+use crate::table::Fit;
 use nalgebra::Vector2;
 
 /// One sample's line in the report.
@@ -78,7 +77,7 @@ impl CheckReport {
     /// leave-one-out error for the table and for the baseline.
     pub fn new(samples: &Samples) -> Self {
         let all = samples.as_slice();
-        let screening = outliers::screen(all);
+        let screening = crate::table::screen(all);
         let is_outlier = |i: usize| screening.outliers.binary_search(&i).is_ok();
         let kept: Vec<Sample> = (0..all.len())
             .filter(|&i| !is_outlier(i))

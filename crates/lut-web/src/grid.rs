@@ -31,7 +31,6 @@ impl RayGrid {
         let max_phi = table.max_phi_deg().to_radians();
         let step = 2.0 * max_phi / f64::from(side - 1);
         let (w, h) = (f64::from(width), f64::from(height));
-        let mut lookup = table.lookup();
         let mut nodes = Vec::with_capacity((side * side) as usize);
         for j in 0..side {
             let v = -max_phi + f64::from(j) * step;
@@ -40,7 +39,7 @@ impl RayGrid {
                 let node = if u.hypot(v) > max_phi {
                     [0.0; 4]
                 } else {
-                    match lookup.pixel(Ray::from_azimuthal([u, v])) {
+                    match table.pixel(Ray::from_azimuthal([u, v])) {
                         Some(p) => [((p.x + 0.5) / w) as f32, ((p.y + 0.5) / h) as f32, 1.0, 0.0],
                         None => [0.0; 4],
                     }

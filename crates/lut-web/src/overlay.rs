@@ -52,10 +52,9 @@ fn through(
     view: &dyn View,
     pixels: impl Iterator<Item = Point2<f64>>,
 ) -> Vec<Vec<Point2<f64>>> {
-    let mut lookup = table.lookup();
     let mut lines = vec![Vec::new()];
     for pixel in pixels {
-        match view.ray(pixel).and_then(|ray| lookup.pixel(ray)) {
+        match view.ray(pixel).and_then(|ray| table.pixel(ray)) {
             Some(p) => lines.last_mut().expect("never empty").push(p),
             None if lines.last().is_some_and(|l| !l.is_empty()) => lines.push(Vec::new()),
             None => {}

@@ -17,13 +17,12 @@ pub fn run(
     let table = load_table(table_path, args, &mut std::io::stderr().lock())?;
     let rays = lut_core::parse_rays(&read_text(rays_path)?)
         .with_context(|| format!("{}", rays_path.display()))?;
-    let mut lookup = table.lookup();
     let mut out = BufWriter::new(out);
     let mut write = || -> std::io::Result<()> {
         writeln!(out, "phi_deg,theta_deg,x,y")?;
         for row in &rays {
             let (phi, theta) = (&row.phi_text, &row.theta_text);
-            match lookup.pixel(row.ray) {
+            match table.pixel(row.ray) {
                 Some(p) => writeln!(out, "{phi},{theta},{:.6},{:.6}", p.x, p.y)?,
                 None => writeln!(out, "{phi},{theta},,")?,
             }

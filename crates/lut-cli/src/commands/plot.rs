@@ -464,7 +464,6 @@ impl Surfaces {
         let max_phi_deg = table.max_phi_deg();
         let thetas = (360.0 / THETA_STEP_DEG).round() as usize + 1;
         let phis = (max_phi_deg / PHI_STEP_DEG).floor() as usize + 1;
-        let mut lookup = table.lookup();
         let (mut x, mut y) = (
             Vec::with_capacity(thetas * phis),
             Vec::with_capacity(thetas * phis),
@@ -472,7 +471,7 @@ impl Surfaces {
         for j in 0..phis {
             for i in 0..thetas {
                 let ray = Ray::from_degrees(j as f64 * PHI_STEP_DEG, i as f64 * THETA_STEP_DEG);
-                let p = lookup.pixel(ray);
+                let p = table.pixel(ray);
                 x.push(p.map_or(f64::NAN, |p| p.x));
                 y.push(p.map_or(f64::NAN, |p| p.y));
             }

@@ -1,22 +1,28 @@
 //! The `.lut` file: a table saved as bytes (the caller reads and writes the file).
 //!
 //! Layout, little-endian: the 8-byte magic `FISHLUT\x1a`, a `u32` format version, a `u64`
-//! payload length, the payload, and the CRC-32 of the payload. The payload holds the samples'
-//! image size, the coverage limit, the base model's coefficients and the samples (kept, then
-//! excluded); the residual interpolation is rebuilt from them on loading, exactly as it was.
+//! payload length, the payload, and the CRC-32 of the payload. The payload (version 2) holds the
+//! samples' image size, the coverage limit, the base model's coefficients, the residual grid
+//! (nodes per side, half extent, node values as `f32` pairs) and the samples (kept, then
+//! excluded). A loaded table answers bit for bit as the saved one.
+//!
+//! Version 1 stored no grid: its tables are converted on loading by sampling the
+//! natural-neighbour residual of the kept samples over the stored base model, as `lut build`
+//! does.
 
-use crate::base_model::BaseModel;
+use super::base_model::BaseModel;
+use super::fit::Fit;
+use super::grid::ResidualGrid;
+use super::{Model, Table};
 use crate::error::{Error, Result};
-use crate::fit::Fit;
 use crate::ray::Ray;
 use crate::samples::{ImageSize, Sample, Samples, check_sample};
-use crate::table::{Model, Table};
 use nalgebra::Point2;
 
 /// The first bytes of every `.lut` file.
 pub const MAGIC: &[u8; 8] = b"FISHLUT\x1a";
-/// The format version this crate writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+/// The format version this crate writes (it reads version 1 too, converting it).
+pub const FORMAT_VERSION: u32 = 2;
 
 const HEADER_LEN: usize = 8 + 4 + 8;
 
@@ -41,9 +47,15 @@ impl Table {
             }
         }
         p.f64(m.max_phi_rad);
-        let (cx, cy) = m.fit.base.coefficients();
+        let (cx, cy) = m.base.coefficients();
         p.u32(cx.len() as u32);
         cx.iter().chain(cy).for_each(|c| p.f64(*c));
+        p.u32(m.residual.nodes() as u32);
+        p.f64(m.residual.half_extent_rad());
+        for v in m.residual.values() {
+            p.f32(v[0]);
+            p.f32(v[1]);
+        }
         for set in [&m.kept, &m.excluded] {
             p.u32(set.len() as u32);
             for s in set.iter() {
@@ -81,9 +93,10 @@ impl Table {
             )));
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-        if version != FORMAT_VERSION {
+        if version != FORMAT_VERSION && version != 1 {
             return Err(bad(format!(
-                "format version {version}; this build reads version {FORMAT_VERSION}"
+                "format version {version}; this build reads versions 1 and {FORMAT_VERSION} \
+                 (a newer `lut` wrote it, or it is damaged)"
             )));
         }
         let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
@@ -108,42 +121,75 @@ impl Table {
                 "damaged: checksum {actual:08x} does not match the stored {stored:08x}"
             )));
         }
-        decode_payload(payload).map_err(|e| match e {
+        decode_payload(payload, version).map_err(|e| match e {
             Error::BadTableFile(m) => Error::BadTableFile(m),
             other => Error::BadTableFile(format!("inconsistent contents: {other}")),
         })
     }
 }
 
-fn decode_payload(payload: &[u8]) -> Result<Table> {
-    let mut r = Reader(payload);
-    let has_size = r.u8()?;
-    let (w, h) = (r.f64()?, r.f64()?);
-    let image_size = match has_size {
-        0 => None,
-        1 => Some(ImageSize {
-            width: w,
-            height: h,
-        }),
-        other => return Err(Error::BadTableFile(format!("image-size flag {other}"))),
+fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
+    let mut r = Reader {
+        bytes: payload,
+        at: 0,
+        last: 0,
     };
+    let has_size = r.u8()?;
+    if has_size > 1 {
+        return Err(r.error(format!("image-size flag {has_size}")));
+    }
+    let (w, h) = (r.f64()?, r.f64()?);
+    let image_size = (has_size == 1).then_some(ImageSize {
+        width: w,
+        height: h,
+    });
     let max_phi_rad = r.f64()?;
     if !(max_phi_rad > 0.0 && max_phi_rad < std::f64::consts::PI) {
-        return Err(Error::BadTableFile(format!(
+        return Err(r.error(format!(
             "coverage limit {max_phi_rad} rad is outside (0, pi)"
         )));
     }
     let n = r.count(16)?;
+    let count_at = r.last;
+    let coefficients_at = r.at;
     let cx: Vec<f64> = (0..n).map(|_| r.f64()).collect::<Result<_>>()?;
     let cy: Vec<f64> = (0..n).map(|_| r.f64()).collect::<Result<_>>()?;
-    if !cx.iter().chain(&cy).all(|c| c.is_finite()) {
-        return Err(Error::BadTableFile(
+    if let Some(k) = cx.iter().chain(&cy).position(|c| !c.is_finite()) {
+        return Err(r.error_at(
+            coefficients_at + 8 * k,
             "a base-model coefficient is not finite".into(),
         ));
     }
-    let base = BaseModel::from_coefficients(cx, cy)?;
+    let base =
+        BaseModel::from_coefficients(cx, cy).map_err(|e| r.error_at(count_at, e.to_string()))?;
+    let grid = if version >= 2 {
+        let nodes_at = r.at;
+        let nodes = r.u32()? as usize;
+        let half_extent_rad = r.f64()?;
+        let count = nodes.saturating_mul(nodes);
+        if count.saturating_mul(8) > r.bytes.len() {
+            return Err(r.error_at(
+                nodes_at,
+                format!(
+                    "a residual grid of {nodes}x{nodes} nodes does not fit in the {} bytes left",
+                    r.bytes.len()
+                ),
+            ));
+        }
+        let values_at = r.at;
+        let values: Vec<[f32; 2]> = (0..count)
+            .map(|_| Ok([r.f32()?, r.f32()?]))
+            .collect::<Result<_>>()?;
+        let grid = ResidualGrid::new(nodes, half_extent_rad, values)
+            .map_err(|e| r.error_at(values_at, e.to_string()))?;
+        Some(grid)
+    } else {
+        None
+    };
     let mut sets = [Vec::new(), Vec::new()];
-    for set in &mut sets {
+    let mut sets_at = [0; 2];
+    for (set, at) in sets.iter_mut().zip(&mut sets_at) {
+        *at = r.at;
         let n = r.count(36)?;
         for _ in 0..n {
             let ray = Ray::from_radians(r.f64()?, r.f64()?);
@@ -152,27 +198,45 @@ fn decode_payload(payload: &[u8]) -> Result<Table> {
             set.push(Sample { ray, pixel, line });
         }
     }
-    if !r.0.is_empty() {
-        return Err(Error::BadTableFile(format!(
-            "{} unread bytes at the end of the table data",
-            r.0.len()
-        )));
+    if !r.bytes.is_empty() {
+        return Err(r.error_at(
+            r.at,
+            format!(
+                "{} unread bytes at the end of the table data",
+                r.bytes.len()
+            ),
+        ));
     }
     let [kept, excluded] = sets;
     // Validate the samples as any input is validated (ranges, duplicates, geometry).
-    let kept = Samples::new(kept, image_size)?.as_slice().to_vec();
+    let in_set = |k: usize, e: Error| {
+        r.error_at(
+            sets_at[k],
+            format!("the {} samples: {e}", ["kept", "excluded"][k]),
+        )
+    };
+    let kept = Samples::new(kept, image_size)
+        .map_err(|e| in_set(0, e))?
+        .as_slice()
+        .to_vec();
     for s in &excluded {
-        check_sample(s, image_size)?;
+        check_sample(s, image_size).map_err(|e| in_set(1, e))?;
     }
-    let points: Vec<([f64; 2], Point2<f64>)> =
-        kept.iter().map(|s| (s.ray.azimuthal(), s.pixel)).collect();
-    let fit = Fit::with_base(base, &points)?;
+    let residual = match grid {
+        Some(grid) => grid,
+        None => {
+            let points: Vec<([f64; 2], Point2<f64>)> =
+                kept.iter().map(|s| (s.ray.azimuthal(), s.pixel)).collect();
+            super::stored_residual(&Fit::with_base(base.clone(), &points)?, &kept, max_phi_rad)?
+        }
+    };
     Ok(Table::from_model(Model {
         kept,
         excluded,
         image_size,
         max_phi_rad,
-        fit,
+        base,
+        residual,
     }))
 }
 
@@ -189,18 +253,40 @@ impl Writer {
     fn f64(&mut self, v: f64) {
         self.0.extend_from_slice(&v.to_le_bytes());
     }
+    fn f32(&mut self, v: f32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
 }
 
-struct Reader<'a>(&'a [u8]);
+/// The payload, read from the front; `at` counts the bytes read and `last` is where the last
+/// field read starts, so errors can say where.
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+    last: usize,
+}
 
 impl Reader<'_> {
+    /// An error about the last field read, with its byte offset in the file.
+    fn error(&self, message: String) -> Error {
+        self.error_at(self.last, message)
+    }
+    /// An error about the field at `at` bytes into the payload.
+    fn error_at(&self, at: usize, message: String) -> Error {
+        Error::BadTableFile(format!("at byte {}: {message}", HEADER_LEN + at))
+    }
     fn take<const N: usize>(&mut self) -> Result<[u8; N]> {
-        if self.0.len() < N {
-            return Err(Error::BadTableFile("the table data ends early".into()));
+        if self.bytes.len() < N {
+            return Err(self.error_at(self.at, "the table data ends early".into()));
         }
-        let (head, rest) = self.0.split_at(N);
-        self.0 = rest;
+        let (head, rest) = self.bytes.split_at(N);
+        self.bytes = rest;
+        self.last = self.at;
+        self.at += N;
         Ok(head.try_into().expect("N bytes"))
+    }
+    fn f32(&mut self) -> Result<f32> {
+        Ok(f32::from_le_bytes(self.take()?))
     }
     fn u8(&mut self) -> Result<u8> {
         Ok(self.take::<1>()?[0])
@@ -214,10 +300,10 @@ impl Reader<'_> {
     /// A count of records of `record_len` bytes each, checked against what is left.
     fn count(&mut self, record_len: usize) -> Result<usize> {
         let n = self.u32()? as usize;
-        if n.saturating_mul(record_len) > self.0.len() {
-            return Err(Error::BadTableFile(format!(
+        if n.saturating_mul(record_len) > self.bytes.len() {
+            return Err(self.error(format!(
                 "a count of {n} records does not fit in the {} bytes left",
-                self.0.len()
+                self.bytes.len()
             )));
         }
         Ok(n)

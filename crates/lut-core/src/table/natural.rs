@@ -163,6 +163,48 @@ impl ResidualField {
         }
     }
 
+    /// How many points the field passes through (fewer than given if two shared a position).
+    pub(crate) fn len(&self) -> usize {
+        self.triangulation.num_vertices()
+    }
+
+    /// The points within `depth` edges of point `index` (in the order given to
+    /// [`ResidualField::new`]), without it: those whose part of the field changes when it is
+    /// left out are within 2, and their own neighbours within 3.
+    pub(crate) fn neighbourhood(&self, index: usize, depth: usize) -> Vec<usize> {
+        let mut found = vec![index];
+        let mut frontier = vec![index];
+        for _ in 0..depth {
+            let mut next = Vec::new();
+            for &k in &frontier {
+                let v = self.triangulation.vertex(FixedVertexHandle::from_index(k));
+                for e in v.out_edges() {
+                    let to = e.to().fix().index();
+                    if !found.contains(&to) {
+                        found.push(to);
+                        next.push(to);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        found.remove(0);
+        found
+    }
+
+    /// Whether point `index` is a corner of the convex hull (or on it).
+    pub(crate) fn on_hull(&self, index: usize) -> bool {
+        self.triangulation
+            .vertex(FixedVertexHandle::from_index(index))
+            .out_edges()
+            .any(|e| e.face().is_outer() || e.rev().face().is_outer())
+    }
+
+    /// The convex hull of the samples' azimuthal-plane points, counter-clockwise.
+    pub(crate) fn hull(&self) -> &[[f64; 2]] {
+        &self.hull
+    }
+
     /// The point of the hull nearest to `p` (p itself if inside).
     fn nearest_on_hull(&self, p: [f64; 2]) -> [f64; 2] {
         let mut best = p;

@@ -1,12 +1,23 @@
 //! The relation-mapping table: ray -> pixel for one lens, built from measured samples.
 
-use crate::base_model::{BaseModel, jacobian};
+mod base_model;
+mod file;
+mod fit;
+mod grid;
+mod natural;
+mod outliers;
+
+pub use file::{FORMAT_VERSION, MAGIC};
+pub(crate) use fit::Fit;
+pub(crate) use outliers::screen;
+pub use outliers::{OUTLIER_FLOOR_PX, OUTLIER_SIGMAS};
+
 use crate::error::{Error, Result};
-use crate::fit::{Fit, FitQuery};
-use crate::outliers;
 use crate::ray::Ray;
 use crate::report::CheckReport;
 use crate::samples::{ImageSize, Sample, Samples};
+use base_model::{BaseModel, jacobian};
+use grid::{ResidualGrid, Roughness};
 use nalgebra::{Point2, Vector2};
 use std::sync::Arc;
 
@@ -61,6 +72,7 @@ impl TableOptions {
 #[derive(Debug, Clone)]
 pub struct Table {
     model: Arc<Model>,
+    derived: Arc<Derived>,
     /// `pixel_out = (pixel_samples + 0.5) * scale - 0.5`: the table answers for a photo this
     /// many times the size of the samples' image.
     scale: [f64; 2],
@@ -72,7 +84,25 @@ pub(crate) struct Model {
     pub(crate) excluded: Vec<Sample>,
     pub(crate) image_size: Option<ImageSize>,
     pub(crate) max_phi_rad: f64,
-    pub(crate) fit: Fit,
+    pub(crate) base: BaseModel,
+    /// The natural-neighbour residual of the kept samples over `base`, on a grid.
+    pub(crate) residual: ResidualGrid,
+}
+
+/// What a table derives from its model on building or loading.
+#[derive(Debug)]
+struct Derived {
+    roughness: Roughness,
+    /// The largest norm of the table's Jacobian over the coverage, samples' pixels per radian.
+    px_per_rad: f64,
+}
+
+impl Model {
+    /// The table's pixel at an azimuthal-plane point, in the samples' frame, unbounded.
+    fn pixel(&self, p: [f64; 2]) -> Point2<f64> {
+        let r = self.residual.residual(p);
+        self.base.pixel(p) + Vector2::new(r[0], r[1])
+    }
 }
 
 impl Table {
@@ -81,7 +111,7 @@ impl Table {
     pub fn from_samples(samples: &Samples, options: &TableOptions) -> Result<Self> {
         options.check()?;
         let outliers = match options.outliers {
-            OutlierPolicy::Exclude => outliers::screen(samples.as_slice()).outliers,
+            OutlierPolicy::Exclude => screen(samples.as_slice()).outliers,
             OutlierPolicy::Keep => Vec::new(),
         };
         Self::build(samples, &outliers, options)
@@ -143,19 +173,27 @@ impl Table {
                 (outermost.to_degrees() * 1e6).round() / 1e6
             )));
         }
-        let max_phi_rad = fold_free_limit(&fit, outermost, max_phi_rad);
+        let max_phi_rad = fold_free_limit(&fit.base, outermost, max_phi_rad);
+        let residual = stored_residual(&fit, &kept, max_phi_rad)?;
         Ok(Self::from_model(Model {
             kept,
             excluded,
             image_size: samples.image_size(),
             max_phi_rad,
-            fit,
+            base: fit.base,
+            residual,
         }))
     }
 
     pub(crate) fn from_model(model: Model) -> Self {
+        let roughness = Roughness::new(&model.residual);
+        let px_per_rad = largest_jacobian(&model);
         Table {
             model: Arc::new(model),
+            derived: Arc::new(Derived {
+                roughness,
+                px_per_rad,
+            }),
             scale: [1.0, 1.0],
         }
     }
@@ -198,6 +236,7 @@ impl Table {
         }
         Ok(Table {
             model: Arc::clone(&self.model),
+            derived: Arc::clone(&self.derived),
             scale: [sx, sy],
         })
     }
@@ -228,23 +267,64 @@ impl Table {
 
     /// Where `ray` lands in the photo; `None` if the table does not cover it (beyond
     /// [`Table::max_phi_deg`], or outside the image).
-    ///
-    /// For many queries, [`Table::lookup`] reuses scratch space.
     pub fn pixel(&self, ray: Ray) -> Option<Point2<f64>> {
-        self.lookup().pixel(ray)
+        // NaN and negative angles are no rays (a negative phi would reflect to the opposite
+        // azimuth).
+        if !(0.0..=self.model.max_phi_rad).contains(&ray.phi_rad) || !ray.theta_rad.is_finite() {
+            return None;
+        }
+        self.pixel_at(ray.azimuthal())
+    }
+
+    /// Where the azimuthal-plane point `p` (`phi cos theta, phi sin theta`, radians, with
+    /// `phi <= max_phi`) lands in the photo, if on the image.
+    fn pixel_at(&self, p: [f64; 2]) -> Option<Point2<f64>> {
+        let p = self.model.pixel(p);
+        self.on_image(p).then(|| self.samples_to_photo(p))
+    }
+
+    /// [`Table::pixel`] of the ray at the azimuthal-plane point `p`; `None` if not covered.
+    pub(crate) fn pixel_of_azimuthal(&self, p: [f64; 2]) -> Option<Point2<f64>> {
+        let max = self.model.max_phi_rad;
+        (p[0] * p[0] + p[1] * p[1] <= max * max)
+            .then(|| self.pixel_at(p))
+            .flatten()
+    }
+
+    /// The largest third difference of the stored residual over the box `lo..hi` of the
+    /// azimuthal plane, in the photo's pixels (see [`Roughness`]), and the grid's spacing,
+    /// radians.
+    pub(crate) fn roughness(&self, lo: [f64; 2], hi: [f64; 2]) -> (f64, f64) {
+        let r = f64::from(self.derived.roughness.max_over(lo, hi));
+        (
+            r * self.scale[0].max(self.scale[1]),
+            self.derived.roughness.spacing_rad(),
+        )
+    }
+
+    /// At most how many of the photo's pixels one radian of the azimuthal plane spans, over
+    /// the coverage.
+    pub(crate) fn px_per_rad(&self) -> f64 {
+        self.derived.px_per_rad * self.scale[0].max(self.scale[1])
     }
 
     /// The ray that the photo's pixel `pixel` saw; `None` if no covered ray lands there.
     pub fn ray(&self, pixel: Point2<f64>) -> Option<Ray> {
-        self.lookup().ray(pixel)
-    }
-
-    /// A handle for many queries on one thread.
-    pub fn lookup(&self) -> Lookup<'_> {
-        Lookup {
-            table: self,
-            query: self.model.fit.query(),
+        let target = self.photo_to_samples(pixel);
+        if !(target.x.is_finite() && target.y.is_finite() && self.on_image(target)) {
+            return None;
         }
+        let base = &self.model.base;
+        // Start from the base model's linear part, refine on the base model, then on the table.
+        let origin = base.pixel([0.0, 0.0]);
+        let start = newton(
+            |p| base.pixel(p),
+            target,
+            linear_guess(base, origin, target),
+        )?;
+        let solution = newton(|p| self.model.pixel(p), target, start)?;
+        let ray = Ray::from_azimuthal(solution);
+        (ray.phi_rad <= self.model.max_phi_rad).then_some(ray)
     }
 
     fn samples_to_photo(&self, p: Point2<f64>) -> Point2<f64> {
@@ -267,49 +347,6 @@ impl Table {
     }
 }
 
-/// Table queries with reusable scratch space (one per thread; see [`Table::lookup`]).
-pub struct Lookup<'a> {
-    table: &'a Table,
-    query: FitQuery<'a>,
-}
-
-impl Lookup<'_> {
-    /// Where `ray` lands; see [`Table::pixel`].
-    pub fn pixel(&mut self, ray: Ray) -> Option<Point2<f64>> {
-        // NaN and negative angles are no rays (a negative phi would reflect to the opposite
-        // azimuth).
-        if !(0.0..=self.table.model.max_phi_rad).contains(&ray.phi_rad)
-            || !ray.theta_rad.is_finite()
-        {
-            return None;
-        }
-        let p = self.query.pixel(ray.azimuthal());
-        self.table
-            .on_image(p)
-            .then(|| self.table.samples_to_photo(p))
-    }
-
-    /// The ray a pixel saw; see [`Table::ray`].
-    pub fn ray(&mut self, pixel: Point2<f64>) -> Option<Ray> {
-        let target = self.table.photo_to_samples(pixel);
-        if !(target.x.is_finite() && target.y.is_finite() && self.table.on_image(target)) {
-            return None;
-        }
-        let base = &self.table.model.fit.base;
-        // Start from the base model's linear part, refine on the base model, then on the table.
-        let origin = base.pixel([0.0, 0.0]);
-        let start = newton(
-            |p| base.pixel(p),
-            target,
-            linear_guess(base, origin, target),
-        )?;
-        let query = &mut self.query;
-        let solution = newton(|p| query.pixel(p), target, start)?;
-        let ray = Ray::from_azimuthal(solution);
-        (ray.phi_rad <= self.table.model.max_phi_rad).then_some(ray)
-    }
-}
-
 fn linear_guess(base: &BaseModel, origin: Point2<f64>, target: Point2<f64>) -> [f64; 2] {
     let j = jacobian(|p| base.pixel(p), [0.0, 0.0]);
     match j.try_inverse() {
@@ -319,6 +356,139 @@ fn linear_guess(base: &BaseModel, origin: Point2<f64>, target: Point2<f64>) -> [
         }
         None => [0.0, 0.0],
     }
+}
+
+/// The stored residual of a table covering `phi <= max_phi_rad`: the natural-neighbour
+/// residual of `fit` (through `kept`) on the coarsest grid of [`grid::GRID_SIDES`] that
+/// follows it within [`grid::GRID_TOLERANCE_PX`] at the check points ([`check_points`]), or
+/// on the finest.
+pub(crate) fn stored_residual(
+    fit: &Fit,
+    kept: &[Sample],
+    max_phi_rad: f64,
+) -> Result<ResidualGrid> {
+    let finest = *grid::GRID_SIDES.last().expect("grid sides");
+    let mut query = fit.residual.query();
+    let checks: Vec<([f64; 2], [f64; 2])> = check_points(kept, fit.residual.hull(), max_phi_rad)
+        .into_iter()
+        .map(|p| (p, query.residual(p)))
+        .collect();
+    let mut nodes = grid::GRID_SIDES[0];
+    loop {
+        let grid = sample_residual(fit, max_phi_rad, nodes)?;
+        if nodes == finest {
+            return Ok(grid);
+        }
+        let worst = checks
+            .iter()
+            .map(|(p, r)| {
+                let g = grid.residual(*p);
+                (g[0] - r[0]).hypot(g[1] - r[1])
+            })
+            .fold(0.0, f64::max);
+        if worst <= grid::GRID_TOLERANCE_PX {
+            return Ok(grid);
+        }
+        // The error falls about as the spacing near the samples and the hull: go straight to
+        // the side that should meet the tolerance (or the next one up).
+        let wanted = nodes as f64 * worst / grid::GRID_TOLERANCE_PX;
+        nodes = grid::GRID_SIDES
+            .into_iter()
+            .find(|&n| n > nodes && n as f64 >= wanted)
+            .unwrap_or(finest);
+    }
+}
+
+/// Where a grid's error against the natural-neighbour residual is checked: a polar grid over
+/// the coverage, and where the natural-neighbour residual bends most: a ring of points round
+/// every kept sample, and both sides of the samples' convex hull (where the residual starts to
+/// be held constant).
+fn check_points(kept: &[Sample], hull: &[[f64; 2]], max_phi_rad: f64) -> Vec<[f64; 2]> {
+    let mut points = Vec::new();
+    for a in 0..=48 {
+        let phi = max_phi_rad * f64::from(a) / 48.0;
+        for b in 0..96 {
+            let theta = (f64::from(b) + 0.5 * f64::from(a % 2)) * std::f64::consts::TAU / 96.0;
+            points.push([phi * theta.cos(), phi * theta.sin()]);
+        }
+    }
+    let step = max_phi_rad / 200.0;
+    for s in kept {
+        let [u, v] = s.ray.azimuthal();
+        for k in 0..12 {
+            let radius = step * f64::from(1 + k % 3);
+            let angle = f64::from(k) * std::f64::consts::TAU / 12.0;
+            let p = [u + radius * angle.cos(), v + radius * angle.sin()];
+            points.push(p);
+        }
+    }
+    for (a, b) in hull.iter().zip(hull.iter().cycle().skip(1)) {
+        let d = [b[0] - a[0], b[1] - a[1]];
+        let length = d[0].hypot(d[1]);
+        if length == 0.0 {
+            continue;
+        }
+        // Counter-clockwise: the outside is on the right.
+        let out = [d[1] / length, -d[0] / length];
+        let along = (length / step).ceil() as usize;
+        for k in 0..along {
+            let t = (k as f64 + 0.5) / along as f64;
+            for offset in [-2.0, -1.0, 0.0, 1.0, 2.0, 3.0] {
+                points.push([
+                    a[0] + t * d[0] + offset * step * out[0],
+                    a[1] + t * d[1] + offset * step * out[1],
+                ]);
+            }
+        }
+    }
+    points.retain(|p| p[0].hypot(p[1]) <= max_phi_rad);
+    points
+}
+
+/// The natural-neighbour residual of `fit` on a grid of `nodes` per side for a table covering
+/// `phi <= max_phi_rad`.
+fn sample_residual(fit: &Fit, max_phi_rad: f64, nodes: usize) -> Result<ResidualGrid> {
+    let half = ResidualGrid::layout(max_phi_rad, nodes);
+    let mut values = vec![[0f32; 2]; nodes * nodes];
+    crate::parallel::for_each_row(
+        &mut values,
+        nodes,
+        || fit.residual.query(),
+        |query, j, row| {
+            // Only nodes within the grid's inscribed disc are queried (the coverage and its
+            // margin); the corners beyond repeat the row's outermost queried node, far enough
+            // from the coverage that the prefilter carries nothing of them into it.
+            let mut queried = None;
+            for (i, out) in row.iter_mut().enumerate() {
+                let p = ResidualGrid::node_position(nodes, half, j * nodes + i);
+                if p[0].hypot(p[1]) <= half {
+                    let r = query.residual(p);
+                    *out = [r[0] as f32, r[1] as f32];
+                    queried.get_or_insert(i);
+                }
+            }
+            let row_len = row.len();
+            match queried {
+                Some(first) => {
+                    let last = row_len - 1 - first;
+                    let (a, b) = (row[first], row[last]);
+                    row[..first].fill(a);
+                    row[last + 1..].fill(b);
+                }
+                // A row beyond the disc altogether (none: the disc touches every row but
+                // the very first and last).
+                None => {
+                    let r = query.residual(ResidualGrid::node_position(
+                        nodes,
+                        half,
+                        j * nodes + nodes / 2,
+                    ));
+                    row.fill([r[0] as f32, r[1] as f32]);
+                }
+            }
+        },
+    );
+    ResidualGrid::new(nodes, half, values)
 }
 
 /// Damped Newton iteration for `f(p) = target`; `None` if it does not converge to within
@@ -357,11 +527,27 @@ fn newton(
     (error.norm() < TOLERANCE_PX).then_some(p)
 }
 
+/// The largest Frobenius norm of the table's Jacobian over its coverage (an upper bound of how
+/// far a step in the azimuthal plane moves the pixel), samples' pixels per radian, with a
+/// quarter more for what falls between the points it is measured at.
+fn largest_jacobian(model: &Model) -> f64 {
+    let mut largest = 0f64;
+    for a in 0..=32 {
+        let phi = model.max_phi_rad * f64::from(a) / 32.0;
+        for b in 0..72 {
+            let theta = f64::from(b) * 5f64.to_radians();
+            let j = jacobian(|p| model.pixel(p), [phi * theta.cos(), phi * theta.sin()]);
+            largest = largest.max(j.norm());
+        }
+    }
+    1.25 * largest
+}
+
 /// The largest `phi <= wanted` up to which the fit does not fold over (its Jacobian keeps the
 /// sign it has at the axis), checked beyond the outermost sample where the base model
 /// extrapolates alone.
-fn fold_free_limit(fit: &Fit, outermost_rad: f64, wanted_rad: f64) -> f64 {
-    let sign = fit.base.jacobian_det([0.0, 0.0]).signum();
+fn fold_free_limit(base: &BaseModel, outermost_rad: f64, wanted_rad: f64) -> f64 {
+    let sign = base.jacobian_det([0.0, 0.0]).signum();
     let step = 0.25f64.to_radians();
     let mut phi = outermost_rad;
     while phi < wanted_rad {
@@ -369,7 +555,7 @@ fn fold_free_limit(fit: &Fit, outermost_rad: f64, wanted_rad: f64) -> f64 {
         let folds = (0..360).any(|k| {
             let theta = f64::from(k).to_radians();
             let p = [next * theta.cos(), next * theta.sin()];
-            fit.base.jacobian_det(p) * sign <= 0.0
+            base.jacobian_det(p) * sign <= 0.0
         });
         if folds {
             return phi;
@@ -383,11 +569,104 @@ fn fold_free_limit(fit: &Fit, outermost_rad: f64, wanted_rad: f64) -> f64 {
 mod tests {
     use super::*;
 
-    const FC_E8: &str = include_str!("../../../assets/fc-e8-samples.csv");
-    const SAMYANG: &str = include_str!("../../../assets/samyang-12mm/samples.csv");
+    const FC_E8: &str = include_str!("../../../../assets/fc-e8-samples.csv");
+    const SAMYANG: &str = include_str!("../../../../assets/samyang-12mm/samples.csv");
 
     fn table(text: &str) -> Table {
         Table::from_samples(&Samples::parse(text).unwrap(), &TableOptions::default()).unwrap()
+    }
+
+    /// The stored table against the natural-neighbour fit it samples, over the covered field:
+    /// (RMS, max) of the distance, pixels, on a polar grid of rays every 0.1 degree of phi and
+    /// 0.5 of theta.
+    fn grid_error(t: &Table) -> (f64, f64) {
+        let m = t.model();
+        let points: Vec<_> = m
+            .kept
+            .iter()
+            .map(|s| (s.ray.azimuthal(), s.pixel))
+            .collect();
+        let fit = Fit::with_base(m.base.clone(), &points).unwrap();
+        let mut query = fit.query();
+        let (mut sum, mut max, mut n) = (0.0, 0f64, 0);
+        let phis = (m.max_phi_rad.to_degrees() * 10.0).floor() as usize;
+        for a in 0..=phis {
+            for b in 0..720 {
+                let ray = Ray::from_degrees(a as f64 / 10.0, b as f64 / 2.0);
+                if t.pixel(ray).is_none() {
+                    continue;
+                }
+                let p = ray.azimuthal();
+                let e = (m.pixel(p) - query.pixel(p)).norm();
+                sum += e * e;
+                max = max.max(e);
+                n += 1;
+            }
+        }
+        ((sum / n as f64).sqrt(), max)
+    }
+
+    /// The table's contract: the stored grid is within 0.002 px RMS and 0.01 px at most of the
+    /// natural-neighbour fit over the covered field.
+    #[test]
+    fn the_stored_table_follows_the_natural_neighbour_fit() {
+        for text in [FC_E8, SAMYANG] {
+            let (rms, max) = grid_error(&table(text));
+            assert!(rms <= 0.002 && max <= 0.01, "RMS {rms} px, max {max} px");
+        }
+    }
+
+    /// Exact samples of a lens in the base model's span leave no residual: the coarsest grid
+    /// follows it.
+    #[test]
+    fn a_residual_free_table_has_the_coarsest_grid() {
+        let t = crate::map::tests::equidistant();
+        assert_eq!(t.model().residual.nodes(), grid::GRID_SIDES[0]);
+        let (rms, max) = grid_error(&t);
+        assert!(rms <= 1e-6 && max <= 1e-5, "RMS {rms} px, max {max} px");
+    }
+
+    /// Prints how the grid's error and build time go with its spacing (`BENCHMARKS.md`, "The
+    /// stored table"): `cargo test --release -p lut-core --lib grid_sizes -- --ignored
+    /// --nocapture`.
+    #[test]
+    #[ignore = "a measurement, not a test"]
+    #[allow(clippy::print_stderr)]
+    fn measure_grid_sizes() {
+        for (name, text) in [("fc-e8", FC_E8), ("samyang", SAMYANG)] {
+            let samples = Samples::parse(text).unwrap();
+            let t = table(text);
+            let m = t.model();
+            let points: Vec<_> = m
+                .kept
+                .iter()
+                .map(|s| (s.ray.azimuthal(), s.pixel))
+                .collect();
+            let fit = Fit::with_base(m.base.clone(), &points).unwrap();
+            for nodes in grid::GRID_SIDES {
+                let start = std::time::Instant::now();
+                let residual = sample_residual(&fit, m.max_phi_rad, nodes).unwrap();
+                let took = start.elapsed();
+                let t2 = Table::from_model(Model {
+                    kept: m.kept.clone(),
+                    excluded: m.excluded.clone(),
+                    image_size: m.image_size,
+                    max_phi_rad: m.max_phi_rad,
+                    base: m.base.clone(),
+                    residual,
+                });
+                let (rms, max) = grid_error(&t2);
+                eprintln!("{name} {nodes}: rms {rms:.2e} max {max:.2e} px, grid {took:?}");
+            }
+            let start = std::time::Instant::now();
+            let t = Table::from_samples(&samples, &TableOptions::default()).unwrap();
+            let took = start.elapsed();
+            eprintln!(
+                "{name}: whole build {took:?}, {} nodes, error {:?}",
+                t.model().residual.nodes(),
+                grid_error(&t)
+            );
+        }
     }
 
     #[test]
@@ -504,7 +783,6 @@ mod tests {
     #[test]
     fn inverse_lookup_round_trips() {
         let t = table(SAMYANG);
-        let mut lookup = t.lookup();
         for (x, y) in [
             (360.0, 239.0),
             (10.0, 10.0),
@@ -513,27 +791,24 @@ mod tests {
             (721.4, 0.0),
         ] {
             let p = Point2::new(x, y);
-            let ray = lookup.ray(p).unwrap_or_else(|| panic!("no ray for {p}"));
-            let back = lookup.pixel(ray).unwrap();
+            let ray = t.ray(p).unwrap_or_else(|| panic!("no ray for {p}"));
+            let back = t.pixel(ray).unwrap();
             assert!((back - p).norm() < 1e-5, "{p} -> {ray:?} -> {back}");
         }
-        assert!(lookup.ray(Point2::new(-3.0, 10.0)).is_none());
+        assert!(t.ray(Point2::new(-3.0, 10.0)).is_none());
     }
 
     #[test]
     fn inverse_lookup_finds_every_covered_ray_of_the_measured_tables() {
         for text in [FC_E8, SAMYANG] {
             let t = table(text);
-            let mut lookup = t.lookup();
             let mut covered = 0;
             for phi in 0..=95 {
                 for theta in (0..360).step_by(5) {
                     let ray = Ray::from_degrees(f64::from(phi), f64::from(theta));
-                    let Some(p) = lookup.pixel(ray) else { continue };
+                    let Some(p) = t.pixel(ray) else { continue };
                     covered += 1;
-                    let back = lookup
-                        .ray(p)
-                        .unwrap_or_else(|| panic!("{ray:?} -> {p} -> none"));
+                    let back = t.ray(p).unwrap_or_else(|| panic!("{ray:?} -> {p} -> none"));
                     assert!(back.angle_to(&ray) < 1e-6, "{ray:?} -> {p} -> {back:?}");
                 }
             }
@@ -574,6 +849,54 @@ mod tests {
         }
     }
 
+    /// The bytes of a version-1 `.lut` of `t`: no grid, the residual rebuilt on loading.
+    fn version_1_bytes(t: &Table) -> Vec<u8> {
+        let m = t.model();
+        let mut p = Vec::new();
+        let size = m.image_size.expect("a declared size");
+        p.push(1u8);
+        p.extend_from_slice(&size.width.to_le_bytes());
+        p.extend_from_slice(&size.height.to_le_bytes());
+        p.extend_from_slice(&m.max_phi_rad.to_le_bytes());
+        let (cx, cy) = m.base.coefficients();
+        p.extend_from_slice(&(cx.len() as u32).to_le_bytes());
+        cx.iter()
+            .chain(cy)
+            .for_each(|c| p.extend_from_slice(&c.to_le_bytes()));
+        for set in [&m.kept, &m.excluded] {
+            p.extend_from_slice(&(set.len() as u32).to_le_bytes());
+            for s in set.iter() {
+                for v in [s.ray.phi_rad, s.ray.theta_rad, s.pixel.x, s.pixel.y] {
+                    p.extend_from_slice(&v.to_le_bytes());
+                }
+                p.extend_from_slice(&(s.line as u32).to_le_bytes());
+            }
+        }
+        let mut out = MAGIC.to_vec();
+        out.extend_from_slice(&1u32.to_le_bytes());
+        out.extend_from_slice(&(p.len() as u64).to_le_bytes());
+        out.extend_from_slice(&p);
+        out.extend_from_slice(&crc32fast::hash(&p).to_le_bytes());
+        out
+    }
+
+    #[test]
+    fn version_1_files_are_converted_on_loading() {
+        let t = table(FC_E8);
+        let old = Table::from_bytes(&version_1_bytes(&t)).unwrap();
+        assert_eq!(old.samples(), t.samples());
+        assert_eq!(old.excluded(), t.excluded());
+        // The same samples and base model make the same grid, so the same answers.
+        assert_eq!(old.model().residual, t.model().residual);
+        for k in 0..200 {
+            let ray = Ray::from_degrees(f64::from(k % 93), f64::from(k * 37 % 360));
+            assert_eq!(old.pixel(ray), t.pixel(ray), "ray {ray:?}");
+        }
+        // Saved again, it is a version-2 file.
+        assert_eq!(old.to_bytes()[8..12], FORMAT_VERSION.to_le_bytes());
+        assert_eq!(old.to_bytes(), t.to_bytes());
+    }
+
     #[test]
     fn damaged_lut_bytes_are_refused() {
         let bytes = table(FC_E8).to_bytes();
@@ -593,11 +916,46 @@ mod tests {
         assert!(err(&bytes[..12]).contains("truncated"));
         assert!(err(b"\x89PNG\r\n\x1a\n rest of a picture").contains("signature"));
         assert!(err(b"").contains("signature"));
-        let mut v2 = bytes.clone();
-        v2[8] = 2;
-        assert!(err(&v2).contains("format version 2"), "{}", err(&v2));
+        let mut v3 = bytes.clone();
+        v3[8] = 3;
+        assert!(err(&v3).contains("format version 3"), "{}", err(&v3));
         let mut longer = bytes.clone();
         longer.push(0);
         assert!(err(&longer).contains("trailing"), "{}", err(&longer));
+        // Damage inside a payload whose checksum matches is refused with the byte it is at.
+        let with_crc = |mut b: Vec<u8>| {
+            let end = b.len() - 4;
+            let crc = crc32fast::hash(&b[20..end]);
+            b[end..].copy_from_slice(&crc.to_le_bytes());
+            b
+        };
+        let coefficients = t_coefficient_count(&bytes);
+        // The grid's node count (after flag, size, max phi, count and coefficients).
+        let nodes_at = 20 + 1 + 16 + 8 + 4 + 16 * coefficients;
+        let mut b = bytes.clone();
+        b[nodes_at..nodes_at + 4].copy_from_slice(&5000u32.to_le_bytes());
+        let e = err(&with_crc(b));
+        assert!(
+            e.contains(&format!("at byte {nodes_at}: a residual grid of 5000x5000")),
+            "{e}"
+        );
+        let mut b = bytes.clone();
+        let first_value = nodes_at + 4 + 8;
+        b[first_value..first_value + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+        let e = err(&with_crc(b));
+        assert!(
+            e.contains(&format!("at byte {}", nodes_at + 4 + 8)) && e.contains("node 0"),
+            "{e}"
+        );
+        let mut b = bytes.clone();
+        b[20] = 7;
+        let e = err(&with_crc(b));
+        assert!(e.contains("at byte 20: image-size flag 7"), "{e}");
+    }
+
+    /// The number of base-model coefficients per axis in `.lut` bytes.
+    fn t_coefficient_count(bytes: &[u8]) -> usize {
+        let at = 20 + 1 + 16 + 8;
+        u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize
     }
 }

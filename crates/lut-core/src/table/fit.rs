@@ -2,9 +2,9 @@
 //! unbounded ray -> pixel function that a [`Table`](crate::Table) limits to its coverage, and
 //! what the leave-one-out checks refit without each sample.
 
-use crate::base_model::BaseModel;
+use super::base_model::BaseModel;
+use super::natural::{Query, ResidualField};
 use crate::error::Result;
-use crate::residual::{Query, ResidualField};
 use crate::samples::Sample;
 use nalgebra::Point2;
 

@@ -1,0 +1,165 @@
+//! Finding samples that disagree with their neighbours: misreadings and typing slips.
+
+use super::base_model::LeaveOneOutBase;
+use super::fit::Fit;
+use crate::loo::leave_one_out;
+use crate::parallel::map_range;
+use crate::report::median;
+use crate::samples::Sample;
+use nalgebra::{Point2, Vector2};
+
+/// Leave-one-out errors of the table's fit (base model plus residual interpolation): each
+/// sample predicted by the fit of all the others, minus its pixel.
+///
+/// Refitting without each sample costs a triangulation and a least-squares fit of all the
+/// others, so the whole grows with the square of the sample count. Leaving one sample out only
+/// changes the base model by a rank-one correction ([`LeaveOneOutBase`]) and the triangulation
+/// near the sample: the prediction at a sample's ray uses its natural neighbours in the others'
+/// triangulation (its own neighbours now) and their gradients, which come from their own
+/// neighbours; all lie within two edges of it (three for a sample on the hull, whose prediction
+/// uses the hull beyond). So each prediction is made on the triangulation of that
+/// neighbourhood alone, with the residuals of the corrected base model: the same fit, near the
+/// sample, as the whole refit, for a cost that does not grow with the sample count. Small sets,
+/// and sets whose term count would change without a sample, are refitted whole.
+pub(crate) fn loo_errors(samples: &[Sample]) -> Vec<Option<Vector2<f64>>> {
+    local_loo_errors(samples).unwrap_or_else(|| refit_loo_errors(samples))
+}
+
+/// Below this many samples, leave-one-out refits the whole fit each time.
+const LOCAL_LOO_FROM: usize = 48;
+
+fn local_loo_errors(samples: &[Sample]) -> Option<Vec<Option<Vector2<f64>>>> {
+    if samples.len() < LOCAL_LOO_FROM {
+        return None;
+    }
+    let points: Vec<([f64; 2], Point2<f64>)> = samples
+        .iter()
+        .map(|s| (s.ray.azimuthal(), s.pixel))
+        .collect();
+    let base = LeaveOneOutBase::new(&points).ok()?;
+    let fit = Fit::with_base(base.full().clone(), &points).ok()?;
+    if fit.residual.len() != points.len() {
+        return None;
+    }
+    Some(map_range(points.len(), |i| {
+        let (p, pixel) = points[i];
+        let Some(base) = base.without(p, pixel) else {
+            let others: Vec<Sample> = (0..samples.len())
+                .filter(|&j| j != i)
+                .map(|j| samples[j])
+                .collect();
+            let fit = Fit::new(&others).ok()?;
+            return Some(fit.query().pixel(p) - pixel);
+        };
+        let depth = if fit.residual.on_hull(i) { 3 } else { 2 };
+        let near: Vec<([f64; 2], Point2<f64>)> = fit
+            .residual
+            .neighbourhood(i, depth)
+            .into_iter()
+            .map(|k| points[k])
+            .collect();
+        let local = Fit::with_base(base, &near).ok()?;
+        Some(local.query().pixel(p) - pixel)
+    }))
+}
+
+/// Leave-one-out errors by refitting without each sample: the definition, for small sets.
+pub(crate) fn refit_loo_errors(samples: &[Sample]) -> Vec<Option<Vector2<f64>>> {
+    leave_one_out(samples, |others, s| {
+        let fit = Fit::new(others).ok()?;
+        Some(fit.query().pixel(s.ray.azimuthal()))
+    })
+}
+
+/// A sample is an outlier when its leave-one-out error exceeds this many robust standard
+/// deviations of all the samples' errors...
+pub const OUTLIER_SIGMAS: f64 = 6.0;
+/// ...and this many pixels (so that exact, synthetic samples, whose errors are tiny, do not
+/// flag the ones where the table extrapolates).
+pub const OUTLIER_FLOOR_PX: f64 = 1.5;
+/// At most this share of the samples is ever flagged: past it, the samples are noisy rather
+/// than slipped, and leaving them out would hide that.
+const MAX_OUTLIER_SHARE: f64 = 0.1;
+
+/// The result of screening a set of samples.
+pub(crate) struct Screening {
+    /// Indices of the outliers, ascending.
+    pub(crate) outliers: Vec<usize>,
+    /// The leave-one-out error of every other sample (in order), predicted from the samples
+    /// that are not outliers, as the vector prediction minus measurement; `None` where no
+    /// prediction could be made.
+    pub(crate) kept_errors: Vec<Option<Vector2<f64>>>,
+    /// The threshold of the last round, pixels.
+    pub(crate) threshold_px: f64,
+}
+
+/// The outlier threshold for a set of leave-one-out error lengths, pixels. For errors with
+/// independent normal components of deviation `sigma`, lengths follow a Rayleigh law whose
+/// median is `sigma sqrt(2 ln 2)`.
+fn threshold_px(lengths: &[f64]) -> f64 {
+    let finite: Vec<f64> = lengths.iter().copied().filter(|e| e.is_finite()).collect();
+    let sigma = median(&finite).unwrap_or(0.0) / (2.0 * std::f64::consts::LN_2).sqrt();
+    (OUTLIER_SIGMAS * sigma).max(OUTLIER_FLOOR_PX)
+}
+
+/// Screens `samples` for outliers. One slip also pulls the predictions of its neighbours, so
+/// the worst sample is removed and the check repeated until none is left above the threshold.
+pub(crate) fn screen(samples: &[Sample]) -> Screening {
+    let mut remaining: Vec<usize> = (0..samples.len()).collect();
+    let mut outliers = Vec::new();
+    let limit = (samples.len() as f64 * MAX_OUTLIER_SHARE).floor() as usize;
+    loop {
+        let subset: Vec<Sample> = remaining.iter().map(|&i| samples[i]).collect();
+        let errors = loo_errors(&subset);
+        let lengths: Vec<f64> = errors
+            .iter()
+            .map(|e| e.map_or(f64::NAN, |e| e.norm()))
+            .collect();
+        let threshold = threshold_px(&lengths);
+        let worst = lengths
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.is_finite())
+            .max_by(|a, b| a.1.total_cmp(b.1));
+        match worst {
+            Some((i, &length)) if length > threshold && outliers.len() < limit => {
+                outliers.push(remaining.remove(i));
+            }
+            _ => {
+                outliers.sort_unstable();
+                return Screening {
+                    outliers,
+                    kept_errors: errors,
+                    threshold_px: threshold,
+                };
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Samples;
+
+    const FC_E8: &str = include_str!("../../../../assets/fc-e8-samples.csv");
+    const SAMYANG: &str = include_str!("../../../../assets/samyang-12mm/samples.csv");
+
+    /// The local leave-one-out is the refit's: every sample's error on both shipped sets, and
+    /// the outliers the screening finds.
+    #[test]
+    fn local_leave_one_out_is_the_refit() {
+        for text in [FC_E8, SAMYANG] {
+            let samples = Samples::parse(text).unwrap();
+            let samples = samples.as_slice();
+            let local = local_loo_errors(samples).expect("large enough for the local path");
+            let refit = refit_loo_errors(samples);
+            let mut worst = 0f64;
+            for (a, b) in local.iter().zip(&refit) {
+                let (a, b) = (a.unwrap(), b.unwrap());
+                worst = worst.max((a - b).norm());
+            }
+            assert!(worst < 1e-4, "{worst}");
+        }
+    }
+}
