@@ -7,6 +7,7 @@
 
 use crate::error::{Error, Result};
 use crate::ray::Ray;
+use crate::shader::{ShaderViewKind, ViewUniforms};
 use crate::view::{Mask, Orientation, View, canvas_centre, check_canvas, check_orientation};
 use nalgebra::{Point2, Rotation3, Vector3};
 use std::f64::consts::PI;
@@ -174,6 +175,21 @@ impl View for Fisheye {
         let (sp, cp) = phi.sin_cos();
         let (st, ct) = theta.sin_cos();
         Ray::from_direction(&(self.rotation * Vector3::new(sp * ct, -sp * st, cp)))
+    }
+
+    fn shader_view(&self) -> Option<ViewUniforms> {
+        let kind = match self.projection {
+            FisheyeProjection::Equidistant => ShaderViewKind::Equidistant,
+            FisheyeProjection::Equisolid => ShaderViewKind::Equisolid,
+        };
+        Some(ViewUniforms::new(
+            kind,
+            [self.focal_px(), 0.0],
+            (self.width, self.height),
+            self.radius_px,
+            self.mask,
+            &self.rotation,
+        ))
     }
 
     fn pixel(&self, ray: Ray) -> Option<Point2<f64>> {

@@ -64,6 +64,7 @@ mod ray;
 mod remap;
 mod report;
 mod samples;
+mod shader;
 mod table;
 mod target;
 mod view;
@@ -75,7 +76,7 @@ pub use degree_grid::{DegreeGrid, GRID_PHI_COUNT, GRID_THETA_COUNT};
 pub use error::{Error, Line, Result};
 pub use fisheye_view::{Fisheye, FisheyeProjection};
 #[cfg(feature = "gpu")]
-pub use gpu::GpuRemapper;
+pub use gpu::{GpuCorrector, GpuRemapper};
 pub use map::Map;
 pub use models::{
     DoubleSphere, ExtendedUnified, Ideal, IdealProjection, Intrinsics, KannalaBrandt, LensModel,
@@ -85,6 +86,7 @@ pub use panorama::{Cylindrical, Equirectangular};
 pub use ray::Ray;
 pub use remap::{Channel, Image, Interpolation, RemapOptions, remap, remap_into};
 pub use report::{CheckReport, ErrorSummary, SampleCheck};
+pub use shader::{ShaderTable, TABLE_WGSL, TableUniforms, ViewUniforms};
 pub use samples::{ImageSize, MERGE_TOLERANCE_PX, RayRow, Sample, Samples, parse_rays};
 pub use table::{
     DEFAULT_EXTRAPOLATION_DEG, OUTLIER_FLOOR_PX, OUTLIER_SIGMAS, OutlierPolicy, Table, TableOptions,

@@ -11,7 +11,8 @@
 
 use crate::error::{Error, Result};
 use crate::ray::Ray;
-use crate::view::{Orientation, View, canvas_centre, check_canvas, check_orientation};
+use crate::shader::{ShaderViewKind, ViewUniforms};
+use crate::view::{Mask, Orientation, View, canvas_centre, check_canvas, check_orientation};
 use nalgebra::{Point2, Rotation3, Vector3};
 use std::f64::consts::FRAC_PI_2;
 
@@ -118,6 +119,24 @@ impl Panorama {
         }
     }
 
+    /// `View.scale` in the shader: longitude per pixel across, and latitude per pixel
+    /// (equirectangular) or pixels per unit of `tan(latitude)` (cylindrical) down.
+    fn shader_view(&self) -> ViewUniforms {
+        let across = self.hfov_deg.to_radians() / f64::from(self.width);
+        let kind = match self.rows {
+            Rows::Linear => ShaderViewKind::Equirectangular,
+            Rows::Tangent => ShaderViewKind::Cylindrical,
+        };
+        ViewUniforms::new(
+            kind,
+            [across, self.vertical_scale()],
+            (self.width, self.height),
+            0.0,
+            Mask::Full,
+            &self.rotation,
+        )
+    }
+
     fn ray(&self, pixel: Point2<f64>) -> Option<Ray> {
         let centre = canvas_centre(self.width, self.height);
         let lon = (pixel.x - centre.x) * self.hfov_deg.to_radians() / f64::from(self.width);
@@ -209,6 +228,9 @@ macro_rules! panorama_view {
             }
             fn pixel(&self, ray: Ray) -> Option<Point2<f64>> {
                 self.0.pixel(ray)
+            }
+            fn shader_view(&self) -> Option<ViewUniforms> {
+                Some(self.0.shader_view())
             }
         }
     };

@@ -1,8 +1,10 @@
-// `remap` on the GPU (lut-core's `gpu` feature): the photo, the map and the output are the
-// CPU's own bytes (no conversion before or after), and each invocation writes four output
-// pixels (whole words), sampling the photo at the map's positions with the same arithmetic
-// as the CPU path in remap.rs: nearest, 8-bit bilinear in fixed point (1/256 pixel) where all
-// four taps are on the photo and in floating point at its edge, and Catmull-Rom bicubic.
+// `remap` on the GPU (lut-core's `gpu` feature): the photo and the output are the CPU's own
+// bytes (no conversion before or after), and each invocation writes four output pixels (whole
+// words), sampling the photo with the same arithmetic as the CPU path in remap.rs: nearest,
+// 8-bit bilinear in fixed point (1/256 pixel) where all four taps are on the photo and in
+// floating point at its edge, and Catmull-Rom bicubic. Where to sample comes from
+// `source_position(k)`, which the shader that includes this defines: from a map's positions
+// (map_input.wgsl) or from a view and a table (view_input.wgsl).
 
 struct Params {
     source_width: u32,
@@ -11,16 +13,13 @@ struct Params {
     channels: u32,       // 1 to 4, bytes per pixel of photo and output
     interpolation: u32,  // 0 nearest, 1 bilinear, 2 bicubic
     fill: u32,           // the fill's channels, byte k at bits 8k
-    _pad0: u32,
+    width: u32,          // output width
     _pad1: u32,
 };
 
 @group(0) @binding(0) var<uniform> params: Params;
 // The photo's bytes, row-major, `channels` per pixel, four to a word (byte k at bits 8k).
 @group(0) @binding(1) var<storage, read> source: array<u32>;
-// The map's positions as the bits of their f32 coordinates: a NaN (checked on the bits, since
-// WGSL may assume floats are never NaN) marks a pixel that shows nothing.
-@group(0) @binding(2) var<storage, read> positions: array<vec2<u32>>;
 // The output's bytes, like the photo's.
 @group(0) @binding(3) var<storage, read_write> output: array<u32>;
 
@@ -124,8 +123,8 @@ fn bicubic(p: vec2<f32>) -> vec4<u32> {
 
 // The channels of output pixel k.
 fn sample(k: u32) -> vec4<u32> {
-    let bits = positions[k];
-    if (bits.x & 0x7f800000u) == 0x7f800000u {
+    let position = source_position(k);
+    if position.z == 0.0 {
         return vec4<u32>(
             params.fill & 255u,
             (params.fill >> 8u) & 255u,
@@ -133,7 +132,7 @@ fn sample(k: u32) -> vec4<u32> {
             params.fill >> 24u,
         );
     }
-    let p = bitcast<vec2<f32>>(bits);
+    let p = position.xy;
     switch params.interpolation {
         case 0u: {
             return nearest(p);
@@ -147,6 +146,11 @@ fn sample(k: u32) -> vec4<u32> {
     }
 }
 
+// The invocation's index over all workgroups (laid out in rows of at most 65535).
+fn invocation(group: vec3<u32>, groups: vec3<u32>, local: u32) -> u32 {
+    return (group.y * groups.x + group.x) * 64u + local;
+}
+
 // Invocation `quad` writes output pixels 4 quad .. 4 quad + 3, the `channels` words they fill.
 @compute @workgroup_size(64)
 fn main(
@@ -154,7 +158,7 @@ fn main(
     @builtin(num_workgroups) groups: vec3<u32>,
     @builtin(local_invocation_index) local: u32,
 ) {
-    let quad = (group.y * groups.x + group.x) * 64u + local;
+    let quad = invocation(group, groups, local);
     if quad * 4u >= params.pixels {
         return;
     }

@@ -4,6 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::ray::Ray;
+use crate::shader::{ShaderViewKind, ViewUniforms};
 use nalgebra::{Point2, Rotation3, Vector3};
 
 /// The largest canvas a view may have, pixels (2^28, about 268 million: its map alone takes
@@ -22,6 +23,11 @@ pub trait View: Sync {
     /// Where a ray appears in the view (possibly off the canvas); `None` for a ray the
     /// geometry cannot show.
     fn pixel(&self, ray: Ray) -> Option<Point2<f64>>;
+    /// The view as a shader draws it ([`TABLE_WGSL`](crate::TABLE_WGSL)); `None` for a view
+    /// the shaders do not know (the default).
+    fn shader_view(&self) -> Option<ViewUniforms> {
+        None
+    }
 }
 
 /// A boxed view is a view (a front end that picks the view at run time keeps a
@@ -36,6 +42,9 @@ impl<V: View + ?Sized> View for Box<V> {
     fn pixel(&self, ray: Ray) -> Option<Point2<f64>> {
         (**self).pixel(ray)
     }
+    fn shader_view(&self) -> Option<ViewUniforms> {
+        (**self).shader_view()
+    }
 }
 
 impl View for Perspective {
@@ -47,6 +56,16 @@ impl View for Perspective {
     }
     fn pixel(&self, ray: Ray) -> Option<Point2<f64>> {
         Perspective::pixel(self, ray)
+    }
+    fn shader_view(&self) -> Option<ViewUniforms> {
+        Some(ViewUniforms::new(
+            ShaderViewKind::Perspective,
+            [self.focal_px(), 0.0],
+            self.size(),
+            self.radius_px,
+            self.mask,
+            &self.rotation,
+        ))
     }
 }
 

@@ -165,3 +165,117 @@ fn a_photo_of_another_size_is_refused() {
         (0, 5)
     );
 }
+
+/// Every view kind the shaders know, on a 1200x1200 photo of the FC-E8 and a 1444x964 photo of
+/// the Samyang: `GpuCorrector`'s map (the table evaluated in `f32` at every pixel) against
+/// `Map::new` on the CPU, and its corrected picture against `remap` through that map.
+#[test]
+fn the_gpu_maps_and_corrects_every_view_like_the_cpu() {
+    use lut_core::{Cylindrical, Equirectangular, Fisheye, FisheyeProjection, Mask, View};
+    let Some(gpu) = gpu() else { return };
+    let turned = Orientation {
+        yaw_deg: 25.0,
+        pitch_deg: -10.0,
+        roll_deg: 7.0,
+    };
+    let views: Vec<(&str, Box<dyn View>)> = vec![
+        (
+            "perspective",
+            Box::new(Perspective::with_canvas(300.0, 120.0, 641, 399).unwrap()),
+        ),
+        (
+            "masked turned perspective",
+            Box::new(
+                Perspective::new(150.0, 100.0)
+                    .unwrap()
+                    .with_mask(Mask::Circle)
+                    .with_orientation(turned)
+                    .unwrap(),
+            ),
+        ),
+        (
+            "cylindrical",
+            Box::new(Cylindrical::filling(200.0, 700, 300).unwrap()),
+        ),
+        (
+            "turned equirectangular",
+            Box::new(
+                Equirectangular::filling(360.0, 720, 360)
+                    .unwrap()
+                    .with_orientation(turned)
+                    .unwrap(),
+            ),
+        ),
+        (
+            "equidistant fisheye",
+            Box::new(Fisheye::new(FisheyeProjection::Equidistant, 250.0, 185.0).unwrap()),
+        ),
+        (
+            "equisolid fisheye",
+            Box::new(Fisheye::new(FisheyeProjection::Equisolid, 200.0, 160.0).unwrap()),
+        ),
+    ];
+    let fc_e8 = include_str!("../../../assets/fc-e8-samples.csv");
+    let samyang = include_str!("../../../assets/samyang-12mm/samples.csv");
+    for (text, (pw, ph)) in [(fc_e8, (1200, 1200)), (samyang, (1444, 964))] {
+        let table =
+            Table::from_samples(&Samples::parse(text).unwrap(), &TableOptions::default()).unwrap();
+        let corrector = gpu.corrector(&table, pw, ph).unwrap();
+        let photo = Image::<Rgb<u8>>::from_fn(pw, ph, |x, y| {
+            let v = |k: u32| ((x * (3 + k) + y * (5 + 2 * k)) % 251) as u8;
+            Rgb([v(0), v(1), v(2)])
+        });
+        for (name, view) in &views {
+            let cpu = Map::new(&table, view, pw, ph).unwrap();
+            let on_gpu = corrector.map(view).unwrap();
+            let (w, h) = cpu.size();
+            let (mut worst, mut mismatched, mut covered) = (0f32, 0usize, 0usize);
+            for r in 0..h {
+                for c in 0..w {
+                    match (cpu.get(c, r), on_gpu.get(c, r)) {
+                        (Some(a), Some(b)) => {
+                            covered += 1;
+                            worst = worst.max((a - b).norm());
+                        }
+                        (None, None) => {}
+                        _ => mismatched += 1,
+                    }
+                }
+            }
+            eprintln!("{name}: GPU map within {worst:.4} px, {mismatched} of {covered} disagree");
+            assert!(covered > 10_000, "{name}: {covered}");
+            assert!(worst < 0.02, "{name}: {worst} px");
+            // Only at the coverage's edge can f32 and f64 disagree on whether a ray is covered.
+            assert!(mismatched * 1000 <= covered, "{name}: {mismatched} of {covered}");
+            let options = RemapOptions {
+                interpolation: Interpolation::Bilinear,
+                fill: Rgb([0, 0, 0]),
+            };
+            let expected = lut_core::remap(&photo, &cpu, &options).unwrap();
+            let got = corrector.correct(&photo, view, &options).unwrap();
+            let (largest, share) = compare(&expected, &got);
+            eprintln!("{name}: pictures differ by at most {largest}, in {share:.2e} of values");
+            // The photo changes by up to 13 levels a pixel, so a position a few thousandths of
+            // a pixel away changes a value by one level now and then, never by more than two.
+            assert!(largest <= 2 && share < 0.02, "{name}: {largest}, {share}");
+        }
+    }
+    // A photo of another size than the corrector's is refused.
+    let table = Table::from_samples(
+        &Samples::parse(fc_e8).unwrap(),
+        &TableOptions::default(),
+    )
+    .unwrap();
+    let corrector = gpu.corrector(&table, 400, 400).unwrap();
+    let e = corrector
+        .correct(
+            &Image::<Rgb<u8>>::new(800, 800),
+            &Perspective::new(100.0, 90.0).unwrap(),
+            &RemapOptions {
+                interpolation: Interpolation::Nearest,
+                fill: Rgb([0, 0, 0]),
+            },
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("800x800"), "{e}");
+}

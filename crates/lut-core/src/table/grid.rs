@@ -100,6 +100,11 @@ impl ResidualGrid {
         self.half_extent_rad
     }
 
+    /// The B-spline coefficients, row-major, `u` fastest (what the shaders read).
+    pub(crate) fn coefficients(&self) -> &[[f32; 2]] {
+        &self.coefficients
+    }
+
     /// The node values, row-major, `u` fastest.
     pub(crate) fn values(&self) -> &[[f32; 2]] {
         &self.values

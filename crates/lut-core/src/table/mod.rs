@@ -202,6 +202,11 @@ impl Table {
         &self.model
     }
 
+    /// Photo pixels per samples' pixel, in x and y ([`Table::for_image_size`]).
+    pub(crate) fn scale(&self) -> [f64; 2] {
+        self.scale
+    }
+
     /// The same table for a photo of another size with the samples' aspect ratio (a scaled
     /// copy): pixels scale about the image's corner, `x' = (x + 0.5) * s - 0.5`.
     ///

@@ -1,0 +1,130 @@
+//! The table and the views as shaders evaluate them: [`TABLE_WGSL`], the WGSL that turns a
+//! view's pixel into a ray and a ray into the table's photo position, with the CPU's formulas in
+//! `f32`, and the uniforms it reads, as plain data ([`TableUniforms`] from
+//! [`Table::shader_table`], [`ViewUniforms`] from [`View::shader_view`]). The `gpu` feature's
+//! [`GpuCorrector`](crate::GpuCorrector) and the web page both draw with it.
+
+use crate::table::Table;
+use crate::view::Mask;
+use nalgebra::Rotation3;
+
+/// WGSL declaring `Table`, `View`, `view_plane(view, pixel)` and `table_position(plane)`. The
+/// shader that includes it declares `var<uniform> table: Table;` and
+/// `var table_grid: texture_2d<f32>;` (an `Rg32Float` texture of
+/// [`ShaderTable::coefficients`]).
+pub const TABLE_WGSL: &str = include_str!("table.wgsl");
+
+/// `Table` in [`TABLE_WGSL`].
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct TableUniforms {
+    base_x: [f32; 20],
+    base_y: [f32; 20],
+    grid_origin_rad: f32,
+    grid_per_rad: f32,
+    grid_side: u32,
+    max_phi_rad: f32,
+    image: [f32; 2],
+    scale: [f32; 2],
+}
+
+/// A table ready for a shader: its uniforms, and the residual grid's cubic B-spline
+/// coefficients for the `table_grid` texture.
+#[derive(Debug, Clone, Copy)]
+pub struct ShaderTable<'a> {
+    /// The uniforms.
+    pub uniforms: TableUniforms,
+    /// Nodes per side of the grid.
+    pub side: u32,
+    /// `side x side` coefficients `(dx, dy)`, row-major, `u` fastest.
+    pub coefficients: &'a [[f32; 2]],
+}
+
+impl Table {
+    /// The table as [`TABLE_WGSL`] reads it, for the photo size it is scaled to
+    /// ([`Table::for_image_size`]).
+    pub fn shader_table(&self) -> ShaderTable<'_> {
+        let m = self.model();
+        let (cx, cy) = m.base.coefficients();
+        let pad = |c: &[f64]| std::array::from_fn(|k| c.get(k).map_or(0.0, |v| *v as f32));
+        let grid = &m.residual;
+        let half = grid.half_extent_rad();
+        let nodes = grid.nodes();
+        let image = m
+            .image_size
+            .map_or([0.0; 2], |s| [s.width as f32, s.height as f32]);
+        let scale = self.scale();
+        ShaderTable {
+            uniforms: TableUniforms {
+                base_x: pad(cx),
+                base_y: pad(cy),
+                grid_origin_rad: -half as f32,
+                grid_per_rad: ((nodes - 1) as f64 / (2.0 * half)) as f32,
+                grid_side: nodes as u32,
+                max_phi_rad: m.max_phi_rad as f32,
+                image,
+                scale: [scale[0] as f32, scale[1] as f32],
+            },
+            side: nodes as u32,
+            coefficients: grid.coefficients(),
+        }
+    }
+}
+
+/// `View` in [`TABLE_WGSL`]: a view's kind, the constants of its pixel -> ray formula, its
+/// canvas, mask and rotation.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ViewUniforms {
+    rot_x: [f32; 4],
+    rot_y: [f32; 4],
+    rot_z: [f32; 4],
+    centre: [f32; 2],
+    canvas: [f32; 2],
+    scale: [f32; 2],
+    radius: f32,
+    kind: u32,
+    circle_mask: u32,
+    _pad: [u32; 3],
+}
+
+/// `kind` in [`TABLE_WGSL`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum ShaderViewKind {
+    Perspective = 0,
+    Cylindrical = 1,
+    Equirectangular = 2,
+    Equidistant = 3,
+    Equisolid = 4,
+}
+
+impl ViewUniforms {
+    /// The uniforms of a view of `kind` on a `width x height` canvas; `scale` as `View.scale`
+    /// in the shader.
+    pub(crate) fn new(
+        kind: ShaderViewKind,
+        scale: [f64; 2],
+        (width, height): (u32, u32),
+        radius_px: f64,
+        mask: Mask,
+        rotation: &Rotation3<f64>,
+    ) -> Self {
+        let col = |i: usize| {
+            let c = rotation.matrix().column(i);
+            [c[0] as f32, c[1] as f32, c[2] as f32, 0.0]
+        };
+        let (w, h) = (width as f32, height as f32);
+        ViewUniforms {
+            rot_x: col(0),
+            rot_y: col(1),
+            rot_z: col(2),
+            centre: [(w - 1.0) / 2.0, (h - 1.0) / 2.0],
+            canvas: [w, h],
+            scale: scale.map(|s| s as f32),
+            radius: radius_px as f32,
+            kind: kind as u32,
+            circle_mask: u32::from(mask == Mask::Circle),
+            _pad: [0; 3],
+        }
+    }
+}
