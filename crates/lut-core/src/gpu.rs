@@ -332,7 +332,9 @@ impl GpuRemapper {
             return Ok(None);
         }
         let Ok(pixel_count) = u32::try_from(pixels) else {
-            return Err(Error::Gpu(format!("a {width}x{height} output is too large")));
+            return Err(Error::Gpu(format!(
+                "a {width}x{height} output is too large"
+            )));
         };
         self.check_size(
             source.as_raw().len() as u64,

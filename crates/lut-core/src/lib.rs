@@ -86,8 +86,8 @@ pub use panorama::{Cylindrical, Equirectangular};
 pub use ray::Ray;
 pub use remap::{Channel, Image, Interpolation, RemapOptions, remap, remap_into};
 pub use report::{CheckReport, ErrorSummary, SampleCheck};
-pub use shader::{ShaderTable, TABLE_WGSL, TableUniforms, ViewUniforms};
 pub use samples::{ImageSize, MERGE_TOLERANCE_PX, RayRow, Sample, Samples, parse_rays};
+pub use shader::{ShaderTable, TABLE_WGSL, TableUniforms, ViewUniforms};
 pub use table::{
     DEFAULT_EXTRAPOLATION_DEG, OUTLIER_FLOOR_PX, OUTLIER_SIGMAS, OutlierPolicy, Table, TableOptions,
 };

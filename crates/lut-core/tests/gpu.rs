@@ -246,7 +246,10 @@ fn the_gpu_maps_and_corrects_every_view_like_the_cpu() {
             assert!(covered > 10_000, "{name}: {covered}");
             assert!(worst < 0.02, "{name}: {worst} px");
             // Only at the coverage's edge can f32 and f64 disagree on whether a ray is covered.
-            assert!(mismatched * 1000 <= covered, "{name}: {mismatched} of {covered}");
+            assert!(
+                mismatched * 1000 <= covered,
+                "{name}: {mismatched} of {covered}"
+            );
             let options = RemapOptions {
                 interpolation: Interpolation::Bilinear,
                 fill: Rgb([0, 0, 0]),
@@ -261,11 +264,8 @@ fn the_gpu_maps_and_corrects_every_view_like_the_cpu() {
         }
     }
     // A photo of another size than the corrector's is refused.
-    let table = Table::from_samples(
-        &Samples::parse(fc_e8).unwrap(),
-        &TableOptions::default(),
-    )
-    .unwrap();
+    let table =
+        Table::from_samples(&Samples::parse(fc_e8).unwrap(), &TableOptions::default()).unwrap();
     let corrector = gpu.corrector(&table, 400, 400).unwrap();
     let e = corrector
         .correct(

@@ -3,7 +3,7 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use image::{DynamicImage, Luma, LumaA, Pixel, Rgb, Rgba};
-use lut_core::{GpuRemapper, Image, Interpolation, Map, RemapOptions, Table, View};
+use lut_core::{GpuCorrector, GpuRemapper, Image, Interpolation, Map, RemapOptions, Table, View};
 use std::collections::{HashMap, HashSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -32,7 +32,7 @@ struct Settings {
     max_pixels: u64,
     /// The `--jobs` threads that build maps and remap.
     pool: rayon::ThreadPool,
-    /// `--gpu`: the device that remaps instead of the pool.
+    /// `--gpu`: the device that builds the maps and remaps instead of the pool.
     gpu: Option<GpuRemapper>,
 }
 
@@ -55,7 +55,7 @@ impl Settings {
             .transpose()
             .context("--gpu")?;
         if let (Some(gpu), true) = (&gpu, args.verbose) {
-            writeln!(log, "remapping on {}", gpu.adapter_name())?;
+            writeln!(log, "correcting on {}", gpu.adapter_name())?;
         }
         let table = load_table(&args.table, &args.table_args, log)?;
         if table.image_size().is_none() {
@@ -135,19 +135,31 @@ enum Plan {
     Refuse(String),
 }
 
-/// The maps of a run, one per distinct photo size, each built once even when several
-/// threads need it at the same time.
-#[derive(Default)]
-struct Maps {
-    by_size: Mutex<HashMap<(u32, u32), Arc<MapCell>>>,
+/// What correcting photos of one size takes: the view's map on the CPU, or with `--gpu` the
+/// table on the GPU (which makes the map itself, per photo).
+enum Prepared<'a> {
+    Map(Map),
+    Gpu(GpuCorrector<'a>),
 }
 
-/// A map built once, or why it could not be.
-type MapCell = OnceLock<Result<Map, String>>;
+/// What a run has prepared, one per distinct photo size, each made once even when several
+/// threads need it at the same time.
+#[derive(Default)]
+struct Maps<'a> {
+    by_size: Mutex<HashMap<(u32, u32), Arc<MapCell<'a>>>>,
+}
 
-impl Maps {
-    /// The map for photos of `size`, built on first use.
-    fn get(&self, settings: &Settings, size: (u32, u32), reporter: &Reporter) -> Arc<MapCell> {
+/// A map (or GPU corrector) made once, or why it could not be.
+type MapCell<'a> = OnceLock<Result<Prepared<'a>, String>>;
+
+impl<'a> Maps<'a> {
+    /// What photos of `size` need, made on first use.
+    fn get(
+        &self,
+        settings: &'a Settings,
+        size: (u32, u32),
+        reporter: &Reporter,
+    ) -> Arc<MapCell<'a>> {
         let cell = self
             .by_size
             .lock()
@@ -156,16 +168,23 @@ impl Maps {
             .or_default()
             .clone();
         cell.get_or_init(|| {
-            reporter.status(&format!(
-                "building the map for {}x{} photos",
-                size.0, size.1
-            ));
-            let map = settings
-                .pool
-                .install(|| Map::new(&settings.table, &settings.view, size.0, size.1))
-                .map_err(|e| e.to_string());
-            reporter.status("");
-            map
+            let prepared = match &settings.gpu {
+                Some(gpu) => gpu
+                    .corrector(&settings.table, size.0, size.1)
+                    .map(Prepared::Gpu),
+                None => {
+                    reporter.status(&format!(
+                        "building the map for {}x{} photos",
+                        size.0, size.1
+                    ));
+                    let map = settings
+                        .pool
+                        .install(|| Map::new(&settings.table, &settings.view, size.0, size.1));
+                    reporter.status("");
+                    map.map(Prepared::Map)
+                }
+            };
+            prepared.map_err(|e| e.to_string())
         });
         cell
     }
@@ -297,9 +316,9 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
 }
 
 /// Corrects one photo as planned, telling the reporter.
-fn process(
-    settings: &Settings,
-    maps: &Maps,
+fn process<'a>(
+    settings: &'a Settings,
+    maps: &Maps<'a>,
     job: &Job,
     plan: &Plan,
     reporter: &Reporter,
@@ -387,9 +406,9 @@ fn plan_outputs(
         .collect())
 }
 
-fn correct_one(
-    settings: &Settings,
-    maps: &Maps,
+fn correct_one<'a>(
+    settings: &'a Settings,
+    maps: &Maps<'a>,
     input: &Path,
     output: &Path,
     reporter: &Reporter,
@@ -402,14 +421,14 @@ fn correct_one(
     drop(bytes);
     check_interrupt()?;
     let cell = maps.get(settings, (photo.width(), photo.height()), reporter);
-    let map = match cell.get() {
-        Some(Ok(map)) => map,
+    let prepared = match cell.get() {
+        Some(Ok(prepared)) => prepared,
         Some(Err(e)) => bail!("{e}"),
         None => unreachable!("the map was just built"),
     };
     let corrected = settings
         .pool
-        .install(|| remap_dynamic(&photo, map, settings))?;
+        .install(|| remap_dynamic(&photo, prepared, settings))?;
     drop(photo);
     check_interrupt()?;
     if let Some(dir) = output.parent() {
@@ -425,28 +444,38 @@ fn correct_one(
 
 /// Remaps a decoded photo in its own pixel format (8- or 16-bit gray, gray+alpha, RGB, RGBA;
 /// floating-point photos are corrected as 16-bit), on the GPU with `--gpu` (8-bit only).
-fn remap_dynamic(photo: &DynamicImage, map: &Map, s: &Settings) -> Result<DynamicImage> {
+fn remap_dynamic(photo: &DynamicImage, prepared: &Prepared, s: &Settings) -> Result<DynamicImage> {
     let [r, g, b, a] = s.fill;
     let gray = ((u16::from(r) * 77 + u16::from(g) * 150 + u16::from(b) * 29) >> 8) as u8;
     let wide = |v: u8| u16::from(v) * 257;
-    let eight_bit = matches!(
-        photo,
-        DynamicImage::ImageLuma8(_)
-            | DynamicImage::ImageLumaA8(_)
-            | DynamicImage::ImageRgb8(_)
-            | DynamicImage::ImageRgba8(_)
-    );
-    if s.gpu.is_some() && !eight_bit {
-        bail!(
-            "--gpu corrects 8-bit photos; this one is {:?} (correct it without --gpu)",
-            photo.color()
-        );
-    }
+    let map = match prepared {
+        Prepared::Map(map) => map,
+        Prepared::Gpu(gpu) => {
+            return Ok(match photo {
+                DynamicImage::ImageLuma8(src) => {
+                    gpu.correct(src, &s.view, &options(s, Luma([gray])))?.into()
+                }
+                DynamicImage::ImageLumaA8(src) => gpu
+                    .correct(src, &s.view, &options(s, LumaA([gray, a])))?
+                    .into(),
+                DynamicImage::ImageRgb8(src) => gpu
+                    .correct(src, &s.view, &options(s, Rgb([r, g, b])))?
+                    .into(),
+                DynamicImage::ImageRgba8(src) => gpu
+                    .correct(src, &s.view, &options(s, Rgba([r, g, b, a])))?
+                    .into(),
+                _ => bail!(
+                    "--gpu corrects 8-bit photos; this one is {:?} (correct it without --gpu)",
+                    photo.color()
+                ),
+            });
+        }
+    };
     Ok(match photo {
-        DynamicImage::ImageLuma8(src) => go8(src, map, s, Luma([gray]))?.into(),
-        DynamicImage::ImageLumaA8(src) => go8(src, map, s, LumaA([gray, a]))?.into(),
-        DynamicImage::ImageRgb8(src) => go8(src, map, s, Rgb([r, g, b]))?.into(),
-        DynamicImage::ImageRgba8(src) => go8(src, map, s, Rgba([r, g, b, a]))?.into(),
+        DynamicImage::ImageLuma8(src) => go(src, map, s, Luma([gray]))?.into(),
+        DynamicImage::ImageLumaA8(src) => go(src, map, s, LumaA([gray, a]))?.into(),
+        DynamicImage::ImageRgb8(src) => go(src, map, s, Rgb([r, g, b]))?.into(),
+        DynamicImage::ImageRgba8(src) => go(src, map, s, Rgba([r, g, b, a]))?.into(),
         DynamicImage::ImageLuma16(src) => go(src, map, s, Luma([wide(gray)]))?.into(),
         DynamicImage::ImageLumaA16(src) => go(src, map, s, LumaA([wide(gray), wide(a)]))?.into(),
         DynamicImage::ImageRgb16(src) => go(src, map, s, Rgb([wide(r), wide(g), wide(b)]))?.into(),
@@ -470,26 +499,13 @@ where
     P: Pixel + Send + Sync,
     P::Subpixel: lut_core::Channel,
 {
-    let options = RemapOptions {
-        interpolation: s.interpolation,
-        fill,
-    };
-    Ok(lut_core::remap(src, map, &options)?)
+    Ok(lut_core::remap(src, map, &options(s, fill))?)
 }
 
-/// `remap` of an 8-bit photo, on the GPU with `--gpu`.
-fn go8<P>(src: &Image<P>, map: &Map, s: &Settings, fill: P) -> Result<Image<P>>
-where
-    P: Pixel<Subpixel = u8> + Send + Sync,
-{
-    match &s.gpu {
-        Some(gpu) => {
-            let options = RemapOptions {
-                interpolation: s.interpolation,
-                fill,
-            };
-            Ok(gpu.remap(src, map, &options)?)
-        }
-        None => go(src, map, s, fill),
+/// The run's sampling with the fill in the photo's pixel type.
+fn options<P: Pixel>(s: &Settings, fill: P) -> RemapOptions<P> {
+    RemapOptions {
+        interpolation: s.interpolation,
+        fill,
     }
 }
