@@ -24,9 +24,14 @@ def lens(width, height, focal):
 
 
 def samples(k, d, width, height):
-    """Rays every 2.5 degrees of phi up to 95 and every 10 of theta that land in the photo."""
+    """Rays every 2.5 degrees of phi up to 90 and every 10 of theta that land in the photo.
+
+    No further: cv2.fisheye.projectPoints divides by z, so a ray behind the camera (phi > 90)
+    comes out where its mirror image in front of it lands (95 degrees at theta 0 where 85 at
+    theta 180 does), and a table built through such samples would bend to meet both.
+    """
     rays = [(0.0, 0.0)] + [
-        (p * 2.5, t * 10.0) for p in range(1, 39) for t in range(36)
+        (p * 2.5, t * 10.0) for p in range(1, 37) for t in range(36)
     ]
     dirs = []
     for phi, theta in rays:

@@ -77,7 +77,8 @@ impl Map {
     /// and nothing is extrapolated past them.
     fn build((width, height): (u32, u32), photo: (u32, u32), source: &impl Source) -> Self {
         let (w, h) = (width as usize, height as usize);
-        let mut coords = vec![[f32::NAN; 2]; w * h];
+        // Zeroed memory comes from the system untouched; every pixel is written below.
+        let mut coords = vec![[0f32; 2]; w * h];
         let on_photo = ImageSize::new(photo.0, photo.1);
         let nodes = Nodes::new(w, h, source);
         let cells = nodes.cells(w, h, source);
@@ -98,9 +99,10 @@ impl Map {
                     nodes.interpolate_row(&nodes.rays, r, w_row, rays);
                 }
                 let put = |out: &mut [f32; 2], p: Option<Point2<f64>>| {
-                    if let Some(p) = p.filter(|p| on_photo.contains(*p)) {
-                        *out = [p.x as f32, p.y as f32];
-                    }
+                    *out = match p.filter(|p| on_photo.contains(*p)) {
+                        Some(p) => [p.x as f32, p.y as f32],
+                        None => [f32::NAN; 2],
+                    };
                 };
                 for ((i, cell), out) in cells.iter().enumerate().zip(row.chunks_mut(NODE_SPACING)) {
                     match cell {
@@ -121,7 +123,7 @@ impl Map {
                                 put(out, source.exact(Point2::new(c as f64, r as f64)));
                             }
                         }
-                        Cell::Empty => {}
+                        Cell::Empty => out.fill([f32::NAN; 2]),
                     }
                 }
             },
@@ -227,29 +229,32 @@ const ROUGHNESS_PER_SPACING_SQUARED: f64 = 0.08;
 /// nodes, and the third difference is `f''' h^3`), the largest of the rows plus the largest of
 /// the columns.
 fn spline_error_bound(nodes: &[[[f64; 2]; 4]; 4]) -> f64 {
+    // Squared lengths (no `hypot`: this runs for every cell of a map).
     let third = |a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]| {
-        (d[0] - 3.0 * c[0] + 3.0 * b[0] - a[0]).hypot(d[1] - 3.0 * c[1] + 3.0 * b[1] - a[1])
+        let x = d[0] - 3.0 * c[0] + 3.0 * b[0] - a[0];
+        let y = d[1] - 3.0 * c[1] + 3.0 * b[1] - a[1];
+        x * x + y * y
     };
     let (mut rows, mut columns) = (0f64, 0f64);
     for (k, r) in nodes.iter().enumerate() {
         rows = rows.max(third(r[0], r[1], r[2], r[3]));
         columns = columns.max(third(nodes[0][k], nodes[1][k], nodes[2][k], nodes[3][k]));
     }
-    (rows + columns) / 62.0
+    (rows.sqrt() + columns.sqrt()) / 62.0
 }
 
 /// The largest distance between neighbouring nodes, along rows or columns.
 fn largest_step(nodes: &[[[f64; 2]; 4]; 4]) -> f64 {
-    let distance = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]).hypot(b[1] - a[1]);
+    let squared = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2);
     let mut step = 0f64;
     for (j, row) in nodes.iter().enumerate() {
         for i in 0..3 {
             step = step
-                .max(distance(row[i], row[i + 1]))
-                .max(distance(nodes[i][j], nodes[i + 1][j]));
+                .max(squared(row[i], row[i + 1]))
+                .max(squared(nodes[i][j], nodes[i + 1][j]));
         }
     }
-    step
+    step.sqrt()
 }
 
 /// The Catmull-Rom spline through four values with the weights of one place between them.

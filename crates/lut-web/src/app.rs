@@ -2,7 +2,6 @@
 //! right, the photo with the outline of what the view shows; the controls above.
 
 use crate::files::{self, Opened};
-use crate::grid::{GRID_SIDE, RayGrid};
 use crate::views::{ViewKind, ViewSettings};
 use crate::{assets, export, gpu, overlay};
 use eframe::egui::{self, Color32, Rect, Sense, Stroke, Vec2};
@@ -41,10 +40,9 @@ struct Lens {
     table: Table,
 }
 
-/// A table scaled to the photo and its grid on the GPU.
+/// A table scaled to the photo (and on the GPU).
 struct Ready {
     table: Table,
-    grid: RayGrid,
 }
 
 /// Work that blocks the page for a moment; it runs one frame after it is asked for, so the
@@ -61,7 +59,6 @@ type Inbox = Arc<Mutex<Vec<(String, Result<Vec<u8>, String>)>>>;
 #[derive(Debug, Default, Clone, Copy)]
 struct Timings {
     table: Option<f64>,
-    grid: Option<f64>,
     download: Option<f64>,
     update: f64,
     frame: f64,
@@ -284,7 +281,7 @@ impl LutApp {
         });
     }
 
-    /// Scales the table to the photo and samples its grid for the GPU.
+    /// Scales the table to the photo and uploads it to the GPU.
     fn prepare(&mut self) {
         self.ready = None;
         self.error = None;
@@ -303,13 +300,10 @@ impl LutApp {
         } else {
             lens.table.clone()
         };
-        let start = Instant::now();
-        let grid = RayGrid::new(&table, w, h, GRID_SIDE);
-        self.timings.grid = Some(start.elapsed().as_secs_f64());
         if let Some(gpu) = &self.gpu {
-            gpu::set_grid(gpu, &grid);
+            gpu::set_table(gpu, &table);
         }
-        self.ready = Some(Ready { table, grid });
+        self.ready = Some(Ready { table });
     }
 
     fn run_job(&mut self, ctx: &egui::Context, job: Job) {
@@ -497,9 +491,6 @@ impl LutApp {
         if let Some(s) = t.table {
             parts.push(format!("table built in {}", ms(s)));
         }
-        if let Some(s) = t.grid {
-            parts.push(format!("grid {GRID_SIDE}² in {}", ms(s)));
-        }
         parts.push(format!(
             "update {} on the CPU, frame every {}",
             ms(t.update),
@@ -534,15 +525,19 @@ impl LutApp {
         }
         let painter = ui.painter_at(rect);
         painter.rect_filled(rect, 0.0, Color32::BLACK);
-        match (&self.ready, self.settings.view()) {
-            (Some(ready), Ok(view)) if self.gpu.is_some() => {
-                let params = gpu::ViewParams::new(&view, &ready.grid, self.settings.interpolation);
+        match (&self.ready, &self.photo, self.settings.view()) {
+            (Some(_), Some(photo), Ok(view)) if self.gpu.is_some() => {
+                let params = gpu::ViewParams::new(
+                    &view,
+                    photo.full.dimensions(),
+                    self.settings.interpolation,
+                );
                 painter.add(eframe::egui_wgpu::Callback::new_paint_callback(
                     rect,
                     gpu::ViewCallback(params),
                 ));
             }
-            (_, Err(e)) => {
+            (_, _, Err(e)) => {
                 painter.text(
                     rect.center(),
                     egui::Align2::CENTER_CENTER,

@@ -1,94 +1,39 @@
-//! The corrected view on the GPU: the photo and the table's [`RayGrid`] as textures, the view
-//! as a uniform, drawn by `view.wgsl` inside egui through an `egui_wgpu` paint callback.
+//! The corrected view on the GPU: the photo and the stored table's residual grid as textures,
+//! the table and the view as uniforms (lut-core's [`ShaderTable`](lut_core::ShaderTable) and
+//! [`ViewUniforms`]), drawn by lut-core's `TABLE_WGSL` and `view.wgsl` inside egui through an
+//! `egui_wgpu` paint callback.
 
-use crate::grid::RayGrid;
 use crate::views::PageView;
 use eframe::egui_wgpu::{self, RenderState, wgpu};
-use lut_core::{FisheyeProjection, Interpolation, Mask, View};
+use lut_core::{Interpolation, TABLE_WGSL, Table, ViewUniforms};
 
-/// The view's uniform block, laid out as `Params` in `view.wgsl`.
+/// The uniform block of `view.wgsl`, `Params`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct ViewParams {
-    rot_x: [f32; 4],
-    rot_y: [f32; 4],
-    rot_z: [f32; 4],
-    centre: [f32; 2],
-    canvas: [f32; 2],
-    scale: [f32; 2],
-    radius: f32,
-    kind: u32,
-    circle_mask: u32,
+    view: ViewUniforms,
+    photo: [f32; 2],
     interpolation: u32,
-    grid_min: f32,
-    grid_step: f32,
-    grid_side: u32,
-    _pad: [u32; 3],
+    _pad: u32,
     fill: [f32; 4],
 }
 
-/// `kind` in `view.wgsl`.
-const PERSPECTIVE: u32 = 0;
-const CYLINDRICAL: u32 = 1;
-const EQUIRECTANGULAR: u32 = 2;
-const EQUIDISTANT: u32 = 3;
-const EQUISOLID: u32 = 4;
-
 impl ViewParams {
-    /// The uniforms for `view` read through `grid`: the view's kind and the constants of its
-    /// pixel -> ray formula (the shader repeats `lut-core`'s formulas), and its rotation.
-    pub fn new(view: &PageView, grid: &RayGrid, interpolation: Interpolation) -> Self {
-        let (kind, scale, mask, orientation) = match view {
-            PageView::Perspective(v) => {
-                (PERSPECTIVE, [v.focal_px(), 0.0], v.mask(), v.orientation())
-            }
-            PageView::Cylindrical(v) => {
-                // Longitude per pixel across; pixels per unit of tan(latitude) down.
-                let (w, h) = v.size();
-                let across = v.hfov_deg().to_radians() / f64::from(w);
-                let down = f64::from(h) / 2.0 / (v.vfov_deg().to_radians() / 2.0).tan();
-                (CYLINDRICAL, [across, down], Mask::Full, v.orientation())
-            }
-            PageView::Equirectangular(v) => {
-                // Longitude and latitude per pixel.
-                let (w, h) = v.size();
-                let across = v.hfov_deg().to_radians() / f64::from(w);
-                let down = v.vfov_deg().to_radians() / f64::from(h);
-                (EQUIRECTANGULAR, [across, down], Mask::Full, v.orientation())
-            }
-            PageView::Fisheye(v) => {
-                let kind = match v.projection() {
-                    FisheyeProjection::Equisolid => EQUISOLID,
-                    _ => EQUIDISTANT,
-                };
-                (kind, [v.focal_px(), 0.0], v.mask(), v.orientation())
-            }
-        };
-        let r = orientation.rotation();
-        let col = |i: usize| {
-            let c = r.matrix().column(i);
-            [c[0] as f32, c[1] as f32, c[2] as f32, 0.0]
-        };
-        let (w, h) = view.as_view().size();
+    /// The uniforms for `view` of a `width x height` photo: the view as lut-core's shader
+    /// formula has it, and the sampling.
+    pub fn new(view: &PageView, (width, height): (u32, u32), interpolation: Interpolation) -> Self {
         ViewParams {
-            rot_x: col(0),
-            rot_y: col(1),
-            rot_z: col(2),
-            centre: [(w as f32 - 1.0) / 2.0, (h as f32 - 1.0) / 2.0],
-            canvas: [w as f32, h as f32],
-            scale: scale.map(|s| s as f32),
-            radius: view.radius_px().unwrap_or(0.0) as f32,
-            kind,
-            circle_mask: u32::from(mask == Mask::Circle),
+            view: view
+                .as_view()
+                .shader_view()
+                .expect("every view of the page has a shader formula"),
+            photo: [width as f32, height as f32],
             interpolation: match interpolation {
                 Interpolation::Nearest => 0,
                 Interpolation::Bilinear => 1,
                 _ => 2,
             },
-            grid_min: grid.min_rad,
-            grid_step: grid.step_rad,
-            grid_side: grid.side,
-            _pad: [0; 3],
+            _pad: 0,
             fill: [0.0, 0.0, 0.0, 1.0],
         }
     }
@@ -99,7 +44,8 @@ struct Resources {
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     uniforms: wgpu::Buffer,
-    grid: Option<wgpu::Texture>,
+    /// The table's uniforms and its residual grid.
+    table: Option<(wgpu::Buffer, wgpu::Texture)>,
     photo: Option<wgpu::Texture>,
     bind_group: Option<wgpu::BindGroup>,
 }
@@ -109,7 +55,7 @@ pub fn init(render_state: &RenderState) {
     let device = &render_state.device;
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("lut-web view"),
-        source: wgpu::ShaderSource::Wgsl(include_str!("view.wgsl").into()),
+        source: wgpu::ShaderSource::Wgsl([TABLE_WGSL, include_str!("view.wgsl")].concat().into()),
     });
     let texture_entry = |binding| wgpu::BindGroupLayoutEntry {
         binding,
@@ -121,23 +67,23 @@ pub fn init(render_state: &RenderState) {
         },
         count: None,
     };
+    let uniform_entry = |binding, size: usize| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: std::num::NonZeroU64::new(size as u64),
+        },
+        count: None,
+    };
     let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("lut-web view"),
         entries: &[
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: std::num::NonZeroU64::new(
-                        std::mem::size_of::<ViewParams>() as u64
-                    ),
-                },
-                count: None,
-            },
+            uniform_entry(0, std::mem::size_of::<ViewParams>()),
             texture_entry(1),
             texture_entry(2),
+            uniform_entry(3, std::mem::size_of::<lut_core::TableUniforms>()),
         ],
     });
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -180,7 +126,7 @@ pub fn init(render_state: &RenderState) {
             pipeline,
             layout,
             uniforms,
-            grid: None,
+            table: None,
             photo: None,
             bind_group: None,
         });
@@ -250,23 +196,32 @@ pub fn set_photo(render_state: &RenderState, photo: &image::RgbaImage) {
     }
 }
 
-/// Uploads the table's grid.
-pub fn set_grid(render_state: &RenderState, grid: &RayGrid) {
-    let texture = upload(
+/// Uploads the table (scaled to the photo): its uniforms and its residual grid.
+pub fn set_table(render_state: &RenderState, table: &Table) {
+    let shader = table.shader_table();
+    let grid = upload(
         render_state,
-        wgpu::TextureFormat::Rgba32Float,
-        (grid.side, grid.side),
-        bytemuck::cast_slice(&grid.nodes),
+        wgpu::TextureFormat::Rg32Float,
+        (shader.side, shader.side),
+        bytemuck::cast_slice(shader.coefficients),
+    );
+    let uniforms = wgpu::util::DeviceExt::create_buffer_init(
+        &render_state.device,
+        &wgpu::util::BufferInitDescriptor {
+            label: Some("lut-web table"),
+            contents: bytemuck::bytes_of(&shader.uniforms),
+            usage: wgpu::BufferUsages::UNIFORM,
+        },
     );
     let mut renderer = render_state.renderer.write();
     if let Some(r) = renderer.callback_resources.get_mut::<Resources>() {
-        r.grid = Some(texture);
+        r.table = Some((uniforms, grid));
         rebind(&render_state.device, r);
     }
 }
 
 fn rebind(device: &wgpu::Device, r: &mut Resources) {
-    let (Some(grid), Some(photo)) = (&r.grid, &r.photo) else {
+    let (Some((table, grid)), Some(photo)) = (&r.table, &r.photo) else {
         r.bind_group = None;
         return;
     };
@@ -287,6 +242,10 @@ fn rebind(device: &wgpu::Device, r: &mut Resources) {
             wgpu::BindGroupEntry {
                 binding: 2,
                 resource: wgpu::BindingResource::TextureView(&photo_view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: table.as_entire_binding(),
             },
         ],
     }));

@@ -10,7 +10,6 @@ pub mod assets;
 pub mod export;
 pub mod files;
 pub mod gpu;
-pub mod grid;
 pub mod overlay;
 pub mod views;
 

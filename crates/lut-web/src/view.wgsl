@@ -1,38 +1,22 @@
 // The corrected view, drawn by the GPU: every fragment is an output pixel of the view
-// (perspective, cylindrical, equirectangular or an ideal fisheye, with lut-core's formulas);
-// its ray is turned into the azimuthal plane, the table's grid gives the photo position
-// (bilinear between grid nodes) and the photo is sampled there with the chosen method.
-// Nothing is filtered by the hardware (textureLoad only), so nearest, bilinear and bicubic
-// mean what they mean in lut-core's remap.
+// (perspective, cylindrical, equirectangular or an ideal fisheye); lut-core's table.wgsl,
+// prepended, turns it into a ray and the ray into the photo position through the stored
+// table (base model + B-spline residual, as the CPU evaluates it), and the photo is sampled
+// there with the chosen method. Nothing is filtered by the hardware (textureLoad only), so
+// nearest, bilinear and bicubic mean what they mean in lut-core's remap.
 
 struct Params {
-    rot_x: vec4<f32>,       // columns of the view's rotation
-    rot_y: vec4<f32>,
-    rot_z: vec4<f32>,
-    centre: vec2<f32>,      // optical centre, canvas pixels
-    canvas: vec2<f32>,      // canvas width, height
-    scale: vec2<f32>,       // perspective, fisheye: (f, -); cylindrical: (longitude per
-                            // pixel, pixels per unit tan(latitude)); equirectangular:
-                            // (longitude, latitude per pixel)
-    radius: f32,            // W, pixels
-    kind: u32,              // 0 perspective, 1 cylindrical, 2 equirectangular,
-                            // 3 equidistant fisheye, 4 equisolid fisheye
-    circle_mask: u32,       // 1: only the disc of radius W
+    view: View,             // the view (lut-core's table.wgsl)
+    photo: vec2<f32>,       // the photo's size, pixels (the texture may be a smaller copy)
     interpolation: u32,     // 0 nearest, 1 bilinear, 2 bicubic
-    grid_min: f32,          // azimuthal plane coordinate of grid node 0, radians
-    grid_step: f32,         // node spacing, radians
-    grid_side: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
+    _pad: u32,
     fill: vec4<f32>,
 };
 
-const PI: f32 = 3.14159265358979;
-
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var grid: texture_2d<f32>;
+@group(0) @binding(1) var table_grid: texture_2d<f32>;
 @group(0) @binding(2) var photo: texture_2d<f32>;
+@group(0) @binding(3) var<uniform> table: Table;
 
 struct VertexOut {
     @builtin(position) position: vec4<f32>,
@@ -48,10 +32,6 @@ fn vs_main(@builtin(vertex_index) index: u32) -> VertexOut {
     out.position = vec4<f32>(x, y, 0.0, 1.0);
     out.uv = vec2<f32>((x + 1.0) * 0.5, (1.0 - y) * 0.5);
     return out;
-}
-
-fn node(i: i32, j: i32) -> vec4<f32> {
-    return textureLoad(grid, vec2<i32>(i, j), 0);
 }
 
 fn texel(p: vec2<i32>) -> vec4<f32> {
@@ -96,78 +76,19 @@ fn sample_photo(p: vec2<f32>) -> vec4<f32> {
     return clamp(sum, vec4<f32>(0.0), vec4<f32>(1.0));
 }
 
-// The view's direction (x right, y down, z ahead, not normalised) of the pixel `offset` from
-// the optical centre; w = 0 where the view shows nothing.
-fn view_direction(offset: vec2<f32>) -> vec4<f32> {
-    let none = vec4<f32>(0.0);
-    if params.circle_mask == 1u && length(offset) > params.radius {
-        return none;
-    }
-    switch params.kind {
-        case 0u: {
-            return vec4<f32>(offset, params.scale.x, 1.0);
-        }
-        case 1u, 2u: {
-            let lon = offset.x * params.scale.x;
-            var lat = atan(-offset.y / params.scale.y);
-            if params.kind == 2u {
-                lat = -offset.y * params.scale.y;
-            }
-            if abs(lat) > 0.5 * PI {
-                return none;
-            }
-            return vec4<f32>(cos(lat) * sin(lon), -sin(lat), cos(lat) * cos(lon), 1.0);
-        }
-        default: {
-            let rho = length(offset);
-            let r = rho / params.scale.x;
-            var phi = r;
-            if params.kind == 4u {
-                if r > 2.0 {
-                    return none;
-                }
-                phi = 2.0 * asin(0.5 * r);
-            }
-            if phi > PI {
-                return none;
-            }
-            if rho == 0.0 {
-                return vec4<f32>(0.0, 0.0, 1.0, 1.0);
-            }
-            return vec4<f32>(sin(phi) * offset / rho, cos(phi), 1.0);
-        }
-    }
-}
-
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
-    let pixel = in.uv * params.canvas - 0.5;
-    let v = view_direction(pixel - params.centre);
-    if v.w == 0.0 {
+    let pixel = in.uv * params.view.canvas - 0.5;
+    let plane = view_plane(params.view, pixel);
+    if plane.z == 0.0 {
         return params.fill;
     }
-    let d = params.rot_x.xyz * v.x + params.rot_y.xyz * v.y + params.rot_z.xyz * v.z;
-    let sideways = length(d.xy);
-    let phi = atan2(sideways, d.z);
-    var plane = vec2<f32>(0.0);
-    if sideways > 0.0 {
-        plane = phi * vec2<f32>(d.x, -d.y) / sideways;
-    }
-    let g = (plane - params.grid_min) / params.grid_step;
-    let last = f32(params.grid_side - 1u);
-    if g.x < 0.0 || g.y < 0.0 || g.x > last || g.y > last {
+    let p = table_position(plane.xy);
+    if p.z == 0.0 || any(p.xy < vec2<f32>(-0.5)) || any(p.xy > params.photo - 0.5) {
         return params.fill;
     }
-    let cell = min(vec2<i32>(floor(g)), vec2<i32>(i32(params.grid_side) - 2));
-    let f = g - vec2<f32>(cell);
-    let a = node(cell.x, cell.y);
-    let b = node(cell.x + 1, cell.y);
-    let c = node(cell.x, cell.y + 1);
-    let e = node(cell.x + 1, cell.y + 1);
-    if a.z * b.z * c.z * e.z == 0.0 {
-        return params.fill;
-    }
-    let normalised = mix(mix(a.xy, b.xy, f.x), mix(c.xy, e.xy, f.x), f.y);
-    let p = normalised * vec2<f32>(textureDimensions(photo)) - 0.5;
-    return vec4<f32>(sample_photo(p).rgb, 1.0);
+    // The photo's position in the texture, which may be a smaller copy of it.
+    let texture = vec2<f32>(textureDimensions(photo));
+    let q = (p.xy + 0.5) * texture / params.photo - 0.5;
+    return vec4<f32>(sample_photo(q).rgb, 1.0);
 }
