@@ -29,9 +29,9 @@ pub fn read_samples(path: &Path) -> Result<Samples> {
     Samples::parse(&text).with_context(|| format!("{}", path.display()))
 }
 
-/// From this many samples on, the outlier screening (a leave-one-out fit per sample, repeated
-/// per outlier found) takes long enough to say so.
-const SLOW_SCREENING_SAMPLES: usize = 2000;
+/// From this many samples on, the outlier screening takes long enough to say so: a round of
+/// leave-one-out costs about 30 µs a sample, and there is a round per outlier found.
+const SLOW_SCREENING_SAMPLES: usize = 20_000;
 
 /// Tells `notes` that screening `samples` will take a while, if it will, and (for commands
 /// that have the flag) that `--keep-outliers` skips it.
@@ -44,8 +44,8 @@ pub fn note_slow_screening(
     if samples.len() >= SLOW_SCREENING_SAMPLES {
         writeln!(
             notes,
-            "{}: screening {} samples for outliers takes a while (its time grows with the \
-             square of the count){}",
+            "{}: screening {} samples for outliers takes a while (a leave-one-out round over \
+             all of them per outlier found){}",
             path.display(),
             samples.len(),
             if can_skip {

@@ -2,7 +2,6 @@
 //! baseline, and the outliers.
 
 use crate::baseline::RadialPolynomial;
-use crate::loo::leave_one_out;
 use crate::samples::{Sample, Samples};
 use crate::table::Fit;
 use nalgebra::Vector2;
@@ -152,12 +151,10 @@ pub(crate) fn median(values: &[f64]) -> Option<f64> {
 }
 
 fn baseline_loo_errors(samples: &[Sample]) -> Vec<f64> {
-    leave_one_out(samples, |others, s| {
-        RadialPolynomial::fit(others).map(|b| b.pixel(&s.ray))
-    })
-    .into_iter()
-    .map(|e| e.map_or(f64::NAN, |e| e.norm()))
-    .collect()
+    RadialPolynomial::leave_one_out(samples)
+        .into_iter()
+        .map(|e| e.map_or(f64::NAN, |e| e.norm()))
+        .collect()
 }
 
 #[cfg(test)]
