@@ -107,9 +107,17 @@ impl Map {
                 for ((i, cell), out) in cells.iter().enumerate().zip(row.chunks_mut(NODE_SPACING)) {
                     match cell {
                         Cell::Spline => {
-                            for (out, w) in out.iter_mut().zip(&weights) {
-                                let [x, y] = spline(&positions[i..i + 4], w);
-                                put(out, Some(Point2::new(x, y)));
+                            let across = &positions[i..i + 4];
+                            if clear_of_the_edges(across, photo) {
+                                for (out, w) in out.iter_mut().zip(&weights) {
+                                    let [x, y] = spline(across, w);
+                                    *out = [x as f32, y as f32];
+                                }
+                            } else {
+                                for (out, w) in out.iter_mut().zip(&weights) {
+                                    let [x, y] = spline(across, w);
+                                    put(out, Some(Point2::new(x, y)));
+                                }
                             }
                         }
                         Cell::Rays => {
@@ -255,6 +263,28 @@ fn largest_step(nodes: &[[[f64; 2]; 4]; 4]) -> f64 {
         }
     }
     step.sqrt()
+}
+
+/// Whether the spline between the middle two of four positions stays on a `photo`-sized image,
+/// so its pixels need no check: both are inside by more than the curve can bulge between them
+/// (a quarter of the larger second difference, which is twice a parabola's bulge) and a pixel.
+fn clear_of_the_edges(across: &[[f64; 2]], (width, height): (u32, u32)) -> bool {
+    let [a, b, c, d] = [across[0], across[1], across[2], across[3]];
+    let bulge = (0..2)
+        .map(|k| {
+            let left = (a[k] - 2.0 * b[k] + c[k]).abs();
+            let right = (b[k] - 2.0 * c[k] + d[k]).abs();
+            left.max(right)
+        })
+        .fold(0.0, f64::max);
+    let margin = 1.0 + bulge / 4.0;
+    let (w, h) = (f64::from(width), f64::from(height));
+    [b, c].iter().all(|p| {
+        p[0] >= margin - 0.5
+            && p[1] >= margin - 0.5
+            && p[0] <= w - 0.5 - margin
+            && p[1] <= h - 0.5 - margin
+    })
 }
 
 /// The Catmull-Rom spline through four values with the weights of one place between them.
