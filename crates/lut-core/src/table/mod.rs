@@ -63,8 +63,9 @@ impl TableOptions {
 /// pixel saw.
 ///
 /// The table is a smooth base model fitted to the samples plus the natural-neighbour
-/// interpolation of what the base model leaves (see `ARCHITECTURE.md`). It passes through every
-/// sample it keeps. It covers the rays with `phi` up to [`Table::max_phi_deg`] that land inside
+/// interpolation of what the base model leaves, stored as a cubic B-spline grid that follows it
+/// within 0.002 px RMS and 0.01 px (see `ARCHITECTURE.md`, "The stored table"). It passes
+/// within 0.01 px of every sample it keeps. It covers the rays with `phi` up to [`Table::max_phi_deg`] that land inside
 /// the image (when the samples declare its size); beyond the samples' convex hull the base model
 /// extrapolates, with the residual held at its value on the hull.
 ///
