@@ -47,6 +47,9 @@
 //!
 //! - `parallel` (default): build maps, remap and run the leave-one-out checks over rows in
 //!   parallel with rayon. Without it the crate builds for `wasm32-unknown-unknown`.
+//! - `gpu`: `GpuRemapper` (remap through a map on the GPU) and `GpuCorrector` (map and remap on
+//!   the GPU from the table, for any view with a [`View::shader_view`]), through wgpu. The WGSL
+//!   they share with the web page, [`TABLE_WGSL`], and its uniforms need no feature.
 
 mod baseline;
 mod control;
