@@ -331,8 +331,12 @@ fn every_bad_input_is_named_and_the_batch_goes_on() {
         ],
     )
     .failed();
-    assert_contains(&run.stderr, "corrected 2 of 6 photo(s), 5 failed, in ");
-    assert_contains(&run.stderr, "failed: empty: the folder has no photos");
+    // Six photos (corrected or failed) and one input that names none: the counts add up.
+    assert_contains(
+        &run.stderr,
+        "corrected 2 of 6 photo(s), 4 failed, and 1 problem(s) with the inputs, in ",
+    );
+    assert_contains(&run.stderr, "input: empty: the folder has no photos");
     assert_contains(
         &run.stderr,
         "failed: missing.jpg: cannot open: No such file",

@@ -148,25 +148,37 @@ fn undistort_never_overwrites_an_input() {
         .failed();
     assert_contains(&run.stderr, "would replace an input");
     assert_eq!(std::fs::read(env.path("street.png")).unwrap(), before);
-    // Two inputs with one base name would share an output: the second is refused.
+    // Two inputs with one base name would share an output: both are refused, whatever their
+    // order, even with --overwrite, so neither replaces the other's.
     std::fs::create_dir(env.path("b")).unwrap();
     env.copy_asset("samyang-12mm/street.jpg", "b/street.jpg");
-    let run = env
-        .lut([
-            "undistort",
-            "samyang.csv",
-            "street.png",
-            "b/street.jpg",
-            "-o",
-            "out",
-            "--fov",
-            "100",
-            "--radius",
-            "60",
-        ])
-        .failed();
-    assert_contains(&run.stderr, "is already written for street.png");
-    assert_eq!(env.list("out"), ["street.png"]);
+    env.write("out/street.png", "an earlier output");
+    for inputs in [
+        ["street.png", "b/street.jpg"],
+        ["b/street.jpg", "street.png"],
+    ] {
+        let run = env
+            .lut(
+                ["undistort", "samyang.csv"]
+                    .into_iter()
+                    .chain(inputs)
+                    .chain(["-o", "out", "--overwrite", "--fov", "100", "--radius", "60"]),
+            )
+            .failed();
+        assert_contains(&run.stderr, "corrected 0 of 2 photo(s), 2 failed");
+        assert_contains(
+            &run.stderr,
+            "failed: street.png: out/street.png would also be the output of b/street.jpg",
+        );
+        assert_contains(
+            &run.stderr,
+            "failed: b/street.jpg: out/street.png would also be the output of street.png",
+        );
+        assert_eq!(
+            std::fs::read_to_string(env.path("out/street.png")).unwrap(),
+            "an earlier output"
+        );
+    }
 }
 
 #[test]

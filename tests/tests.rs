@@ -13,6 +13,7 @@ mod cli;
 mod control_points;
 mod end_to_end;
 mod export;
+mod faults;
 mod fc_e8;
 mod golden;
 mod models;

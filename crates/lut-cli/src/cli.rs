@@ -30,7 +30,7 @@ pub enum Command {
     Lookup {
         /// A .lut table, or a samples CSV (built on the fly).
         table: PathBuf,
-        /// CSV with the header `phi_deg,theta_deg`.
+        /// CSV with the header `phi_deg,theta_deg` (`-` for standard input).
         rays: PathBuf,
         #[command(flatten)]
         table_args: TableArgs,

@@ -129,7 +129,7 @@ pub fn load_table(path: &Path, args: &TableArgs, notes: &mut dyn Write) -> Resul
 /// Checks, before any long work, that `path` can be written as a file: its folder exists, it
 /// is not a folder itself, and it is none of `inputs` (which are never overwritten).
 pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
-    let dir = parent_dir(path);
+    let dir = crate::outputs::parent_dir(path);
     if !dir.is_dir() {
         bail!(
             "cannot write {}: the folder {} does not exist",
@@ -139,6 +139,15 @@ pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
     }
     if path.is_dir() {
         bail!("cannot write {}: it is a folder", path.display());
+    }
+    // An output replaces what is there by renaming a new file over it: never a device, pipe
+    // or socket (`-o /dev/null` would replace the device itself).
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        bail!(
+            "cannot write {}: it is not a regular file (a device, pipe or socket); outputs are \
+             files",
+            path.display()
+        );
     }
     if let Ok(target) = std::fs::canonicalize(path) {
         for input in inputs {
@@ -154,58 +163,19 @@ pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
     Ok(())
 }
 
-fn parent_dir(path: &Path) -> &Path {
-    match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    }
-}
-
-/// Writes a file whole or not at all: into a temporary file beside it, then renamed over the
-/// destination. `write` gets the open temporary file. A process killed in between can leave
-/// the hidden temporary file (`.lut-partial-*`), never a partial file under `path`.
-pub fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> Result<()>,
-) -> Result<()> {
-    let dir = parent_dir(path);
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(".lut-partial-");
-    // tempfile makes private (0600) files; an output is an ordinary file (0666 less the umask).
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o666));
-    }
-    // tempfile's errors name the temporary file; the user knows the destination.
-    let cannot_write = |e: std::io::Error| {
-        anyhow!(
-            "cannot write {}: {}",
-            path.display(),
-            std::io::Error::from(e.kind())
-        )
-    };
-    let mut tmp = builder.tempfile_in(dir).map_err(cannot_write)?;
-    {
-        let mut writer = std::io::BufWriter::new(tmp.as_file_mut());
-        write(&mut writer).with_context(|| format!("cannot write {}", path.display()))?;
-        writer
-            .flush()
-            .with_context(|| format!("cannot write {}", path.display()))?;
-    }
-    tmp.as_file()
-        .sync_all()
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    tmp.persist(path).map_err(|e| cannot_write(e.error))?;
-    Ok(())
-}
-
-/// Parses `WIDTHxHEIGHT` for the flag `flag`.
+/// Parses `WIDTHxHEIGHT` for the flag `flag`: whole pixels, neither side 0, and at most
+/// [`lut_core::MAX_CANVAS_PIXELS`] in all (checked here, before anything that size is made).
 pub fn parse_size(text: &str, flag: &str) -> Result<(u32, u32)> {
     let parsed = text
         .split_once(['x', 'X'])
         .and_then(|(w, h)| Some((w.trim().parse::<u32>().ok()?, h.trim().parse::<u32>().ok()?)));
     match parsed {
+        Some((w, h)) if u64::from(w) * u64::from(h) > lut_core::MAX_CANVAS_PIXELS => bail!(
+            "{flag} {text}: {:.1} megapixels, more than the {:.1} megapixels `lut` allows an \
+             image",
+            (u64::from(w) * u64::from(h)) as f64 / 1e6,
+            lut_core::MAX_CANVAS_PIXELS as f64 / 1e6
+        ),
         Some((w, h)) if w > 0 && h > 0 => Ok((w, h)),
         _ => bail!("{flag} {text}: expected WIDTHxHEIGHT in whole pixels, e.g. 800x600"),
     }

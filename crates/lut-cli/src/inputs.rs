@@ -36,9 +36,10 @@ pub struct Sources<'a> {
     pub files_from: Option<&'a Path>,
     /// Look through sub-folders of folders.
     pub recursive: bool,
-    /// Files under this folder are not taken from folders and patterns (the output folder,
-    /// which may lie inside an input folder); files named directly always are.
-    pub exclude: Option<&'a Path>,
+    /// The output folder. Files under it are not taken from a folder or pattern it lies
+    /// inside (earlier outputs are not read back as photos); files named directly always are.
+    /// A folder input that is the output folder itself is refused.
+    pub output: Option<&'a Path>,
 }
 
 /// Expands `sources` into jobs: a file named directly keeps its file name; a file found in a
@@ -48,15 +49,27 @@ pub struct Sources<'a> {
 /// read in name order, patterns give their matches in name order, and a list keeps its order.
 /// The same file reached twice is corrected once.
 pub fn expand(sources: &Sources) -> Result<Expanded> {
-    let exclude = sources.exclude.and_then(|p| std::fs::canonicalize(p).ok());
+    let output = sources.output.and_then(|p| std::fs::canonicalize(p).ok());
+    for path in sources.paths {
+        if path.is_dir() && std::fs::canonicalize(path).ok() == output {
+            bail!(
+                "{} is both an input folder and the output folder: the corrected photos would \
+                 be read as photos by the next run; choose another output folder (a sub-folder \
+                 of it will do)",
+                path.display()
+            );
+        }
+    }
     let mut expanded = Expanded::default();
     let mut seen = HashSet::new();
-    let mut push = |expanded: &mut Expanded, job: Job, found: bool| {
+    // `root` is the folder a found file was searched for in (None for a file named directly).
+    let mut push = |expanded: &mut Expanded, job: Job, root: Option<&Path>| {
         let key = std::fs::canonicalize(&job.input).unwrap_or_else(|_| job.input.clone());
-        if found && exclude.as_ref().is_some_and(|dir| key.starts_with(dir)) {
-            return;
-        }
-        if seen.insert(key) {
+        let searched_output = output.as_ref().zip(root).is_some_and(|(out, root)| {
+            std::fs::canonicalize(root)
+                .is_ok_and(|root| out != &root && out.starts_with(root) && key.starts_with(out))
+        });
+        if !searched_output && seen.insert(key) {
             expanded.jobs.push(job);
         }
     };
@@ -78,7 +91,7 @@ pub fn expand(sources: &Sources) -> Result<Expanded> {
                     input: path,
                     relative,
                 },
-                false,
+                None,
             );
         }
     }
@@ -89,12 +102,16 @@ fn expand_one(
     path: &Path,
     recursive: bool,
     expanded: &mut Expanded,
-    push: &mut impl FnMut(&mut Expanded, Job, bool),
+    push: &mut impl FnMut(&mut Expanded, Job, Option<&Path>),
 ) {
     let text = path.to_string_lossy();
     if path.is_dir() {
-        match folder_photos(path, recursive) {
-            Ok(found) if found.is_empty() => {
+        let (found, unreadable) = folder_photos(path, recursive);
+        let nothing = found.is_empty() && unreadable.is_empty();
+        // Each entry that cannot be read is one problem; the folder's other photos go on.
+        expanded.problems.extend(unreadable);
+        match found {
+            _ if nothing => {
                 let hint = if !recursive && has_subfolders(path) {
                     "; it has sub-folders, which --recursive looks through"
                 } else {
@@ -108,17 +125,21 @@ fn expand_one(
                     ),
                 ));
             }
-            Ok(found) => found.into_iter().for_each(|job| push(expanded, job, true)),
-            Err(e) => expanded
-                .problems
-                .push((text.into_owned(), format!("{e:#}"))),
+            found => found
+                .into_iter()
+                .for_each(|job| push(expanded, job, Some(path))),
         }
     } else if !path.exists() && text.contains(['*', '?', '[']) {
         match pattern_photos(&text) {
-            Ok(found) if found.is_empty() => expanded
+            Ok(found) if found.jobs.is_empty() && found.unreadable.is_empty() => expanded
                 .problems
                 .push((text.into_owned(), "the pattern matches no photos".into())),
-            Ok(found) => found.into_iter().for_each(|job| push(expanded, job, true)),
+            Ok(found) => {
+                expanded.problems.extend(found.unreadable);
+                for job in found.jobs {
+                    push(expanded, job, Some(&found.base));
+                }
+            }
             Err(e) => expanded
                 .problems
                 .push((text.into_owned(), format!("{e:#}"))),
@@ -131,7 +152,7 @@ fn expand_one(
                 input: path.to_path_buf(),
                 relative: file_name(path),
             },
-            false,
+            None,
         );
     }
 }
@@ -158,44 +179,64 @@ fn has_subfolders(dir: &Path) -> bool {
 }
 
 /// The photos in a folder (and its sub-folders if `recursive`), in name order, skipping
-/// hidden files and folders.
-fn folder_photos(dir: &Path, recursive: bool) -> Result<Vec<Job>> {
+/// hidden files and folders; and each entry that could not be read (an unreadable sub-folder,
+/// a symbolic link loop), with its reason. A symbolic link to nothing that is named as a photo
+/// is kept as a photo: it fails, by name, when it is read.
+fn folder_photos(dir: &Path, recursive: bool) -> (Vec<Job>, Vec<(String, String)>) {
     let walk = walkdir::WalkDir::new(dir)
         .min_depth(1)
         .max_depth(if recursive { usize::MAX } else { 1 })
         .follow_links(true)
         .sort_by_file_name();
     let mut jobs = Vec::new();
+    let mut unreadable = Vec::new();
     let hidden =
         |e: &walkdir::DirEntry| e.depth() > 0 && e.file_name().to_string_lossy().starts_with('.');
+    let job = |path: PathBuf| {
+        let relative = path
+            .strip_prefix(dir)
+            .map_or_else(|_| file_name(&path), Path::to_path_buf);
+        Job {
+            input: path,
+            relative,
+        }
+    };
     for entry in walk.into_iter().filter_entry(|e| !hidden(e)) {
-        let entry = entry.map_err(|e| {
-            let at = e
-                .path()
-                .map_or_else(|| dir.display().to_string(), |p| p.display().to_string());
-            anyhow!(
-                "cannot read {at}: {}",
-                e.io_error()
-                    .map_or_else(|| e.to_string(), |io| io.to_string())
-            )
-        })?;
-        if entry.file_type().is_file() && is_photo(entry.path()) {
-            let relative = entry
-                .path()
-                .strip_prefix(dir)
-                .map_or_else(|_| file_name(entry.path()), Path::to_path_buf);
-            jobs.push(Job {
-                input: entry.into_path(),
-                relative,
-            });
+        match entry {
+            Ok(entry) if entry.file_type().is_file() && is_photo(entry.path()) => {
+                jobs.push(job(entry.into_path()));
+            }
+            Ok(_) => {}
+            Err(e) => {
+                let at = e.path().unwrap_or(dir).to_path_buf();
+                let dangling =
+                    std::fs::symlink_metadata(&at).is_ok_and(|m| m.is_symlink()) && !at.exists();
+                if dangling && is_photo(&at) {
+                    jobs.push(job(at));
+                    continue;
+                }
+                let reason = if e.loop_ancestor().is_some() {
+                    "a symbolic link loop (it leads back to a folder above it)".to_string()
+                } else if dangling {
+                    "a symbolic link to nothing".to_string()
+                } else {
+                    e.io_error()
+                        .map_or_else(|| e.to_string(), |io| io.kind().to_string())
+                };
+                unreadable.push((
+                    at.display().to_string(),
+                    format!("cannot read it: {reason}"),
+                ));
+            }
         }
     }
-    Ok(jobs)
+    (jobs, unreadable)
 }
 
-/// The photos a glob pattern matches, in name order; each keeps its path below the pattern's
-/// leading folders without wildcards.
-fn pattern_photos(pattern: &str) -> Result<Vec<Job>> {
+/// The photos a glob pattern matches, in name order, each keeping its path below the
+/// pattern's leading folders without wildcards (returned too); and each entry that could not
+/// be read. A symbolic link to nothing named as a photo is kept, as in a folder.
+fn pattern_photos(pattern: &str) -> Result<Found> {
     let options = glob::MatchOptions {
         require_literal_leading_dot: true,
         ..Default::default()
@@ -206,21 +247,46 @@ fn pattern_photos(pattern: &str) -> Result<Vec<Job>> {
         .components()
         .take_while(|c| !c.as_os_str().to_string_lossy().contains(['*', '?', '[']))
         .collect();
-    let mut jobs = Vec::new();
+    let mut found = Found {
+        base: if base.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            base.clone()
+        },
+        ..Found::default()
+    };
     for path in paths {
-        let path =
-            path.map_err(|e| anyhow!("cannot read {}: {}", e.path().display(), e.error()))?;
-        if path.is_file() && is_photo(&path) {
+        let path = match path {
+            Ok(path) => path,
+            Err(e) => {
+                found.unreadable.push((
+                    e.path().display().to_string(),
+                    format!("cannot read it: {}", e.error().kind()),
+                ));
+                continue;
+            }
+        };
+        let dangling = !path.exists() && std::fs::symlink_metadata(&path).is_ok();
+        if (path.is_file() || dangling) && is_photo(&path) {
             let relative = path
                 .strip_prefix(&base)
                 .map_or_else(|_| file_name(&path), Path::to_path_buf);
-            jobs.push(Job {
+            found.jobs.push(Job {
                 input: path,
                 relative,
             });
         }
     }
-    Ok(jobs)
+    Ok(found)
+}
+
+/// What a pattern found.
+#[derive(Default)]
+struct Found {
+    jobs: Vec<Job>,
+    /// The folder the pattern searches (its leading folders without wildcards).
+    base: PathBuf,
+    unreadable: Vec<(String, String)>,
 }
 
 /// The paths of a `--files-from` list: one per line, blank lines and lines starting with `#`

@@ -5,6 +5,8 @@ mod cli;
 mod commands;
 mod files;
 mod inputs;
+mod interrupt;
+mod outputs;
 mod photo;
 mod progress;
 mod view_args;
@@ -12,13 +14,22 @@ mod view_args;
 use clap::Parser;
 use std::io::Write;
 use std::process::ExitCode;
+use std::time::Duration;
 
 use cli::{Cli, Command};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let stdout = std::io::stdout();
-    let mut out = stdout.lock();
+    interrupt::Interrupts {
+        // A batch stops between steps by itself and reports what it did; anything else stops
+        // at once.
+        grace: match cli.command {
+            Command::Undistort(_) => BATCH_GRACE,
+            _ => Duration::ZERO,
+        },
+    }
+    .install();
+    let mut out = Stdout(std::io::stdout().lock());
     let result = match &cli.command {
         Command::Build {
             samples,
@@ -69,6 +80,27 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// How long a batch has after Ctrl-C (or SIGTERM) to finish its steps in progress and report;
+/// a photo still in progress then is abandoned, unwritten.
+const BATCH_GRACE: Duration = Duration::from_secs(1);
+
+/// Standard output whose errors say that it was standard output that failed ("No space left on
+/// device" alone does not say which file).
+struct Stdout<W>(W);
+
+impl<W: Write> Write for Stdout<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.write(buf).map_err(on_stdout)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush().map_err(on_stdout)
+    }
+}
+
+fn on_stdout(e: std::io::Error) -> std::io::Error {
+    std::io::Error::new(e.kind(), format!("cannot write to standard output: {e}"))
 }
 
 /// A reader that closed the pipe (`lut lookup ... | head`) is not a failure.

@@ -1,31 +1,9 @@
 //! What a batch tells the user while it runs: a progress bar (count, rate, ETA) when standard
-//! error is a terminal, a line per file with `--verbose`, otherwise nothing until the summary;
-//! and the Ctrl-C flag that stops a batch between steps.
+//! error is a terminal, a line per file with `--verbose`, otherwise nothing until the summary.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
-
-/// Set by the first Ctrl-C (or SIGTERM); the batch stops starting and finishing files.
-static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-
-/// Installs the Ctrl-C / SIGTERM handler: the first signal asks the batch to stop cleanly, a
-/// second one ends the process at once.
-pub fn catch_interrupts() {
-    // Failing to install the handler leaves the default behaviour (the process ends), which
-    // still leaves no partial output under an output's name.
-    let _ = ctrlc::set_handler(|| {
-        if INTERRUPTED.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-    });
-}
-
-/// Whether Ctrl-C (or SIGTERM) was received.
-pub fn interrupted() -> bool {
-    INTERRUPTED.load(Ordering::SeqCst)
-}
 
 /// The messages of one batch, safe to use from many threads.
 pub struct Reporter {

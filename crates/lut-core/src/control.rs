@@ -1,7 +1,7 @@
 //! Control points: rays that are not samples, located in a corrected view, and how far each
 //! lies from where a distortion-free view puts it (the report's appendix 3).
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, excerpt};
 use crate::ray::Ray;
 use crate::report::ErrorSummary;
 use crate::samples::{parse_number, ray_in_range};
@@ -49,9 +49,10 @@ pub fn parse_control_points(text: &str) -> Result<Vec<ControlPoint>> {
             return Err(Error::parse(
                 line,
                 format!(
-                    "expected {} fields as in the header, found {}: '{trimmed}'",
+                    "expected {} fields as in the header, found {}: '{}'",
                     cols.count,
-                    fields.len()
+                    fields.len(),
+                    excerpt(trimmed)
                 ),
             ));
         }
@@ -118,7 +119,7 @@ impl Columns {
                     line,
                     format!(
                         "the header '{}' has no column '{name}' (a control-point file needs {})",
-                        fields.join(","),
+                        excerpt(&fields.join(",")),
                         CONTROL_COLUMNS.join(",")
                     ),
                 )
@@ -128,7 +129,7 @@ impl Columns {
             if fields[..i].contains(f) {
                 return Err(Error::parse(
                     line,
-                    format!("the header names the column '{f}' twice"),
+                    format!("the header names the column '{}' twice", excerpt(f)),
                 ));
             }
         }

@@ -2,7 +2,7 @@
 //! by MATLAB as `datax.txt` and `datay.txt` (`%8.2f` fields without separators, phi-major,
 //! theta fastest).
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, excerpt};
 use crate::ray::Ray;
 use crate::samples::{ImageSize, MERGE_TOLERANCE_PX, Sample, Samples};
 use crate::table::Table;
@@ -155,8 +155,9 @@ fn parse_fields(text: &str, name: &str) -> Result<Vec<Option<f64>>> {
                 _ => {
                     let (phi, theta) = angles(i);
                     Err(Error::BadGrid(format!(
-                        "{name} table field {} (phi {phi}, theta {theta}): '{field}' is not a number",
-                        i + 1
+                        "{name} table field {} (phi {phi}, theta {theta}): '{}' is not a number",
+                        i + 1,
+                        excerpt(&field)
                     )))
                 }
             }

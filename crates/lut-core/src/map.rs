@@ -46,14 +46,17 @@ impl Map {
     /// The reverse: the map that puts a `view` back into the fisheye frame of a
     /// `width x height` photo taken through the lens of `table`. Its output is the photo's
     /// frame and its source is the view's canvas ([`View::size`]), so remapping an image of
-    /// the view with it re-distorts that image as the lens would have seen it. Photo pixels whose ray the table does not cover, or that fall off the view's canvas
-    /// (or outside its mask), show nothing.
+    /// the view with it re-distorts that image as the lens would have seen it. Photo pixels
+    /// whose ray the table does not cover, or that fall off the view's canvas (or outside its
+    /// mask), show nothing. The photo's frame is a canvas: not empty, at most
+    /// [`MAX_CANVAS_PIXELS`](crate::MAX_CANVAS_PIXELS) pixels.
     pub fn redistort<V: View + ?Sized>(
         table: &Table,
         view: &V,
         width: u32,
         height: u32,
     ) -> Result<Self> {
+        crate::view::check_canvas(width, height)?;
         let table = scaled_to(table, width, height)?;
         Ok(Map::build(
             (width, height),

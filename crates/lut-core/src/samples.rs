@@ -1,7 +1,7 @@
 //! Measured samples: rays with the pixel where each lands, and their file formats
 //! (METHOD.md section 3).
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, excerpt};
 use crate::ray::Ray;
 use nalgebra::Point2;
 use std::collections::HashMap;
@@ -123,7 +123,10 @@ impl Samples {
                 None if looks_like_csv_row(trimmed) => {
                     return Err(Error::parse(
                         line,
-                        format!("expected the header 'phi_deg,theta_deg,x,y', found '{trimmed}'"),
+                        format!(
+                            "expected the header 'phi_deg,theta_deg,x,y', found '{}'",
+                            excerpt(trimmed)
+                        ),
                     ));
                 }
                 Some(Format::Appendix)
@@ -131,7 +134,10 @@ impl Samples {
                 {
                     return Err(Error::parse(
                         line,
-                        format!("expected entries '(phi , theta) --> (x , y)', found '{trimmed}'"),
+                        format!(
+                            "expected entries '(phi , theta) --> (x , y)', found '{}'",
+                            excerpt(trimmed)
+                        ),
                     ));
                 }
                 // Headings of the report's tables, before and between entry lines.
@@ -231,7 +237,8 @@ fn parse_image_comment(comment: &str, line: usize) -> Result<Option<ImageSize>> 
         Error::parse(
             line,
             format!(
-                "'# image: {rest}' is not a size: expected WIDTHxHEIGHT, e.g. '# image: 400x400'"
+                "'# image: {}' is not a size: expected WIDTHxHEIGHT, e.g. '# image: 400x400'",
+                excerpt(rest)
             ),
         )
     };
@@ -249,13 +256,16 @@ fn parse_image_comment(comment: &str, line: usize) -> Result<Option<ImageSize>> 
 
 pub(crate) fn parse_number(field: &str, name: &str, line: usize) -> Result<f64> {
     let field = field.trim();
-    let value: f64 = field
-        .parse()
-        .map_err(|_| Error::parse(line, format!("{name} = '{field}' is not a number")))?;
+    let value: f64 = field.parse().map_err(|_| {
+        Error::parse(
+            line,
+            format!("{name} = '{}' is not a number", excerpt(field)),
+        )
+    })?;
     if !value.is_finite() {
         return Err(Error::parse(
             line,
-            format!("{name} = '{field}' is not a finite number"),
+            format!("{name} = '{}' is not a finite number", excerpt(field)),
         ));
     }
     Ok(value)
@@ -267,8 +277,9 @@ fn parse_csv_row(text: &str, line: usize) -> Result<Sample> {
         return Err(Error::parse(
             line,
             format!(
-                "expected 4 fields (phi_deg,theta_deg,x,y), found {}: '{text}'",
-                fields.len()
+                "expected 4 fields (phi_deg,theta_deg,x,y), found {}: '{}'",
+                fields.len(),
+                excerpt(text)
             ),
         ));
     }
@@ -339,7 +350,10 @@ pub fn parse_rays(text: &str) -> Result<Vec<RayRow>> {
             if fields != ["phi_deg", "theta_deg"] {
                 return Err(Error::parse(
                     line,
-                    format!("expected the header 'phi_deg,theta_deg', found '{trimmed}'"),
+                    format!(
+                        "expected the header 'phi_deg,theta_deg', found '{}'",
+                        excerpt(trimmed)
+                    ),
                 ));
             }
             header = true;
@@ -349,8 +363,9 @@ pub fn parse_rays(text: &str) -> Result<Vec<RayRow>> {
             return Err(Error::parse(
                 line,
                 format!(
-                    "expected 2 fields (phi_deg,theta_deg), found {}: '{trimmed}'",
-                    fields.len()
+                    "expected 2 fields (phi_deg,theta_deg), found {}: '{}'",
+                    fields.len(),
+                    excerpt(trimmed)
                 ),
             ));
         };
@@ -380,7 +395,7 @@ fn parse_appendix_line(text: &str, line: usize, rows: &mut Vec<Sample>) -> Resul
         let (pair_in, after) = parse_pair(rest, line)?;
         let after = after.trim_start();
         let after = after.strip_prefix("-->").ok_or_else(|| {
-            Error::parse(line, format!("expected '-->' before '{}'", snippet(after)))
+            Error::parse(line, format!("expected '-->' before '{}'", excerpt(after)))
         })?;
         let (pair_out, after) = parse_pair(after.trim_start(), line)?;
         let [phi, theta] = [
@@ -400,10 +415,10 @@ fn parse_appendix_line(text: &str, line: usize, rows: &mut Vec<Sample>) -> Resul
 fn parse_pair(text: &str, line: usize) -> Result<((&str, &str), &str)> {
     let inner = text
         .strip_prefix('(')
-        .ok_or_else(|| Error::parse(line, format!("expected '(' at '{}'", snippet(text))))?;
+        .ok_or_else(|| Error::parse(line, format!("expected '(' at '{}'", excerpt(text))))?;
     let close = inner
         .find(')')
-        .ok_or_else(|| Error::parse(line, format!("missing ')' in '{}'", snippet(text))))?;
+        .ok_or_else(|| Error::parse(line, format!("missing ')' in '{}'", excerpt(text))))?;
     let (a, b) = inner[..close].split_once(',').ok_or_else(|| {
         Error::parse(
             line,
@@ -414,11 +429,6 @@ fn parse_pair(text: &str, line: usize) -> Result<((&str, &str), &str)> {
         )
     })?;
     Ok(((a, b), &inner[close + 1..]))
-}
-
-fn snippet(text: &str) -> &str {
-    let end = text.char_indices().nth(24).map_or(text.len(), |(i, _)| i);
-    &text[..end]
 }
 
 /// Checks one sample's values: finite, `phi` in `[0, 180)`, the pixel inside the image.
@@ -529,7 +539,32 @@ fn check_geometry(samples: &[Sample]) -> Result<()> {
             samples.len()
         )));
     }
-    let points: Vec<[f64; 2]> = samples.iter().map(|s| s.ray.azimuthal()).collect();
+    let rays: Vec<[f64; 2]> = samples.iter().map(|s| s.ray.azimuthal()).collect();
+    if on_one_line(&rays) {
+        return Err(Error::InsufficientSamples(format!(
+            "all {} rays lie on one line of the (phi cos theta, phi sin theta) plane \
+             (one azimuth, or its opposite): a table needs rays spread around the axis",
+            samples.len()
+        )));
+    }
+    let pixels: Vec<[f64; 2]> = samples.iter().map(|s| [s.pixel.x, s.pixel.y]).collect();
+    if on_one_line(&pixels) {
+        return Err(Error::InsufficientSamples(format!(
+            "the pixels of all {} samples lie on one line of the image (from ({}, {}) to \
+             ({}, {})): a lens images rays spread around its axis onto an area, so these are \
+             not a lens's samples (a column read twice, or x and y swapped for one of them?)",
+            samples.len(),
+            pixels[0][0],
+            pixels[0][1],
+            pixels[pixels.len() - 1][0],
+            pixels[pixels.len() - 1][1],
+        )));
+    }
+    Ok(())
+}
+
+/// Whether all `points` lie on one straight line (to rounding).
+fn on_one_line(points: &[[f64; 2]]) -> bool {
     let p0 = points[0];
     let far = points
         .iter()
@@ -537,18 +572,10 @@ fn check_geometry(samples: &[Sample]) -> Result<()> {
         .max_by(|a, b| dist2(p0, *a).total_cmp(&dist2(p0, *b)))
         .unwrap_or(p0);
     let scale = dist2(p0, far);
-    let off_line = points.iter().any(|p| {
+    !points.iter().any(|p| {
         let cross = (far[0] - p0[0]) * (p[1] - p0[1]) - (far[1] - p0[1]) * (p[0] - p0[0]);
         cross.abs() > 1e-9 * scale
-    });
-    if !off_line {
-        return Err(Error::InsufficientSamples(format!(
-            "all {} rays lie on one line of the (phi cos theta, phi sin theta) plane \
-             (one azimuth, or its opposite): a table needs rays spread around the axis",
-            samples.len()
-        )));
-    }
-    Ok(())
+    })
 }
 
 fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {

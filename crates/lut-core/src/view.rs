@@ -77,14 +77,19 @@ pub(crate) fn canvas_centre(width: u32, height: u32) -> Point2<f64> {
     )
 }
 
-/// Checks that an orientation is finite.
+/// The largest turn an orientation angle may be, degrees, either way: one whole turn (larger
+/// values are typing slips, and lose the angle's precision).
+const MAX_TURN_DEG: f64 = 360.0;
+
+/// Checks that an orientation's angles are within a whole turn.
 pub(crate) fn check_orientation(o: &Orientation) -> Result<()> {
     if ![o.yaw_deg, o.pitch_deg, o.roll_deg]
         .iter()
-        .all(|a| a.is_finite())
+        .all(|a| a.abs() <= MAX_TURN_DEG)
     {
         return Err(Error::InvalidParameter(format!(
-            "orientation yaw {} / pitch {} / roll {} deg is not finite",
+            "orientation yaw {:?} / pitch {:?} / roll {:?} deg: each angle must be within \
+             -{MAX_TURN_DEG}..{MAX_TURN_DEG}",
             o.yaw_deg, o.pitch_deg, o.roll_deg
         )));
     }

@@ -7,7 +7,8 @@ use std::path::Path;
 
 use crate::cli::TableArgs;
 use crate::commands::check::write_summary;
-use crate::files::{check_output, note_slow_screening, read_samples, write_atomically};
+use crate::files::{check_output, note_slow_screening, read_samples};
+use crate::outputs::write_atomically;
 
 pub fn run(
     samples_path: &Path,
@@ -18,13 +19,34 @@ pub fn run(
     let options = args.options()?;
     check_output(output, &[samples_path])?;
     let samples = read_samples(samples_path)?;
-    note_slow_screening(samples_path, &samples, true, &mut std::io::stderr().lock())?;
-    let report = CheckReport::new(&samples);
-    let table = Table::from_report(&samples, &report, &options)
-        .with_context(|| format!("cannot build a table from {}", samples_path.display()))?;
-    write_summary(&report, out)?;
-    if args.keep_outliers && report.outliers().next().is_some() {
-        writeln!(out, "outliers kept in the table (--keep-outliers)")?;
+    let built = |table: Result<Table, lut_core::Error>| {
+        table.with_context(|| format!("cannot build a table from {}", samples_path.display()))
+    };
+    let table = if args.keep_outliers {
+        // Every sample goes into the table: no leave-one-out screening, which is what takes
+        // long on large sample sets (`lut check` still screens them).
+        let table = built(Table::from_samples(&samples, &options))?;
+        writeln!(out, "samples: {} distinct rays", samples.len())?;
+        writeln!(
+            out,
+            "outliers: not screened (--keep-outliers); all samples are in the table"
+        )?;
+        table
+    } else {
+        note_slow_screening(samples_path, &samples, true, &mut std::io::stderr().lock())?;
+        let report = CheckReport::new(&samples);
+        let table = built(Table::from_report(&samples, &report, &options))?;
+        write_summary(&report, out)?;
+        table
+    };
+    if table.image_size().is_none() {
+        writeln!(
+            out,
+            "note: {} declares no image size ('# image: WxH'), so the table is in the samples' \
+             own pixel coordinates: it is applied unscaled to every photo, whatever its size \
+             (with the line, photos of another size with the same aspect ratio are scaled)",
+            samples_path.display()
+        )?;
     }
     writeln!(out, "coverage: phi up to {:.2} deg", table.max_phi_deg())?;
     let bytes = table.to_bytes();

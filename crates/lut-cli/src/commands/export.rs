@@ -20,7 +20,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::cli::{ExportArgs, ExportFormat};
-use crate::files::{check_output, load_table, parse_size, write_atomically};
+use crate::files::{check_output, load_table, parse_size};
+use crate::outputs::{Partial, commit};
 
 /// What ffmpeg's maps hold for a pixel that shows nothing.
 const PGM_NOTHING: u16 = u16::MAX;
@@ -64,17 +65,19 @@ pub fn run(args: &ExportArgs, out: &mut dyn Write) -> Result<()> {
             );
         }
     }
+    // Every file is written before any is renamed into place: the set appears whole or not at
+    // all (Ctrl-C or a full disk in the middle leaves none of it).
+    let mut parts = Vec::new();
     for (format, paths) in &files {
         match format {
             ExportFormat::Opencv => {
-                let [x, y] = opencv_maps(&map);
-                write_npy(&paths[0], &map, &x)?;
-                write_npy(&paths[1], &map, &y)?;
+                for (path, values) in paths.iter().zip(opencv_maps(&map)) {
+                    parts.push(npy(path, &map, &values)?);
+                }
             }
             ExportFormat::Ffmpeg => {
-                let [x, y] = ffmpeg_maps(&map);
-                for (path, image) in paths.iter().zip([x, y]) {
-                    write_image(path, image, |image, w| {
+                for (path, image) in paths.iter().zip(ffmpeg_maps(&map)) {
+                    parts.push(Partial::written(path, |w| {
                         use image::codecs::pnm::{GraymapHeader, PnmEncoder, SampleEncoding};
                         // A plain 16-bit P5 graymap (the encoder's own choice would be PAM).
                         let header = GraymapHeader {
@@ -85,16 +88,17 @@ pub fn run(args: &ExportArgs, out: &mut dyn Write) -> Result<()> {
                         };
                         let encoder = PnmEncoder::new(w).with_header(header.into());
                         Ok(image.write_with_encoder(encoder)?)
-                    })?;
+                    })?);
                 }
             }
-            ExportFormat::Stmap => write_image(&paths[0], stmap(&map), |image, w| {
-                Ok(image.write_to(w, image::ImageFormat::OpenExr)?)
-            })?,
+            ExportFormat::Stmap => parts.push(Partial::written(&paths[0], |w| {
+                Ok(stmap(&map).write_to(w, image::ImageFormat::OpenExr)?)
+            })?),
         }
-        for path in paths {
-            writeln!(out, "wrote {}", path.display())?;
-        }
+    }
+    commit(parts)?;
+    for path in files.iter().flat_map(|(_, paths)| paths) {
+        writeln!(out, "wrote {}", path.display())?;
     }
     let (w, h) = map.size();
     let (sw, sh) = map.source_size();
@@ -179,9 +183,10 @@ fn stmap(map: &Map) -> DynamicImage {
     )
 }
 
-fn write_npy(path: &Path, map: &Map, values: &[f32]) -> Result<()> {
+/// A `.npy` file of the map's `values`, written and not yet renamed into place.
+fn npy(path: &Path, map: &Map, values: &[f32]) -> Result<Partial> {
     let (w, h) = map.size();
-    write_atomically(path, |out| {
+    Partial::written(path, |out| {
         use npyz::WriterBuilder;
         let mut writer = npyz::WriteOptions::<f32>::new()
             .default_dtype()
@@ -192,12 +197,4 @@ fn write_npy(path: &Path, map: &Map, values: &[f32]) -> Result<()> {
         writer.finish()?;
         Ok(())
     })
-}
-
-fn write_image(
-    path: &Path,
-    image: DynamicImage,
-    encode: impl FnOnce(&DynamicImage, &mut std::io::BufWriter<&mut std::fs::File>) -> Result<()>,
-) -> Result<()> {
-    write_atomically(path, |w| encode(&image, w))
 }

@@ -6,9 +6,8 @@ use std::io::Write;
 use std::path::Path;
 
 use crate::cli::TableArgs;
-use crate::files::{
-    check_output, load_table, parse_size, read_text, table_options, write_atomically,
-};
+use crate::files::{check_output, load_table, parse_size, read_text, table_options};
+use crate::outputs::{Partial, commit, write_atomically};
 
 pub fn export(table_path: &Path, dir: &Path, args: &TableArgs, out: &mut dyn Write) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -20,8 +19,14 @@ pub fn export(table_path: &Path, dir: &Path, args: &TableArgs, out: &mut dyn Wri
     let (x, y) = DegreeGrid::from_table(&table)
         .to_text()
         .with_context(|| format!("cannot write {} as the report's grid", table_path.display()))?;
-    for (path, text) in paths.iter().zip([x, y]) {
-        write_atomically(path, |w| Ok(w.write_all(text.as_bytes())?))?;
+    // The pair appears whole or not at all.
+    let parts = paths
+        .iter()
+        .zip([x, y])
+        .map(|(path, text)| Partial::written(path, |w| Ok(w.write_all(text.as_bytes())?)))
+        .collect::<Result<_>>()?;
+    commit(parts)?;
+    for path in &paths {
         writeln!(out, "wrote {}", path.display())?;
     }
     Ok(())

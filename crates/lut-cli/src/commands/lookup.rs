@@ -1,8 +1,7 @@
 //! `lut lookup`: rays CSV in, pixels CSV out.
 
 use anyhow::{Context, Result};
-use std::io::BufWriter;
-use std::io::Write;
+use std::io::{BufWriter, Read, Write};
 use std::path::Path;
 
 use crate::cli::TableArgs;
@@ -15,8 +14,17 @@ pub fn run(
     out: &mut dyn Write,
 ) -> Result<()> {
     let table = load_table(table_path, args, &mut std::io::stderr().lock())?;
-    let rays = lut_core::parse_rays(&read_text(rays_path)?)
-        .with_context(|| format!("{}", rays_path.display()))?;
+    // `-` is standard input, as for `--files-from`.
+    let (text, name) = if rays_path == Path::new("-") {
+        let mut text = String::new();
+        std::io::stdin()
+            .read_to_string(&mut text)
+            .context("cannot read the rays from standard input")?;
+        (text, "standard input".to_string())
+    } else {
+        (read_text(rays_path)?, rays_path.display().to_string())
+    };
+    let rays = lut_core::parse_rays(&text).with_context(|| name)?;
     let mut out = BufWriter::new(out);
     let mut write = || -> std::io::Result<()> {
         writeln!(out, "phi_deg,theta_deg,x,y")?;
@@ -29,5 +37,5 @@ pub fn run(
         }
         out.flush()
     };
-    write().context("cannot write the result to standard output")
+    Ok(write()?)
 }

@@ -23,7 +23,8 @@ use plotters::style::colors::colormaps::ViridisRGB;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
-use crate::files::{read_bytes, write_atomically};
+use crate::files::read_bytes;
+use crate::outputs::write_atomically;
 use crate::photo;
 
 /// The picture's width, pixels.

@@ -12,7 +12,8 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use crate::calibration;
-use crate::files::{check_output, parse_size, read_text, write_atomically};
+use crate::files::{check_output, parse_size, read_text};
+use crate::outputs::write_atomically;
 
 /// The lens models of `--model`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -7,7 +7,8 @@ use pdf_writer::{Content, Finish, Name, Pdf, Rect, Ref, Str};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::files::{check_output, write_atomically};
+use crate::files::check_output;
+use crate::outputs::{Partial, commit, write_atomically};
 
 /// The arguments of `lut target`.
 #[derive(Debug, Args)]
@@ -116,9 +117,15 @@ pub fn run(args: &TargetArgs, out: &mut dyn Write) -> Result<()> {
         for name in &names {
             check_output(name, &[])?;
         }
-        for (page, name) in pages.iter().zip(&names) {
-            write_atomically(name, |f| Ok(f.write_all(page.to_svg().as_bytes())?))?;
-        }
+        // The pages appear together or not at all.
+        let parts = pages
+            .iter()
+            .zip(&names)
+            .map(|(page, name)| {
+                Partial::written(name, |f| Ok(f.write_all(page.to_svg().as_bytes())?))
+            })
+            .collect::<Result<_>>()?;
+        commit(parts)?;
         writeln!(
             out,
             "wrote {} to {}: the {w:.1} x {h:.1} mm sheet on {} page(s) and the end cap",

@@ -13,10 +13,16 @@ use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
 use crate::cli::{FormatArg, InterpArg, UndistortArgs};
-use crate::files::{load_table, write_atomically};
+use crate::files::load_table;
 use crate::inputs::{self, Job, Shard};
+use crate::interrupt;
+use crate::outputs::Interrupted;
+use crate::outputs::write_atomically;
 use crate::photo;
-use crate::progress::{self, Reporter};
+use crate::progress::Reporter;
+
+/// `--jobs` may ask for at most this many threads per core.
+const MAX_JOBS_PER_CORE: usize = 4;
 
 /// JPEG quality when `--quality` is not given.
 const DEFAULT_JPEG_QUALITY: u8 = 90;
@@ -40,10 +46,15 @@ impl Settings {
     fn new(args: &UndistortArgs, log: &mut dyn Write) -> Result<Self> {
         // Every flag is checked before the table is loaded (which can mean building it).
         let fill = parse_fill(&args.fill)?;
-        let threads = args.jobs.map_or_else(
-            || std::thread::available_parallelism().map_or(1, |n| n.get()),
-            usize::from,
-        );
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let threads = args.jobs.map_or(cores, usize::from);
+        if threads > MAX_JOBS_PER_CORE * cores {
+            bail!(
+                "--jobs {threads}: at most {} on this machine ({MAX_JOBS_PER_CORE} per core); \
+                 more threads than that only add start-up time and memory",
+                MAX_JOBS_PER_CORE * cores
+            );
+        }
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
@@ -109,20 +120,8 @@ enum Outcome {
     NotDone,
 }
 
-/// The error that stops a photo when Ctrl-C came.
-#[derive(Debug)]
-struct Interrupted;
-
-impl std::fmt::Display for Interrupted {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("interrupted")
-    }
-}
-
-impl std::error::Error for Interrupted {}
-
 fn check_interrupt() -> Result<()> {
-    if progress::interrupted() {
+    if interrupt::interrupted() {
         return Err(Interrupted.into());
     }
     Ok(())
@@ -216,7 +215,7 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
         paths: &args.images,
         files_from: args.files_from.as_deref(),
         recursive: args.recursive,
-        exclude: Some(&args.output),
+        output: Some(&args.output),
     })?;
     let plans = plan_outputs(&expanded.jobs, &args.table, args, settings.format)?;
     let work: Vec<(&Job, &Plan)> = expanded
@@ -232,7 +231,6 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     for (input, reason) in &expanded.problems {
         reporter.failure(&format!("error: {input}: {reason}"));
     }
-    progress::catch_interrupts();
     let maps = Maps::default();
     let outcomes: Vec<Mutex<Option<Outcome>>> = work.iter().map(|_| Mutex::new(None)).collect();
     let next = AtomicUsize::new(0);
@@ -257,6 +255,7 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
             });
         }
     });
+    interrupt::finishing();
     reporter.finish();
 
     let outcomes: Vec<Outcome> = outcomes
@@ -271,21 +270,16 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     let corrected = count(|o| matches!(o, Outcome::Corrected));
     let skipped = count(|o| matches!(o, Outcome::Skipped));
     let not_done = count(|o| matches!(o, Outcome::NotDone));
-    let failures: Vec<(String, &str)> = expanded
-        .problems
+    let failures: Vec<(&Job, &str)> = work
         .iter()
-        .map(|(input, reason)| (input.clone(), reason.as_str()))
-        .chain(
-            work.iter()
-                .zip(&outcomes)
-                .filter_map(|((job, _), o)| match o {
-                    Outcome::Failed(reason) => {
-                        Some((job.input.display().to_string(), reason.as_str()))
-                    }
-                    _ => None,
-                }),
-        )
+        .zip(&outcomes)
+        .filter_map(|((job, _), o)| match o {
+            Outcome::Failed(reason) => Some((*job, reason.as_str())),
+            _ => None,
+        })
         .collect();
+    // Every photo is counted once: corrected, skipped, failed or (after Ctrl-C) not done; the
+    // inputs that gave no photo at all are counted apart.
     let mut log = std::io::stderr().lock();
     write!(log, "corrected {corrected} of {} photo(s)", work.len())?;
     if skipped > 0 {
@@ -297,18 +291,40 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     if !failures.is_empty() {
         write!(log, ", {} failed", failures.len())?;
     }
-    writeln!(log, ", in {:.2} s", start.elapsed().as_secs_f64())?;
-    for (input, reason) in &failures {
-        writeln!(log, "  failed: {input}: {reason}")?;
+    if !expanded.problems.is_empty() {
+        write!(
+            log,
+            ", and {} problem(s) with the inputs",
+            expanded.problems.len()
+        )?;
     }
-    if progress::interrupted() {
+    writeln!(log, ", in {:.2} s", start.elapsed().as_secs_f64())?;
+    for (job, reason) in &failures {
+        writeln!(log, "  failed: {}: {reason}", job.input.display())?;
+    }
+    for (input, reason) in &expanded.problems {
+        writeln!(log, "  input: {input}: {reason}")?;
+    }
+    let leftovers = crate::outputs::unclaimed_leftovers();
+    if !leftovers.is_empty() {
+        writeln!(
+            log,
+            "note: {} temporary file(s) of another machine's or an older version's run, left \
+             alone (delete them when no `lut` is writing there):",
+            leftovers.len()
+        )?;
+        for path in &leftovers {
+            writeln!(log, "  {}", path.display())?;
+        }
+    }
+    if interrupt::interrupted() {
         writeln!(
             log,
             "interrupted: {not_done} photo(s) not corrected; nothing of them was written"
         )?;
-        return Ok(ExitCode::from(130));
+        return Ok(interrupt::exit_code());
     }
-    Ok(if failures.is_empty() {
+    Ok(if failures.is_empty() && expanded.problems.is_empty() {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE
@@ -349,9 +365,9 @@ fn process<'a>(
 }
 
 /// The output path of every job: its relative path under the output folder, with the suffix
-/// and the format's extension. An output that would replace an input (or the table), or that
-/// two photos would share, is refused for that photo; one that exists is skipped unless
-/// `--overwrite`.
+/// and the format's extension. An output that would replace an input (or the table) is refused
+/// for that photo, one that several photos would share for each of them; one that exists is
+/// skipped unless `--overwrite`.
 fn plan_outputs(
     jobs: &[Job],
     table: &Path,
@@ -365,12 +381,12 @@ fn plan_outputs(
         .chain([table])
         .filter_map(|p| std::fs::canonicalize(p).ok())
         .collect();
-    let mut claimed: HashMap<PathBuf, &Path> = HashMap::new();
-    Ok(jobs
+    // The output of every job, or why it has none.
+    let outputs: Vec<std::result::Result<PathBuf, String>> = jobs
         .iter()
         .map(|job| {
             let Some(stem) = job.relative.file_stem() else {
-                return Plan::Refuse(format!("{} has no file name", job.input.display()));
+                return Err(format!("{} has no file name", job.input.display()));
             };
             let mut name = stem.to_os_string();
             name.push(&args.suffix);
@@ -383,24 +399,46 @@ fn plan_outputs(
                 .zip(output.file_name())
                 .is_some_and(|(parent, name)| inputs.contains(&parent.join(name)));
             if replaces_input {
-                return Plan::Refuse(format!(
+                return Err(format!(
                     "the output {} would replace an input; choose another output folder, \
                      --suffix or --format",
                     output.display()
                 ));
             }
-            if let Some(first) = claimed.get(&output) {
-                return Plan::Refuse(format!(
-                    "the output {} is already written for {}",
-                    output.display(),
-                    first.display()
-                ));
-            }
-            claimed.insert(output.clone(), &job.input);
-            if output.exists() && !args.overwrite {
-                Plan::Skip(output)
-            } else {
-                Plan::Write(output)
+            Ok(output)
+        })
+        .collect();
+    // An output that two photos would share is refused for all of them, so what is written
+    // never depends on the order of the inputs.
+    let mut claimants: HashMap<&Path, Vec<&Path>> = HashMap::new();
+    for (job, output) in jobs.iter().zip(&outputs) {
+        if let Ok(output) = output {
+            claimants.entry(output).or_default().push(&job.input);
+        }
+    }
+    Ok(jobs
+        .iter()
+        .zip(&outputs)
+        .map(|(job, output)| match output {
+            Err(reason) => Plan::Refuse(reason.clone()),
+            Ok(output) => {
+                let others: Vec<String> = claimants[output.as_path()]
+                    .iter()
+                    .filter(|&&input| input != job.input)
+                    .map(|input| input.display().to_string())
+                    .collect();
+                if !others.is_empty() {
+                    Plan::Refuse(format!(
+                        "{} would also be the output of {}; give the photos distinct names, \
+                         or correct them into different folders",
+                        output.display(),
+                        others.join(", ")
+                    ))
+                } else if output.exists() && !args.overwrite {
+                    Plan::Skip(output.clone())
+                } else {
+                    Plan::Write(output.clone())
+                }
             }
         })
         .collect())
@@ -414,11 +452,8 @@ fn correct_one<'a>(
     reporter: &Reporter,
 ) -> Result<()> {
     check_interrupt()?;
-    // The caller names the input in every message; these say what went wrong with it. The
-    // whole file is read first, so that pipes (`/dev/stdin`) work too.
-    let bytes = std::fs::read(input).context("cannot open")?;
-    let photo = photo::decode(&bytes, settings.max_pixels)?;
-    drop(bytes);
+    // The caller names the input in every message; these say what went wrong with it.
+    let photo = photo::read(input, settings.max_pixels)?;
     check_interrupt()?;
     let cell = maps.get(settings, (photo.width(), photo.height()), reporter);
     let prepared = match cell.get() {
@@ -435,10 +470,9 @@ fn correct_one<'a>(
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create the folder {}", dir.display()))?;
     }
+    // After Ctrl-C the temporary file is removed and the output never appears.
     write_atomically(output, |w| {
-        photo::encode(corrected, settings.format, settings.quality, w)?;
-        // The last moment to stop: the temporary file is removed, the output never appears.
-        check_interrupt()
+        photo::encode(corrected, settings.format, settings.quality, w)
     })
 }
 
