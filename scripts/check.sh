@@ -39,8 +39,9 @@ RUSTDOCFLAGS="-D warnings" cargo doc --locked --workspace --no-deps
 step "lut-core for wasm32 (no default features)"
 cargo check --locked -p lut-core --no-default-features --target wasm32-unknown-unknown
 
-# Running the fuzz targets needs nightly and cargo-fuzz (minutes to install and build with
-# sanitizers), so CI only lints them on stable; README.md, "Fuzzing", says how to run them.
+# The stable fuzzer of every reader runs in `cargo test` (2 s a reader; scripts/fuzz.sh runs it
+# longer). The cargo-fuzz targets need nightly and cargo-fuzz (minutes to install and build with
+# sanitizers), so CI only lints them on stable; `scripts/fuzz.sh --libfuzzer` runs them.
 step "fuzz targets (lint only)"
 rustfmt --check --edition 2024 fuzz/fuzz_targets/*.rs
 cargo clippy --locked --manifest-path fuzz/Cargo.toml -- -D warnings

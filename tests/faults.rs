@@ -291,6 +291,41 @@ fn an_interrupted_export_leaves_no_part_of_its_set() {
 }
 
 #[test]
+fn an_interrupted_build_writes_nothing() {
+    let env = photos(0);
+    // 63,561 samples: screening them takes seconds.
+    env.lut([
+        "samples",
+        "--model",
+        "equidistant",
+        "--focal",
+        "250",
+        "--size",
+        "800x600",
+        "--step",
+        "0.5x1",
+        "-o",
+        "many.csv",
+    ])
+    .ok();
+    let child = spawn(&env, ["build", "many.csv", "-o", "many.lut"]);
+    std::thread::sleep(Duration::from_millis(300));
+    let asked = Instant::now();
+    signal(&child, "INT");
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    // It stops at once, not after the screening.
+    assert!(
+        asked.elapsed() < Duration::from_millis(500),
+        "{:?}",
+        asked.elapsed()
+    );
+    assert!(!env.path("many.lut").exists());
+    assert!(!has_partial(env.dir.path()));
+}
+
+#[test]
 fn sigterm_stops_a_batch_with_143_and_a_slow_photo_is_not_waited_for() {
     let env = photos(3);
     let child = spawn(

@@ -17,6 +17,7 @@ mod faults;
 mod fc_e8;
 mod golden;
 mod models;
+mod soak;
 mod target;
 mod view_chain_props;
 mod views;

@@ -4,6 +4,8 @@ mod calibration;
 mod cli;
 mod commands;
 mod files;
+#[cfg(test)]
+mod fuzz;
 mod inputs;
 mod interrupt;
 mod outputs;
@@ -75,7 +77,7 @@ fn main() -> ExitCode {
             // The one place the CLI reports an error.
             #[allow(clippy::print_stderr)]
             {
-                eprintln!("error: {err:#}");
+                eprintln!("error: {}", short_numbers(&format!("{err:#}")));
             }
             ExitCode::FAILURE
         }
@@ -103,6 +105,28 @@ fn on_stdout(e: std::io::Error) -> std::io::Error {
     std::io::Error::new(e.kind(), format!("cannot write to standard output: {e}"))
 }
 
+/// `text` with every number written out in more than 20 digits (how Rust prints `1e308`) in
+/// scientific notation instead, so that an absurd value gives a short message.
+fn short_numbers(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+        out.push_str(&rest[..start]);
+        let number = &rest[start..];
+        let end = number
+            .find(|c: char| !c.is_ascii_digit() && c != '.')
+            .unwrap_or(number.len());
+        let (digits, after) = number.split_at(end);
+        match digits.parse::<f64>() {
+            Ok(v) if digits.len() > 20 => out.push_str(&format!("{v:e}")),
+            _ => out.push_str(digits),
+        }
+        rest = after;
+    }
+    out.push_str(rest);
+    out
+}
+
 /// A reader that closed the pipe (`lut lookup ... | head`) is not a failure.
 fn is_broken_pipe(err: &anyhow::Error) -> bool {
     err.chain().any(|cause| {
@@ -110,4 +134,18 @@ fn is_broken_pipe(err: &anyhow::Error) -> bool {
             .downcast_ref::<std::io::Error>()
             .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn long_numbers_are_shortened() {
+        let huge = format!("--max-phi {}: expected degrees", 1e308);
+        assert_eq!(
+            super::short_numbers(&huge),
+            "--max-phi 1e308: expected degrees"
+        );
+        let plain = "line 12: x = 3.25 at byte 1234567";
+        assert_eq!(super::short_numbers(plain), plain);
+    }
 }

@@ -148,6 +148,15 @@ impl Target {
                 o.theta_step_deg
             ));
         }
+        let rings = o.phi_max_deg / o.phi_step_deg;
+        let columns = 360.0 / o.theta_step_deg;
+        if rings > MAX_LINES || columns > MAX_LINES {
+            return bad(format!(
+                "a phi step of {} deg and a theta step of {} deg make {rings:.0} rings and \
+                 {columns:.0} columns: at most {MAX_LINES} of each",
+                o.phi_step_deg, o.theta_step_deg
+            ));
+        }
         let (w, h) = o.page_mm;
         let drawable =
             o.margin_mm >= 0.0 && w - 2.0 * o.margin_mm >= 50.0 && h - 2.0 * o.margin_mm >= 50.0;
@@ -159,7 +168,7 @@ impl Target {
         }
         let target = Target { options };
         let (cols, rows) = target.tiles();
-        if cols * rows > 10_000 {
+        if cols.saturating_mul(rows) > 10_000 {
             return bad(format!(
                 "the sheet needs {} pages of {w} x {h} mm: more than 10000",
                 cols * rows
@@ -543,6 +552,10 @@ impl Target {
 }
 
 /// Room above the first ring and below the lowest line, for labels, mm.
+/// The most rings, and the most columns, a sheet may have (a tenth of a degree apart round the
+/// tube; the report's sheet has 9 and 24).
+const MAX_LINES: f64 = 3600.0;
+
 const SHEET_BAND_MM: f64 = 10.0;
 /// Room at the bottom of each page for the footer, mm.
 const FOOTER_MM: f64 = 16.0;
@@ -704,6 +717,9 @@ mod tests {
         assert!(with(|o| o.diameter_mm = 0.0).contains("must be positive"));
         assert!(with(|o| o.phi_max_deg = 180.0).contains("outside (0, 180)"));
         assert!(with(|o| o.page_mm = (60.0, 60.0)).contains("less than 50 x 50"));
-        assert!(with(|o| o.phi_step_deg = 0.001).contains("more than 10000"));
+        assert!(with(|o| o.diameter_mm = 1e6).contains("more than 10000"));
+        // Before the lines are counted (a theta step of 1e-9 degrees asked for 2.9 TB).
+        assert!(with(|o| o.phi_step_deg = 0.001).contains("90000 rings"));
+        assert!(with(|o| o.theta_step_deg = 1e-9).contains("at most 3600 of each"));
     }
 }
