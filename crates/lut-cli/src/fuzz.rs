@@ -352,3 +352,12 @@ fn fuzz_photo_decoding() {
         }
     });
 }
+
+#[test]
+#[should_panic(expected = "planted: a panic on")]
+fn the_fuzzer_finds_a_planted_panic() {
+    let seeds = [("seed".to_string(), b"phi_deg,theta_deg\n10,20\n".to_vec())];
+    fuzz("planted", &seeds, |_, bytes| {
+        assert!(!bytes.contains(&0xFF), "a planted bug");
+    });
+}
