@@ -7,6 +7,7 @@
 mod util;
 
 mod accuracy;
+mod antialiasing;
 mod batch;
 mod check_plot;
 mod cli;

@@ -62,6 +62,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         lut_core::remap_into(&photo, &map, &options(Interpolation::Bilinear), &mut output)
     });
     output.save(out)?;
+    let (area_s, _) = median_time(runs, || {
+        lut_core::remap_into(&photo, &map, &options(Interpolation::Area), &mut output)
+    });
     let (whole_s, _) = median_time(runs, || -> Result<_, lut_core::Error> {
         let map = Map::new(&table, &view, pw, ph)?;
         lut_core::remap(&photo, &map, &options(Interpolation::Bilinear))
@@ -79,7 +82,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => String::new(),
     };
     println!(
-        "{{\"map\": {map_s}, \"remap_nearest\": {nearest_s}, \"remap_bilinear\": {bilinear_s}, \"whole\": {whole_s}{gpu}}}"
+        "{{\"map\": {map_s}, \"remap_nearest\": {nearest_s}, \"remap_bilinear\": {bilinear_s}, \"remap_area\": {area_s}, \"whole\": {whole_s}{gpu}}}"
     );
     Ok(())
 }

@@ -38,11 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (t, map) = median_time(|| Map::new(&table, &view, photo.width(), photo.height()));
         let map = map?;
         println!("{w}x{h}: map {t:.3} s ({:.2} Mpx/s)", mpx / t);
-        for interpolation in [
-            Interpolation::Nearest,
-            Interpolation::Bilinear,
-            Interpolation::Bicubic,
-        ] {
+        for interpolation in Interpolation::ALL {
             let options = RemapOptions {
                 interpolation,
                 fill: image::Rgb([0, 0, 0]),

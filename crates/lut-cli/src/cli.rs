@@ -191,9 +191,9 @@ pub struct UndistortArgs {
     /// Sampling method.
     #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
     pub interp: InterpArg,
-    /// Resample on the GPU (wgpu: Vulkan, Metal, DX12 or OpenGL; WGPU_BACKEND and
-    /// WGPU_ADAPTER_NAME pick one), within one grey level of the CPU. 8-bit photos only; the
-    /// maps are still built on the CPU.
+    /// Build the maps and resample on the GPU (wgpu: Vulkan, Metal, DX12 or OpenGL;
+    /// WGPU_BACKEND and WGPU_ADAPTER_NAME pick one), within two grey levels of the CPU. 8-bit
+    /// photos only; not with --interp area.
     #[arg(long)]
     pub gpu: bool,
     /// Colour for pixels the lens does not see: GRAY, R,G,B or R,G,B,A, 0-255.
@@ -305,9 +305,15 @@ pub enum MaskArg {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum InterpArg {
+    /// The nearest pixel.
     Nearest,
+    /// Bilinear between the four nearest pixels.
     Bilinear,
+    /// Catmull-Rom over the sixteen nearest pixels.
     Bicubic,
+    /// Antialiased: filtered over each pixel's footprint where the view shrinks the photo
+    /// (no moiré), bilinear where it magnifies; not with --gpu.
+    Area,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

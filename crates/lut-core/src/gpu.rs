@@ -353,7 +353,7 @@ impl GpuRemapper {
             source_height: source.height(),
             pixels: pixel_count,
             channels: channels as u32,
-            interpolation: interpolation_code(options.interpolation),
+            interpolation: interpolation_code(options.interpolation)?,
             fill,
             width,
             _pad: 0,
@@ -470,11 +470,14 @@ impl GpuRemapper {
 }
 
 /// `interpolation` in `remap.wgsl`.
-fn interpolation_code(interpolation: Interpolation) -> u32 {
+fn interpolation_code(interpolation: Interpolation) -> Result<u32> {
     match interpolation {
-        Interpolation::Nearest => 0,
-        Interpolation::Bilinear => 1,
-        _ => 2,
+        Interpolation::Nearest => Ok(0),
+        Interpolation::Bilinear => Ok(1),
+        Interpolation::Bicubic => Ok(2),
+        Interpolation::Area => Err(Error::Gpu(
+            "antialiased sampling (area) is not on the GPU yet: remap on the CPU".into(),
+        )),
     }
 }
 

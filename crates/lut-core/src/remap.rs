@@ -6,6 +6,7 @@ use crate::parallel::for_each_row;
 use image::{ImageBuffer, Pixel, Primitive};
 use num_traits::{NumCast, ToPrimitive};
 
+mod area;
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 
@@ -21,6 +22,21 @@ pub enum Interpolation {
     /// Bicubic (Catmull-Rom, `a = -0.5`) over the sixteen nearest pixels, clamped to the
     /// channel's range.
     Bicubic,
+    /// Antialiased: where the view shrinks the photo, each output pixel is filtered over the
+    /// footprint it covers (the map's local Jacobian) from a box-filtered mip pyramid, with up
+    /// to 16 taps along the footprint's long axis, as a GPU's anisotropic filter; where the
+    /// view magnifies, exactly [`Interpolation::Bilinear`]. The CPU path only.
+    Area,
+}
+
+impl Interpolation {
+    /// Every method, in the order of increasing cost.
+    pub const ALL: [Interpolation; 4] = [
+        Interpolation::Nearest,
+        Interpolation::Bilinear,
+        Interpolation::Bicubic,
+        Interpolation::Area,
+    ];
 }
 
 /// How to remap.
@@ -198,17 +214,21 @@ where
     let fill = options.fill;
     let fill = fill.channels();
     let coords = map.positions();
+    let pyramid = (options.interpolation == Interpolation::Area)
+        .then(|| area::Pyramid::new(&sampler, coords, width as usize));
     for_each_row(
         out.as_mut(),
         row_len,
-        || vec![0f32; channels],
+        || vec![0f32; 2 * channels],
         |acc, r, row_out| {
-            let coords = &coords[r * width as usize..(r + 1) * width as usize];
             let row = Row {
                 sampler: &sampler,
                 interpolation: options.interpolation,
                 fill,
-                coords,
+                coords: &coords[r * width as usize..(r + 1) * width as usize],
+                map: coords,
+                r,
+                pyramid: pyramid.as_ref(),
             };
             // The channel count as a constant, so that the per-channel loops unroll.
             match channels {
@@ -224,17 +244,25 @@ where
 }
 
 /// One output row's work.
+#[derive(Clone, Copy)]
 struct Row<'a, S> {
     sampler: &'a Sampler<'a, S>,
     interpolation: Interpolation,
     fill: &'a [S],
+    /// The row's positions.
     coords: &'a [[f32; 2]],
+    /// The whole map's positions, and the row's index in it (for the footprints).
+    map: &'a [[f32; 2]],
+    r: usize,
+    /// The photo's pyramid, for [`Interpolation::Area`].
+    pyramid: Option<&'a area::Pyramid>,
 }
 
 impl<S: Channel> Row<'_, S> {
     /// Fills `out` (one output row); `C` is the channel count, or 0 for "not known at compile
     /// time" (any count, slower).
-    fn remap<const C: usize>(&self, out: &mut [S], acc: &mut [f32]) {
+    fn remap<const C: usize>(&self, out: &mut [S], scratch: &mut [f32]) {
+        let (acc, _) = scratch.split_at_mut(scratch.len() / 2);
         let sampler = self.sampler;
         // A constant where `C` is known, so that every copy and loop below unrolls.
         let channels = if C > 0 { C } else { sampler.channels };
@@ -269,6 +297,31 @@ impl<S: Channel> Row<'_, S> {
                     sampler.store(acc, dst);
                 }
             }),
+            Interpolation::Area => {
+                // Bilinear everywhere first (with its fast paths), then the pixels whose
+                // footprint is wider than a pixel are filtered over it instead.
+                let bilinear = Row {
+                    interpolation: Interpolation::Bilinear,
+                    ..*self
+                };
+                bilinear.remap::<C>(out, scratch);
+                let (acc, tap) = scratch.split_at_mut(scratch.len() / 2);
+                let pyramid = self.pyramid.expect("built for Area");
+                if !pyramid.may_shrink(self.r) {
+                    return;
+                }
+                let width = self.coords.len();
+                let height = self.map.len() / width;
+                for (c, dst) in out.chunks_exact_mut(channels).enumerate() {
+                    let footprint =
+                        area::Footprint::shrinking_at(self.map, width, height, self.r, c);
+                    if let Some(footprint) = footprint {
+                        let [x, y] = self.coords[c];
+                        pyramid.sample(sampler, &footprint, (x, y), acc, tap);
+                        sampler.store(acc, dst);
+                    }
+                }
+            }
         }
     }
 
