@@ -242,9 +242,8 @@ fn area_sampling_halves_the_flicker_of_a_turning_view() {
 }
 
 #[test]
-fn lut_undistort_takes_interp_area_on_the_cpu() {
-    use crate::util::*;
-    let env = TestEnv::new();
+fn lut_undistort_takes_interp_area() {
+    let env = crate::util::TestEnv::new();
     env.copy_asset("samyang-12mm/samples.csv", "s.csv");
     env.copy_asset("samyang-12mm/street.jpg", "street.jpg");
     // A thumbnail: the 722x482 photo into 120x90.
@@ -275,21 +274,4 @@ fn lut_undistort_takes_interp_area_on_the_cpu() {
         area, bilinear,
         "the thumbnail shrinks the photo: area sampling filters it"
     );
-    let run = env
-        .lut(
-            [
-                "undistort",
-                "s.csv",
-                "street.jpg",
-                "-o",
-                "gpu",
-                "--interp",
-                "area",
-                "--gpu",
-            ]
-            .into_iter()
-            .chain(view),
-        )
-        .failed();
-    assert_contains(&run.stderr, "--interp area is not on the GPU yet");
 }

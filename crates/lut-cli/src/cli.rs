@@ -193,7 +193,7 @@ pub struct UndistortArgs {
     pub interp: InterpArg,
     /// Build the maps and resample on the GPU (wgpu: Vulkan, Metal, DX12 or OpenGL;
     /// WGPU_BACKEND and WGPU_ADAPTER_NAME pick one), within two grey levels of the CPU. 8-bit
-    /// photos only; not with --interp area.
+    /// photos only.
     #[arg(long)]
     pub gpu: bool,
     /// Colour for pixels the lens does not see: GRAY, R,G,B or R,G,B,A, 0-255.
@@ -312,7 +312,7 @@ pub enum InterpArg {
     /// Catmull-Rom over the sixteen nearest pixels.
     Bicubic,
     /// Antialiased: filtered over each pixel's footprint where the view shrinks the photo
-    /// (no moiré), bilinear where it magnifies; not with --gpu.
+    /// (no moiré), bilinear where it magnifies.
     Area,
 }
 

@@ -172,6 +172,7 @@ impl GpuRemapper {
                 Binding::Storage(1, true),
                 Binding::Storage(2, true),
                 Binding::Storage(3, false),
+                Binding::Storage(6, true),
             ],
         );
         let view_wgsl = [remap_wgsl, TABLE_WGSL, include_str!("view_input.wgsl")].concat();
@@ -187,6 +188,7 @@ impl GpuRemapper {
                 Binding::Storage(3, false),
                 Binding::Uniform(4),
                 Binding::Texture(5),
+                Binding::Storage(6, true),
             ],
         );
         let map = Pipeline::new(
@@ -234,7 +236,7 @@ impl GpuRemapper {
     {
         map.check_photo(source.width(), source.height())?;
         let (width, height) = map.size();
-        let job = self.job(source, (width, height), options)?;
+        let job = self.job(source, Some(map), (width, height), options)?;
         let Some(job) = job else {
             // Nothing to draw (wgpu refuses empty buffers).
             return Ok(Image::<P>::new(width, height));
@@ -255,6 +257,7 @@ impl GpuRemapper {
                 (1, job.photo.as_entire_binding()),
                 (2, map_buffer.as_entire_binding()),
                 (3, job.output.as_entire_binding()),
+                (6, job.pyramid.as_entire_binding()),
             ],
             job.quads,
             &job.output,
@@ -311,10 +314,12 @@ impl GpuRemapper {
     }
 
     /// The parts of a remap of `source` into a `width x height` output common to both
-    /// pipelines: the uniforms, the photo and the output buffers. `None` for an empty output.
+    /// pipelines: the uniforms, the photo, its pyramid (for area sampling: the levels `map`
+    /// needs, or all of them) and the output buffers. `None` for an empty output.
     fn job<P>(
         &self,
         source: &Image<P>,
+        map: Option<&Map>,
         (width, height): (u32, u32),
         options: &RemapOptions<P>,
     ) -> Result<Option<Job<P>>>
@@ -353,12 +358,26 @@ impl GpuRemapper {
             source_height: source.height(),
             pixels: pixel_count,
             channels: channels as u32,
-            interpolation: interpolation_code(options.interpolation)?,
+            interpolation: interpolation_code(options.interpolation),
             fill,
             width,
             _pad: 0,
         };
+        let pyramid = match options.interpolation {
+            Interpolation::Area => crate::remap::pyramid_words(source, map),
+            // No levels (the binding needs a buffer).
+            _ => vec![0],
+        };
+        self.check_size(
+            pyramid.len() as u64 * 4,
+            format_args!("the photo's pyramid"),
+        )?;
         Ok(Some(Job {
+            pyramid: self.buffer(
+                "pyramid",
+                bytemuck::cast_slice(&pyramid),
+                wgpu::BufferUsages::STORAGE,
+            ),
             params: self.buffer(
                 "params",
                 bytemuck::bytes_of(&params),
@@ -470,14 +489,12 @@ impl GpuRemapper {
 }
 
 /// `interpolation` in `remap.wgsl`.
-fn interpolation_code(interpolation: Interpolation) -> Result<u32> {
+fn interpolation_code(interpolation: Interpolation) -> u32 {
     match interpolation {
-        Interpolation::Nearest => Ok(0),
-        Interpolation::Bilinear => Ok(1),
-        Interpolation::Bicubic => Ok(2),
-        Interpolation::Area => Err(Error::Gpu(
-            "antialiased sampling (area) is not on the GPU yet: remap on the CPU".into(),
-        )),
+        Interpolation::Nearest => 0,
+        Interpolation::Bilinear => 1,
+        Interpolation::Bicubic => 2,
+        Interpolation::Area => 3,
     }
 }
 
@@ -485,6 +502,7 @@ fn interpolation_code(interpolation: Interpolation) -> Result<u32> {
 struct Job<P> {
     params: wgpu::Buffer,
     photo: wgpu::Buffer,
+    pyramid: wgpu::Buffer,
     output: wgpu::Buffer,
     quads: u32,
     pixels: usize,
@@ -540,7 +558,7 @@ impl GpuCorrector<'_> {
             )));
         }
         let view_uniforms = self.view_uniforms(view)?;
-        let Some(job) = self.gpu.job(photo, view.size(), options)? else {
+        let Some(job) = self.gpu.job(photo, None, view.size(), options)? else {
             return Ok(Image::<P>::new(view.size().0, view.size().1));
         };
         let bytes = self.gpu.run(
@@ -552,6 +570,7 @@ impl GpuCorrector<'_> {
                 (3, job.output.as_entire_binding()),
                 (4, self.uniforms.as_entire_binding()),
                 (5, wgpu::BindingResource::TextureView(&self.grid)),
+                (6, job.pyramid.as_entire_binding()),
             ],
             job.quads,
             &job.output,

@@ -243,6 +243,25 @@ where
     Ok(())
 }
 
+/// The box-filtered pyramid of an 8-bit photo for [`Interpolation::Area`] on the GPU, packed
+/// as `remap.wgsl` reads it: the levels `map` needs, or every level without a map.
+#[cfg(feature = "gpu")]
+pub(crate) fn pyramid_words<P: Pixel<Subpixel = u8>>(
+    source: &Image<P>,
+    map: Option<&Map>,
+) -> Vec<u32> {
+    let sampler = Sampler {
+        data: source.as_raw(),
+        width: source.width() as usize,
+        height: source.height() as usize,
+        channels: P::CHANNEL_COUNT as usize,
+        max: 255.0,
+        integer: true,
+    };
+    let map = map.map(|m| (m.positions(), m.size().0 as usize));
+    area::Pyramid::with_levels(&sampler, map).words()
+}
+
 /// One output row's work.
 #[derive(Clone, Copy)]
 struct Row<'a, S> {

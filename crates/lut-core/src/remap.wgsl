@@ -2,7 +2,8 @@
 // bytes (no conversion before or after), and each invocation writes four output pixels (whole
 // words), sampling the photo with the same arithmetic as the CPU path in remap.rs: nearest,
 // 8-bit bilinear in fixed point (1/256 pixel) where all four taps are on the photo and in
-// floating point at its edge, and Catmull-Rom bicubic. Where to sample comes from
+// floating point at its edge, Catmull-Rom bicubic, and area (antialiased: remap/area.rs, the
+// same footprints, taps and pyramid). Where to sample comes from
 // `source_position(k)`, which the shader that includes this defines: from a map's positions
 // (map_input.wgsl) or from a view and a table (view_input.wgsl).
 
@@ -11,7 +12,7 @@ struct Params {
     source_height: u32,
     pixels: u32,         // output pixels, width x height
     channels: u32,       // 1 to 4, bytes per pixel of photo and output
-    interpolation: u32,  // 0 nearest, 1 bilinear, 2 bicubic
+    interpolation: u32,  // 0 nearest, 1 bilinear, 2 bicubic, 3 area
     fill: u32,           // the fill's channels, byte k at bits 8k
     width: u32,          // output width
     _pad1: u32,
@@ -22,6 +23,9 @@ struct Params {
 @group(0) @binding(1) var<storage, read> source: array<u32>;
 // The output's bytes, like the photo's.
 @group(0) @binding(3) var<storage, read_write> output: array<u32>;
+// The photo's box-filtered pyramid for area sampling (remap/area.rs, `Pyramid::words`): the
+// level count, each level's offset (words), width and height, then the texels' f32 bits.
+@group(0) @binding(6) var<storage, read> pyramid: array<u32>;
 
 const WEIGHT_BITS: u32 = 8u;
 
@@ -121,6 +125,120 @@ fn bicubic(p: vec2<f32>) -> vec4<u32> {
     return store(acc);
 }
 
+// Area sampling, as remap/area.rs: the most taps a footprint side gets on one level.
+const MAX_TAPS: f32 = 8.0;
+
+// Bilinear in floating point, the CPU's `bilinear_photo` (taps repeated from the border).
+fn bilinear_f32(p: vec2<f32>) -> vec4<f32> {
+    let base = floor(p);
+    let f = p - base;
+    let x0 = i32(base.x);
+    let y0 = i32(base.y);
+    let t = texel(x0, y0) + f.x * (texel(x0 + 1, y0) - texel(x0, y0));
+    let b = texel(x0, y0 + 1) + f.x * (texel(x0 + 1, y0 + 1) - texel(x0, y0 + 1));
+    return t + f.y * (b - t);
+}
+
+fn level_texel(level: u32, x: i32, y: i32) -> vec4<f32> {
+    let info = 1u + 3u * (level - 1u);
+    let w = pyramid[info + 1u];
+    let h = pyramid[info + 2u];
+    let cx = u32(clamp(x, 0, i32(w) - 1));
+    let cy = u32(clamp(y, 0, i32(h) - 1));
+    let at = pyramid[info] + (cy * w + cx) * params.channels;
+    var v = vec4<f32>(0.0);
+    for (var c = 0u; c < params.channels; c++) {
+        v[c] = bitcast<f32>(pyramid[at + c]);
+    }
+    return v;
+}
+
+// Bilinear on level `level` (from 1) at the photo's position p, as area.rs's `bilinear`.
+fn level_bilinear(level: u32, p: vec2<f32>) -> vec4<f32> {
+    let q = (p + 0.5) * exp2(-f32(level)) - 0.5;
+    let base = floor(q);
+    let f = q - base;
+    let x0 = i32(base.x);
+    let y0 = i32(base.y);
+    let top = level_texel(level, x0, y0) * (1.0 - f.x) + level_texel(level, x0 + 1, y0) * f.x;
+    let bottom = level_texel(level, x0, y0 + 1) * (1.0 - f.x)
+        + level_texel(level, x0 + 1, y0 + 1) * f.x;
+    return top * (1.0 - f.y) + bottom * f.y;
+}
+
+// The photo's displacement between two neighbours of an output pixel at `here`: central where
+// both are covered, else one-sided; w = 0 where neither is.
+fn difference(before: vec3<f32>, after: vec3<f32>, here: vec2<f32>) -> vec3<f32> {
+    if before.z != 0.0 && after.z != 0.0 {
+        return vec3<f32>((after.xy - before.xy) * 0.5, 1.0);
+    }
+    if before.z != 0.0 {
+        return vec3<f32>(here - before.xy, 1.0);
+    }
+    if after.z != 0.0 {
+        return vec3<f32>(after.xy - here, 1.0);
+    }
+    return vec3<f32>(0.0);
+}
+
+fn taps(length: f32) -> u32 {
+    return u32(clamp(floor(length + 0.5), 1.0, MAX_TAPS));
+}
+
+// Output pixel k at p: the mean of the photo over its footprint where a side of it is 1.5
+// pixels or longer, else bilinear (remap/area.rs).
+fn area(k: u32, p: vec2<f32>) -> vec4<u32> {
+    let c = k % params.width;
+    let r = k / params.width;
+    let rows = params.pixels / params.width;
+    let none = vec3<f32>(0.0);
+    var left = none;
+    var right = none;
+    var up = none;
+    var down = none;
+    if c > 0u {
+        left = source_position(k - 1u);
+    }
+    if c + 1u < params.width {
+        right = source_position(k + 1u);
+    }
+    if r > 0u {
+        up = source_position(k - params.width);
+    }
+    if r + 1u < rows {
+        down = source_position(k + params.width);
+    }
+    let du = difference(left, right, p);
+    let dv = difference(up, down, p);
+    let lu = length(du.xy);
+    let lv = length(dv.xy);
+    if du.z == 0.0 || dv.z == 0.0 || max(dot(du.xy, du.xy), dot(dv.xy, dv.xy)) < 2.25 {
+        return bilinear(p);
+    }
+    let longest = max(lu, lv) / MAX_TAPS;
+    var level = 0u;
+    if longest > 1.0 {
+        level = min(u32(ceil(log2(longest))), pyramid[0]);
+    }
+    let texel_size = exp2(f32(level));
+    let nu = taps(lu / texel_size);
+    let nv = taps(lv / texel_size);
+    var acc = vec4<f32>(0.0);
+    for (var j = 0u; j < nv; j++) {
+        let t = (f32(j) + 0.5) / f32(nv) - 0.5;
+        for (var i = 0u; i < nu; i++) {
+            let s = (f32(i) + 0.5) / f32(nu) - 0.5;
+            let at = p + s * du.xy + t * dv.xy;
+            if level == 0u {
+                acc += bilinear_f32(at);
+            } else {
+                acc += level_bilinear(level, at);
+            }
+        }
+    }
+    return store(acc / f32(nu * nv));
+}
+
 // The channels of output pixel k.
 fn sample(k: u32) -> vec4<u32> {
     let position = source_position(k);
@@ -139,6 +257,9 @@ fn sample(k: u32) -> vec4<u32> {
         }
         case 1u: {
             return bilinear(p);
+        }
+        case 3u: {
+            return area(k, p);
         }
         default: {
             return bicubic(p);

@@ -279,3 +279,56 @@ fn the_gpu_maps_and_corrects_every_view_like_the_cpu() {
         .unwrap_err();
     assert!(e.to_string().contains("800x800"), "{e}");
 }
+
+/// Area sampling on the GPU against the CPU's: through a CPU map (`GpuRemapper::remap`) and
+/// from the table (`GpuCorrector`), on views that shrink the photo 2-6x and 10-30x (the
+/// pyramid's levels).
+#[test]
+fn the_gpu_filters_like_the_cpu_in_area_sampling() {
+    let Some(gpu) = gpu() else { return };
+    let text = include_str!("../../../assets/fc-e8-samples.csv");
+    let table =
+        Table::from_samples(&Samples::parse(text).unwrap(), &TableOptions::default()).unwrap();
+    let photo = photo::<Rgb<u8>>();
+    let options = RemapOptions {
+        interpolation: Interpolation::Area,
+        fill: Rgb([0, 0, 0]),
+    };
+    let corrector = gpu.corrector(&table, PHOTO, PHOTO).unwrap();
+    for (name, view) in [
+        (
+            "2-6x",
+            Perspective::with_canvas(40.0, 120.0, 97, 71).unwrap(),
+        ),
+        (
+            "10-30x",
+            Perspective::with_canvas(8.0, 120.0, 19, 15).unwrap(),
+        ),
+    ] {
+        let map = Map::new(&table, &view, PHOTO, PHOTO).unwrap();
+        let cpu = lut_core::remap(&photo, &map, &options).unwrap();
+        let bilinear = lut_core::remap(
+            &photo,
+            &map,
+            &RemapOptions {
+                interpolation: Interpolation::Bilinear,
+                ..options
+            },
+        )
+        .unwrap();
+        assert!(
+            compare(&cpu, &bilinear).1 > 0.5,
+            "{name}: the view should shrink"
+        );
+        let through_map = gpu.remap(&photo, &map, &options).unwrap();
+        let (max, share) = compare(&cpu, &through_map);
+        eprintln!("area {name}, through the map: up to {max} levels apart, in {share:.2e}");
+        assert!(max <= 1 && share <= 1e-3, "{name}: {max} levels, {share}");
+        // From the table the positions differ by thousandths of a pixel, and so do the
+        // footprints: a pixel at the threshold may be filtered on one side only.
+        let from_table = corrector.correct(&photo, &view, &options).unwrap();
+        let (max, share) = compare(&cpu, &from_table);
+        eprintln!("area {name}, from the table: up to {max} levels apart, in {share:.2e}");
+        assert!(max <= 2 && share <= 1e-2, "{name}: {max} levels, {share}");
+    }
+}

@@ -60,9 +60,6 @@ impl Settings {
             .build()
             .context("cannot start the worker threads")?;
         let view = crate::view_args::build_view(&args.view)?;
-        if args.gpu && args.interp == InterpArg::Area {
-            bail!("--interp area is not on the GPU yet: leave out --gpu (or choose bilinear)");
-        }
         let gpu = args
             .gpu
             .then(GpuRemapper::new)

@@ -58,6 +58,16 @@ impl Pyramid {
         coords: &[[f32; 2]],
         width: usize,
     ) -> Self {
+        Self::with_levels(photo, Some((coords, width)))
+    }
+
+    /// The pyramid with the levels a map's footprints need (all of them down to a texel
+    /// without a map: for the GPU, whose views change without a map on the CPU).
+    pub(super) fn with_levels<S: Primitive + Sync>(
+        photo: &Sampler<'_, S>,
+        map: Option<(&[[f32; 2]], usize)>,
+    ) -> Self {
+        let (coords, width) = map.unwrap_or((&[], 1));
         let height = coords.len() / width.max(1);
         let mut longest = 1f32;
         let mut sampled = vec![false; height.div_ceil(BAND_ROWS)];
@@ -72,6 +82,9 @@ impl Pyramid {
         let bands = (0..sampled.len())
             .map(|b| sampled[b.saturating_sub(1)..(b + 2).min(sampled.len())].contains(&true))
             .collect();
+        if map.is_none() {
+            longest = photo.width.max(photo.height) as f32;
+        }
         let count = ((longest / MAX_TAPS as f32).log2().ceil().max(0.0) as usize).min(24);
         let channels = photo.channels;
         let mut levels: Vec<Level> = Vec::new();
@@ -98,6 +111,24 @@ impl Pyramid {
             });
         }
         Pyramid { levels, bands }
+    }
+
+    /// The levels as the GPU's shader reads them (`remap.wgsl`, `pyramid`): the level count,
+    /// then each level's offset (in words, from the start), width and height, then the
+    /// texels' `f32` bits.
+    #[cfg(feature = "gpu")]
+    pub(super) fn words(&self) -> Vec<u32> {
+        let header = 1 + 3 * self.levels.len();
+        let mut words = vec![self.levels.len() as u32];
+        let mut offset = header;
+        for l in &self.levels {
+            words.extend([offset as u32, l.width as u32, l.height as u32]);
+            offset += l.data.len();
+        }
+        for l in &self.levels {
+            words.extend(l.data.iter().map(|v| v.to_bits()));
+        }
+        words
     }
 
     /// Whether output row `r` may hold footprints to filter.
@@ -204,7 +235,8 @@ fn halve<T: Sync>(
 /// The taps across a footprint side `length` texels long: one a texel, rounded (a bilinear
 /// tap's own filter spans a texel either way, so a side of up to 1.5 needs no second one).
 fn taps(length: f32) -> usize {
-    (length.round() as usize).clamp(1, MAX_TAPS)
+    // floor(length + 0.5), as the GPU's shader rounds (WGSL's `round` rounds half to even).
+    ((length + 0.5) as usize).clamp(1, MAX_TAPS)
 }
 
 /// Bilinear sampling of the photo into `f32` channels: directly where all four taps lie on
