@@ -87,7 +87,7 @@ pub use models::{
 };
 pub use panorama::{Cylindrical, Equirectangular};
 pub use ray::Ray;
-pub use remap::{Channel, Image, Interpolation, RemapOptions, remap, remap_into};
+pub use remap::{Channel, Image, Interpolation, RemapOptions, area_pyramid, remap, remap_into};
 pub use report::{CheckReport, ErrorSummary, SampleCheck};
 pub use samples::{ImageSize, MERGE_TOLERANCE_PX, RayRow, Sample, Samples, parse_rays};
 pub use shader::{ShaderTable, TABLE_WGSL, TableUniforms, ViewUniforms};

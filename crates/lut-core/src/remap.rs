@@ -243,6 +243,17 @@ where
     Ok(())
 }
 
+/// The box-filtered levels of an 8-bit photo that [`Interpolation::Area`] reads where a
+/// footprint is longer than 8 pixels: each level half the one before (2x2 means, an odd last
+/// row or column repeated), down to the one on which the whole photo is 8 pixels long, rounded
+/// to 8 bits; for a GPU texture's mip levels (the web page's).
+pub fn area_pyramid<P: Pixel<Subpixel = u8>>(photo: &Image<P>) -> Vec<Image<P>> {
+    area::Pyramid::with_levels(&Sampler::of_8_bit(photo), None)
+        .levels_u8()
+        .map(|(w, h, bytes)| Image::<P>::from_raw(w, h, bytes).expect("a level's bytes"))
+        .collect()
+}
+
 /// The box-filtered pyramid of an 8-bit photo for [`Interpolation::Area`] on the GPU, packed
 /// as `remap.wgsl` reads it: the levels `map` needs, or every level without a map.
 #[cfg(feature = "gpu")]
@@ -250,16 +261,8 @@ pub(crate) fn pyramid_words<P: Pixel<Subpixel = u8>>(
     source: &Image<P>,
     map: Option<&Map>,
 ) -> Vec<u32> {
-    let sampler = Sampler {
-        data: source.as_raw(),
-        width: source.width() as usize,
-        height: source.height() as usize,
-        channels: P::CHANNEL_COUNT as usize,
-        max: 255.0,
-        integer: true,
-    };
     let map = map.map(|m| (m.positions(), m.size().0 as usize));
-    area::Pyramid::with_levels(&sampler, map).words()
+    area::Pyramid::with_levels(&Sampler::of_8_bit(source), map).words()
 }
 
 /// One output row's work.
@@ -377,6 +380,20 @@ struct Sampler<'a, S> {
     channels: usize,
     max: f32,
     integer: bool,
+}
+
+impl<'a> Sampler<'a, u8> {
+    /// The sampler of an 8-bit photo.
+    fn of_8_bit<P: Pixel<Subpixel = u8>>(photo: &'a Image<P>) -> Self {
+        Sampler {
+            data: photo.as_raw(),
+            width: photo.width() as usize,
+            height: photo.height() as usize,
+            channels: P::CHANNEL_COUNT as usize,
+            max: 255.0,
+            integer: true,
+        }
+    }
 }
 
 impl<S: Primitive> Sampler<'_, S> {

@@ -446,11 +446,7 @@ impl LutApp {
             egui::ComboBox::from_label("sampling")
                 .selected_text(interpolation_name(s.interpolation))
                 .show_ui(ui, |ui| {
-                    for i in [
-                        Interpolation::Nearest,
-                        Interpolation::Bilinear,
-                        Interpolation::Bicubic,
-                    ] {
+                    for i in Interpolation::ALL {
                         ui.selectable_value(&mut s.interpolation, i, interpolation_name(i));
                     }
                 });
@@ -677,6 +673,7 @@ fn interpolation_name(i: Interpolation) -> &'static str {
     match i {
         Interpolation::Nearest => "nearest",
         Interpolation::Bilinear => "bilinear",
+        Interpolation::Area => "area (antialiased)",
         _ => "bicubic",
     }
 }

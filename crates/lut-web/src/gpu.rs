@@ -14,7 +14,8 @@ pub struct ViewParams {
     view: ViewUniforms,
     photo: [f32; 2],
     interpolation: u32,
-    _pad: u32,
+    /// The photo texture's mip levels (set when the frame is drawn).
+    levels: u32,
     fill: [f32; 4],
 }
 
@@ -31,9 +32,10 @@ impl ViewParams {
             interpolation: match interpolation {
                 Interpolation::Nearest => 0,
                 Interpolation::Bilinear => 1,
+                Interpolation::Area => 3,
                 _ => 2,
             },
-            _pad: 0,
+            levels: 1,
             fill: [0.0, 0.0, 0.0, 1.0],
         }
     }
@@ -138,13 +140,13 @@ pub fn max_texture_side(render_state: &RenderState) -> u32 {
     render_state.device.limits().max_texture_dimension_2d
 }
 
+/// A texture of `format` with `levels` as its mip levels (each `(width, height, bytes)`).
 fn upload(
     render_state: &RenderState,
     format: wgpu::TextureFormat,
-    (width, height): (u32, u32),
-    bytes: &[u8],
+    levels: &[(u32, u32, &[u8])],
 ) -> wgpu::Texture {
-    let size = wgpu::Extent3d {
+    let extent = |(width, height): (u32, u32)| wgpu::Extent3d {
         width,
         height,
         depth_or_array_layers: 1,
@@ -153,8 +155,8 @@ fn upload(
         .device
         .create_texture(&wgpu::TextureDescriptor {
             label: Some("lut-web"),
-            size,
-            mip_level_count: 1,
+            size: extent((levels[0].0, levels[0].1)),
+            mip_level_count: levels.len() as u32,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format,
@@ -162,21 +164,23 @@ fn upload(
             view_formats: &[],
         });
     let texel = format.block_copy_size(None).unwrap_or(4);
-    render_state.queue.write_texture(
-        wgpu::TexelCopyTextureInfo {
-            texture: &texture,
-            mip_level: 0,
-            origin: wgpu::Origin3d::ZERO,
-            aspect: wgpu::TextureAspect::All,
-        },
-        bytes,
-        wgpu::TexelCopyBufferLayout {
-            offset: 0,
-            bytes_per_row: Some(texel * width),
-            rows_per_image: Some(height),
-        },
-        size,
-    );
+    for (level, &(width, height, bytes)) in levels.iter().enumerate() {
+        render_state.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: level as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            bytes,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(texel * width),
+                rows_per_image: Some(height),
+            },
+            extent((width, height)),
+        );
+    }
     texture
 }
 
@@ -188,7 +192,23 @@ pub fn set_photo(render_state: &RenderState, photo: &image::RgbaImage) {
     } else {
         wgpu::TextureFormat::Rgba8Unorm
     };
-    let texture = upload(render_state, format, photo.dimensions(), photo.as_raw());
+    // With the box-filtered levels that area sampling reads, as mip levels. A texture's level
+    // k is floor(side / 2^k) wide where lut-core's is rounded up; texel i covers the same photo
+    // pixels in both, so each of lut-core's levels is cropped to the texture's size (dropping
+    // at most the last, partial texel of a row or column).
+    let pyramid: Vec<image::RgbaImage> = lut_core::area_pyramid(photo)
+        .iter()
+        .enumerate()
+        .map_while(|(k, level)| {
+            let (w, h) = (photo.width() >> (k + 1), photo.height() >> (k + 1));
+            (w > 0 && h > 0).then(|| image::imageops::crop_imm(level, 0, 0, w, h).to_image())
+        })
+        .collect();
+    let levels: Vec<(u32, u32, &[u8])> = std::iter::once(photo)
+        .chain(&pyramid)
+        .map(|l| (l.width(), l.height(), l.as_raw().as_slice()))
+        .collect();
+    let texture = upload(render_state, format, &levels);
     let mut renderer = render_state.renderer.write();
     if let Some(r) = renderer.callback_resources.get_mut::<Resources>() {
         r.photo = Some(texture);
@@ -202,8 +222,11 @@ pub fn set_table(render_state: &RenderState, table: &Table) {
     let grid = upload(
         render_state,
         wgpu::TextureFormat::Rg32Float,
-        (shader.side, shader.side),
-        bytemuck::cast_slice(shader.coefficients),
+        &[(
+            shader.side,
+            shader.side,
+            bytemuck::cast_slice(shader.coefficients),
+        )],
     );
     let uniforms = wgpu::util::DeviceExt::create_buffer_init(
         &render_state.device,
@@ -264,7 +287,11 @@ impl egui_wgpu::CallbackTrait for ViewCallback {
         resources: &mut egui_wgpu::CallbackResources,
     ) -> Vec<wgpu::CommandBuffer> {
         if let Some(r) = resources.get::<Resources>() {
-            queue.write_buffer(&r.uniforms, 0, bytemuck::bytes_of(&self.0));
+            let params = ViewParams {
+                levels: r.photo.as_ref().map_or(1, wgpu::Texture::mip_level_count),
+                ..self.0
+            };
+            queue.write_buffer(&r.uniforms, 0, bytemuck::bytes_of(&params));
         }
         Vec::new()
     }

@@ -3,13 +3,15 @@
 // prepended, turns it into a ray and the ray into the photo position through the stored
 // table (base model + B-spline residual, as the CPU evaluates it), and the photo is sampled
 // there with the chosen method. Nothing is filtered by the hardware (textureLoad only), so
-// nearest, bilinear and bicubic mean what they mean in lut-core's remap.
+// nearest, bilinear, bicubic and area mean what they mean in lut-core's remap (area reads the
+// photo texture's mip levels, lut-core's `area_pyramid`, and takes each screen pixel's
+// footprint from the positions of its neighbours on the screen).
 
 struct Params {
     view: View,             // the view (lut-core's table.wgsl)
     photo: vec2<f32>,       // the photo's size, pixels (the texture may be a smaller copy)
-    interpolation: u32,     // 0 nearest, 1 bilinear, 2 bicubic
-    _pad: u32,
+    interpolation: u32,     // 0 nearest, 1 bilinear, 2 bicubic, 3 area
+    levels: u32,            // the photo texture's mip levels (textureNumLevels needs more than WebGL2)
     fill: vec4<f32>,
 };
 
@@ -58,7 +60,8 @@ fn sample_photo(p: vec2<f32>) -> vec4<f32> {
     let base = floor(p);
     let f = p - base;
     let b = vec2<i32>(base);
-    if params.interpolation == 1u {
+    // Bilinear, and area's pixels whose footprint needs no more (see `area`).
+    if params.interpolation == 1u || params.interpolation == 3u {
         let top = mix(texel(b), texel(b + vec2<i32>(1, 0)), f.x);
         let bottom = mix(texel(b + vec2<i32>(0, 1)), texel(b + vec2<i32>(1, 1)), f.x);
         return mix(top, bottom, f.y);
@@ -76,19 +79,105 @@ fn sample_photo(p: vec2<f32>) -> vec4<f32> {
     return clamp(sum, vec4<f32>(0.0), vec4<f32>(1.0));
 }
 
-@fragment
-fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
-    let pixel = in.uv * params.view.canvas - 0.5;
+// The position in the photo texture (which may be a smaller copy of the photo) that view
+// pixel `pixel` shows; z = 0 where it shows nothing.
+fn texture_position(pixel: vec2<f32>) -> vec3<f32> {
     let plane = view_plane(params.view, pixel);
     if plane.z == 0.0 {
-        return params.fill;
+        return vec3<f32>(0.0);
     }
     let p = table_position(plane.xy);
     if p.z == 0.0 || any(p.xy < vec2<f32>(-0.5)) || any(p.xy > params.photo - 0.5) {
+        return vec3<f32>(0.0);
+    }
+    let texture = vec2<f32>(textureDimensions(photo));
+    return vec3<f32>((p.xy + 0.5) * texture / params.photo - 0.5, 1.0);
+}
+
+// Area sampling, lut-core's remap/area.rs: the most taps a footprint side gets on one level.
+const MAX_TAPS: f32 = 8.0;
+
+fn level_texel(p: vec2<i32>, level: u32) -> vec4<f32> {
+    let size = vec2<i32>(textureDimensions(photo, level));
+    return textureLoad(photo, clamp(p, vec2<i32>(0), size - 1), level);
+}
+
+fn level_bilinear(p: vec2<f32>, level: u32) -> vec4<f32> {
+    let q = (p + 0.5) * exp2(-f32(level)) - 0.5;
+    let base = floor(q);
+    let f = q - base;
+    let b = vec2<i32>(base);
+    let top = mix(level_texel(b, level), level_texel(b + vec2<i32>(1, 0), level), f.x);
+    let bottom = mix(
+        level_texel(b + vec2<i32>(0, 1), level),
+        level_texel(b + vec2<i32>(1, 1), level),
+        f.x,
+    );
+    return mix(top, bottom, f.y);
+}
+
+// The texture's displacement between two neighbours of a pixel at `here`: central where both
+// are covered, else one-sided; z = 0 where neither is.
+fn difference(before: vec3<f32>, after: vec3<f32>, here: vec2<f32>) -> vec3<f32> {
+    if before.z != 0.0 && after.z != 0.0 {
+        return vec3<f32>((after.xy - before.xy) * 0.5, 1.0);
+    }
+    if before.z != 0.0 {
+        return vec3<f32>(here - before.xy, 1.0);
+    }
+    if after.z != 0.0 {
+        return vec3<f32>(after.xy - here, 1.0);
+    }
+    return vec3<f32>(0.0);
+}
+
+fn taps(length: f32) -> u32 {
+    return u32(clamp(floor(length + 0.5), 1.0, MAX_TAPS));
+}
+
+// The mean of the photo over the footprint of the screen pixel at `pixel` (which shows q),
+// whose neighbours on the screen are `ex` and `ey` away in view pixels; bilinear where the
+// footprint's sides are below 1.5 texels.
+fn area(pixel: vec2<f32>, q: vec2<f32>, ex: vec2<f32>, ey: vec2<f32>) -> vec4<f32> {
+    let du = difference(texture_position(pixel - ex), texture_position(pixel + ex), q);
+    let dv = difference(texture_position(pixel - ey), texture_position(pixel + ey), q);
+    if du.z == 0.0 || dv.z == 0.0 || max(dot(du.xy, du.xy), dot(dv.xy, dv.xy)) < 2.25 {
+        return sample_photo(q);
+    }
+    let lu = length(du.xy);
+    let lv = length(dv.xy);
+    let longest = max(lu, lv) / MAX_TAPS;
+    var level = 0u;
+    if longest > 1.0 {
+        level = min(u32(ceil(log2(longest))), params.levels - 1u);
+    }
+    let texel_size = exp2(f32(level));
+    let nu = taps(lu / texel_size);
+    let nv = taps(lv / texel_size);
+    var sum = vec4<f32>(0.0);
+    for (var j = 0u; j < nv; j++) {
+        let t = (f32(j) + 0.5) / f32(nv) - 0.5;
+        for (var i = 0u; i < nu; i++) {
+            let s = (f32(i) + 0.5) / f32(nu) - 0.5;
+            sum += level_bilinear(q + s * du.xy + t * dv.xy, level);
+        }
+    }
+    return sum / f32(nu * nv);
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+    let pixel = in.uv * params.view.canvas - 0.5;
+    // One screen pixel across and down, in view pixels (the view may be drawn smaller or
+    // larger than its canvas); taken here, in uniform control flow.
+    let ex = vec2<f32>(dpdx(pixel).x, 0.0);
+    let ey = vec2<f32>(0.0, dpdy(pixel).y);
+    let q = texture_position(pixel);
+    if q.z == 0.0 {
         return params.fill;
     }
-    // The photo's position in the texture, which may be a smaller copy of it.
-    let texture = vec2<f32>(textureDimensions(photo));
-    let q = (p.xy + 0.5) * texture / params.photo - 0.5;
-    return vec4<f32>(sample_photo(q).rgb, 1.0);
+    if params.interpolation == 3u {
+        return vec4<f32>(area(pixel, q.xy, ex, ey).rgb, 1.0);
+    }
+    return vec4<f32>(sample_photo(q.xy).rgb, 1.0);
 }

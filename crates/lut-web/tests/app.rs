@@ -226,3 +226,31 @@ fn the_view_menu_draws_every_view_like_the_cpu_path() {
         );
     }
 }
+
+#[test]
+fn area_sampling_draws_like_the_cpu_path() {
+    let mut harness = harness();
+    // A view drawn small: the photo is shrunk and area sampling filters it.
+    let settings = &mut harness.state_mut().settings;
+    settings.interpolation = lut_core::Interpolation::Area;
+    settings.radius_px = 60.0;
+    harness.run_ok();
+    assert_eq!(harness.state().error(), None);
+    let gpu = view_pixels(&mut harness);
+    let cpu = cpu_picture(&harness, gpu.dimensions());
+    let d = mean_difference(&gpu, &cpu);
+    assert!(
+        d < 6.0,
+        "area: GPU view and CPU correction differ by {d:.2} levels on average"
+    );
+    assert!(luminance_spread(&gpu) > 20.0, "the area view looks blank");
+    // Bilinear draws the same view with its moire: further from the CPU's area picture.
+    harness.state_mut().settings.interpolation = lut_core::Interpolation::Bilinear;
+    harness.run_ok();
+    let bilinear = view_pixels(&mut harness);
+    let from_bilinear = mean_difference(&bilinear, &cpu);
+    assert!(
+        from_bilinear > d,
+        "bilinear {from_bilinear:.2}, area {d:.2}"
+    );
+}

@@ -131,6 +131,18 @@ impl Pyramid {
         words
     }
 
+    /// The levels (from 1) as 8-bit images of the photo's channel count, rounded.
+    pub(super) fn levels_u8(&self) -> impl Iterator<Item = (u32, u32, Vec<u8>)> + '_ {
+        self.levels.iter().map(|l| {
+            let bytes = l
+                .data
+                .iter()
+                .map(|v| (v + 0.5).clamp(0.0, 255.0) as u8)
+                .collect();
+            (l.width as u32, l.height as u32, bytes)
+        })
+    }
+
     /// Whether output row `r` may hold footprints to filter.
     pub(super) fn may_shrink(&self, r: usize) -> bool {
         self.bands[r / BAND_ROWS]
