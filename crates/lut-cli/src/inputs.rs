@@ -105,45 +105,10 @@ fn expand_one(
     push: &mut impl FnMut(&mut Expanded, Job, Option<&Path>),
 ) {
     let text = path.to_string_lossy();
-    if path.is_dir() {
-        let (found, unreadable) = folder_photos(path, recursive);
-        let nothing = found.is_empty() && unreadable.is_empty();
-        // Each entry that cannot be read is one problem; the folder's other photos go on.
-        expanded.problems.extend(unreadable);
-        match found {
-            _ if nothing => {
-                let hint = if !recursive && has_subfolders(path) {
-                    "; it has sub-folders, which --recursive looks through"
-                } else {
-                    ""
-                };
-                expanded.problems.push((
-                    text.into_owned(),
-                    format!(
-                        "the folder has no photos ({}){hint}",
-                        PHOTO_EXTENSIONS.join(", ")
-                    ),
-                ));
-            }
-            found => found
-                .into_iter()
-                .for_each(|job| push(expanded, job, Some(path))),
-        }
+    let found = if path.is_dir() {
+        Ok(folder_photos(path, recursive))
     } else if !path.exists() && text.contains(['*', '?', '[']) {
-        match pattern_photos(&text) {
-            Ok(found) if found.jobs.is_empty() && found.unreadable.is_empty() => expanded
-                .problems
-                .push((text.into_owned(), "the pattern matches no photos".into())),
-            Ok(found) => {
-                expanded.problems.extend(found.unreadable);
-                for job in found.jobs {
-                    push(expanded, job, Some(&found.base));
-                }
-            }
-            Err(e) => expanded
-                .problems
-                .push((text.into_owned(), format!("{e:#}"))),
-        }
+        pattern_photos(&text)
     } else {
         // A file named directly; a missing one fails when it is read, in its turn.
         push(
@@ -154,6 +119,35 @@ fn expand_one(
             },
             None,
         );
+        return;
+    };
+    match found {
+        Ok(found) if found.jobs.is_empty() && found.unreadable.is_empty() => {
+            let reason = if !path.is_dir() {
+                "the pattern matches no photos".to_string()
+            } else {
+                let hint = if !recursive && has_subfolders(path) {
+                    "; it has sub-folders, which --recursive looks through"
+                } else {
+                    ""
+                };
+                format!(
+                    "the folder has no photos ({}){hint}",
+                    PHOTO_EXTENSIONS.join(", ")
+                )
+            };
+            expanded.problems.push((text.into_owned(), reason));
+        }
+        Ok(found) => {
+            // Each entry that cannot be read is one problem; the other photos go on.
+            expanded.problems.extend(found.unreadable);
+            for job in found.jobs {
+                push(expanded, job, Some(&found.base));
+            }
+        }
+        Err(e) => expanded
+            .problems
+            .push((text.into_owned(), format!("{e:#}"))),
     }
 }
 
@@ -182,14 +176,16 @@ fn has_subfolders(dir: &Path) -> bool {
 /// hidden files and folders; and each entry that could not be read (an unreadable sub-folder,
 /// a symbolic link loop), with its reason. A symbolic link to nothing that is named as a photo
 /// is kept as a photo: it fails, by name, when it is read.
-fn folder_photos(dir: &Path, recursive: bool) -> (Vec<Job>, Vec<(String, String)>) {
+fn folder_photos(dir: &Path, recursive: bool) -> Found {
     let walk = walkdir::WalkDir::new(dir)
         .min_depth(1)
         .max_depth(if recursive { usize::MAX } else { 1 })
         .follow_links(true)
         .sort_by_file_name();
-    let mut jobs = Vec::new();
-    let mut unreadable = Vec::new();
+    let mut found = Found {
+        base: dir.to_path_buf(),
+        ..Found::default()
+    };
     let hidden =
         |e: &walkdir::DirEntry| e.depth() > 0 && e.file_name().to_string_lossy().starts_with('.');
     let job = |path: PathBuf| {
@@ -204,7 +200,7 @@ fn folder_photos(dir: &Path, recursive: bool) -> (Vec<Job>, Vec<(String, String)
     for entry in walk.into_iter().filter_entry(|e| !hidden(e)) {
         match entry {
             Ok(entry) if entry.file_type().is_file() && is_photo(entry.path()) => {
-                jobs.push(job(entry.into_path()));
+                found.jobs.push(job(entry.into_path()));
             }
             Ok(_) => {}
             Err(e) => {
@@ -212,7 +208,7 @@ fn folder_photos(dir: &Path, recursive: bool) -> (Vec<Job>, Vec<(String, String)
                 let dangling =
                     std::fs::symlink_metadata(&at).is_ok_and(|m| m.is_symlink()) && !at.exists();
                 if dangling && is_photo(&at) {
-                    jobs.push(job(at));
+                    found.jobs.push(job(at));
                     continue;
                 }
                 let reason = if e.loop_ancestor().is_some() {
@@ -223,14 +219,14 @@ fn folder_photos(dir: &Path, recursive: bool) -> (Vec<Job>, Vec<(String, String)
                     e.io_error()
                         .map_or_else(|| e.to_string(), |io| io.kind().to_string())
                 };
-                unreadable.push((
+                found.unreadable.push((
                     at.display().to_string(),
                     format!("cannot read it: {reason}"),
                 ));
             }
         }
     }
-    (jobs, unreadable)
+    found
 }
 
 /// The photos a glob pattern matches, in name order, each keeping its path below the
@@ -280,12 +276,13 @@ fn pattern_photos(pattern: &str) -> Result<Found> {
     Ok(found)
 }
 
-/// What a pattern found.
+/// What a folder or a pattern found.
 #[derive(Default)]
 struct Found {
     jobs: Vec<Job>,
-    /// The folder the pattern searches (its leading folders without wildcards).
+    /// The folder searched (for a pattern, its leading folders without wildcards).
     base: PathBuf,
+    /// The entries that could not be read, each with its reason.
     unreadable: Vec<(String, String)>,
 }
 

@@ -16,8 +16,7 @@ use crate::cli::{FormatArg, InterpArg, UndistortArgs};
 use crate::files::load_table;
 use crate::inputs::{self, Job, Shard};
 use crate::interrupt;
-use crate::outputs::Interrupted;
-use crate::outputs::write_atomically;
+use crate::outputs::{Interrupted, write_atomically};
 use crate::photo;
 use crate::progress::Reporter;
 
