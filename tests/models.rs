@@ -868,3 +868,181 @@ fn a_basalt_calibration() {
         .failed();
     assert_contains(&run.stderr, "no camera 'cam3' (the file has 3 camera(s)");
 }
+
+/// camodocal's camera files as VINS-Fusion ships them (the EuRoC pinhole camera, a MEI camera,
+/// a Kannala-Brandt camera), read by content from `.yaml`, and by `--format` from any name.
+#[test]
+fn camodocal_camera_files_of_every_model_type() {
+    let env = TestEnv::new();
+    let header = "%YAML:1.0\n---\ncamera_name: camera\nimage_width: 752\nimage_height: 480\n";
+    let pinhole = format!(
+        "{header}model_type: PINHOLE\ndistortion_parameters:\n   k1: -2.917e-01\n   \
+         k2: 8.228e-02\n   p1: 5.333e-05\n   p2: -1.578e-04\nprojection_parameters:\n   \
+         fx: 4.616e+02\n   fy: 4.603e+02\n   cx: 3.630e+02\n   cy: 2.481e+02\n"
+    );
+    let mei = format!(
+        "{header}model_type: MEI\nmirror_parameters:\n   xi: 1.9926618269451453\n\
+         distortion_parameters:\n   k1: -0.0399258932468764\n   k2: 0.5387062366398094\n   \
+         p1: -0.0010325276285744\n   p2: 0.0006325483201405\nprojection_parameters:\n   \
+         gamma1: 1.1255719702082624e+03\n   gamma2: 1.1240498591358036e+03\n   \
+         u0: 3.7455209780017262e+02\n   v0: 2.4185045593226386e+02\n"
+    );
+    let kb = format!(
+        "{header}model_type: KANNALA_BRANDT\nprojection_parameters:\n   k2: -0.0113\n   \
+         k3: 0.0021\n   k4: -0.0008\n   k5: 0.0001\n   mu: 230.4\n   mv: 230.1\n   \
+         u0: 375.2\n   v0: 239.8\n"
+    );
+    let expected: [(&str, &str, Box<dyn LensModel>); 3] = [
+        (
+            "pinhole.yaml",
+            &pinhole,
+            Box::new(
+                OpenCvPinhole::from_opencv(
+                    Intrinsics::new(461.6, 460.3, 363.0, 248.1),
+                    &[-0.2917, 0.08228, 5.333e-05, -1.578e-04],
+                )
+                .unwrap(),
+            ),
+        ),
+        (
+            "mei.yaml",
+            &mei,
+            Box::new(
+                Unified::new(
+                    Intrinsics::new(
+                        1125.5719702082624,
+                        1124.0498591358036,
+                        374.55209780017262,
+                        241.85045593226386,
+                    ),
+                    1.9926618269451453,
+                    [-0.0399258932468764, 0.5387062366398094],
+                    [-0.0010325276285744, 0.0006325483201405],
+                )
+                .unwrap(),
+            ),
+        ),
+        (
+            "kb.yaml",
+            &kb,
+            Box::new(
+                KannalaBrandt::new(
+                    Intrinsics::new(230.4, 230.1, 375.2, 239.8),
+                    [-0.0113, 0.0021, -0.0008, 0.0001],
+                )
+                .unwrap(),
+            ),
+        ),
+    ];
+    for (name, text, model) in &expected {
+        env.write(name, text);
+        let run = env.lut(["samples", "--from", name, "-o", "o.csv"]).ok();
+        assert_contains(&run.stdout, "camodocal camera 'camera'");
+        let samples = read_samples(&env, "o.csv");
+        assert_eq!(samples.image_size(), Some(ImageSize::new(752, 480)));
+        let (worst, n) = worst_against(&samples, model.as_ref());
+        assert!(
+            worst < 1e-9 && n > 50,
+            "{name}: {worst} px over {n} samples"
+        );
+    }
+    // A name that says nothing, with --format.
+    env.write("cam0.yml.iss", &kb);
+    let run = env
+        .lut(["samples", "--from", "cam0.yml.iss", "-o", "o.csv"])
+        .failed();
+    assert_contains(&run.stderr, "or name it with --format");
+    env.lut([
+        "samples",
+        "--from",
+        "cam0.yml.iss",
+        "--format",
+        "camodocal",
+        "-o",
+        "o.csv",
+    ])
+    .ok();
+    // Bad values name their key.
+    env.write("bad.yaml", kb.replace("mu: 230.4", "mu: wide"));
+    let run = env
+        .lut(["samples", "--from", "bad.yaml", "-o", "x.csv"])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "projection_parameters.mu: 'wide' is not a number",
+    );
+    env.write(
+        "scaramuzza.yaml",
+        kb.replace("KANNALA_BRANDT", "SCARAMUZZA"),
+    );
+    let run = env
+        .lut(["samples", "--from", "scaramuzza.yaml", "-o", "x.csv"])
+        .failed();
+    assert_contains(&run.stderr, "model_type 'SCARAMUZZA'");
+}
+
+#[test]
+fn gyroflow_fields_lut_does_not_apply_are_refused_by_name() {
+    let env = TestEnv::new();
+    let with = |field: &str| GYROFLOW.replacen('{', &format!("{{\n  {field},"), 1);
+    for (field, message) in [
+        (
+            r#""digital_lens": "gopro_superview""#,
+            "digital_lens = \"gopro_superview\"",
+        ),
+        (
+            r#""radial_distortion_limit": 1.3"#,
+            "radial_distortion_limit = 1.3",
+        ),
+    ] {
+        env.write("p.json", with(field));
+        let run = env
+            .lut(["samples", "--from", "p.json", "-o", "o.csv"])
+            .failed();
+        assert_contains(&run.stderr, message);
+    }
+    // An anamorphic profile (the stretch is the profile's own field).
+    env.write(
+        "p.json",
+        GYROFLOW.replace(
+            r#""input_horizontal_stretch": 1.0"#,
+            r#""input_horizontal_stretch": 1.33"#,
+        ),
+    );
+    let run = env
+        .lut(["samples", "--from", "p.json", "-o", "o.csv"])
+        .failed();
+    assert_contains(&run.stderr, "input_horizontal_stretch = 1.33");
+    // Empty values are what gyroflow writes when there is none.
+    env.write(
+        "p.json",
+        with(r#""digital_lens": null, "radial_distortion_limit": 0"#),
+    );
+    env.lut(["samples", "--from", "p.json", "-o", "o.csv"]).ok();
+}
+
+#[test]
+fn sample_angles_are_written_as_clean_decimals() {
+    let env = TestEnv::new();
+    env.lut([
+        "samples",
+        "--model",
+        "equidistant",
+        "--focal",
+        "300",
+        "--size",
+        "800x600",
+        "--step",
+        "7.5x10",
+        "-o",
+        "s.csv",
+    ])
+    .ok();
+    let text = std::fs::read_to_string(env.path("s.csv")).unwrap();
+    for line in text.lines().filter(|l| !l.starts_with('#')).skip(1) {
+        let angles: Vec<&str> = line.split(',').take(2).collect();
+        for a in angles {
+            assert!(a.len() <= 5, "{line}: the angle {a} is not a clean decimal");
+        }
+    }
+}

@@ -294,7 +294,8 @@ fn fuzz_calibration_files() {
         let model = name
             .ends_with(".xml")
             .then_some(crate::commands::samples::ModelArg::KannalaBrandt);
-        let Ok(calibration) = crate::calibration::read(path, &text(bytes), model, None) else {
+        let Ok(calibration) = crate::calibration::read(path, &text(bytes), model, None, None)
+        else {
             return;
         };
         for phi in [0.0, 10.0, 45.0, 89.0, 120.0] {

@@ -182,11 +182,14 @@ impl Samples {
             out.push_str(&format!("# image: {size}\n"));
         }
         out.push_str("phi_deg,theta_deg,x,y\n");
+        // Angles to 12 decimals, so that 30 degrees (stored in radians) is written as 30, not
+        // 29.999999999999996; a change of at most 5e-13 degrees.
+        let clean = |deg: f64| (deg * 1e12).round() / 1e12;
         for s in &self.samples {
             out.push_str(&format!(
                 "{},{},{},{}\n",
-                s.ray.phi_deg(),
-                s.ray.theta_deg(),
+                clean(s.ray.phi_deg()),
+                clean(s.ray.theta_deg()),
                 s.pixel.x,
                 s.pixel.y
             ));

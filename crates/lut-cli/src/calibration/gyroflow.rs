@@ -1,6 +1,7 @@
 //! Gyroflow lens profiles (JSON): `calib_dimension {w, h}`, `fisheye_params.camera_matrix`
 //! (3x3) and `distortion_coeffs`, with `distortion_model` `opencv_fisheye` (the default when
-//! absent) or `opencv_standard`.
+//! absent) or `opencv_standard`. A digital lens (`digital_lens`), a `radial_distortion_limit`
+//! and an anamorphic stretch are refused by name: lut does not apply them.
 
 use anyhow::{Result, anyhow, bail};
 use serde_json::Value;
@@ -39,6 +40,21 @@ pub fn read(json: &Value) -> Result<Calibration> {
         {
             bail!("{key} = {v}: profiles of stretched (anamorphic) input are not supported");
         }
+    }
+    // Fields that change where rays land and that lut does not apply: refused by name, never
+    // ignored.
+    if let Some(lens) = json.get("digital_lens").filter(|v| !is_empty(v)) {
+        bail!(
+            "digital_lens = {lens}: the profile adds a digital lens (e.g. GoPro SuperView's \
+             non-linear horizontal stretch) after the optical one, which lut does not apply; \
+             use a profile of the unstretched mode"
+        );
+    }
+    if let Some(limit) = json.get("radial_distortion_limit").filter(|v| !is_empty(v)) {
+        bail!(
+            "radial_distortion_limit = {limit}: the profile limits the distortion model's \
+             radius, which lut does not apply (the samples would go past it)"
+        );
     }
     let params = json
         .get("fisheye_params")
@@ -93,4 +109,16 @@ pub fn read(json: &Value) -> Result<Calibration> {
         image_size: Some(size),
         description: format!("gyroflow profile{name}, {model_name}"),
     })
+}
+
+/// Whether a JSON field says nothing (null, false, 0, an empty string or list).
+fn is_empty(v: &Value) -> bool {
+    match v {
+        Value::Null => true,
+        Value::Bool(b) => !b,
+        Value::Number(n) => n.as_f64() == Some(0.0),
+        Value::String(s) => s.is_empty(),
+        Value::Array(a) => a.is_empty(),
+        Value::Object(o) => o.is_empty(),
+    }
 }

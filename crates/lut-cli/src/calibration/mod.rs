@@ -1,10 +1,11 @@
 //! Calibration files read into lens models: gyroflow lens profiles and Basalt calibrations
 //! (JSON), Kalibr camchains
-//! (YAML), OpenCV calibrations (`cv::FileStorage` YAML or XML, ROS `camera_info` YAML) and
-//! OCamCalib's `calib_results.txt`.
+//! (YAML), OpenCV calibrations (`cv::FileStorage` YAML or XML, ROS `camera_info` YAML),
+//! camodocal camera files (YAML: VINS-Mono, VINS-Fusion) and OCamCalib's `calib_results.txt`.
 //! Each reader takes the file's text; errors say which key or line holds the bad value.
 
 mod basalt;
+mod camodocal;
 mod gyroflow;
 mod kalibr;
 mod ocamcalib;
@@ -26,21 +27,41 @@ pub struct Calibration {
     pub description: String,
 }
 
-/// Reads a calibration file's `text`, choosing the reader by the file's extension: `.json`, a
-/// Basalt calibration if it has `value0.intrinsics`, else a gyroflow profile; `.xml`; `.yaml` or
-/// `.yml`, a Kalibr camchain if it has `camN` entries with a `camera_model`, else an OpenCV
-/// file; `.txt`, OCamCalib. `model` settles an OpenCV file's 4 coefficients; `camera` picks a
-/// Kalibr or Basalt camera.
+/// The calibration file formats `lut samples --from` reads (`--format` names one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// A gyroflow lens profile (JSON).
+    Gyroflow,
+    /// A Basalt calibration (JSON, `value0.intrinsics`).
+    Basalt,
+    /// A Kalibr camchain (YAML).
+    Kalibr,
+    /// An OpenCV calibration in YAML (`cv::FileStorage`, or ROS `camera_info`).
+    OpencvYaml,
+    /// An OpenCV calibration in XML (`cv::FileStorage`).
+    OpencvXml,
+    /// camodocal's camera YAML (VINS-Mono, VINS-Fusion).
+    Camodocal,
+    /// OCamCalib's `calib_results.txt`.
+    Ocamcalib,
+}
+
+/// Reads a calibration file's `text` in `format`, or (without one) the format its name and
+/// contents say: `.json`, a Basalt calibration if it has `value0.intrinsics`, else a gyroflow
+/// profile; `.xml`, OpenCV; `.yaml` or `.yml`, a Kalibr camchain if it has `camN` entries with
+/// a `camera_model`, camodocal if it has a `model_type`, else OpenCV; `.txt`, OCamCalib.
+/// `model` settles an OpenCV file's 4 coefficients; `camera` picks a Kalibr or Basalt camera.
 pub fn read(
     path: &Path,
     text: &str,
     model: Option<ModelArg>,
     camera: Option<&str>,
+    format: Option<Format>,
 ) -> Result<Calibration> {
-    let extension = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
+    let format = match format {
+        Some(f) => f,
+        None => guess(path, text)?,
+    };
     let refuse_model = |what: &str| -> Result<()> {
         if let Some(m) = model {
             bail!(
@@ -50,43 +71,68 @@ pub fn read(
         }
         Ok(())
     };
-    match extension.as_str() {
-        "json" => {
-            let json = gyroflow::parse(text)?;
-            if basalt::is_basalt(&json) {
-                refuse_model("Basalt calibration")?;
-                basalt::read(&json, camera)
-            } else {
-                refuse_model("gyroflow lens profile")?;
-                refuse_camera(camera, "a gyroflow lens profile")?;
-                gyroflow::read(&json)
-            }
+    match format {
+        Format::Gyroflow => {
+            refuse_model("gyroflow lens profile")?;
+            refuse_camera(camera, "a gyroflow lens profile")?;
+            gyroflow::read(&gyroflow::parse(text)?)
         }
-        "txt" => {
+        Format::Basalt => {
+            refuse_model("Basalt calibration")?;
+            basalt::read(&gyroflow::parse(text)?, camera)
+        }
+        Format::Kalibr => {
+            refuse_model("Kalibr camchain")?;
+            kalibr::read(&yaml_document(text)?, camera)
+        }
+        Format::OpencvYaml => {
+            refuse_camera(camera, "an OpenCV file")?;
+            opencv::read_yaml(&yaml_document(text)?, model)
+        }
+        Format::OpencvXml => {
+            refuse_camera(camera, "an OpenCV file")?;
+            opencv::read_xml(text, model)
+        }
+        Format::Camodocal => {
+            refuse_model("camodocal camera file")?;
+            refuse_camera(camera, "a camodocal camera file")?;
+            camodocal::read(&yaml_document(text)?)
+        }
+        Format::Ocamcalib => {
             refuse_model("OCamCalib file")?;
             refuse_camera(camera, "an OCamCalib file")?;
             ocamcalib::read(text)
         }
-        "xml" => {
-            refuse_camera(camera, "an OpenCV file")?;
-            opencv::read_xml(text, model)
-        }
+    }
+}
+
+/// The format a file's name and contents say it is in.
+fn guess(path: &Path, text: &str) -> Result<Format> {
+    let extension = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    Ok(match extension.as_str() {
+        "json" if basalt::is_basalt(&gyroflow::parse(text)?) => Format::Basalt,
+        "json" => Format::Gyroflow,
+        "txt" => Format::Ocamcalib,
+        "xml" => Format::OpencvXml,
         "yaml" | "yml" => {
             let yaml = yaml_document(text)?;
             if kalibr::is_camchain(&yaml) {
-                refuse_model("Kalibr camchain")?;
-                kalibr::read(&yaml, camera)
+                Format::Kalibr
+            } else if camodocal::is_camodocal(&yaml) {
+                Format::Camodocal
             } else {
-                refuse_camera(camera, "an OpenCV file")?;
-                opencv::read_yaml(&yaml, model)
+                Format::OpencvYaml
             }
         }
         _ => bail!(
             "cannot tell the format from the name: expected .json (gyroflow lens profile, Basalt), \
-             .yaml / .yml (Kalibr camchain, OpenCV), .xml (OpenCV) or .txt (OCamCalib's \
-             calib_results.txt)"
+             .yaml / .yml (Kalibr camchain, camodocal, OpenCV), .xml (OpenCV) or .txt \
+             (OCamCalib's calib_results.txt); or name it with --format"
         ),
-    }
+    })
 }
 
 fn refuse_camera(camera: Option<&str>, what: &str) -> Result<()> {

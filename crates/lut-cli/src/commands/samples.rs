@@ -66,10 +66,13 @@ pub struct SamplesArgs {
     #[arg(long, value_enum)]
     pub model: Option<ModelArg>,
     /// A calibration file: a gyroflow lens profile or Basalt calib (.json), a Kalibr camchain
-    /// (.yaml), an OpenCV calibration (.yaml, .yml or .xml with K and D), OCamCalib's
-    /// calib_results.txt.
+    /// or a camodocal camera file (.yaml), an OpenCV calibration (.yaml, .yml or .xml with K
+    /// and D), OCamCalib's calib_results.txt.
     #[arg(long, value_name = "FILE")]
     pub from: Option<PathBuf>,
+    /// The calibration file's format, where its name does not say it (e.g. `cal.yml.iss`).
+    #[arg(long, value_enum, requires = "from")]
+    pub format: Option<crate::calibration::Format>,
     /// The camera of a Kalibr camchain or a Basalt calibration [default: cam0].
     #[arg(long, value_name = "NAME")]
     pub camera: Option<String>,
@@ -144,8 +147,9 @@ pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
             refuse_parameters(args, "--from")?;
             check_output(&args.output, &[path])?;
             let text = read_text(path)?;
-            let cal = calibration::read(path, &text, args.model, args.camera.as_deref())
-                .with_context(|| format!("{}", path.display()))?;
+            let cal =
+                calibration::read(path, &text, args.model, args.camera.as_deref(), args.format)
+                    .with_context(|| format!("{}", path.display()))?;
             let size = match (cal.image_size, size) {
                 (Some(file), Some(flag)) if file != flag => bail!(
                     "--size {}: {} is a calibration of {}x{} images; a calibration applies to \
