@@ -1046,3 +1046,85 @@ fn sample_angles_are_written_as_clean_decimals() {
         }
     }
 }
+
+/// A strongly distorted pinhole calibration: its exact samples' leave-one-out errors grow
+/// towards the fold, and screening them as measurements threw 72 of them away. `lut samples`
+/// marks them `# exact`, and the table keeps and passes through every one.
+#[test]
+fn exact_model_samples_are_never_screened_as_outliers() {
+    let env = TestEnv::new();
+    env.lut([
+        "samples",
+        "--model",
+        "opencv",
+        "--focal",
+        "400",
+        "--centre",
+        "640,360",
+        "--k",
+        "-0.3,0.08,0,0,0,0",
+        "--size",
+        "1280x720",
+        "--step",
+        "2x5",
+        "-o",
+        "exact.csv",
+    ])
+    .ok();
+    let text = std::fs::read_to_string(env.path("exact.csv")).unwrap();
+    assert_contains(&text, "\n# exact: a lens model's projections");
+    // Read as measurements (the comment removed), the screening flags dozens.
+    env.write(
+        "measured.csv",
+        text.lines()
+            .filter(|l| !l.starts_with("# exact"))
+            .collect::<Vec<_>>()
+            .join("\n"),
+    );
+    let run = env.lut(["build", "measured.csv", "-o", "m.lut"]).ok();
+    assert!(!run.stdout.contains("outliers: 0 "), "{}", run.stdout);
+    let run = env.lut(["build", "exact.csv", "-o", "e.lut"]).ok();
+    assert_contains(
+        &run.stdout,
+        "outliers: not screened: the samples are a lens model's exact",
+    );
+    let run = env.lut(["check", "exact.csv"]).ok();
+    assert_contains(&run.stdout, "outliers: not screened");
+    // Every sample is in the table, so it follows each; the screened table, missing the
+    // samples it threw away, is pixels off at them. (On this lens the stored grid is up to
+    // 0.09 px from the samples inside and 0.6 px on the last ring, near the fold: the grid's
+    // 0.01 px contract does not hold here, see the stop's note; the frame's edge is issue 17's.)
+    let samples = read_samples(&env, "exact.csv");
+    assert!(samples.is_exact());
+    let rays: String = samples
+        .as_slice()
+        .iter()
+        .map(|s| format!("{},{}\n", s.ray.phi_deg(), s.ray.theta_deg()))
+        .collect();
+    env.write("rays.csv", format!("phi_deg,theta_deg\n{rays}"));
+    let worst = |table: &str| {
+        let run = env.lut(["lookup", table, "rays.csv"]).ok();
+        run.stdout
+            .lines()
+            .skip(1)
+            .zip(samples.as_slice())
+            .map(|(line, s)| {
+                // A ray the table no longer covers has no pixel: infinitely far.
+                let xy: Vec<f64> = line
+                    .split(',')
+                    .skip(2)
+                    .map(|v| v.parse().unwrap_or(f64::INFINITY))
+                    .collect();
+                (xy[0] - s.pixel.x).hypot(xy[1] - s.pixel.y)
+            })
+            .fold(0f64, f64::max)
+    };
+    let (exact, screened) = (worst("e.lut"), worst("m.lut"));
+    eprintln!(
+        "exact pinhole samples: the table within {exact:.3} px of them, screened {screened:.2}"
+    );
+    assert!(
+        exact < 1.0 && screened > 2.0 * exact,
+        "{exact} px, screened {screened} px"
+    );
+}

@@ -69,6 +69,9 @@ pub struct CheckReport {
     pub baseline: ErrorSummary,
     /// The error above which a sample was flagged, pixels (from the last screening round).
     pub outlier_threshold_px: f64,
+    /// The samples are a lens model's exact projections ([`Samples::exact`](crate::Samples::exact)): none is flagged,
+    /// and the leave-one-out errors measure the interpolation alone.
+    pub exact: bool,
 }
 
 impl CheckReport {
@@ -76,7 +79,7 @@ impl CheckReport {
     /// leave-one-out error for the table and for the baseline.
     pub fn new(samples: &Samples) -> Self {
         let all = samples.as_slice();
-        let screening = crate::table::screen(all);
+        let screening = crate::table::screen(samples);
         let is_outlier = |i: usize| screening.outliers.binary_search(&i).is_ok();
         let kept: Vec<Sample> = (0..all.len())
             .filter(|&i| !is_outlier(i))
@@ -129,6 +132,7 @@ impl CheckReport {
             )),
             baseline: ErrorSummary::new(&finite(&baseline_loo)),
             outlier_threshold_px: screening.threshold_px,
+            exact: samples.is_exact(),
         }
     }
 

@@ -59,7 +59,12 @@ pub const MERGE_TOLERANCE_PX: f64 = 1.0;
 pub struct Samples {
     samples: Vec<Sample>,
     image_size: Option<ImageSize>,
+    /// The samples are a lens model's exact projections (`# exact`), not measurements.
+    exact: bool,
 }
+
+/// The comment that marks a samples file as a model's exact projections.
+const EXACT_COMMENT: &str = "exact";
 
 impl Samples {
     /// Validates samples: angles in range, pixels finite and inside `image_size` (if given),
@@ -85,7 +90,22 @@ impl Samples {
         Ok(Samples {
             samples,
             image_size,
+            exact: false,
         })
+    }
+
+    /// The same samples marked as a lens model's exact projections (what
+    /// [`model_samples`](crate::model_samples) gives): the table neither screens them for
+    /// outliers nor lets the report flag any, since their leave-one-out errors measure the
+    /// interpolation, not slips. Written and read as the comment `# exact`.
+    pub fn exact(mut self) -> Self {
+        self.exact = true;
+        self
+    }
+
+    /// Whether the samples are a model's exact projections ([`Samples::exact`]).
+    pub fn is_exact(&self) -> bool {
+        self.exact
     }
 
     /// Parses a samples file: the CSV of METHOD.md section 3 (header `phi_deg,theta_deg,x,y`),
@@ -97,6 +117,7 @@ impl Samples {
     /// lines are the tables' headings and are skipped.
     pub fn parse(text: &str) -> Result<Self> {
         let mut image_size = None;
+        let mut exact = false;
         let mut rows = Vec::new();
         let mut format = None;
         for (index, raw) in text.lines().enumerate() {
@@ -106,7 +127,10 @@ impl Samples {
                 continue;
             }
             if let Some(comment) = trimmed.strip_prefix('#') {
-                if let Some(size) = parse_image_comment(comment, line)? {
+                let word = comment.trim();
+                if word == EXACT_COMMENT || word.starts_with("exact:") {
+                    exact = true;
+                } else if let Some(size) = parse_image_comment(comment, line)? {
                     if image_size.is_some() {
                         return Err(Error::parse(line, "a second '# image:' line"));
                     }
@@ -152,7 +176,8 @@ impl Samples {
                     .into(),
             ));
         }
-        Self::new(rows, image_size)
+        let samples = Self::new(rows, image_size)?;
+        Ok(if exact { samples.exact() } else { samples })
     }
 
     /// The samples, each ray once.
@@ -175,11 +200,18 @@ impl Samples {
         self.image_size
     }
 
-    /// Writes the samples as the project's CSV (with the `# image:` line if known).
+    /// Writes the samples as the project's CSV (with the `# image:` line if known, and the
+    /// `# exact` line for a model's projections).
     pub fn to_csv(&self) -> String {
         let mut out = String::new();
         if let Some(size) = self.image_size {
             out.push_str(&format!("# image: {size}\n"));
+        }
+        if self.exact {
+            out.push_str(&format!(
+                "# {EXACT_COMMENT}: a lens model's projections, not measurements (not screened \
+                 for outliers)\n"
+            ));
         }
         out.push_str("phi_deg,theta_deg,x,y\n");
         // Angles to 12 decimals, so that 30 degrees (stored in radians) is written as 30, not

@@ -87,12 +87,20 @@ pub fn run(args: &CheckArgs, out: &mut dyn Write) -> Result<()> {
 pub fn write_summary(report: &CheckReport, out: &mut dyn Write) -> Result<()> {
     let outliers: Vec<&SampleCheck> = report.outliers().collect();
     writeln!(out, "samples: {} distinct rays", report.samples.len())?;
-    writeln!(
-        out,
-        "outliers: {} (leave-one-out error above {:.2} px)",
-        outliers.len(),
-        report.outlier_threshold_px
-    )?;
+    if report.exact {
+        writeln!(
+            out,
+            "outliers: not screened: the samples are a lens model's exact projections \
+             ('# exact')"
+        )?;
+    } else {
+        writeln!(
+            out,
+            "outliers: {} (leave-one-out error above {:.2} px)",
+            outliers.len(),
+            report.outlier_threshold_px
+        )?;
+    }
     for s in &outliers {
         writeln!(out, "  {}", describe(s))?;
     }

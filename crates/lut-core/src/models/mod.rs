@@ -220,7 +220,7 @@ pub fn model_samples<M: LensModel + ?Sized>(
             rows.len()
         )));
     }
-    Samples::new(rows, Some(image))
+    Ok(Samples::new(rows, Some(image))?.exact())
 }
 
 /// Unit direction components `(x, y, z)` of a ray in the camera frame.

@@ -112,7 +112,7 @@ impl Table {
     pub fn from_samples(samples: &Samples, options: &TableOptions) -> Result<Self> {
         options.check()?;
         let outliers = match options.outliers {
-            OutlierPolicy::Exclude => screen(samples.as_slice()).outliers,
+            OutlierPolicy::Exclude => screen(samples).outliers,
             OutlierPolicy::Keep => Vec::new(),
         };
         Self::build(samples, &outliers, options)

@@ -5,7 +5,7 @@ use super::fit::Fit;
 use crate::loo::leave_one_out;
 use crate::parallel::map_range;
 use crate::report::median;
-use crate::samples::Sample;
+use crate::samples::{Sample, Samples};
 use nalgebra::{Point2, Vector2};
 
 /// Leave-one-out errors of the table's fit (base model plus residual interpolation): each
@@ -104,10 +104,17 @@ fn threshold_px(lengths: &[f64]) -> f64 {
 
 /// Screens `samples` for outliers. One slip also pulls the predictions of its neighbours, so
 /// the worst sample is removed and the check repeated until none is left above the threshold.
-pub(crate) fn screen(samples: &[Sample]) -> Screening {
+/// Exact samples (a model's projections) are measured once and none is removed.
+pub(crate) fn screen(samples: &Samples) -> Screening {
+    let exact = samples.is_exact();
+    let samples = samples.as_slice();
     let mut remaining: Vec<usize> = (0..samples.len()).collect();
     let mut outliers = Vec::new();
-    let limit = (samples.len() as f64 * MAX_OUTLIER_SHARE).floor() as usize;
+    let limit = if exact {
+        0
+    } else {
+        (samples.len() as f64 * MAX_OUTLIER_SHARE).floor() as usize
+    };
     loop {
         let subset: Vec<Sample> = remaining.iter().map(|&i| samples[i]).collect();
         let errors = loo_errors(&subset);
