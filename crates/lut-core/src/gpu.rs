@@ -10,7 +10,7 @@
 use crate::error::{Error, Result};
 use crate::map::Map;
 use crate::remap::{Image, Interpolation, RemapOptions};
-use crate::shader::TABLE_WGSL;
+use crate::shader::{AREA_WGSL, TABLE_WGSL};
 use crate::table::Table;
 use crate::view::View;
 use image::Pixel;
@@ -165,7 +165,7 @@ impl GpuRemapper {
         let remap = Pipeline::new(
             &device,
             "lut-core remap",
-            &[remap_wgsl, include_str!("map_input.wgsl")].concat(),
+            &[remap_wgsl, AREA_WGSL, include_str!("map_input.wgsl")].concat(),
             "main",
             &[
                 Binding::Uniform(0),
@@ -175,7 +175,13 @@ impl GpuRemapper {
                 Binding::Storage(6, true),
             ],
         );
-        let view_wgsl = [remap_wgsl, TABLE_WGSL, include_str!("view_input.wgsl")].concat();
+        let view_wgsl = [
+            remap_wgsl,
+            AREA_WGSL,
+            TABLE_WGSL,
+            include_str!("view_input.wgsl"),
+        ]
+        .concat();
         let correct = Pipeline::new(
             &device,
             "lut-core correct",

@@ -90,7 +90,7 @@ pub use ray::Ray;
 pub use remap::{Channel, Image, Interpolation, RemapOptions, area_pyramid, remap, remap_into};
 pub use report::{CheckReport, ErrorSummary, SampleCheck};
 pub use samples::{ImageSize, MERGE_TOLERANCE_PX, RayRow, Sample, Samples, parse_rays};
-pub use shader::{ShaderTable, TABLE_WGSL, TableUniforms, ViewUniforms};
+pub use shader::{AREA_WGSL, ShaderTable, TABLE_WGSL, TableUniforms, ViewUniforms};
 pub use table::{
     DEFAULT_EXTRAPOLATION_DEG, OUTLIER_FLOOR_PX, OUTLIER_SIGMAS, OutlierPolicy, Table, TableOptions,
 };

@@ -3,7 +3,7 @@
 // words), sampling the photo with the same arithmetic as the CPU path in remap.rs: nearest,
 // 8-bit bilinear in fixed point (1/256 pixel) where all four taps are on the photo and in
 // floating point at its edge, Catmull-Rom bicubic, and area (antialiased: remap/area.rs, the
-// same footprints, taps and pyramid). Where to sample comes from
+// same footprints, taps and pyramid; the plan is lut-core's shader/area.wgsl). Where to sample comes from
 // `source_position(k)`, which the shader that includes this defines: from a map's positions
 // (map_input.wgsl) or from a view and a table (view_input.wgsl).
 
@@ -125,9 +125,6 @@ fn bicubic(p: vec2<f32>) -> vec4<u32> {
     return store(acc);
 }
 
-// Area sampling, as remap/area.rs: the most taps a footprint side gets on one level.
-const MAX_TAPS: f32 = 8.0;
-
 // Bilinear in floating point, the CPU's `bilinear_photo` (taps repeated from the border).
 fn bilinear_f32(p: vec2<f32>) -> vec4<f32> {
     let base = floor(p);
@@ -166,25 +163,6 @@ fn level_bilinear(level: u32, p: vec2<f32>) -> vec4<f32> {
     return top * (1.0 - f.y) + bottom * f.y;
 }
 
-// The photo's displacement between two neighbours of an output pixel at `here`: central where
-// both are covered, else one-sided; w = 0 where neither is.
-fn difference(before: vec3<f32>, after: vec3<f32>, here: vec2<f32>) -> vec3<f32> {
-    if before.z != 0.0 && after.z != 0.0 {
-        return vec3<f32>((after.xy - before.xy) * 0.5, 1.0);
-    }
-    if before.z != 0.0 {
-        return vec3<f32>(here - before.xy, 1.0);
-    }
-    if after.z != 0.0 {
-        return vec3<f32>(after.xy - here, 1.0);
-    }
-    return vec3<f32>(0.0);
-}
-
-fn taps(length: f32) -> u32 {
-    return u32(clamp(floor(length + 0.5), 1.0, MAX_TAPS));
-}
-
 // Output pixel k at p: the mean of the photo over its footprint where a side of it is 1.5
 // pixels or longer, else bilinear (remap/area.rs).
 fn area(k: u32, p: vec2<f32>) -> vec4<u32> {
@@ -208,35 +186,22 @@ fn area(k: u32, p: vec2<f32>) -> vec4<u32> {
     if r + 1u < rows {
         down = source_position(k + params.width);
     }
-    let du = difference(left, right, p);
-    let dv = difference(up, down, p);
-    let lu = length(du.xy);
-    let lv = length(dv.xy);
-    if du.z == 0.0 || dv.z == 0.0 || max(dot(du.xy, du.xy), dot(dv.xy, dv.xy)) < 2.25 {
+    let plan = area_plan(area_difference(left, right, p), area_difference(up, down, p), pyramid[0]);
+    if !plan.filtered {
         return bilinear(p);
     }
-    let longest = max(lu, lv) / MAX_TAPS;
-    var level = 0u;
-    if longest > 1.0 {
-        level = min(u32(ceil(log2(longest))), pyramid[0]);
-    }
-    let texel_size = exp2(f32(level));
-    let nu = taps(lu / texel_size);
-    let nv = taps(lv / texel_size);
     var acc = vec4<f32>(0.0);
-    for (var j = 0u; j < nv; j++) {
-        let t = (f32(j) + 0.5) / f32(nv) - 0.5;
-        for (var i = 0u; i < nu; i++) {
-            let s = (f32(i) + 0.5) / f32(nu) - 0.5;
-            let at = p + s * du.xy + t * dv.xy;
-            if level == 0u {
+    for (var j = 0u; j < plan.nv; j++) {
+        for (var i = 0u; i < plan.nu; i++) {
+            let at = area_tap(plan, p, i, j);
+            if plan.level == 0u {
                 acc += bilinear_f32(at);
             } else {
-                acc += level_bilinear(level, at);
+                acc += level_bilinear(plan.level, at);
             }
         }
     }
-    return store(acc / f32(nu * nv));
+    return store(acc / f32(plan.nu * plan.nv));
 }
 
 // The channels of output pixel k.

@@ -5,7 +5,7 @@
 
 use crate::views::PageView;
 use eframe::egui_wgpu::{self, RenderState, wgpu};
-use lut_core::{Interpolation, TABLE_WGSL, Table, ViewUniforms};
+use lut_core::{AREA_WGSL, Interpolation, TABLE_WGSL, Table, ViewUniforms};
 
 /// The uniform block of `view.wgsl`, `Params`.
 #[repr(C)]
@@ -57,7 +57,11 @@ pub fn init(render_state: &RenderState) {
     let device = &render_state.device;
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("lut-web view"),
-        source: wgpu::ShaderSource::Wgsl([TABLE_WGSL, include_str!("view.wgsl")].concat().into()),
+        source: wgpu::ShaderSource::Wgsl(
+            [TABLE_WGSL, AREA_WGSL, include_str!("view.wgsl")]
+                .concat()
+                .into(),
+        ),
     });
     let texture_entry = |binding| wgpu::BindGroupLayoutEntry {
         binding,

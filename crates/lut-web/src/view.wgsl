@@ -5,7 +5,8 @@
 // there with the chosen method. Nothing is filtered by the hardware (textureLoad only), so
 // nearest, bilinear, bicubic and area mean what they mean in lut-core's remap (area reads the
 // photo texture's mip levels, lut-core's `area_pyramid`, and takes each screen pixel's
-// footprint from the positions of its neighbours on the screen).
+// footprint from the positions of its neighbours on the screen; the plan is lut-core's
+// AREA_WGSL).
 
 struct Params {
     view: View,             // the view (lut-core's table.wgsl)
@@ -94,9 +95,6 @@ fn texture_position(pixel: vec2<f32>) -> vec3<f32> {
     return vec3<f32>((p.xy + 0.5) * texture / params.photo - 0.5, 1.0);
 }
 
-// Area sampling, lut-core's remap/area.rs: the most taps a footprint side gets on one level.
-const MAX_TAPS: f32 = 8.0;
-
 fn level_texel(p: vec2<i32>, level: u32) -> vec4<f32> {
     let size = vec2<i32>(textureDimensions(photo, level));
     return textureLoad(photo, clamp(p, vec2<i32>(0), size - 1), level);
@@ -116,53 +114,23 @@ fn level_bilinear(p: vec2<f32>, level: u32) -> vec4<f32> {
     return mix(top, bottom, f.y);
 }
 
-// The texture's displacement between two neighbours of a pixel at `here`: central where both
-// are covered, else one-sided; z = 0 where neither is.
-fn difference(before: vec3<f32>, after: vec3<f32>, here: vec2<f32>) -> vec3<f32> {
-    if before.z != 0.0 && after.z != 0.0 {
-        return vec3<f32>((after.xy - before.xy) * 0.5, 1.0);
-    }
-    if before.z != 0.0 {
-        return vec3<f32>(here - before.xy, 1.0);
-    }
-    if after.z != 0.0 {
-        return vec3<f32>(after.xy - here, 1.0);
-    }
-    return vec3<f32>(0.0);
-}
-
-fn taps(length: f32) -> u32 {
-    return u32(clamp(floor(length + 0.5), 1.0, MAX_TAPS));
-}
-
 // The mean of the photo over the footprint of the screen pixel at `pixel` (which shows q),
 // whose neighbours on the screen are `ex` and `ey` away in view pixels; bilinear where the
 // footprint's sides are below 1.5 texels.
 fn area(pixel: vec2<f32>, q: vec2<f32>, ex: vec2<f32>, ey: vec2<f32>) -> vec4<f32> {
-    let du = difference(texture_position(pixel - ex), texture_position(pixel + ex), q);
-    let dv = difference(texture_position(pixel - ey), texture_position(pixel + ey), q);
-    if du.z == 0.0 || dv.z == 0.0 || max(dot(du.xy, du.xy), dot(dv.xy, dv.xy)) < 2.25 {
+    let du = area_difference(texture_position(pixel - ex), texture_position(pixel + ex), q);
+    let dv = area_difference(texture_position(pixel - ey), texture_position(pixel + ey), q);
+    let plan = area_plan(du, dv, params.levels - 1u);
+    if !plan.filtered {
         return sample_photo(q);
     }
-    let lu = length(du.xy);
-    let lv = length(dv.xy);
-    let longest = max(lu, lv) / MAX_TAPS;
-    var level = 0u;
-    if longest > 1.0 {
-        level = min(u32(ceil(log2(longest))), params.levels - 1u);
-    }
-    let texel_size = exp2(f32(level));
-    let nu = taps(lu / texel_size);
-    let nv = taps(lv / texel_size);
     var sum = vec4<f32>(0.0);
-    for (var j = 0u; j < nv; j++) {
-        let t = (f32(j) + 0.5) / f32(nv) - 0.5;
-        for (var i = 0u; i < nu; i++) {
-            let s = (f32(i) + 0.5) / f32(nu) - 0.5;
-            sum += level_bilinear(q + s * du.xy + t * dv.xy, level);
+    for (var j = 0u; j < plan.nv; j++) {
+        for (var i = 0u; i < plan.nu; i++) {
+            sum += level_bilinear(area_tap(plan, q, i, j), plan.level);
         }
     }
-    return sum / f32(nu * nv);
+    return sum / f32(plan.nu * plan.nv);
 }
 
 @fragment

@@ -304,7 +304,6 @@ pub(super) struct Footprint {
 impl Footprint {
     /// The footprint of output pixel `(r, c)` of a `width x height` map; `None` where the pixel
     /// is uncovered or has no covered neighbour either way along its row or its column.
-    #[inline]
     pub(super) fn at(
         coords: &[[f32; 2]],
         width: usize,
@@ -312,21 +311,9 @@ impl Footprint {
         r: usize,
         c: usize,
     ) -> Option<Self> {
-        let i = r * width + c;
-        let here = coords[i];
+        let here = coords[r * width + c];
         if here[0].is_nan() {
             return None;
-        }
-        // The common case first: all four neighbours on the map and covered.
-        if c > 0 && c + 1 < width && r > 0 && r + 1 < height {
-            let (left, right) = (coords[i - 1], coords[i + 1]);
-            let (up, down) = (coords[i - width], coords[i + width]);
-            if !(left[0].is_nan() || right[0].is_nan() || up[0].is_nan() || down[0].is_nan()) {
-                return Some(Footprint {
-                    du: [(right[0] - left[0]) * 0.5, (right[1] - left[1]) * 0.5],
-                    dv: [(down[0] - up[0]) * 0.5, (down[1] - up[1]) * 0.5],
-                });
-            }
         }
         let covered = |r: usize, c: usize| {
             let p = coords[r * width + c];

@@ -14,6 +14,11 @@ use nalgebra::Rotation3;
 /// [`ShaderTable::coefficients`]).
 pub const TABLE_WGSL: &str = include_str!("table.wgsl");
 
+/// The WGSL of antialiased sampling's plan for one pixel ([`Interpolation::Area`](crate::Interpolation::Area)):
+/// the footprint from the neighbours' photo positions, whether it needs filtering, the
+/// pyramid level and the taps; a shader that includes it reads the photo its own way.
+pub const AREA_WGSL: &str = include_str!("area.wgsl");
+
 /// `Table` in [`TABLE_WGSL`].
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
