@@ -14,27 +14,6 @@ use std::process::Command;
 /// The view of these tests, on the street photo (722x482).
 const VIEW: [&str; 6] = ["--fov", "120", "--radius", "300", "--size", "640x480"];
 
-/// `true` if `tool` can be used; otherwise says why the test is skipped, or fails if the tools
-/// are required.
-fn available(tool: &str, works: bool) -> bool {
-    if !works {
-        assert!(
-            std::env::var_os("LUT_REQUIRE_TEST_TOOLS").is_none(),
-            "{tool} is required (LUT_REQUIRE_TEST_TOOLS is set); scripts/test-tools.sh installs it"
-        );
-        eprintln!("skipped: {tool} is not installed (scripts/test-tools.sh installs it)");
-    }
-    works
-}
-
-fn ffmpeg() -> bool {
-    let works = Command::new("ffmpeg")
-        .arg("-version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    available("ffmpeg", works)
-}
-
 /// The Python with numpy and OpenCV.
 fn python() -> Option<PathBuf> {
     let python = std::env::var_os("LUT_TEST_PYTHON").map_or_else(

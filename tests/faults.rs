@@ -4,7 +4,7 @@
 
 use crate::util::*;
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// A small view, so that the tests are quick.
@@ -29,50 +29,6 @@ fn undistort<'a>(env: &TestEnv, args: impl IntoIterator<Item = &'a str>) -> Run 
             .chain(args)
             .chain(VIEW),
     )
-}
-
-fn spawn<'a>(env: &TestEnv, args: impl IntoIterator<Item = &'a str>) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_lut"))
-        .args(args)
-        .current_dir(env.dir.path())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
-
-fn signal(child: &Child, name: &str) {
-    let sent = Command::new("kill")
-        .args([&format!("-{name}"), &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(sent.success());
-}
-
-/// Waits (up to two minutes) until `ready` holds.
-fn wait_until(what: &str, mut ready: impl FnMut() -> bool) {
-    let started = Instant::now();
-    while !ready() {
-        assert!(started.elapsed() < Duration::from_secs(120), "{what}");
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
-fn names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .map(|entries| {
-            entries
-                .flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
-    names.sort();
-    names
-}
-
-fn has_partial(dir: &Path) -> bool {
-    names(dir).iter().any(|n| n.starts_with(".lut-partial-"))
 }
 
 #[test]
@@ -204,22 +160,19 @@ fn temporary_files_of_killed_runs_are_cleaned_up_by_the_next() {
     }
     let env = photos(1);
     // A run killed with SIGKILL mid-write leaves its temporary file.
-    let child = spawn(
-        &env,
-        [
-            "undistort",
-            "street.lut",
-            "photos",
-            "-o",
-            "out",
-            "--fov",
-            "120",
-            "--radius",
-            "1500",
-            "--size",
-            "3000x3000",
-        ],
-    );
+    let child = env.spawn([
+        "undistort",
+        "street.lut",
+        "photos",
+        "-o",
+        "out",
+        "--fov",
+        "120",
+        "--radius",
+        "1500",
+        "--size",
+        "3000x3000",
+    ]);
     let mut child = child;
     wait_until("no temporary file appeared", || {
         has_partial(&env.path("out"))
@@ -276,7 +229,7 @@ fn an_interrupted_export_leaves_no_part_of_its_set() {
     ];
     std::fs::create_dir(env.path("maps")).unwrap();
     for (name, code) in [("INT", 130), ("TERM", 143)] {
-        let child = spawn(&env, args);
+        let child = env.spawn(args);
         // Once the first file is being written, stop it.
         wait_until("no file was being written", || {
             has_partial(&env.path("maps"))
@@ -308,7 +261,7 @@ fn an_interrupted_build_writes_nothing() {
         "many.csv",
     ])
     .ok();
-    let child = spawn(&env, ["build", "many.csv", "-o", "many.lut"]);
+    let child = env.spawn(["build", "many.csv", "-o", "many.lut"]);
     std::thread::sleep(Duration::from_millis(300));
     let asked = Instant::now();
     signal(&child, "INT");
@@ -328,26 +281,23 @@ fn an_interrupted_build_writes_nothing() {
 #[test]
 fn sigterm_stops_a_batch_with_143_and_a_slow_photo_is_not_waited_for() {
     let env = photos(3);
-    let child = spawn(
-        &env,
-        [
-            "undistort",
-            "street.lut",
-            "photos",
-            "-o",
-            "out",
-            "--jobs",
-            "1",
-            "--fov",
-            "120",
-            "--radius",
-            "2500",
-            "--size",
-            "5000x5000",
-            "--interp",
-            "bicubic",
-        ],
-    );
+    let child = env.spawn([
+        "undistort",
+        "street.lut",
+        "photos",
+        "-o",
+        "out",
+        "--jobs",
+        "1",
+        "--fov",
+        "120",
+        "--radius",
+        "2500",
+        "--size",
+        "5000x5000",
+        "--interp",
+        "bicubic",
+    ]);
     // Stop it while the first, slow photo is being written.
     wait_until("no output was being written", || {
         has_partial(&env.path("out"))

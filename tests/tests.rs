@@ -20,5 +20,6 @@ mod golden;
 mod models;
 mod soak;
 mod target;
+mod video;
 mod view_chain_props;
 mod views;

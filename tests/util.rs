@@ -259,6 +259,17 @@ impl TestEnv {
         }
     }
 
+    /// Starts `lut` with the folder as its working directory, its output piped.
+    pub fn spawn<'a>(&self, args: impl IntoIterator<Item = &'a str>) -> std::process::Child {
+        std::process::Command::new(env!("CARGO_BIN_EXE_lut"))
+            .args(args)
+            .current_dir(self.dir.path())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    }
+
     /// The names of the files in a subfolder, sorted.
     pub fn list(&self, sub: &str) -> Vec<String> {
         let mut names: Vec<String> = std::fs::read_dir(self.path(sub))
@@ -268,4 +279,68 @@ impl TestEnv {
         names.sort();
         names
     }
+}
+
+/// `true` if `tool` can be used; otherwise says why the test is skipped, or fails if the tools
+/// are required (`scripts/check.sh` sets `LUT_REQUIRE_TEST_TOOLS`).
+pub fn available(tool: &str, works: bool) -> bool {
+    if !works {
+        assert!(
+            std::env::var_os("LUT_REQUIRE_TEST_TOOLS").is_none(),
+            "{tool} is required (LUT_REQUIRE_TEST_TOOLS is set); scripts/test-tools.sh installs it"
+        );
+        eprintln!("skipped: {tool} is not installed (scripts/test-tools.sh installs it)");
+    }
+    works
+}
+
+/// Whether ffmpeg (and ffprobe) can be used, as [`available`] says.
+pub fn ffmpeg() -> bool {
+    let works = ["ffmpeg", "ffprobe"].iter().all(|tool| {
+        std::process::Command::new(tool)
+            .arg("-version")
+            .output()
+            .is_ok_and(|o| o.status.success())
+    });
+    available("ffmpeg", works)
+}
+
+/// Sends the signal `name` (`INT`, `TERM`, ...) to `child`.
+pub fn signal(child: &std::process::Child, name: &str) {
+    let sent = std::process::Command::new("kill")
+        .args([&format!("-{name}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+}
+
+/// Waits (up to two minutes) until `ready` holds.
+pub fn wait_until(what: &str, mut ready: impl FnMut() -> bool) {
+    let started = std::time::Instant::now();
+    while !ready() {
+        assert!(
+            started.elapsed() < std::time::Duration::from_secs(120),
+            "{what}"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+}
+
+/// The names of the entries of `dir`, sorted (none if it cannot be read).
+pub fn names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map(|entries| {
+            entries
+                .flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+/// Whether `dir` holds a temporary file of `lut`'s.
+pub fn has_partial(dir: &Path) -> bool {
+    names(dir).iter().any(|n| n.starts_with(".lut-partial-"))
 }

@@ -153,8 +153,9 @@ pub struct TableArgs {
 pub struct UndistortArgs {
     /// A .lut table, or a samples CSV (built on the fly).
     pub table: PathBuf,
-    /// Fisheye photos: files, folders (their JPEG, PNG, TIFF and WebP files) and glob patterns
-    /// such as 'shoot/**/*.jpg' (quoted, so that `lut` expands them).
+    /// Fisheye photos and clips: files, folders (their JPEG, PNG, TIFF and WebP photos and
+    /// their MP4, MOV, MKV, WebM, AVI, MTS and MPEG clips) and glob patterns such as
+    /// 'shoot/**/*.jpg' (quoted, so that `lut` expands them).
     #[arg(required_unless_present = "files_from")]
     pub images: Vec<PathBuf>,
     /// Also look through the sub-folders of folders.
@@ -205,6 +206,23 @@ pub struct UndistortArgs {
     /// JPEG quality, 1-100 (default 90). PNG, TIFF and WebP are written lossless.
     #[arg(long, value_name = "Q", value_parser = clap::value_parser!(u8).range(1..=100))]
     pub quality: Option<u8>,
+    /// Video codec of corrected clips, which are written as MP4 with the clip's audio,
+    /// metadata and rotation (4:2:0, 8-bit).
+    #[arg(long, value_enum, default_value_t = CodecArg::H264)]
+    pub codec: CodecArg,
+    /// Quality of corrected clips, the encoder's constant rate factor: lower is better and
+    /// larger (default 23 for h264, 28 for h265, 31 for vp9, 35 for av1).
+    #[arg(long, value_name = "CRF")]
+    pub crf: Option<u8>,
+    /// Move the view through each clip: a CSV with the header `time,yaw,pitch,roll` (and
+    /// optionally `fov`), one key a line (seconds from the first frame, degrees), interpolated
+    /// linearly between keys.
+    #[arg(long, value_name = "FILE")]
+    pub path: Option<PathBuf>,
+    /// The ffmpeg program that decodes and encodes clips (default: `ffmpeg` on PATH; ffprobe
+    /// is taken from beside it). Photos do not need it.
+    #[arg(long, value_name = "PROGRAM")]
+    pub ffmpeg: Option<PathBuf>,
     #[command(flatten)]
     pub table_args: TableArgs,
 }
@@ -245,7 +263,7 @@ pub enum ExportFormat {
 }
 
 /// The view to correct into (and its geometry, `--view`).
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct ViewArgs {
     /// Field of view of the corrected view, degrees, in (0, 180) (horizontal, up to 360, for
     /// the panoramas and the fisheye view: see --view).
@@ -314,6 +332,19 @@ pub enum InterpArg {
     /// Antialiased: filtered over each pixel's footprint where the view shrinks the photo
     /// (no moiré), bilinear where it magnifies.
     Area,
+}
+
+/// The video codecs of corrected clips.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CodecArg {
+    /// H.264 (libx264): plays everywhere.
+    H264,
+    /// H.265 / HEVC (libx265).
+    H265,
+    /// VP9 (libvpx-vp9).
+    Vp9,
+    /// AV1 (libsvtav1).
+    Av1,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

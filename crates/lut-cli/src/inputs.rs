@@ -124,7 +124,7 @@ fn expand_one(
     match found {
         Ok(found) if found.jobs.is_empty() && found.unreadable.is_empty() => {
             let reason = if !path.is_dir() {
-                "the pattern matches no photos".to_string()
+                "the pattern matches no photos or clips".to_string()
             } else {
                 let hint = if !recursive && has_subfolders(path) {
                     "; it has sub-folders, which --recursive looks through"
@@ -132,8 +132,9 @@ fn expand_one(
                     ""
                 };
                 format!(
-                    "the folder has no photos ({}){hint}",
-                    PHOTO_EXTENSIONS.join(", ")
+                    "the folder has no photos ({}) or clips ({}){hint}",
+                    PHOTO_EXTENSIONS.join(", "),
+                    crate::video::CLIP_EXTENSIONS.join(", ")
                 )
             };
             expanded.problems.push((text.into_owned(), reason));
@@ -156,13 +157,15 @@ fn file_name(path: &Path) -> PathBuf {
         .map_or_else(|| path.to_path_buf(), PathBuf::from)
 }
 
-fn is_photo(path: &Path) -> bool {
+/// A visible file whose extension is a photo's or a clip's.
+fn is_media(path: &Path) -> bool {
     let visible = path
         .file_name()
         .is_some_and(|n| !n.to_string_lossy().starts_with('.'));
     let known = path.extension().is_some_and(|e| {
         PHOTO_EXTENSIONS
             .iter()
+            .chain(&crate::video::CLIP_EXTENSIONS)
             .any(|known| e.eq_ignore_ascii_case(known))
     });
     visible && known
@@ -199,7 +202,7 @@ fn folder_photos(dir: &Path, recursive: bool) -> Found {
     };
     for entry in walk.into_iter().filter_entry(|e| !hidden(e)) {
         match entry {
-            Ok(entry) if entry.file_type().is_file() && is_photo(entry.path()) => {
+            Ok(entry) if entry.file_type().is_file() && is_media(entry.path()) => {
                 found.jobs.push(job(entry.into_path()));
             }
             Ok(_) => {}
@@ -207,7 +210,7 @@ fn folder_photos(dir: &Path, recursive: bool) -> Found {
                 let at = e.path().unwrap_or(dir).to_path_buf();
                 let dangling =
                     std::fs::symlink_metadata(&at).is_ok_and(|m| m.is_symlink()) && !at.exists();
-                if dangling && is_photo(&at) {
+                if dangling && is_media(&at) {
                     found.jobs.push(job(at));
                     continue;
                 }
@@ -263,7 +266,7 @@ fn pattern_photos(pattern: &str) -> Result<Found> {
             }
         };
         let dangling = !path.exists() && std::fs::symlink_metadata(&path).is_ok();
-        if (path.is_file() || dangling) && is_photo(&path) {
+        if (path.is_file() || dangling) && is_media(&path) {
             let relative = path
                 .strip_prefix(&base)
                 .map_or_else(|_| file_name(&path), Path::to_path_buf);

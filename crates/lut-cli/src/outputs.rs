@@ -80,6 +80,28 @@ impl Partial {
             .with_context(|| format!("cannot write {}", path.display()))?;
         Ok(part)
     }
+
+    /// An empty temporary file beside `path` for another program to write (by
+    /// [`Partial::temp_path`]), to be made durable with [`Partial::sync`] and renamed over
+    /// `path` by [`commit`].
+    pub fn for_program(path: &Path) -> Result<Self> {
+        Partial::create(path)
+    }
+
+    /// Where the temporary file is.
+    pub fn temp_path(&self) -> &Path {
+        self.file.as_ref().expect("not committed yet").path()
+    }
+
+    /// Makes what was written into the temporary file (by this process or another) durable.
+    pub fn sync(&self) -> Result<()> {
+        self.file
+            .as_ref()
+            .expect("not committed yet")
+            .as_file()
+            .sync_all()
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
 }
 
 impl Drop for Partial {

@@ -52,6 +52,7 @@
 //!   they share with the web page, [`TABLE_WGSL`], and its uniforms need no feature.
 
 mod baseline;
+mod chroma;
 mod control;
 mod degree_grid;
 mod error;
@@ -72,6 +73,7 @@ mod table;
 mod target;
 mod view;
 
+pub use chroma::{ChromaSiting, chroma_size};
 pub use control::{
     CONTROL_COLUMNS, ControlCheck, ControlFrame, ControlPoint, ControlReport, parse_control_points,
 };

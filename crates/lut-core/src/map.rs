@@ -177,6 +177,23 @@ impl Map {
         }
     }
 
+    /// A map from its row-major positions (NaN where a pixel shows nothing), each already on
+    /// the photo.
+    pub(crate) fn from_positions(
+        (width, height): (u32, u32),
+        (source_width, source_height): (u32, u32),
+        coords: Vec<[f32; 2]>,
+    ) -> Self {
+        debug_assert_eq!(coords.len(), width as usize * height as usize);
+        Map {
+            width,
+            height,
+            source_width,
+            source_height,
+            coords,
+        }
+    }
+
     /// Output width and height.
     pub fn size(&self) -> (u32, u32) {
         (self.width, self.height)

@@ -1,5 +1,5 @@
-//! `lut undistort`: correct batches of photos into perspective views, panoramas or ideal
-//! fisheyes.
+//! `lut undistort`: correct batches of photos and clips into perspective views, panoramas or
+//! ideal fisheyes (clips through [`crate::video`]).
 
 use anyhow::{Context, Result, anyhow, bail};
 use image::{DynamicImage, Luma, LumaA, Pixel, Rgb, Rgba};
@@ -19,6 +19,7 @@ use crate::interrupt;
 use crate::outputs::{Interrupted, write_atomically};
 use crate::photo;
 use crate::progress::Reporter;
+use crate::video::{self, Clips};
 
 /// `--jobs` may ask for at most this many threads per core.
 const MAX_JOBS_PER_CORE: usize = 4;
@@ -39,6 +40,7 @@ struct Settings {
     pool: rayon::ThreadPool,
     /// `--gpu`: the device that builds the maps and remaps instead of the pool.
     gpu: Option<GpuRemapper>,
+    clips: Clips,
 }
 
 impl Settings {
@@ -59,6 +61,7 @@ impl Settings {
             .build()
             .context("cannot start the worker threads")?;
         let view = crate::view_args::build_view(&args.view)?;
+        let clips = Clips::new(args)?;
         let gpu = args
             .gpu
             .then(GpuRemapper::new)
@@ -91,6 +94,7 @@ impl Settings {
             max_pixels: (args.max_megapixels * 1e6) as u64,
             pool,
             gpu,
+            clips,
         })
     }
 }
@@ -217,17 +221,29 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
         recursive: args.recursive,
         output: Some(&args.output),
     })?;
-    let plans = plan_outputs(&expanded.jobs, &args.table, args, settings.format)?;
-    let work: Vec<(&Job, &Plan)> = expanded
+    let clips: Vec<bool> = expanded
+        .jobs
+        .iter()
+        .map(|j| video::is_clip(&j.input))
+        .collect();
+    let plans = plan_outputs(&expanded.jobs, &clips, &args.table, args, settings.format)?;
+    let work: Vec<(&Job, &Plan, bool)> = expanded
         .jobs
         .iter()
         .zip(&plans)
+        .zip(&clips)
+        .map(|((job, plan), &clip)| (job, plan, clip))
         .enumerate()
         .filter(|(position, _)| shard.is_none_or(|s| s.takes(*position)))
         .map(|(_, pair)| pair)
         .collect();
 
-    let reporter = Reporter::new(work.len(), args.verbose);
+    let noun = match work.iter().filter(|(_, _, clip)| *clip).count() {
+        0 => "photos",
+        n if n == work.len() => "clips",
+        _ => "files",
+    };
+    let reporter = Reporter::new(work.len(), noun, args.verbose);
     for (input, reason) in &expanded.problems {
         reporter.failure(&format!("error: {input}: {reason}"));
     }
@@ -245,10 +261,10 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
             scope.spawn(|| {
                 loop {
                     let index = next.fetch_add(1, Ordering::SeqCst);
-                    let Some((job, plan)) = work.get(index) else {
+                    let Some(&(job, plan, clip)) = work.get(index) else {
                         break;
                     };
-                    let outcome = process(&settings, &maps, job, plan, &reporter);
+                    let outcome = process(&settings, &maps, job, plan, clip, &reporter);
                     reporter.advance();
                     *outcomes[index].lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
                 }
@@ -273,7 +289,7 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     let failures: Vec<(&Job, &str)> = work
         .iter()
         .zip(&outcomes)
-        .filter_map(|((job, _), o)| match o {
+        .filter_map(|((job, _, _), o)| match o {
             Outcome::Failed(reason) => Some((*job, reason.as_str())),
             _ => None,
         })
@@ -281,7 +297,12 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     // Every photo is counted once: corrected, skipped, failed or (after Ctrl-C) not done; the
     // inputs that gave no photo at all are counted apart.
     let mut log = std::io::stderr().lock();
-    write!(log, "corrected {corrected} of {} photo(s)", work.len())?;
+    let noun = match noun {
+        "photos" => "photo(s)",
+        "clips" => "clip(s)",
+        _ => "file(s)",
+    };
+    write!(log, "corrected {corrected} of {} {noun}", work.len())?;
     if skipped > 0 {
         write!(
             log,
@@ -320,7 +341,7 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     if interrupt::interrupted() {
         writeln!(
             log,
-            "interrupted: {not_done} photo(s) not corrected; nothing of them was written"
+            "interrupted: {not_done} {noun} not corrected; nothing of them was written"
         )?;
         return Ok(interrupt::exit_code());
     }
@@ -331,12 +352,13 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     })
 }
 
-/// Corrects one photo as planned, telling the reporter.
+/// Corrects one photo or clip as planned, telling the reporter.
 fn process<'a>(
     settings: &'a Settings,
     maps: &Maps<'a>,
     job: &Job,
     plan: &Plan,
+    clip: bool,
     reporter: &Reporter,
 ) -> Outcome {
     let input = job.input.display();
@@ -349,7 +371,11 @@ fn process<'a>(
             reporter.failure(&format!("error: {input}: {reason}"));
             Outcome::Failed(reason.clone())
         }
-        Plan::Write(output) => match correct_one(settings, maps, &job.input, output, reporter) {
+        Plan::Write(output) => match if clip {
+            correct_clip(settings, &job.input, output, reporter)
+        } else {
+            correct_one(settings, maps, &job.input, output, reporter)
+        } {
             Ok(()) => {
                 reporter.detail(&format!("{input} -> {}", output.display()));
                 Outcome::Corrected
@@ -365,11 +391,12 @@ fn process<'a>(
 }
 
 /// The output path of every job: its relative path under the output folder, with the suffix
-/// and the format's extension. An output that would replace an input (or the table) is refused
-/// for that photo, one that several photos would share for each of them; one that exists is
-/// skipped unless `--overwrite`.
+/// and the format's extension (a clip's: MP4). An output that would replace an input (or the
+/// table) is refused for that photo, one that several photos would share for each of them; one
+/// that exists is skipped unless `--overwrite`.
 fn plan_outputs(
     jobs: &[Job],
+    clips: &[bool],
     table: &Path,
     args: &UndistortArgs,
     format: FormatArg,
@@ -384,14 +411,19 @@ fn plan_outputs(
     // The output of every job, or why it has none.
     let outputs: Vec<std::result::Result<PathBuf, String>> = jobs
         .iter()
-        .map(|job| {
+        .zip(clips)
+        .map(|(job, &clip)| {
             let Some(stem) = job.relative.file_stem() else {
                 return Err(format!("{} has no file name", job.input.display()));
             };
             let mut name = stem.to_os_string();
             name.push(&args.suffix);
             name.push(".");
-            name.push(format.extension());
+            name.push(if clip {
+                video::OUTPUT_EXTENSION
+            } else {
+                format.extension()
+            });
             let output = dir.join(job.relative.with_file_name(name));
             let replaces_input = output
                 .parent()
@@ -474,6 +506,31 @@ fn correct_one<'a>(
     write_atomically(output, |w| {
         photo::encode(corrected, settings.format, settings.quality, w)
     })
+}
+
+/// Corrects a clip (see [`crate::video`]).
+fn correct_clip(
+    settings: &Settings,
+    input: &Path,
+    output: &Path,
+    reporter: &Reporter,
+) -> Result<()> {
+    let [r, g, b, _] = settings.fill;
+    video::correct(
+        &video::Correction {
+            table: &settings.table,
+            view: settings.view.as_ref(),
+            interpolation: settings.interpolation,
+            fill: [r, g, b],
+            max_pixels: settings.max_pixels,
+            pool: &settings.pool,
+            gpu: settings.gpu.as_ref(),
+            clips: &settings.clips,
+        },
+        input,
+        output,
+        reporter,
+    )
 }
 
 /// Remaps a decoded photo in its own pixel format (8- or 16-bit gray, gray+alpha, RGB, RGBA;

@@ -58,6 +58,10 @@ fn remap_row_avx2<const C: usize, F: FnMut(usize, &mut [u8])>(
         for_each_group::<C, F>(coords, out, fallback, |c, dst| {
             nearest_eight::<C>(data, size, c, dst)
         });
+    } else if C == 1 {
+        for_each_group::<C, F>(coords, out, fallback, |c, dst| {
+            bilinear_eight_one(data, size, c, dst)
+        });
     } else {
         for_each_group::<C, F>(coords, out, fallback, |c, dst| {
             bilinear_eight::<C>(data, size, c, dst)
@@ -176,16 +180,16 @@ fn store_pixels<const C: usize>(v: __m256i, dst: &mut [u8]) {
     dst[4 * C..8 * C].copy_from_slice(&bytes[16..16 + 4 * C]);
 }
 
-/// Bilinear sampling of eight pixels, all four taps of each on the photo: `u8::bilinear_fixed`
-/// for each, into `dst` (`8 * C` bytes). `false`, writing nothing, if any is not.
+/// The positions of eight pixels rounded to 1/256 pixel, and the offset of each one's top-left
+/// tap, where all four taps of each lie on the photo (`u8::bilinear_fixed`'s tests); `None`
+/// if any does not.
 #[inline]
 #[target_feature(enable = "avx2")]
-fn bilinear_eight<const C: usize>(
+fn bilinear_taps<const C: usize>(
     data: &[u8],
     (width, height): (usize, usize),
     c: &[[f32; 2]; 8],
-    dst: &mut [u8],
-) -> bool {
+) -> Option<(__m256i, __m256i, __m256i)> {
     let (x, y) = load_positions(c);
     // `bilinear_fixed`'s tests: x >= 0 and y >= 0 (false for NaN), then the position rounded
     // to 1/256 pixel (a multiplication and an addition, each rounded, as in the scalar code)
@@ -196,7 +200,7 @@ fn bilinear_eight<const C: usize>(
         _mm256_cmp_ps::<_CMP_GE_OQ>(y, zero),
     );
     if _mm256_movemask_ps(nonnegative) != 0xff {
-        return false;
+        return None;
     }
     let q = |v: __m256| {
         _mm256_cvttps_epi32(_mm256_add_ps(
@@ -209,7 +213,7 @@ fn bilinear_eight<const C: usize>(
     if !all_within(xq, 0, ((width as i32 - 1) << 8) - 1)
         || !all_within(yq, 0, ((height as i32 - 1) << 8) - 1)
     {
-        return false;
+        return None;
     }
     let stride = (width * C) as i32;
     let offsets = _mm256_add_epi32(
@@ -219,8 +223,91 @@ fn bilinear_eight<const C: usize>(
     // Each tap is read as four bytes, so the last one read ends C bytes past the bottom-right
     // tap's start: stop where that would leave the photo.
     if !all_within(offsets, 0, data.len() as i32 - stride - C as i32 - 4) {
-        return false;
+        return None;
     }
+    Some((xq, yq, offsets))
+}
+
+/// `bilinear_eight` for one-channel photos (the planes of a video frame): each pixel's two
+/// pairs of neighbouring taps are read as two 16-bit loads, not four gathers.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn bilinear_eight_one(
+    data: &[u8],
+    (width, height): (usize, usize),
+    c: &[[f32; 2]; 8],
+    dst: &mut [u8],
+) -> bool {
+    let Some((xq, yq, offsets)) = bilinear_taps::<1>(data, (width, height), c) else {
+        return false;
+    };
+    let mut at = [0i32; 8];
+    // SAFETY: 32 bytes into a 32-byte array; unaligned store.
+    unsafe { _mm256_storeu_si256(at.as_mut_ptr().cast(), offsets) };
+    let (mut top, mut bottom) = ([0i32; 8], [0i32; 8]);
+    let p = data.as_ptr();
+    for k in 0..8 {
+        let o = at[k] as usize;
+        // SAFETY: `bilinear_taps` checked that o + width + 1 (the bottom-right tap) and more
+        // lie in `data`; unaligned 16-bit loads.
+        unsafe {
+            top[k] = i32::from(p.add(o).cast::<u16>().read_unaligned());
+            bottom[k] = i32::from(p.add(o + width).cast::<u16>().read_unaligned());
+        }
+    }
+    // SAFETY: 32-byte loads from 32-byte arrays.
+    let (top, bottom) = unsafe {
+        (
+            _mm256_loadu_si256(top.as_ptr().cast()),
+            _mm256_loadu_si256(bottom.as_ptr().cast()),
+        )
+    };
+    let fraction = _mm256_set1_epi32(255);
+    let (fx, fy) = (
+        _mm256_and_si256(xq, fraction),
+        _mm256_and_si256(yq, fraction),
+    );
+    // Each 16-bit pair is (left, right) in little-endian order: a (256 - fx) + b fx as
+    // (a << 8) + (b - a) fx, as in the scalar code.
+    let lerp = |pair: __m256i| {
+        let a = _mm256_and_si256(pair, fraction);
+        let b = _mm256_srli_epi32::<8>(pair);
+        _mm256_add_epi32(
+            _mm256_slli_epi32::<8>(a),
+            _mm256_mullo_epi32(_mm256_sub_epi32(b, a), fx),
+        )
+    };
+    let (t, b) = (lerp(top), lerp(bottom));
+    let sum = _mm256_add_epi32(
+        _mm256_slli_epi32::<8>(t),
+        _mm256_mullo_epi32(_mm256_sub_epi32(b, t), fy),
+    );
+    let v = _mm256_srli_epi32::<16>(_mm256_add_epi32(sum, _mm256_set1_epi32(1 << 15)));
+    // Eight i32 lanes to bytes: pixels 0-3 lead the first 128-bit half, 4-7 the second.
+    let words = _mm256_packus_epi32(v, v);
+    let bytes = _mm256_packus_epi16(words, words);
+    let mut out = [0u8; 32];
+    // SAFETY: 32 bytes into a 32-byte array; unaligned store.
+    unsafe { _mm256_storeu_si256(out.as_mut_ptr().cast(), bytes) };
+    dst[..4].copy_from_slice(&out[..4]);
+    dst[4..8].copy_from_slice(&out[16..20]);
+    true
+}
+
+/// Bilinear sampling of eight pixels, all four taps of each on the photo: `u8::bilinear_fixed`
+/// for each, into `dst` (`8 * C` bytes). `false`, writing nothing, if any is not.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn bilinear_eight<const C: usize>(
+    data: &[u8],
+    (width, height): (usize, usize),
+    c: &[[f32; 2]; 8],
+    dst: &mut [u8],
+) -> bool {
+    let Some((xq, yq, offsets)) = bilinear_taps::<C>(data, (width, height), c) else {
+        return false;
+    };
+    let stride = (width * C) as i32;
     let c = _mm256_set1_epi32(C as i32);
     let s = _mm256_set1_epi32(stride);
     let tl = gather(data, offsets);

@@ -1,0 +1,607 @@
+//! The `ffmpeg` and `ffprobe` programs as child processes: what a clip holds (ffprobe), its
+//! frames decoded to raw 4:2:0 on a pipe, and corrected frames encoded from a pipe together
+//! with the clip's audio and metadata. Each child runs in its own process group, so Ctrl-C
+//! reaches `lut` alone and `lut` stops them; a child still running when its handle is dropped
+//! is killed.
+
+use anyhow::{Context, Result, anyhow, bail};
+use lut_core::ChromaSiting;
+use serde_json::Value;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::sync::{Arc, Mutex};
+
+/// How much of a child's error output is kept for its error message.
+const STDERR_TAIL_BYTES: usize = 8 << 10;
+
+/// The ffmpeg and ffprobe a run uses.
+#[derive(Debug)]
+pub struct Ffmpeg {
+    ffmpeg: PathBuf,
+    ffprobe: PathBuf,
+    /// Major and minor version; (99, 0) for a development build.
+    version: (u32, u32),
+}
+
+/// How to get ffmpeg, for the error that says it is missing.
+const INSTALL: &str = "install it (Debian and Ubuntu: `apt-get install ffmpeg`; macOS: `brew \
+                       install ffmpeg`; Windows: `winget install ffmpeg`) or give its path with \
+                       --ffmpeg";
+
+impl Ffmpeg {
+    /// `given` (`--ffmpeg`), or `ffmpeg` on `PATH`; ffprobe is the one beside it, or the one
+    /// on `PATH`.
+    pub fn find(given: Option<&Path>) -> Result<Self> {
+        let ffmpeg = given.map_or_else(|| PathBuf::from("ffmpeg"), Path::to_path_buf);
+        let output = Command::new(&ffmpeg).arg("-version").output();
+        let output = match output {
+            Ok(output) if output.status.success() => output,
+            Ok(output) => bail!(
+                "{} -version failed ({}): {}",
+                ffmpeg.display(),
+                output.status,
+                tail(&output.stderr)
+            ),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => match given {
+                Some(path) => bail!("--ffmpeg {}: no such program; {INSTALL}", path.display()),
+                None => bail!(
+                    "clips are decoded and encoded by the ffmpeg program, which is not on PATH: \
+                     {INSTALL}"
+                ),
+            },
+            Err(e) => bail!("cannot run {}: {e}", ffmpeg.display()),
+        };
+        let beside = given
+            .and_then(Path::parent)
+            .filter(|dir| !dir.as_os_str().is_empty())
+            .map(|dir| dir.join(format!("ffprobe{}", std::env::consts::EXE_SUFFIX)))
+            .filter(|p| p.is_file());
+        let ffprobe = beside.unwrap_or_else(|| PathBuf::from("ffprobe"));
+        if Command::new(&ffprobe).arg("-version").output().is_err() {
+            bail!(
+                "{} was found but not ffprobe, which comes with it and reads what a clip holds; \
+                 {INSTALL}",
+                ffmpeg.display()
+            );
+        }
+        let version = parse_version(&String::from_utf8_lossy(&output.stdout));
+        Ok(Ffmpeg {
+            ffmpeg,
+            ffprobe,
+            version,
+        })
+    }
+
+    /// What the clip at `path` holds.
+    pub fn probe(&self, path: &Path) -> Result<Probe> {
+        let output = Command::new(&self.ffprobe)
+            .args(["-v", "error", "-show_entries"])
+            .arg(
+                "stream=index,codec_type,codec_name,width,height,pix_fmt,r_frame_rate,\
+                 avg_frame_rate,nb_frames,duration,start_time,color_space,color_range,\
+                 color_primaries,color_transfer,chroma_location:stream_disposition=attached_pic:\
+                 stream_side_data=rotation:stream_tags=rotate:format=duration",
+            )
+            .args(["-of", "json", "--"])
+            .arg(path)
+            .stdin(Stdio::null())
+            .output()
+            .with_context(|| format!("cannot run {}", self.ffprobe.display()))?;
+        if !output.status.success() {
+            bail!("ffmpeg cannot read it: {}", tail(&output.stderr));
+        }
+        let json: Value = serde_json::from_slice(&output.stdout)
+            .map_err(|e| anyhow!("ffprobe's answer is not JSON: {e}"))?;
+        Probe::from_json(&json)
+    }
+
+    /// Starts decoding the clip's video stream into raw 8-bit 4:2:0 frames, one after the
+    /// other, in the coded orientation (a rotation is written back by the encoder), every
+    /// frame once.
+    pub fn decoder(&self, clip: &Path, probe: &Probe) -> Result<Decoder> {
+        let mut command = self.command();
+        command.args(["-autorotate", "0", "-i"]).arg(clip);
+        command.args(["-map", &format!("0:{}", probe.index)]);
+        if self.version >= (5, 1) {
+            command.args(["-fps_mode", "passthrough"]);
+        } else {
+            command.args(["-vsync", "passthrough"]);
+        }
+        command.args(["-f", "rawvideo", "-pix_fmt", "yuv420p", "pipe:1"]);
+        let mut child = spawn(command.stdout(Stdio::piped()), &self.ffmpeg)?;
+        let stdout = child.stdout.take().expect("piped");
+        let stderr = Tail::collect(&mut child);
+        Ok(Decoder {
+            child: Running(child),
+            stdout: Some(stdout),
+            stderr,
+        })
+    }
+
+    /// Starts encoding raw 4:2:0 frames of `size` into `output` (MP4), with the audio and the
+    /// metadata of `clip`.
+    pub fn encoder(
+        &self,
+        clip: &Path,
+        probe: &Probe,
+        size: (u32, u32),
+        encoding: &Encoding,
+        output: &Path,
+    ) -> Result<Encoder> {
+        let mut command = self.command();
+        let (num, den) = probe.rate;
+        command.args(["-f", "rawvideo", "-pix_fmt", "yuv420p"]);
+        command.args(["-s", &format!("{}x{}", size.0, size.1)]);
+        command.args(["-framerate", &format!("{num}/{den}")]);
+        if probe.start != 0.0 {
+            command.args(["-itsoffset", &format!("{}", probe.start)]);
+        }
+        if probe.rotation != 0 && self.version >= (6, 0) {
+            command.args(["-display_rotation", &probe.rotation.to_string()]);
+        }
+        command.args(["-i", "pipe:0", "-i"]).arg(clip);
+        command.args(["-map", "0:v:0", "-map", "1:a?", "-map_metadata", "1"]);
+        if probe
+            .audio
+            .iter()
+            .all(|codec| MP4_AUDIO.contains(&codec.as_str()))
+        {
+            command.args(["-c:a", "copy"]);
+        } else {
+            command.args(["-c:a", "aac", "-b:a", "192k"]);
+        }
+        command.args(["-c:v", encoding.encoder, "-crf", &encoding.crf.to_string()]);
+        command.args(encoding.extra);
+        command.args(["-pix_fmt", "yuv420p"]);
+        for (flag, value) in [
+            ("-color_primaries", &probe.colour.primaries),
+            ("-color_trc", &probe.colour.transfer),
+            ("-colorspace", &probe.colour.space),
+        ] {
+            if let Some(value) = value {
+                command.args([flag, value]);
+            }
+        }
+        command.args([
+            "-color_range",
+            if probe.colour.full_range { "pc" } else { "tv" },
+        ]);
+        command
+            .args(["-movflags", "+faststart", "-f", "mp4"])
+            .arg(output);
+        let mut child = spawn(command.stdin(Stdio::piped()), &self.ffmpeg)?;
+        let stdin = child.stdin.take().expect("piped");
+        let stderr = Tail::collect(&mut child);
+        Ok(Encoder {
+            child: Running(child),
+            stdin: Some(stdin),
+            stderr,
+        })
+    }
+
+    /// Whether the rotation of `probe` must be written by [`Ffmpeg::rotate`] after encoding:
+    /// before version 6 ffmpeg writes a rotation only when it copies a stream.
+    pub fn rotates_after_encoding(&self, probe: &Probe) -> bool {
+        probe.rotation != 0 && self.version < (6, 0)
+    }
+
+    /// Copies the MP4 `encoded` into `output` with the display rotation of `probe`.
+    pub fn rotate(&self, encoded: &Path, probe: &Probe, output: &Path) -> Result<()> {
+        let mut command = self.command();
+        command.arg("-i").arg(encoded);
+        command.args(["-map", "0", "-c", "copy", "-map_metadata", "0"]);
+        command.args(["-metadata:s:v:0", &format!("rotate={}", probe.rotation)]);
+        command
+            .args(["-movflags", "+faststart", "-f", "mp4"])
+            .arg(output);
+        let output = command
+            .output()
+            .with_context(|| format!("cannot run {}", self.ffmpeg.display()))?;
+        if !output.status.success() {
+            bail!(
+                "ffmpeg could not write the rotation ({}): {}",
+                output.status,
+                tail(&output.stderr)
+            );
+        }
+        Ok(())
+    }
+
+    /// ffmpeg, quiet but for errors, never reading the terminal.
+    fn command(&self) -> Command {
+        let mut command = Command::new(&self.ffmpeg);
+        command.args(["-hide_banner", "-nostdin", "-v", "error", "-y"]);
+        command.stdin(Stdio::null());
+        command
+    }
+}
+
+/// The audio codecs an MP4 takes as they are; other audio is encoded to AAC.
+const MP4_AUDIO: [&str; 6] = ["aac", "mp3", "ac3", "eac3", "alac", "opus"];
+
+/// How the corrected video is encoded.
+#[derive(Debug, Clone)]
+pub struct Encoding {
+    /// ffmpeg's name of the encoder.
+    pub encoder: &'static str,
+    /// The constant rate factor.
+    pub crf: u8,
+    /// The encoder's other options.
+    pub extra: &'static [&'static str],
+}
+
+/// Major and minor version from `ffmpeg -version`'s first line (`ffmpeg version 5.1.9-0+...`,
+/// `ffmpeg version n7.0`); a development build (`N-112345-g...`) counts as the newest.
+fn parse_version(text: &str) -> (u32, u32) {
+    let word = text
+        .split_whitespace()
+        .nth(2)
+        .unwrap_or("")
+        .trim_start_matches('n');
+    let mut parts = word.split(['.', '-']).map(|p| p.parse::<u32>());
+    match (parts.next(), parts.next()) {
+        (Some(Ok(major)), Some(Ok(minor))) => (major, minor),
+        (Some(Ok(major)), _) => (major, 0),
+        _ => (99, 0),
+    }
+}
+
+fn spawn(command: &mut Command, program: &Path) -> Result<Child> {
+    command.stderr(Stdio::piped());
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::CommandExt;
+        command.process_group(0);
+    }
+    command
+        .spawn()
+        .with_context(|| format!("cannot run {}", program.display()))
+}
+
+/// The last lines of a program's error output, on one line.
+fn tail(bytes: &[u8]) -> String {
+    let text = String::from_utf8_lossy(bytes);
+    let lines: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    let last = &lines[lines.len().saturating_sub(3)..];
+    if last.is_empty() {
+        "(it said nothing)".into()
+    } else {
+        last.join("; ")
+    }
+}
+
+/// A child's error output, read as it comes (so the child never blocks on it), the end kept.
+#[derive(Clone)]
+struct Tail(Arc<Mutex<Vec<u8>>>);
+
+impl Tail {
+    fn collect(child: &mut Child) -> Self {
+        let tail = Tail(Arc::default());
+        if let Some(mut stderr) = child.stderr.take() {
+            let kept = tail.0.clone();
+            std::thread::spawn(move || {
+                let mut chunk = [0u8; 4096];
+                while let Ok(n @ 1..) = stderr.read(&mut chunk) {
+                    let mut kept = kept.lock().unwrap_or_else(|e| e.into_inner());
+                    kept.extend_from_slice(&chunk[..n]);
+                    let excess = kept.len().saturating_sub(STDERR_TAIL_BYTES);
+                    kept.drain(..excess);
+                }
+            });
+        }
+        tail
+    }
+
+    fn text(&self) -> String {
+        tail(&self.0.lock().unwrap_or_else(|e| e.into_inner()))
+    }
+
+    fn is_empty(&self) -> bool {
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).is_empty()
+    }
+}
+
+/// A child process, killed if it is still running when dropped.
+struct Running(Child);
+
+impl Running {
+    /// Waits for the child; an error with what it said unless it succeeded.
+    fn wait(&mut self, what: &str, stderr: &Tail) -> Result<()> {
+        let status = self
+            .0
+            .wait()
+            .with_context(|| format!("cannot wait for the {what}"))?;
+        // Its error output may still be on its way; the reader ends with the pipe.
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        if !status.success() {
+            bail!("the {what} (ffmpeg) failed ({status}): {}", stderr.text());
+        }
+        Ok(())
+    }
+
+    fn kill(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        if matches!(self.0.try_wait(), Ok(None)) {
+            self.kill();
+        }
+    }
+}
+
+/// The decoder of a clip; its frames come from [`Decoder::frames`].
+pub struct Decoder {
+    child: Running,
+    stdout: Option<ChildStdout>,
+    stderr: Tail,
+}
+
+impl Decoder {
+    /// The decoded frames (once).
+    pub fn frames(&mut self) -> Frames {
+        Frames(self.stdout.take().expect("taken once"))
+    }
+
+    /// Waits for the decoder to end: an error with what ffmpeg said if it failed; otherwise
+    /// what it reported about damaged data, if anything.
+    pub fn finish(&mut self) -> Result<Option<String>> {
+        self.child.wait("decoder", &self.stderr)?;
+        Ok((!self.stderr.is_empty()).then(|| self.stderr.text()))
+    }
+
+    /// Stops the decoder.
+    pub fn kill(&mut self) {
+        self.child.kill();
+    }
+}
+
+/// Raw frames from the decoder, plane after plane.
+pub struct Frames(ChildStdout);
+
+impl Frames {
+    /// Reads the next frame's planes; `false` at the end of the clip.
+    pub fn read(&mut self, planes: [&mut [u8]; 3]) -> Result<bool> {
+        let total: usize = planes.iter().map(|p| p.len()).sum();
+        let mut filled = 0;
+        for plane in planes {
+            let mut got = 0;
+            while got < plane.len() {
+                match self.0.read(&mut plane[got..]) {
+                    Ok(0) => break,
+                    Ok(n) => got += n,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    Err(e) => bail!("cannot read the decoded frames: {e}"),
+                }
+            }
+            filled += got;
+            if got < plane.len() {
+                break;
+            }
+        }
+        match filled {
+            0 => Ok(false),
+            n if n == total => Ok(true),
+            n => bail!("the decoder's last frame is cut short ({n} of {total} bytes)"),
+        }
+    }
+}
+
+/// The encoder of the corrected frames, which come through [`Encoder::input`].
+pub struct Encoder {
+    child: Running,
+    stdin: Option<ChildStdin>,
+    stderr: Tail,
+}
+
+impl Encoder {
+    /// Where the frames go (once); the encoder ends when it is dropped.
+    pub fn input(&mut self) -> Input {
+        Input(self.stdin.take().expect("taken once"))
+    }
+
+    /// Waits for the encoder to write the whole file, after its input was dropped.
+    pub fn finish(&mut self) -> Result<()> {
+        drop(self.stdin.take());
+        self.child.wait("encoder", &self.stderr)
+    }
+
+    /// Stops the encoder (what it wrote is incomplete).
+    pub fn kill(&mut self) {
+        drop(self.stdin.take());
+        self.child.kill();
+    }
+}
+
+/// The encoder's input.
+pub struct Input(ChildStdin);
+
+impl Input {
+    /// Sends one frame's planes.
+    pub fn write(&mut self, planes: [&[u8]; 3]) -> std::io::Result<()> {
+        planes.iter().try_for_each(|p| self.0.write_all(p))
+    }
+}
+
+/// The colour description of a clip's video, carried over to the corrected clip.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Colour {
+    pub space: Option<String>,
+    pub primaries: Option<String>,
+    pub transfer: Option<String>,
+    /// Full-range (0-255) levels rather than video levels (16-235).
+    pub full_range: bool,
+}
+
+/// What a clip holds, as ffprobe reads it.
+#[derive(Debug, Clone)]
+pub struct Probe {
+    /// The index of its video stream (cover pictures are passed over).
+    pub index: u64,
+    pub width: u32,
+    pub height: u32,
+    /// Frames per second, as a fraction.
+    pub rate: (u64, u64),
+    /// How many frames it has, where the container says.
+    pub frames: Option<u64>,
+    /// When its first frame is shown, seconds.
+    pub start: f64,
+    /// The display rotation, degrees (as ffprobe gives it).
+    pub rotation: i64,
+    pub siting: ChromaSiting,
+    pub colour: Colour,
+    /// The codec of each audio stream.
+    pub audio: Vec<String>,
+}
+
+impl Probe {
+    fn from_json(json: &Value) -> Result<Self> {
+        let streams = json["streams"].as_array().map_or(&[][..], Vec::as_slice);
+        let video = streams
+            .iter()
+            .find(|s| s["codec_type"] == "video" && s["disposition"]["attached_pic"] != 1)
+            .ok_or_else(|| anyhow!("it has no video stream"))?;
+        let text = |key: &str| {
+            video[key]
+                .as_str()
+                .filter(|v| !v.is_empty() && *v != "unknown" && *v != "N/A")
+                .map(str::to_string)
+        };
+        let number = |v: &Value| {
+            v.as_u64()
+                .or_else(|| v.as_str().and_then(|s| s.parse().ok()))
+        };
+        let (Some(width), Some(height)) = (number(&video["width"]), number(&video["height"]))
+        else {
+            bail!("its video stream has no frame size");
+        };
+        let fraction = |key: &str| {
+            text(key).and_then(|t| {
+                let (n, d) = t.split_once('/')?;
+                let (n, d) = (n.parse::<u64>().ok()?, d.parse::<u64>().ok()?);
+                (n > 0 && d > 0).then_some((n, d))
+            })
+        };
+        // The mean rate keeps a variable-rate clip's length; the two agree for a constant one.
+        let rate = fraction("avg_frame_rate")
+            .or_else(|| fraction("r_frame_rate"))
+            .ok_or_else(|| anyhow!("its video stream has no frame rate"))?;
+        let rotation = video["side_data_list"]
+            .as_array()
+            .and_then(|list| list.iter().find_map(|d| d["rotation"].as_f64()))
+            .or_else(|| {
+                video["tags"]["rotate"]
+                    .as_str()
+                    .and_then(|r| r.parse().ok())
+            })
+            .map_or(0, |r: f64| r.round() as i64);
+        let siting = match text("chroma_location").as_deref() {
+            Some("center") => ChromaSiting::Center,
+            Some("topleft") => ChromaSiting::TopLeft,
+            _ => ChromaSiting::Left,
+        };
+        // yuvj formats are full range, and ffmpeg converts them to video levels for yuv420p.
+        let full_range = text("color_range").as_deref() == Some("pc")
+            && !text("pix_fmt").is_some_and(|f| f.starts_with("yuvj"));
+        Ok(Probe {
+            index: number(&video["index"]).unwrap_or(0),
+            width: u32::try_from(width)
+                .map_err(|_| anyhow!("its frame width {width} is too large"))?,
+            height: u32::try_from(height)
+                .map_err(|_| anyhow!("its frame height {height} is too large"))?,
+            rate,
+            frames: number(&video["nb_frames"]),
+            start: text("start_time")
+                .and_then(|s| s.parse::<f64>().ok())
+                .filter(|s| s.is_finite())
+                .unwrap_or(0.0),
+            rotation,
+            siting,
+            colour: Colour {
+                space: text("color_space"),
+                primaries: text("color_primaries"),
+                transfer: text("color_transfer"),
+                full_range,
+            },
+            audio: streams
+                .iter()
+                .filter(|s| s["codec_type"] == "audio")
+                .filter_map(|s| s["codec_name"].as_str().map(str::to_string))
+                .collect(),
+        })
+    }
+
+    /// Seconds per frame.
+    pub fn frame_time(&self) -> f64 {
+        self.rate.1 as f64 / self.rate.0 as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn versions() {
+        assert_eq!(
+            parse_version("ffmpeg version 5.1.9-0+deb12u1 Copyright"),
+            (5, 1)
+        );
+        assert_eq!(parse_version("ffmpeg version n7.0.2 Copyright"), (7, 0));
+        assert_eq!(parse_version("ffmpeg version 6 Copyright"), (6, 0));
+        assert_eq!(
+            parse_version("ffmpeg version N-112345-gabc Copyright"),
+            (99, 0)
+        );
+    }
+
+    #[test]
+    fn a_probe_reads_what_ffprobe_says() {
+        let json: Value = serde_json::from_str(
+            r#"{"streams": [
+                {"index": 0, "codec_type": "video", "disposition": {"attached_pic": 1},
+                 "width": 300, "height": 300, "r_frame_rate": "90000/1"},
+                {"index": 1, "codec_type": "video", "codec_name": "h264", "width": 1920,
+                 "height": 1080, "pix_fmt": "yuvj420p", "color_range": "pc",
+                 "color_space": "bt709", "color_primaries": "unknown",
+                 "chroma_location": "center", "r_frame_rate": "30000/1001",
+                 "avg_frame_rate": "30000/1001", "start_time": "0.033367", "nb_frames": "300",
+                 "side_data_list": [{"rotation": -90}]},
+                {"index": 2, "codec_type": "audio", "codec_name": "pcm_s16le"}
+            ]}"#,
+        )
+        .unwrap();
+        let probe = Probe::from_json(&json).unwrap();
+        assert_eq!((probe.index, probe.width, probe.height), (1, 1920, 1080));
+        assert_eq!(
+            (probe.rate, probe.frames, probe.rotation),
+            ((30000, 1001), Some(300), -90)
+        );
+        assert!((probe.start - 0.033367).abs() < 1e-9);
+        assert_eq!(probe.siting, ChromaSiting::Center);
+        assert_eq!(
+            probe.colour,
+            Colour {
+                space: Some("bt709".into()),
+                primaries: None,
+                transfer: None,
+                full_range: false,
+            }
+        );
+        assert_eq!(probe.audio, ["pcm_s16le"]);
+        let audio_only: Value =
+            serde_json::from_str(r#"{"streams": [{"codec_type": "audio"}]}"#).unwrap();
+        assert_eq!(
+            Probe::from_json(&audio_only).unwrap_err().to_string(),
+            "it has no video stream"
+        );
+    }
+}

@@ -1,0 +1,375 @@
+//! Clips: `lut undistort` corrects videos as it corrects photos. ffmpeg decodes a clip into raw
+//! 4:2:0 frames on a pipe and encodes the corrected frames from another, with the clip's audio
+//! and metadata ([`ffmpeg`]); `lut` remaps each frame's brightness plane with the view's map and
+//! its colour planes with the map's [`Map::chroma`], so a frame is never converted to RGB and
+//! back. Decoding, correcting and encoding overlap, with a fixed number of frames in memory
+//! ([`QUEUED`]). With `--path` the view moves ([`path`]): each frame gets its own map.
+
+pub mod ffmpeg;
+pub mod path;
+
+use anyhow::{Context, Result, anyhow, bail};
+use image::Luma;
+use lut_core::{GpuRemapper, Image, Interpolation, Map, RemapOptions, Table, View, remap_into};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::sync::mpsc::{channel, sync_channel};
+
+use crate::cli::{CodecArg, UndistortArgs, ViewArgs};
+use crate::interrupt;
+use crate::outputs::{Interrupted, Partial, commit};
+use crate::progress::Reporter;
+use ffmpeg::{Encoding, Ffmpeg, Probe};
+use path::ViewPath;
+
+/// File extensions of clips, which `lut undistort` takes from folders and patterns beside the
+/// photos (lower case). A file named directly is a clip if its name or its first bytes say so.
+pub const CLIP_EXTENSIONS: [&str; 12] = [
+    "mp4", "mov", "m4v", "mkv", "webm", "avi", "mts", "m2ts", "ts", "mpg", "mpeg", "3gp",
+];
+
+/// The extension of corrected clips (MP4, which every player plays).
+pub const OUTPUT_EXTENSION: &str = "mp4";
+
+/// How many frames wait between decoding and correcting, and between correcting and encoding.
+/// With the one each stage works on, a clip has at most `2 * (QUEUED + 2)` frames in memory.
+const QUEUED: usize = 2;
+
+/// Whether `path` names a clip: by its extension, or by the first bytes of a video container
+/// (MP4 and QuickTime, Matroska and WebM, AVI, MPEG transport and program streams).
+pub fn is_clip(path: &Path) -> bool {
+    let named = path.extension().is_some_and(|e| {
+        CLIP_EXTENSIONS
+            .iter()
+            .any(|known| e.eq_ignore_ascii_case(known))
+    });
+    named || starts_like_a_clip(path)
+}
+
+fn starts_like_a_clip(path: &Path) -> bool {
+    if !path.is_file() {
+        return false;
+    }
+    let mut head = [0u8; 192];
+    let Ok(n) = std::fs::File::open(path).and_then(|f| f.take(192).read(&mut head)) else {
+        return false;
+    };
+    let head = &head[..n];
+    // ISO media files that hold still images (HEIF, AVIF) are photos.
+    let iso_video = head.get(4..8) == Some(b"ftyp")
+        && !head.get(8..12).is_some_and(|brand| {
+            [b"heic", b"heix", b"mif1", b"msf1", b"avif"].contains(&brand.try_into().unwrap())
+        });
+    iso_video
+        || head.starts_with(&[0x1A, 0x45, 0xDF, 0xA3])
+        || (head.starts_with(b"RIFF") && head.get(8..12) == Some(b"AVI "))
+        || head.starts_with(&[0x00, 0x00, 0x01, 0xBA])
+        || (head.first() == Some(&0x47) && head.get(188) == Some(&0x47))
+}
+
+/// The settings of a run that only clips use.
+pub struct Clips {
+    ffmpeg_flag: Option<PathBuf>,
+    /// Found when the first clip needs it; every clip fails with the same reason without it.
+    ffmpeg: OnceLock<std::result::Result<Ffmpeg, String>>,
+    encoding: Encoding,
+    path: Option<ViewPath>,
+    /// The view flags, which a path's keys turn.
+    view: ViewArgs,
+}
+
+impl CodecArg {
+    /// The encoder, its default quality and its range.
+    fn encoding(self, crf: Option<u8>) -> Result<Encoding> {
+        let (encoder, default, most, extra): (_, _, u8, &'static [&'static str]) = match self {
+            CodecArg::H264 => ("libx264", 23, 51, &[]),
+            // Apple's players want HEVC in MP4 tagged hvc1.
+            CodecArg::H265 => ("libx265", 28, 51, &["-tag:v", "hvc1"]),
+            // Without a bit rate of 0, libvpx treats the CRF as a floor under a target rate.
+            CodecArg::Vp9 => ("libvpx-vp9", 31, 63, &["-b:v", "0"]),
+            CodecArg::Av1 => ("libsvtav1", 35, 63, &[]),
+        };
+        let crf = crf.unwrap_or(default);
+        if crf > most {
+            bail!("--crf {crf}: {encoder} takes 0 (best) to {most}");
+        }
+        Ok(Encoding {
+            encoder,
+            crf,
+            extra,
+        })
+    }
+}
+
+impl Clips {
+    /// The clip settings of `args`: the codec, the quality and the path, checked (every key's
+    /// view is built once, so a bad key fails before any work, by its line).
+    pub fn new(args: &UndistortArgs) -> Result<Self> {
+        let encoding = args.codec.encoding(args.crf)?;
+        let path = match &args.path {
+            None => None,
+            Some(file) => {
+                let v = &args.view;
+                if v.yaw != 0.0 || v.pitch != 0.0 || v.roll != 0.0 {
+                    bail!("--path gives the view's turn; leave out --yaw, --pitch and --roll");
+                }
+                let text = crate::files::read_text(file)?;
+                let path = ViewPath::parse(&text, file)?;
+                for key in path.keys() {
+                    key_view(&args.view, key)
+                        .with_context(|| format!("{}:{}", file.display(), key.line))?;
+                }
+                Some(path)
+            }
+        };
+        Ok(Clips {
+            ffmpeg_flag: args.ffmpeg.clone(),
+            ffmpeg: OnceLock::new(),
+            encoding,
+            path,
+            view: args.view.clone(),
+        })
+    }
+
+    fn ffmpeg(&self) -> Result<&Ffmpeg> {
+        self.ffmpeg
+            .get_or_init(|| Ffmpeg::find(self.ffmpeg_flag.as_deref()).map_err(|e| format!("{e:#}")))
+            .as_ref()
+            .map_err(|e| anyhow!("{e}"))
+    }
+}
+
+/// The view of the flags turned (and zoomed) as `key` says.
+fn key_view(args: &ViewArgs, key: &path::Key) -> Result<Box<dyn View>> {
+    let mut args = args.clone();
+    args.yaw = key.yaw;
+    args.pitch = key.pitch;
+    args.roll = key.roll;
+    if let Some(fov) = key.fov {
+        args.fov = fov;
+    }
+    crate::view_args::build_view(&args)
+}
+
+/// What correcting a clip takes from the run.
+pub struct Correction<'a> {
+    pub table: &'a Table,
+    /// The view when it does not move.
+    pub view: &'a dyn View,
+    pub interpolation: Interpolation,
+    /// The colour shown where the lens sees nothing, RGB.
+    pub fill: [u8; 3],
+    pub max_pixels: u64,
+    pub pool: &'a rayon::ThreadPool,
+    pub gpu: Option<&'a GpuRemapper>,
+    pub clips: &'a Clips,
+}
+
+/// The three planes of a 4:2:0 frame.
+struct Frame([Image<Luma<u8>>; 3]);
+
+impl Frame {
+    fn new((width, height): (u32, u32)) -> Self {
+        let (cw, ch) = lut_core::chroma_size(width, height);
+        Frame([
+            Image::new(width, height),
+            Image::new(cw, ch),
+            Image::new(cw, ch),
+        ])
+    }
+}
+
+/// The maps of one view: for the brightness plane and for the colour planes.
+struct FrameMaps {
+    luma: Map,
+    chroma: Map,
+}
+
+/// Corrects the clip `input` into `output` (an MP4), whole or not at all.
+pub fn correct(c: &Correction, input: &Path, output: &Path, reporter: &Reporter) -> Result<()> {
+    let ffmpeg = c.clips.ffmpeg()?;
+    let probe = ffmpeg.probe(input)?;
+    let size = (probe.width, probe.height);
+    if u64::from(size.0) * u64::from(size.1) > c.max_pixels {
+        bail!(
+            "its frames are {}x{}, more than --max-megapixels {}",
+            size.0,
+            size.1,
+            c.max_pixels as f64 / 1e6
+        );
+    }
+    let out_size = c.view.size();
+    if !out_size.0.is_multiple_of(2) || !out_size.1.is_multiple_of(2) {
+        bail!(
+            "the view is {}x{}; a 4:2:0 clip needs an even width and height (see --size)",
+            out_size.0,
+            out_size.1
+        );
+    }
+    let gpu = c
+        .gpu
+        .map(|gpu| gpu.corrector(c.table, size.0, size.1))
+        .transpose()?;
+    let maps_of = |view: &dyn View| -> Result<FrameMaps> {
+        let luma = match &gpu {
+            Some(gpu) => gpu.map(view)?,
+            None => c.pool.install(|| Map::new(c.table, view, size.0, size.1))?,
+        };
+        let chroma = c.pool.install(|| luma.chroma(probe.siting));
+        Ok(FrameMaps { luma, chroma })
+    };
+    let fixed = match c.clips.path {
+        None => Some(maps_of(c.view)?),
+        Some(_) => None,
+    };
+    let fill = fill_yuv(c.fill, &probe);
+    if let Some(dir) = output.parent() {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    }
+    let part = Partial::for_program(output)?;
+    let mut decoder = ffmpeg.decoder(input, &probe)?;
+    let mut encoder =
+        ffmpeg.encoder(input, &probe, out_size, &c.clips.encoding, part.temp_path())?;
+    let bar = reporter.frames(&input.display().to_string(), probe.frames);
+
+    let mut frames = decoder.frames();
+    let mut sink = encoder.input();
+    let (decoded_tx, decoded_rx) = sync_channel::<Frame>(QUEUED);
+    let (corrected_tx, corrected_rx) = sync_channel::<Frame>(QUEUED);
+    let (free_tx, free_rx) = channel::<Frame>();
+    let (spare_tx, spare_rx) = channel::<Frame>();
+    let (corrected, read, written) = std::thread::scope(|scope| {
+        let reader = scope.spawn(move || -> Result<()> {
+            loop {
+                let mut frame = free_rx.try_recv().unwrap_or_else(|_| Frame::new(size));
+                let [y, u, v] = &mut frame.0;
+                if !frames.read([y.as_mut(), u.as_mut(), v.as_mut()])? {
+                    return Ok(());
+                }
+                if decoded_tx.send(frame).is_err() {
+                    return Ok(());
+                }
+            }
+        });
+        let writer = scope.spawn(move || -> Result<()> {
+            for frame in corrected_rx {
+                let [y, u, v] = &frame.0;
+                sink.write([y.as_raw(), u.as_raw(), v.as_raw()])
+                    .context("cannot send the frames to the encoder")?;
+                bar.advance();
+                let _ = spare_tx.send(frame);
+            }
+            Ok(())
+        });
+        let mut moving = None;
+        let mut correct_all = || -> Result<()> {
+            for (index, frame) in decoded_rx.iter().enumerate() {
+                if interrupt::interrupted() {
+                    return Err(Interrupted.into());
+                }
+                let maps = match (&fixed, &c.clips.path) {
+                    (Some(maps), _) => maps,
+                    (None, Some(path)) => {
+                        let key = path.at(index as f64 * probe.frame_time());
+                        let view = key_view(&c.clips.view, &key)?;
+                        &*moving.insert(maps_of(view.as_ref())?)
+                    }
+                    (None, None) => unreachable!("a view without a path is fixed"),
+                };
+                let mut out = spare_rx.try_recv().unwrap_or_else(|_| Frame::new(out_size));
+                c.pool
+                    .install(|| remap_frame(&frame, maps, c.interpolation, fill, &mut out))?;
+                let _ = free_tx.send(frame);
+                if corrected_tx.send(out).is_err() {
+                    // The writer stopped; its error says why.
+                    break;
+                }
+            }
+            Ok(())
+        };
+        let corrected = correct_all();
+        if corrected.is_err() {
+            decoder.kill();
+            encoder.kill();
+        }
+        drop(corrected_tx);
+        drop(decoded_rx);
+        let written = writer.join().expect("the writer does not panic");
+        let read = reader.join().expect("the reader does not panic");
+        (corrected, read, written)
+    });
+    corrected?;
+    // An encoder or decoder that failed says why better than the broken pipe does.
+    if written.is_err() {
+        encoder.finish()?;
+    }
+    written?;
+    if read.is_err() {
+        decoder.finish()?;
+    }
+    read?;
+    if let Some(said) = decoder.finish()? {
+        reporter.line(&format!(
+            "warning: {}: ffmpeg reported damaged data while decoding: {said}",
+            input.display()
+        ));
+    }
+    encoder.finish()?;
+    let part = if ffmpeg.rotates_after_encoding(&probe) {
+        let rotated = Partial::for_program(output)?;
+        ffmpeg.rotate(part.temp_path(), &probe, rotated.temp_path())?;
+        rotated
+    } else {
+        part
+    };
+    part.sync()?;
+    commit(vec![part])
+}
+
+/// Remaps the three planes of `frame` into `out`.
+fn remap_frame(
+    frame: &Frame,
+    maps: &FrameMaps,
+    interpolation: Interpolation,
+    fill: [u8; 3],
+    out: &mut Frame,
+) -> Result<()> {
+    for (plane, ((source, target), value)) in frame.0.iter().zip(&mut out.0).zip(fill).enumerate() {
+        let map = if plane == 0 { &maps.luma } else { &maps.chroma };
+        let options = RemapOptions {
+            interpolation,
+            fill: Luma([value]),
+        };
+        remap_into(source, map, &options, target)?;
+    }
+    Ok(())
+}
+
+/// The fill colour in the clip's colour space (BT.709, BT.601 or BT.2020; unmarked clips of
+/// 720 lines or more are taken to be BT.709, smaller ones BT.601) and levels.
+fn fill_yuv([r, g, b]: [u8; 3], probe: &Probe) -> [u8; 3] {
+    let (kr, kb) = match probe.colour.space.as_deref() {
+        Some("bt709") => (0.2126, 0.0722),
+        Some("bt2020nc" | "bt2020c") => (0.2627, 0.0593),
+        Some(_) => (0.299, 0.114),
+        None if probe.height >= 720 => (0.2126, 0.0722),
+        None => (0.299, 0.114),
+    };
+    let [r, g, b] = [r, g, b].map(|v| f64::from(v) / 255.0);
+    let luma = kr * r + (1.0 - kr - kb) * g + kb * b;
+    let pb = (b - luma) / (2.0 * (1.0 - kb));
+    let pr = (r - luma) / (2.0 * (1.0 - kr));
+    let (black, white, colour) = if probe.colour.full_range {
+        (0.0, 255.0, 255.0)
+    } else {
+        (16.0, 235.0, 224.0)
+    };
+    [
+        black + (white - black) * luma,
+        128.0 + colour * pb,
+        128.0 + colour * pr,
+    ]
+    .map(|v| v.round().clamp(0.0, 255.0) as u8)
+}

@@ -1,0 +1,368 @@
+//! Clips through `lut undistort`: frames, timestamps, audio and rotation kept, a frame of the
+//! corrected clip as the photo path corrects it, a moving view that turns the right way, Ctrl-C
+//! and damaged clips, and a missing ffmpeg. The clips are made here with ffmpeg from the street
+//! photo of the Samyang 12 mm (its real lens and table), with changing noise in every frame so
+//! that the encoder has work to do.
+
+use crate::util::*;
+use image::RgbImage;
+use serde_json::Value;
+use std::path::Path;
+use std::process::Command;
+
+/// The corrected view of these tests.
+const VIEW: [&str; 6] = ["--fov", "120", "--radius", "320", "--size", "640x480"];
+
+fn run(command: &mut Command) -> Vec<u8> {
+    let output = command.output().expect("the tool runs");
+    assert!(
+        output.status.success(),
+        "{command:?} failed:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output.stdout
+}
+
+fn ffmpeg_in(env: &TestEnv) -> Command {
+    let mut command = Command::new("ffmpeg");
+    command
+        .args(["-v", "error", "-y", "-nostdin"])
+        .current_dir(env.dir.path());
+    command
+}
+
+/// A folder with the lens' table (`street.lut`) and `clip.mp4`: 2 s at 10 frames a second of
+/// the street photo (722x482), with a tone as AAC audio.
+fn clip() -> Option<TestEnv> {
+    if !ffmpeg() {
+        return None;
+    }
+    let env = TestEnv::new();
+    env.copy_asset("samyang-12mm/samples.csv", "samyang.csv");
+    env.lut(["build", "samyang.csv", "-o", "street.lut"]).ok();
+    env.copy_asset("samyang-12mm/street.jpg", "street.jpg");
+    run(ffmpeg_in(&env).args([
+        "-loop",
+        "1",
+        "-i",
+        "street.jpg",
+        "-f",
+        "lavfi",
+        "-i",
+        "sine=frequency=440:sample_rate=48000",
+        "-t",
+        "2",
+        "-r",
+        "10",
+        "-vf",
+        "noise=alls=6:allf=t",
+        "-c:v",
+        "libx264",
+        "-crf",
+        "12",
+        "-pix_fmt",
+        "yuv420p",
+        "-c:a",
+        "aac",
+        "clip.mp4",
+    ]));
+    Some(env)
+}
+
+/// Corrects `inputs` into `out` with the view of these tests and `more` flags.
+fn undistort(env: &TestEnv, inputs: &[&str], out: &str, more: &[&str]) -> Run {
+    let mut args = vec!["undistort", "street.lut"];
+    args.extend(inputs);
+    args.extend(["-o", out]);
+    args.extend(VIEW);
+    args.extend(more);
+    env.lut(args)
+}
+
+fn probe(path: &Path, entries: &str) -> Value {
+    serde_json::from_slice(&run(Command::new("ffprobe")
+        .args(["-v", "error", "-show_entries", entries, "-of", "json"])
+        .arg(path)))
+    .unwrap()
+}
+
+/// The presentation times of a clip's packets of `kind` (`v` or `a`), in order.
+fn times(path: &Path, kind: &str) -> Vec<f64> {
+    let json: Value = serde_json::from_slice(&run(Command::new("ffprobe")
+        .args([
+            "-v",
+            "error",
+            "-select_streams",
+            kind,
+            "-show_entries",
+            "packet=pts_time",
+        ])
+        .args(["-of", "json"])
+        .arg(path)))
+    .unwrap();
+    let mut times: Vec<f64> = json["packets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["pts_time"].as_str().unwrap().parse().unwrap())
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times
+}
+
+/// Frame `n` of a clip as RGB, in its coded orientation.
+fn frame(env: &TestEnv, clip: &str, n: usize, png: &str) -> RgbImage {
+    run(ffmpeg_in(env)
+        .args([
+            "-autorotate",
+            "0",
+            "-i",
+            clip,
+            "-vf",
+            &format!("select=eq(n\\,{n})"),
+        ])
+        .args(["-fps_mode", "passthrough", "-frames:v", "1", png]));
+    image::open(env.path(png)).unwrap().to_rgb8()
+}
+
+fn mean_difference(a: &RgbImage, b: &RgbImage) -> f64 {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let sum: u64 = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| u64::from(x.abs_diff(*y)))
+        .sum();
+    sum as f64 / a.as_raw().len() as f64
+}
+
+#[test]
+fn a_clip_keeps_its_frames_timestamps_audio_and_rotation() {
+    let Some(env) = clip() else { return };
+    // A phone's clip: the frames stored sideways, a rotation for the player.
+    run(ffmpeg_in(&env).args([
+        "-i",
+        "clip.mp4",
+        "-c",
+        "copy",
+        "-metadata:s:v:0",
+        "rotate=90",
+        "turned.mp4",
+    ]));
+    let run = undistort(&env, &["turned.mp4"], "out", &[]).ok();
+    assert_contains(&run.stderr, "corrected 1 of 1 clip(s)");
+    let (input, output) = (env.path("turned.mp4"), env.path("out/turned.mp4"));
+    assert_eq!(times(&output, "v"), times(&input, "v"));
+    assert_eq!(times(&output, "v").len(), 20);
+    assert_eq!(times(&output, "a"), times(&input, "a"));
+    let streams = |path: &Path| {
+        probe(
+            path,
+            "stream=codec_type,codec_name,width,height:stream_side_data=rotation",
+        )["streams"]
+            .clone()
+    };
+    let (before, after) = (streams(&input), streams(&output));
+    assert_eq!(after[0]["codec_name"], "h264");
+    assert_eq!(
+        (after[0]["width"].as_u64(), after[0]["height"].as_u64()),
+        (Some(640), Some(480))
+    );
+    assert_eq!(
+        after[0]["side_data_list"][0]["rotation"],
+        before[0]["side_data_list"][0]["rotation"]
+    );
+    assert_eq!(before[0]["side_data_list"][0]["rotation"], 90);
+    assert_eq!(after[1]["codec_name"], "aac");
+    assert!(!has_partial(&env.path("out")));
+}
+
+/// The codec's own error on `picture`: the mean difference after a round trip through the
+/// encoder as `lut` encodes (H.264, CRF 23, 4:2:0), uncorrected.
+fn codec_error(env: &TestEnv, picture: &str) -> f64 {
+    run(ffmpeg_in(env)
+        .args(["-i", picture, "-c:v", "libx264", "-crf", "23"])
+        .args(["-pix_fmt", "yuv420p", "round-trip.mp4"]));
+    let back = frame(env, "round-trip.mp4", 0, "round-trip.png");
+    mean_difference(&back, &image::open(env.path(picture)).unwrap().to_rgb8())
+}
+
+#[test]
+fn a_frame_of_the_corrected_clip_is_the_photo_path_within_the_codecs_own_error() {
+    let Some(env) = clip() else { return };
+    undistort(&env, &["clip.mp4"], "out", &[]).ok();
+    frame(&env, "clip.mp4", 10, "frame.png");
+    undistort(&env, &["frame.png"], "photo", &[]).ok();
+    let photo = image::open(env.path("photo/frame.png")).unwrap().to_rgb8();
+    let corrected = frame(&env, "out/clip.mp4", 10, "corrected.png");
+    let difference = mean_difference(&corrected, &photo);
+    let codec = codec_error(&env, "photo/frame.png");
+    eprintln!("clip against photo path: {difference:.3} levels; codec round trip {codec:.3}");
+    assert!(difference < codec, "{difference} >= {codec}");
+}
+
+#[test]
+fn a_moving_view_turns_the_picture_the_way_its_path_says() {
+    let Some(env) = clip() else { return };
+    // From 20 degrees left to 20 right over two seconds: frame 5 (0.5 s) looks 10 left,
+    // frame 15 (1.5 s) 10 right, and the field of view narrows from 120 to 100 degrees.
+    env.write(
+        "pan.csv",
+        "time,yaw,pitch,roll,fov\n0,-20,0,0,120\n2,20,0,0,100\n",
+    );
+    undistort(&env, &["clip.mp4"], "out", &["--path", "pan.csv"]).ok();
+    let photo = |n: usize, yaw: &str, fov: &str| {
+        let (png, dir) = (format!("f{n}.png"), format!("yaw{yaw}"));
+        frame(&env, "clip.mp4", n, &png);
+        env.lut([
+            "undistort",
+            "street.lut",
+            &png,
+            "-o",
+            &dir,
+            "--yaw",
+            yaw,
+            "--fov",
+            fov,
+            "--radius",
+            "320",
+            "--size",
+            "640x480",
+            "--overwrite",
+        ])
+        .ok();
+        image::open(env.path(&format!("{dir}/{png}")))
+            .unwrap()
+            .to_rgb8()
+    };
+    let moved5 = frame(&env, "out/clip.mp4", 5, "m5.png");
+    let moved15 = frame(&env, "out/clip.mp4", 15, "m15.png");
+    let right = mean_difference(&moved15, &photo(15, "10", "105"));
+    let codec = codec_error(&env, "yaw10/f15.png");
+    let wrong = mean_difference(&moved15, &photo(15, "-10", "105"));
+    let early = mean_difference(&moved5, &photo(5, "-10", "115"));
+    eprintln!(
+        "frame 15: {right:.2} levels from yaw 10, {wrong:.2} from yaw -10; frame 5: {early:.2}; \
+         codec {codec:.2}"
+    );
+    assert!(right < codec && early < codec, "{right} {early} {codec}");
+    assert!(wrong > 3.0 * right, "{wrong} {right}");
+}
+
+#[test]
+fn ctrl_c_in_the_middle_of_a_clip_leaves_nothing() {
+    let Some(env) = clip() else { return };
+    // A large bicubic view, so that the clip takes a few seconds.
+    let child = env.spawn([
+        "undistort",
+        "street.lut",
+        "clip.mp4",
+        "-o",
+        "out",
+        "--fov",
+        "120",
+        "--radius",
+        "960",
+        "--size",
+        "1920x1440",
+        "--interp",
+        "bicubic",
+    ]);
+    let out = env.path("out");
+    wait_until("the clip's temporary output appears", || has_partial(&out));
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    signal(&child, "INT");
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    assert_contains(&stderr, "interrupted");
+    // Nothing under the clip's name, no temporary file, and no encoder still writing.
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    assert_eq!(names(&out), Vec::<String>::new());
+}
+
+#[test]
+fn a_damaged_clip_fails_by_name_and_the_rest_of_the_batch_is_corrected() {
+    let Some(env) = clip() else { return };
+    let whole = std::fs::read(env.path("clip.mp4")).unwrap();
+    env.write("shoot/a_good.mp4", &whole);
+    // Its index (at the end of the file) is cut off.
+    env.write("shoot/b_cut.mp4", &whole[..whole.len() / 2]);
+    frame(&env, "clip.mp4", 0, "shoot/c_photo.png");
+    let run = undistort(&env, &["shoot"], "out", &[]).failed();
+    assert_contains(&run.stderr, "corrected 2 of 3 file(s), 1 failed");
+    assert_contains(
+        &run.stderr,
+        "failed: shoot/b_cut.mp4: ffmpeg cannot read it",
+    );
+    assert_eq!(env.list("out"), ["a_good.mp4", "c_photo.png"]);
+}
+
+#[test]
+fn without_ffmpeg_clips_fail_with_how_to_get_it_and_photos_are_still_corrected() {
+    let Some(env) = clip() else { return };
+    frame(&env, "clip.mp4", 0, "photo.png");
+    let empty = env.path("no-programs");
+    std::fs::create_dir(&empty).unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_lut"))
+        .args([
+            "undistort",
+            "street.lut",
+            "photo.png",
+            "clip.mp4",
+            "-o",
+            "out",
+        ])
+        .args(VIEW)
+        .env("PATH", &empty)
+        .current_dir(env.dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert_contains(&stderr, "corrected 1 of 2 file(s), 1 failed");
+    assert_contains(&stderr, "the ffmpeg program, which is not on PATH");
+    assert_contains(&stderr, "apt-get install ffmpeg");
+    assert_eq!(env.list("out"), ["photo.png"]);
+    let run = undistort(&env, &["clip.mp4"], "out", &["--ffmpeg", "/nowhere/ffmpeg"]).failed();
+    assert_contains(&run.stderr, "--ffmpeg /nowhere/ffmpeg: no such program");
+}
+
+#[test]
+fn a_bad_path_or_view_for_a_clip_is_refused_before_any_work() {
+    let Some(env) = clip() else { return };
+    env.write(
+        "pan.csv",
+        "time,yaw,pitch,roll,fov\n0,0,0,0,100\n1,0,0,0,200\n",
+    );
+    let run = undistort(&env, &["clip.mp4"], "out", &["--path", "pan.csv"]).failed();
+    assert_contains(&run.stderr, "pan.csv:3: --fov 200");
+    assert!(!env.path("out").exists());
+    let run = undistort(
+        &env,
+        &["clip.mp4"],
+        "out",
+        &["--path", "pan.csv", "--yaw", "5"],
+    )
+    .failed();
+    assert_contains(&run.stderr, "--path gives the view's turn");
+    // An odd size cannot be a 4:2:0 clip.
+    let run = env
+        .lut([
+            "undistort",
+            "street.lut",
+            "clip.mp4",
+            "-o",
+            "out",
+            "--fov",
+            "100",
+            "--radius",
+            "160",
+            "--size",
+            "321x240",
+        ])
+        .failed();
+    assert_contains(&run.stderr, "a 4:2:0 clip needs an even width and height");
+    let run = undistort(&env, &["clip.mp4"], "out", &["--crf", "60"]).failed();
+    assert_contains(&run.stderr, "--crf 60: libx264 takes 0 (best) to 51");
+}
