@@ -34,7 +34,7 @@ fi
 "$lut" build lens.csv -o lens.lut >/dev/null
 view=(--fov 100 --radius 960 --size 1920x1080)
 "$lut" export lens.lut --for 1920x1080 --to ffmpeg -o lens "${view[@]}" >/dev/null
-printf 'time,yaw,pitch,roll\n0,-40,-10,0\n%s,40,10,5\n' "$(echo "$FRAMES / 30" | bc -l)" >pan.csv
+printf 'time,yaw,pitch,roll\n0,-40,-10,0\n%s,40,10,5\n' "$(awk -v f="$FRAMES" 'BEGIN {print f / 30}')" >pan.csv
 encode=(-c:v libx264 -crf 23 -pix_fmt yuv420p -c:a copy)
 # v360's flat output with the view's vertical field: 2 atan(540 tan(50 deg) / 960).
 vfov=$(python3 -c 'import math; print(2 * math.degrees(math.atan(540 * math.tan(math.radians(50)) / 960)))')
@@ -42,11 +42,14 @@ vfov=$(python3 -c 'import math; print(2 * math.degrees(math.atan(540 * math.tan(
 declare -A runs=(
   [ffmpeg-copy]="ffmpeg -v error -y -i fisheye.mp4 ${encode[*]} out-copy.mp4"
   [ffmpeg-v360]="ffmpeg -v error -y -i fisheye.mp4 -vf v360=input=fisheye:output=flat:ih_fov=190:iv_fov=106.875:h_fov=100:v_fov=$vfov:w=1920:h=1080:interp=linear ${encode[*]} out-v360.mp4"
+  [encode-corrected]="ffmpeg -v error -y -i out-v360.mp4 ${encode[*]} out-again.mp4"
   [ffmpeg-remap]="ffmpeg -v error -y -i fisheye.mp4 -i lens_xmap.pgm -i lens_ymap.pgm -lavfi [0:v][1:v][2:v]remap ${encode[*]} out-remap.mp4"
   [lut]="$lut undistort lens.lut fisheye.mp4 -o out-lut --overwrite ${view[*]}"
   [lut-path]="$lut undistort lens.lut fisheye.mp4 -o out-lut-path --overwrite ${view[*]} --path pan.csv"
 )
-order=(ffmpeg-copy ffmpeg-v360 ffmpeg-remap lut lut-path)
+# encode-corrected decodes v360's corrected clip and encodes it again: what decoding and
+# encoding a corrected picture costs, without any correction (the floor for every tool).
+order=(ffmpeg-copy ffmpeg-v360 encode-corrected ffmpeg-remap lut lut-path)
 if [ "${GPU:-0}" = 1 ]; then
   runs[lut-path-gpu]="$lut undistort lens.lut fisheye.mp4 -o out-lut-path-gpu --overwrite ${view[*]} --path pan.csv --gpu"
   order+=(lut-path-gpu)
@@ -57,14 +60,14 @@ for round in $(seq "$ROUNDS"); do
   for name in "${order[@]}"; do
     start=$(date +%s.%N)
     ${runs[$name]} 2>/dev/null
-    echo "$name $(echo "$(date +%s.%N) - $start" | bc -l)" >>times.txt
+    awk -v n="$name" -v a="$start" -v b="$(date +%s.%N)" 'BEGIN {print n, b - a}' >>times.txt
   done
 done
 echo
-printf '%-14s %8s %8s %8s\n' run "median s" fps "x v360"
-v360=$(awk '$1 == "ffmpeg-v360" {print $2}' times.txt | sort -n | awk '{a[NR] = $1} END {print a[int((NR + 1) / 2)]}')
+median() { awk -v n="$1" '$1 == n {print $2}' times.txt | sort -n | awk '{a[NR] = $1} END {print a[int((NR + 1) / 2)]}'; }
+v360=$(median ffmpeg-v360)
+printf '%-17s %8s %8s %8s\n' run "median s" fps "x v360"
 for name in "${order[@]}"; do
-  median=$(awk -v n="$name" '$1 == n {print $2}' times.txt | sort -n | awk '{a[NR] = $1} END {print a[int((NR + 1) / 2)]}')
-  printf '%-14s %8.2f %8.1f %8.2f\n' "$name" "$median" "$(echo "$FRAMES / $median" | bc -l)" \
-    "$(echo "$v360 / $median" | bc -l)"
+  awk -v n="$name" -v m="$(median "$name")" -v f="$FRAMES" -v v="$v360" \
+    'BEGIN {printf "%-17s %8.2f %8.1f %8.2f\n", n, m, f / m, v / m}'
 done

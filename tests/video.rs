@@ -237,7 +237,8 @@ fn a_moving_view_turns_the_picture_the_way_its_path_says() {
     };
     let moved5 = frame(&env, "out/clip.mp4", 5, "m5.png");
     let moved15 = frame(&env, "out/clip.mp4", 15, "m15.png");
-    let right = mean_difference(&moved15, &photo(15, "10", "105"));
+    let turned = photo(15, "10", "105");
+    let right = mean_difference(&moved15, &turned);
     let codec = codec_error(&env, "yaw10/f15.png");
     let wrong = mean_difference(&moved15, &photo(15, "-10", "105"));
     let early = mean_difference(&moved5, &photo(5, "-10", "115"));
@@ -247,6 +248,18 @@ fn a_moving_view_turns_the_picture_the_way_its_path_says() {
     );
     assert!(right < codec && early < codec, "{right} {early} {codec}");
     assert!(wrong > 3.0 * right, "{wrong} {right}");
+    // The same path with each frame's map made on the GPU (lavapipe without a card).
+    let gpu = undistort(&env, &["clip.mp4"], "gpu", &["--path", "pan.csv", "--gpu"]);
+    if !gpu.status.success()
+        && gpu.stderr.contains("no GPU adapter")
+        && std::env::var_os("LUT_REQUIRE_TEST_TOOLS").is_none()
+    {
+        eprintln!("skipped --gpu: {}", gpu.stderr.trim());
+        return;
+    }
+    gpu.ok();
+    let on_gpu = mean_difference(&frame(&env, "gpu/clip.mp4", 15, "g15.png"), &turned);
+    assert!(on_gpu < codec, "{on_gpu} {codec}");
 }
 
 #[test]
@@ -296,6 +309,12 @@ fn a_damaged_clip_fails_by_name_and_the_rest_of_the_batch_is_corrected() {
         "failed: shoot/b_cut.mp4: ffmpeg cannot read it",
     );
     assert_eq!(env.list("out"), ["a_good.mp4", "c_photo.png"]);
+    // Run again, the outputs that exist are skipped, clips as photos.
+    let run = undistort(&env, &["shoot"], "out", &[]).failed();
+    assert_contains(
+        &run.stderr,
+        "corrected 0 of 3 file(s), skipped 2 whose output exists",
+    );
 }
 
 #[test]

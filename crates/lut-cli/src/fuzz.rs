@@ -223,6 +223,23 @@ fn fuzz_rays_and_control_points() {
 }
 
 #[test]
+fn fuzz_view_paths() {
+    let seeds = seeds_in(&["fuzz/seeds/view_path"]);
+    fuzz("--path files", &seeds, |_, bytes| {
+        let file = std::path::Path::new("path.csv");
+        if let Ok(path) = crate::video::path::ViewPath::parse(&text(bytes), file) {
+            let keys = path.keys();
+            assert!(keys.windows(2).all(|k| k[0].time < k[1].time));
+            let (first, last) = (keys[0].time, keys[keys.len() - 1].time);
+            for t in [0.0, first, (first + last) / 2.0, last, last + 1.0] {
+                let key = path.at(t);
+                assert!(key.yaw.is_finite() && key.pitch.is_finite() && key.roll.is_finite());
+            }
+        }
+    });
+}
+
+#[test]
 fn fuzz_lut_files() {
     // A version-1 file (converted on loading) and a version-2 one made here.
     let mut seeds = seeds_in(&["fuzz/seeds/table_from_bytes"]);

@@ -166,9 +166,9 @@ fn a_photo_of_another_aspect_ratio_is_refused_with_the_cli_message() {
         .error()
         .expect("an error is shown")
         .to_owned();
-    assert!(error.contains("the photo is 400x400"), "{error}");
+    assert!(error.contains("the image is 400x400"), "{error}");
     assert!(error.contains("same aspect ratio"), "{error}");
-    harness.get_by_label_contains("the photo is 400x400");
+    harness.get_by_label_contains("the image is 400x400");
     assert!(!harness.state().is_ready());
 }
 

@@ -39,13 +39,16 @@ const QUEUED: usize = 2;
 /// Whether `path` names a clip: by its extension, or by the first bytes of a video container
 /// (MP4 and QuickTime, Matroska and WebM, AVI, MPEG transport and program streams).
 pub fn is_clip(path: &Path) -> bool {
-    let named = path.extension().is_some_and(|e| {
-        CLIP_EXTENSIONS
-            .iter()
-            .any(|known| e.eq_ignore_ascii_case(known))
-    });
-    named || starts_like_a_clip(path)
+    let named = |extensions: &[&str]| {
+        path.extension()
+            .is_some_and(|e| extensions.iter().any(|known| e.eq_ignore_ascii_case(known)))
+    };
+    named(&CLIP_EXTENSIONS)
+        || (!named(&crate::inputs::PHOTO_EXTENSIONS) && starts_like_a_clip(path))
 }
+
+/// The brands of ISO media files that hold still images (HEIF, AVIF), which are photos.
+const STILL_BRANDS: [&[u8; 4]; 5] = [b"heic", b"heix", b"mif1", b"msf1", b"avif"];
 
 fn starts_like_a_clip(path: &Path) -> bool {
     if !path.is_file() {
@@ -56,11 +59,10 @@ fn starts_like_a_clip(path: &Path) -> bool {
         return false;
     };
     let head = &head[..n];
-    // ISO media files that hold still images (HEIF, AVIF) are photos.
     let iso_video = head.get(4..8) == Some(b"ftyp")
-        && !head.get(8..12).is_some_and(|brand| {
-            [b"heic", b"heix", b"mif1", b"msf1", b"avif"].contains(&brand.try_into().unwrap())
-        });
+        && !head
+            .get(8..12)
+            .is_some_and(|brand| STILL_BRANDS.iter().any(|still| &still[..] == brand));
     iso_video
         || head.starts_with(&[0x1A, 0x45, 0xDF, 0xA3])
         || (head.starts_with(b"RIFF") && head.get(8..12) == Some(b"AVI "))
@@ -233,83 +235,26 @@ pub fn correct(c: &Correction, input: &Path, output: &Path, reporter: &Reporter)
     let mut encoder =
         ffmpeg.encoder(input, &probe, out_size, &c.clips.encoding, part.temp_path())?;
     let bar = reporter.frames(&input.display().to_string(), probe.frames);
-
-    let mut frames = decoder.frames();
-    let mut sink = encoder.input();
-    let (decoded_tx, decoded_rx) = sync_channel::<Frame>(QUEUED);
-    let (corrected_tx, corrected_rx) = sync_channel::<Frame>(QUEUED);
-    let (free_tx, free_rx) = channel::<Frame>();
-    let (spare_tx, spare_rx) = channel::<Frame>();
-    let (corrected, read, written) = std::thread::scope(|scope| {
-        let reader = scope.spawn(move || -> Result<()> {
-            loop {
-                let mut frame = free_rx.try_recv().unwrap_or_else(|_| Frame::new(size));
-                let [y, u, v] = &mut frame.0;
-                if !frames.read([y.as_mut(), u.as_mut(), v.as_mut()])? {
-                    return Ok(());
-                }
-                if decoded_tx.send(frame).is_err() {
-                    return Ok(());
-                }
+    let mut moving = None;
+    let frames = Stages {
+        decoder: &mut decoder,
+        encoder: &mut encoder,
+        sizes: (size, out_size),
+        bar,
+    };
+    frames.run(|index, frame, out| {
+        let maps = match (&fixed, &c.clips.path) {
+            (Some(maps), _) => maps,
+            (None, Some(path)) => {
+                let key = path.at(index as f64 * probe.frame_time());
+                let view = key_view(&c.clips.view, &key)?;
+                &*moving.insert(maps_of(view.as_ref())?)
             }
-        });
-        let writer = scope.spawn(move || -> Result<()> {
-            for frame in corrected_rx {
-                let [y, u, v] = &frame.0;
-                sink.write([y.as_raw(), u.as_raw(), v.as_raw()])
-                    .context("cannot send the frames to the encoder")?;
-                bar.advance();
-                let _ = spare_tx.send(frame);
-            }
-            Ok(())
-        });
-        let mut moving = None;
-        let mut correct_all = || -> Result<()> {
-            for (index, frame) in decoded_rx.iter().enumerate() {
-                if interrupt::interrupted() {
-                    return Err(Interrupted.into());
-                }
-                let maps = match (&fixed, &c.clips.path) {
-                    (Some(maps), _) => maps,
-                    (None, Some(path)) => {
-                        let key = path.at(index as f64 * probe.frame_time());
-                        let view = key_view(&c.clips.view, &key)?;
-                        &*moving.insert(maps_of(view.as_ref())?)
-                    }
-                    (None, None) => unreachable!("a view without a path is fixed"),
-                };
-                let mut out = spare_rx.try_recv().unwrap_or_else(|_| Frame::new(out_size));
-                c.pool
-                    .install(|| remap_frame(&frame, maps, c.interpolation, fill, &mut out))?;
-                let _ = free_tx.send(frame);
-                if corrected_tx.send(out).is_err() {
-                    // The writer stopped; its error says why.
-                    break;
-                }
-            }
-            Ok(())
+            (None, None) => unreachable!("a view without a path is fixed"),
         };
-        let corrected = correct_all();
-        if corrected.is_err() {
-            decoder.kill();
-            encoder.kill();
-        }
-        drop(corrected_tx);
-        drop(decoded_rx);
-        let written = writer.join().expect("the writer does not panic");
-        let read = reader.join().expect("the reader does not panic");
-        (corrected, read, written)
-    });
-    corrected?;
-    // An encoder or decoder that failed says why better than the broken pipe does.
-    if written.is_err() {
-        encoder.finish()?;
-    }
-    written?;
-    if read.is_err() {
-        decoder.finish()?;
-    }
-    read?;
+        c.pool
+            .install(|| remap_frame(frame, maps, c.interpolation, fill, out))
+    })?;
     if let Some(said) = decoder.finish()? {
         reporter.line(&format!(
             "warning: {}: ffmpeg reported damaged data while decoding: {said}",
@@ -326,6 +271,96 @@ pub fn correct(c: &Correction, input: &Path, output: &Path, reporter: &Reporter)
     };
     part.sync()?;
     commit(vec![part])
+}
+
+/// Decoding, correcting and encoding a clip's frames, overlapped: a reader thread takes frames
+/// from the decoder and a writer thread gives them to the encoder, with at most [`QUEUED`]
+/// waiting on either side; frames are recycled, so a clip holds a fixed number.
+struct Stages<'a> {
+    decoder: &'a mut ffmpeg::Decoder,
+    encoder: &'a mut ffmpeg::Encoder,
+    /// The size of the clip's frames and of the corrected ones.
+    sizes: ((u32, u32), (u32, u32)),
+    bar: crate::progress::FrameBar,
+}
+
+impl Stages<'_> {
+    /// Runs `correct(index, frame, out)` on every frame, in order, on this thread; stops the
+    /// decoder and the encoder if it fails or Ctrl-C comes. The decoder and the encoder are
+    /// still to be finished.
+    fn run(self, mut correct: impl FnMut(usize, &Frame, &mut Frame) -> Result<()>) -> Result<()> {
+        let Stages {
+            decoder,
+            encoder,
+            sizes: (size, out_size),
+            bar,
+        } = self;
+        let mut frames = decoder.frames();
+        let mut sink = encoder.input();
+        let (decoded_tx, decoded_rx) = sync_channel::<Frame>(QUEUED);
+        let (corrected_tx, corrected_rx) = sync_channel::<Frame>(QUEUED);
+        let (free_tx, free_rx) = channel::<Frame>();
+        let (spare_tx, spare_rx) = channel::<Frame>();
+        let (corrected, read, written) = std::thread::scope(|scope| {
+            let reader = scope.spawn(move || -> Result<()> {
+                loop {
+                    let mut frame = free_rx.try_recv().unwrap_or_else(|_| Frame::new(size));
+                    let [y, u, v] = &mut frame.0;
+                    if !frames.read([y.as_mut(), u.as_mut(), v.as_mut()])? {
+                        return Ok(());
+                    }
+                    if decoded_tx.send(frame).is_err() {
+                        return Ok(());
+                    }
+                }
+            });
+            let writer = scope.spawn(move || -> Result<()> {
+                for frame in corrected_rx {
+                    let [y, u, v] = &frame.0;
+                    sink.write([y.as_raw(), u.as_raw(), v.as_raw()])
+                        .context("cannot send the frames to the encoder")?;
+                    bar.advance();
+                    let _ = spare_tx.send(frame);
+                }
+                Ok(())
+            });
+            let mut correct_all = || -> Result<()> {
+                for (index, frame) in decoded_rx.iter().enumerate() {
+                    if interrupt::interrupted() {
+                        return Err(Interrupted.into());
+                    }
+                    let mut out = spare_rx.try_recv().unwrap_or_else(|_| Frame::new(out_size));
+                    correct(index, &frame, &mut out)?;
+                    let _ = free_tx.send(frame);
+                    if corrected_tx.send(out).is_err() {
+                        // The writer stopped; its error says why.
+                        break;
+                    }
+                }
+                Ok(())
+            };
+            let corrected = correct_all();
+            if corrected.is_err() {
+                decoder.kill();
+                encoder.kill();
+            }
+            drop(corrected_tx);
+            drop(decoded_rx);
+            let written = writer.join().expect("the writer does not panic");
+            let read = reader.join().expect("the reader does not panic");
+            (corrected, read, written)
+        });
+        corrected?;
+        // An encoder or decoder that failed says why better than the broken pipe does.
+        if written.is_err() {
+            encoder.finish()?;
+        }
+        written?;
+        if read.is_err() {
+            decoder.finish()?;
+        }
+        read
+    }
 }
 
 /// Remaps the three planes of `frame` into `out`.
@@ -372,4 +407,64 @@ fn fill_yuv([r, g, b]: [u8; 3], probe: &Probe) -> [u8; 3] {
         128.0 + colour * pr,
     ]
     .map(|v| v.round().clamp(0.0, 255.0) as u8)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn probe(space: Option<&str>, height: u32, full_range: bool) -> Probe {
+        Probe {
+            index: 0,
+            width: 2 * height,
+            height,
+            rate: (30, 1),
+            frames: None,
+            start: 0.0,
+            rotation: 0,
+            siting: lut_core::ChromaSiting::Left,
+            colour: ffmpeg::Colour {
+                space: space.map(str::to_string),
+                full_range,
+                ..ffmpeg::Colour::default()
+            },
+            audio: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_fill_is_written_in_the_clips_colours() {
+        let hd = probe(Some("bt709"), 1080, false);
+        assert_eq!(fill_yuv([0, 0, 0], &hd), [16, 128, 128]);
+        assert_eq!(fill_yuv([255, 255, 255], &hd), [235, 128, 128]);
+        // BT.709 red: Y' = 0.2126, Cr at its top.
+        assert_eq!(fill_yuv([255, 0, 0], &hd), [63, 102, 240]);
+        // BT.601 red, for a small unmarked clip; full-range levels.
+        assert_eq!(
+            fill_yuv([255, 0, 0], &probe(None, 480, false)),
+            [81, 90, 240]
+        );
+        assert_eq!(fill_yuv([0, 0, 0], &probe(None, 480, true)), [0, 128, 128]);
+    }
+
+    #[test]
+    fn clips_are_known_by_name_or_by_their_first_bytes() {
+        let dir = tempfile::tempdir().unwrap();
+        let write = |name: &str, bytes: &[u8]| {
+            let path = dir.path().join(name);
+            std::fs::write(&path, bytes).unwrap();
+            path
+        };
+        assert!(is_clip(Path::new("missing.MOV")));
+        assert!(is_clip(&write("clip.bin", b"\0\0\0\x20ftypisom\0\0\x02\0")));
+        assert!(is_clip(&write("clip", &[0x1A, 0x45, 0xDF, 0xA3, 0x9F])));
+        assert!(!is_clip(&write(
+            "photo.heic",
+            b"\0\0\0\x18ftypheic\0\0\0\0"
+        )));
+        assert!(!is_clip(&write("still", b"\0\0\0\x18ftypavif\0\0\0\0")));
+        // A photo's extension is not second-guessed, whatever the file holds.
+        assert!(!is_clip(&write("odd.jpg", &[0x1A, 0x45, 0xDF, 0xA3])));
+        assert!(!is_clip(&write("short", b"ftyp")));
+    }
 }

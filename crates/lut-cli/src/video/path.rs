@@ -93,13 +93,26 @@ impl ViewPath {
                     ),
                 }
             };
-            let required = |name: usize| value(name).map(|v| v.expect("the column exists"));
+            // Angles as the view flags take them; the view itself checks the rest.
+            let angle = |name: usize| -> Result<Option<f64>> {
+                match value(name)? {
+                    Some(v) if v.abs() > 360.0 => bail!(
+                        "{file}:{line}: {} {v} is out of range (-360 to 360 degrees)",
+                        COLUMNS[name]
+                    ),
+                    v => Ok(v),
+                }
+            };
+            let required = |name: usize| {
+                let v = if name == 0 { value(name) } else { angle(name) };
+                v.map(|v| v.expect("the column exists"))
+            };
             let key = Key {
                 time: required(0)?,
                 yaw: required(1)?,
                 pitch: required(2)?,
                 roll: required(3)?,
-                fov: value(4)?,
+                fov: angle(4)?,
                 line,
             };
             if key.time < 0.0 {
@@ -198,6 +211,10 @@ mod tests {
         );
         assert!(error("time,yaw,pitch,roll\n0,inf,0,0\n").contains("yaw 'inf' is not a number"));
         assert!(error("time,yaw,pitch,roll\n-1,0,0,0\n").contains("before the clip's start"));
+        assert!(
+            error("time,yaw,pitch,roll\n0,0,400,0\n")
+                .contains("pan.csv:2: pitch 400 is out of range")
+        );
         assert!(
             error("time,yaw,pitch,roll\n2,0,0,0\n2,1,0,0\n")
                 .contains("pan.csv:3: time 2 is not after the key before it (2, line 2)")

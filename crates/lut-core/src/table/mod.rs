@@ -233,9 +233,9 @@ impl Table {
         let tolerance = 0.5 * (1.0 / base.width + 1.0 / base.height + 1.0 / w + 1.0 / h) + 1e-9;
         if (sx - sy).abs() / sx.max(sy) > tolerance {
             return Err(Error::SizeMismatch(format!(
-                "the photo is {width}x{height} (aspect ratio {:.4}) but the table's samples were \
-                 read on a {base} image (aspect ratio {:.4}); a table applies only to photos of \
-                 the same aspect ratio",
+                "the image is {width}x{height} (aspect ratio {:.4}) but the table's samples were \
+                 read on a {base} image (aspect ratio {:.4}); a table applies only to photos and \
+                 video frames of the same aspect ratio",
                 f64::from(width) / f64::from(height),
                 base.width / base.height
             )));
