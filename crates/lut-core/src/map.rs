@@ -84,7 +84,7 @@ impl Map {
         let mut coords = vec![[0f32; 2]; w * h];
         let on_photo = ImageSize::new(photo.0, photo.1);
         let nodes = Nodes::new(w, h, source);
-        let cells = nodes.cells(w, h, source);
+        let cells = nodes.cells(w, h, photo, source);
         let cells_across = w.div_ceil(NODE_SPACING);
         let weights: [[f64; 4]; NODE_SPACING] =
             std::array::from_fn(|k| catmull_rom(k as f64 / NODE_SPACING as f64));
@@ -95,7 +95,10 @@ impl Map {
             |(positions, rays), r, row| {
                 let cells = &cells[r / NODE_SPACING * cells_across..][..cells_across];
                 let w_row = &weights[r % NODE_SPACING];
-                if cells.contains(&Cell::Spline) {
+                if cells
+                    .iter()
+                    .any(|c| matches!(c, Cell::Spline | Cell::SplineInside))
+                {
                     nodes.interpolate_row(&nodes.positions, r, w_row, positions);
                 }
                 if cells.contains(&Cell::Rays) {
@@ -109,6 +112,12 @@ impl Map {
                 };
                 for ((i, cell), out) in cells.iter().enumerate().zip(row.chunks_mut(NODE_SPACING)) {
                     match cell {
+                        Cell::SplineInside => {
+                            for (out, w) in out.iter_mut().zip(&weights) {
+                                let [x, y] = spline(&positions[i..i + 4], w);
+                                *out = [x as f32, y as f32];
+                            }
+                        }
                         Cell::Spline => {
                             let across = &positions[i..i + 4];
                             if clear_of_the_edges(across, photo) {
@@ -255,14 +264,9 @@ const ROUGHNESS_PER_SPACING_SQUARED: f64 = 0.08;
 /// `|third difference| / 62` along each row and column of nodes (the spline is exact for
 /// quadratics; for a cubic it is off by at most `0.0962 f''' h^3 / 6` between the middle two
 /// nodes, and the third difference is `f''' h^3`), the largest of the rows plus the largest of
-/// the columns.
+/// the columns. (The maps compute it through [`Windows`]; this is its definition.)
+#[cfg(test)]
 fn spline_error_bound(nodes: &[[[f64; 2]; 4]; 4]) -> f64 {
-    // Squared lengths (no `hypot`: this runs for every cell of a map).
-    let third = |a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]| {
-        let x = d[0] - 3.0 * c[0] + 3.0 * b[0] - a[0];
-        let y = d[1] - 3.0 * c[1] + 3.0 * b[1] - a[1];
-        x * x + y * y
-    };
     let (mut rows, mut columns) = (0f64, 0f64);
     for (k, r) in nodes.iter().enumerate() {
         rows = rows.max(third(r[0], r[1], r[2], r[3]));
@@ -271,9 +275,23 @@ fn spline_error_bound(nodes: &[[[f64; 2]; 4]; 4]) -> f64 {
     (rows.sqrt() + columns.sqrt()) / 62.0
 }
 
-/// The largest distance between neighbouring nodes, along rows or columns.
+/// The squared length of the third difference of four values (no `hypot`: this runs for every
+/// node of a map).
+fn third(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> f64 {
+    let x = d[0] - 3.0 * c[0] + 3.0 * b[0] - a[0];
+    let y = d[1] - 3.0 * c[1] + 3.0 * b[1] - a[1];
+    x * x + y * y
+}
+
+/// The squared distance between two values.
+fn squared(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)
+}
+
+/// The largest distance between neighbouring nodes, along rows or columns. (The maps compute
+/// it through [`Windows`]; this is its definition.)
+#[cfg(test)]
 fn largest_step(nodes: &[[[f64; 2]; 4]; 4]) -> f64 {
-    let squared = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2);
     let mut step = 0f64;
     for (j, row) in nodes.iter().enumerate() {
         for i in 0..3 {
@@ -307,6 +325,40 @@ fn clear_of_the_edges(across: &[[f64; 2]], (width, height): (u32, u32)) -> bool 
     })
 }
 
+/// Whether every pixel splined through a cell's 16 nodes lies on a `photo`-sized image, so
+/// that no row needs [`clear_of_the_edges`]: the per-row check passes for every row of the
+/// cell. A row's two middle values lie in the box of the cell's four middle nodes widened by a
+/// quarter of the larger second difference down the middle columns (as in that check); the
+/// row's own second differences are the rows' weighted by the spline's weights, whose absolute
+/// values sum to at most 1.25.
+fn inside(nodes: &[[[f64; 2]; 4]; 4], (width, height): (u32, u32)) -> bool {
+    let second = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        (a[0] - 2.0 * b[0] + c[0])
+            .abs()
+            .max((a[1] - 2.0 * b[1] + c[1]).abs())
+    };
+    let across = nodes
+        .iter()
+        .map(|r| second(r[0], r[1], r[2]).max(second(r[1], r[2], r[3])))
+        .fold(0f64, f64::max);
+    let down = (1..3)
+        .map(|i| {
+            let [a, b, c, d] = [0, 1, 2, 3].map(|k| nodes[k][i]);
+            second(a, b, c).max(second(b, c, d))
+        })
+        .fold(0f64, f64::max);
+    let margin = 1.0 + down / 4.0 + 1.25 * across / 4.0;
+    let (w, h) = (f64::from(width), f64::from(height));
+    [nodes[1][1], nodes[1][2], nodes[2][1], nodes[2][2]]
+        .iter()
+        .all(|p| {
+            p[0] >= margin - 0.5
+                && p[1] >= margin - 0.5
+                && p[0] <= w - 0.5 - margin
+                && p[1] <= h - 0.5 - margin
+        })
+}
+
 /// The Catmull-Rom spline through four values with the weights of one place between them.
 fn spline(values: &[[f64; 2]], w: &[f64; 4]) -> [f64; 2] {
     let [a, b, c, d] = [values[0], values[1], values[2], values[3]];
@@ -330,8 +382,111 @@ trait Source: Sync {
     /// The table's pixel for the ray at an azimuthal-plane point, where the table covers it.
     fn at_ray(&self, ray: [f64; 2]) -> Option<Point2<f64>>;
 
-    /// How a cell whose 16 nodes all have positions is filled.
-    fn cell(&self, positions: &[[[f64; 2]; 4]; 4], rays: &[[[f64; 2]; 4]; 4]) -> Cell;
+    /// How a cell whose 16 nodes all have positions is filled, by its `bounds` and the rays
+    /// of its nodes.
+    fn cell(&self, bounds: &Bounds, rays: &[[[f64; 2]; 4]; 4]) -> Cell;
+}
+
+/// What a cell's filling is decided by, from its 4x4 nodes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Bounds {
+    /// [`spline_error_bound`] of the positions.
+    positions: f64,
+    /// [`spline_error_bound`] of the rays.
+    rays: f64,
+    /// [`largest_step`] of the rays.
+    ray_step: f64,
+}
+
+impl Bounds {
+    /// The bounds of a cell's nodes, computed from them alone (what [`Windows`] computes
+    /// faster for a whole grid).
+    #[cfg(test)]
+    fn of(positions: &[[[f64; 2]; 4]; 4], rays: &[[[f64; 2]; 4]; 4]) -> Self {
+        Bounds {
+            positions: spline_error_bound(positions),
+            rays: spline_error_bound(rays),
+            ray_step: largest_step(rays),
+        }
+    }
+}
+
+/// The parts of the cells' bounds that neighbouring cells share, computed once per node of a
+/// grid instead of once per cell: for the 4-node window that starts at each node, along its
+/// row and down its column, the squared third difference; for the 3-step window, the largest
+/// squared step. A cell's [`spline_error_bound`] and [`largest_step`] are then the largest of
+/// 4 windows each way, exactly as computed from its 16 nodes.
+struct Windows {
+    columns: usize,
+    third_across: Vec<f64>,
+    third_down: Vec<f64>,
+    steps_across: Vec<f64>,
+    steps_down: Vec<f64>,
+}
+
+impl Windows {
+    fn new(values: &[[f64; 2]], columns: usize) -> Self {
+        let rows = values.len() / columns;
+        let at = |i: usize, j: usize| values[j * columns + i];
+        let each = |f: &dyn Fn(usize, usize) -> f64| -> Vec<f64> {
+            (0..rows)
+                .flat_map(|j| (0..columns).map(move |i| (i, j)))
+                .map(|(i, j)| f(i, j))
+                .collect()
+        };
+        // Windows that run off the grid belong to no cell.
+        let (fits_across, fits_down) = (|i: usize, n| i + n < columns, |j: usize, n| j + n < rows);
+        Windows {
+            columns,
+            third_across: each(&|i, j| {
+                if fits_across(i, 3) {
+                    third(at(i, j), at(i + 1, j), at(i + 2, j), at(i + 3, j))
+                } else {
+                    0.0
+                }
+            }),
+            third_down: each(&|i, j| {
+                if fits_down(j, 3) {
+                    third(at(i, j), at(i, j + 1), at(i, j + 2), at(i, j + 3))
+                } else {
+                    0.0
+                }
+            }),
+            steps_across: each(&|i, j| {
+                (0..3)
+                    .filter(|&k| fits_across(i + k, 1))
+                    .map(|k| squared(at(i + k, j), at(i + k + 1, j)))
+                    .fold(0.0, f64::max)
+            }),
+            steps_down: each(&|i, j| {
+                (0..3)
+                    .filter(|&k| fits_down(j + k, 1))
+                    .map(|k| squared(at(i, j + k), at(i, j + k + 1)))
+                    .fold(0.0, f64::max)
+            }),
+        }
+    }
+
+    /// The largest of the four windows of `across` along the rows of cell `(i, j)`, and of
+    /// `down` down its columns.
+    fn largest(&self, across: &[f64], down: &[f64], i: usize, j: usize) -> (f64, f64) {
+        let c = self.columns;
+        (0..4).fold((0f64, 0f64), |(a, d), k| {
+            (a.max(across[(j + k) * c + i]), d.max(down[j * c + i + k]))
+        })
+    }
+
+    /// [`spline_error_bound`] of cell `(i, j)`.
+    fn spline_error_bound(&self, i: usize, j: usize) -> f64 {
+        let (rows, columns) = self.largest(&self.third_across, &self.third_down, i, j);
+        (rows.sqrt() + columns.sqrt()) / 62.0
+    }
+
+    /// [`largest_step`] of cell `(i, j)`.
+    fn largest_step(&self, i: usize, j: usize) -> f64 {
+        let (across, down) = self.largest(&self.steps_across, &self.steps_down, i, j);
+        across.max(down).sqrt()
+    }
 }
 
 /// A view's map: rays of the view's pixels, through the table.
@@ -353,11 +508,11 @@ impl<V: View + ?Sized> Source for Forward<'_, V> {
     /// A spline of positions where the nodes bound its error, the table's bends finer than the
     /// nodes included; else the table's pixel at splined rays where the nodes bound the rays'
     /// error (times the table's largest pixels per radian); else exact.
-    fn cell(&self, positions: &[[[f64; 2]; 4]; 4], rays: &[[[f64; 2]; 4]; 4]) -> Cell {
-        let finer = ROUGHNESS_PER_SPACING_SQUARED * self.detail(rays);
-        if spline_error_bound(positions) + finer <= INTERPOLATION_TOLERANCE_PX {
+    fn cell(&self, bounds: &Bounds, rays: &[[[f64; 2]; 4]; 4]) -> Cell {
+        let finer = ROUGHNESS_PER_SPACING_SQUARED * self.detail(rays, bounds.ray_step);
+        if bounds.positions + finer <= INTERPOLATION_TOLERANCE_PX {
             Cell::Spline
-        } else if spline_error_bound(rays) * self.table.px_per_rad() <= INTERPOLATION_TOLERANCE_PX {
+        } else if bounds.rays * self.table.px_per_rad() <= INTERPOLATION_TOLERANCE_PX {
             Cell::Rays
         } else {
             Cell::Exact
@@ -367,8 +522,8 @@ impl<V: View + ?Sized> Source for Forward<'_, V> {
 
 impl<V: ?Sized> Forward<'_, V> {
     /// How much detail the table has between nodes at these rays: its roughness over their
-    /// box times the square of their largest step in grid spacings, pixels.
-    fn detail(&self, rays: &[[[f64; 2]; 4]; 4]) -> f64 {
+    /// box times the square of their largest step (`step`) in grid spacings, pixels.
+    fn detail(&self, rays: &[[[f64; 2]; 4]; 4], step: f64) -> f64 {
         let flat = rays.iter().flatten();
         let lo = flat
             .clone()
@@ -377,7 +532,7 @@ impl<V: ?Sized> Forward<'_, V> {
             [m[0].max(r[0]), m[1].max(r[1])]
         });
         let (roughness, spacing) = self.table.roughness(lo, hi);
-        roughness * (largest_step(rays) / spacing).powi(2)
+        roughness * (step / spacing).powi(2)
     }
 }
 
@@ -398,8 +553,8 @@ impl<V: View + ?Sized> Source for Reverse<'_, V> {
         None
     }
 
-    fn cell(&self, positions: &[[[f64; 2]; 4]; 4], _: &[[[f64; 2]; 4]; 4]) -> Cell {
-        if spline_error_bound(positions) <= INTERPOLATION_TOLERANCE_PX {
+    fn cell(&self, bounds: &Bounds, _: &[[[f64; 2]; 4]; 4]) -> Cell {
+        if bounds.positions <= INTERPOLATION_TOLERANCE_PX {
             Cell::Spline
         } else {
             Cell::Exact
@@ -412,6 +567,9 @@ impl<V: View + ?Sized> Source for Reverse<'_, V> {
 enum Cell {
     /// Positions splined through the 16 nodes around it.
     Spline,
+    /// A `Spline` cell whose pixels all lie on the photo, by the bound its nodes give, so that
+    /// none needs checking.
+    SplineInside,
     /// The table's pixel at rays splined through the 16 nodes around it.
     Rays,
     /// Evaluated exactly, pixel by pixel.
@@ -458,23 +616,37 @@ impl Nodes {
     }
 
     /// How every grid cell (row-major, `NODE_SPACING` pixels square) is filled.
-    fn cells(&self, width: usize, height: usize, source: &impl Source) -> Vec<Cell> {
+    fn cells(
+        &self,
+        width: usize,
+        height: usize,
+        photo: (u32, u32),
+        source: &impl Source,
+    ) -> Vec<Cell> {
         let (across, down) = (width.div_ceil(NODE_SPACING), height.div_ceil(NODE_SPACING));
         let mut cells = vec![Cell::Empty; across * down];
+        let (positions, rays) = (
+            Windows::new(&self.positions, self.columns),
+            Windows::new(&self.rays, self.columns),
+        );
         for_each_row(
             &mut cells,
             across,
             || (),
             |(), j, cells| {
                 for (i, cell) in cells.iter_mut().enumerate() {
-                    let positions = self.around(&self.positions, i, j);
-                    let known = positions
-                        .iter()
-                        .flatten()
-                        .filter(|v| !v[0].is_nan())
-                        .count();
+                    let nodes = self.around(&self.positions, i, j);
+                    let known = nodes.iter().flatten().filter(|v| !v[0].is_nan()).count();
+                    let bounds = || Bounds {
+                        positions: positions.spline_error_bound(i, j),
+                        rays: rays.spline_error_bound(i, j),
+                        ray_step: rays.largest_step(i, j),
+                    };
                     *cell = match known {
-                        16 => source.cell(&positions, &self.around(&self.rays, i, j)),
+                        16 => match source.cell(&bounds(), &self.around(&self.rays, i, j)) {
+                            Cell::Spline if inside(&nodes, photo) => Cell::SplineInside,
+                            cell => cell,
+                        },
                         0 => Cell::Empty,
                         _ => Cell::Exact,
                     };
@@ -549,6 +721,44 @@ pub(crate) mod tests {
             .collect();
         let samples = Samples::new(rows, Some(crate::ImageSize::new(400, 400))).unwrap();
         Table::from_samples(&samples, &TableOptions::default()).unwrap()
+    }
+
+    #[test]
+    fn the_shared_windows_give_every_cells_bounds_exactly() {
+        let table = equidistant();
+        let view = Perspective::new(150.0, 120.0)
+            .unwrap()
+            .with_size(333, 250)
+            .unwrap();
+        let source = Forward {
+            table: &table,
+            view: &view,
+        };
+        let nodes = Nodes::new(333, 250, &source);
+        let (positions, rays) = (
+            Windows::new(&nodes.positions, nodes.columns),
+            Windows::new(&nodes.rays, nodes.columns),
+        );
+        let mut full = 0;
+        for j in 0..250usize.div_ceil(NODE_SPACING) {
+            for i in 0..333usize.div_ceil(NODE_SPACING) {
+                let (p, r) = (
+                    nodes.around(&nodes.positions, i, j),
+                    nodes.around(&nodes.rays, i, j),
+                );
+                if p.iter().flatten().any(|v| v[0].is_nan()) {
+                    continue;
+                }
+                full += 1;
+                let windows = Bounds {
+                    positions: positions.spline_error_bound(i, j),
+                    rays: rays.spline_error_bound(i, j),
+                    ray_step: rays.largest_step(i, j),
+                };
+                assert_eq!(windows, Bounds::of(&p, &r), "cell ({i}, {j})");
+            }
+        }
+        assert!(full > 500, "{full}");
     }
 
     #[test]
@@ -850,8 +1060,8 @@ mod calibration {
                             }
                             let around = nodes.around(&nodes.rays, i, j);
                             all += 1;
-                            match src.cell(&positions, &around) {
-                                Cell::Spline => splined += 1,
+                            match src.cell(&Bounds::of(&positions, &around), &around) {
+                                Cell::Spline | Cell::SplineInside => splined += 1,
                                 Cell::Rays => rays += 1,
                                 _ => {}
                             }
@@ -870,7 +1080,7 @@ mod calibration {
                                 }
                             }
                             let excess = error - spline_error_bound(&positions);
-                            let detail = src.detail(&around);
+                            let detail = src.detail(&around, largest_step(&around));
                             if excess > 0.0 && error > 1e-3 && detail > 0.0 {
                                 needed = needed.max(excess / detail);
                             }
