@@ -149,8 +149,8 @@ fn a_clip_keeps_its_frames_timestamps_audio_and_rotation() {
         "rotate=90",
         "turned.mp4",
     ]));
-    let run = undistort(&env, &["turned.mp4"], "out", &[]).ok();
-    assert_contains(&run.stderr, "corrected 1 of 1 clip(s)");
+    let corrected = undistort(&env, &["turned.mp4"], "out", &[]).ok();
+    assert_contains(&corrected.stderr, "corrected 1 of 1 clip(s)");
     let (input, output) = (env.path("turned.mp4"), env.path("out/turned.mp4"));
     assert_eq!(times(&output, "v"), times(&input, "v"));
     assert_eq!(times(&output, "v").len(), 20);
@@ -175,6 +175,24 @@ fn a_clip_keeps_its_frames_timestamps_audio_and_rotation() {
     assert_eq!(before[0]["side_data_list"][0]["rotation"], 90);
     assert_eq!(after[1]["codec_name"], "aac");
     assert!(!has_partial(&env.path("out")));
+    // A broadcast stream's clock starts at 10 s: the clip keeps its 20 frames (not 100 more
+    // repeats of the first over the offset) and its picture and sound start together.
+    run(ffmpeg_in(&env)
+        .args(["-i", "clip.mp4", "-c:v", "libx264", "-c:a", "aac"])
+        .args(["-f", "mpegts", "-output_ts_offset", "10", "broadcast.ts"]));
+    undistort(&env, &["broadcast.ts"], "out", &[]).ok();
+    let (video, audio) = (
+        times(&env.path("out/broadcast.mp4"), "v"),
+        times(&env.path("out/broadcast.mp4"), "a"),
+    );
+    assert_eq!(video.len(), 20);
+    assert!((video[19] - video[0] - 1.9).abs() < 1e-3, "{video:?}");
+    assert!(
+        (video[0] - audio[0]).abs() < 0.05,
+        "{} {}",
+        video[0],
+        audio[0]
+    );
 }
 
 /// The codec's own error on `picture`: the mean difference after a round trip through the

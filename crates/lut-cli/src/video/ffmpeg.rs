@@ -81,7 +81,7 @@ impl Ffmpeg {
                 "stream=index,codec_type,codec_name,width,height,pix_fmt,r_frame_rate,\
                  avg_frame_rate,nb_frames,duration,start_time,color_space,color_range,\
                  color_primaries,color_transfer,chroma_location:stream_disposition=attached_pic:\
-                 stream_side_data=rotation:stream_tags=rotate:format=duration",
+                 stream_side_data=rotation:stream_tags=rotate:format=start_time",
             )
             .args(["-of", "json", "--"])
             .arg(path)
@@ -103,11 +103,7 @@ impl Ffmpeg {
         let mut command = self.command();
         command.args(["-autorotate", "0", "-i"]).arg(clip);
         command.args(["-map", &format!("0:{}", probe.index)]);
-        if self.version >= (5, 1) {
-            command.args(["-fps_mode", "passthrough"]);
-        } else {
-            command.args(["-vsync", "passthrough"]);
-        }
+        command.args([self.fps_mode(), "passthrough"]);
         command.args(["-f", "rawvideo", "-pix_fmt", "yuv420p", "pipe:1"]);
         let mut child = spawn(command.stdout(Stdio::piped()), &self.ffmpeg)?;
         let stdout = child.stdout.take().expect("piped");
@@ -134,7 +130,9 @@ impl Ffmpeg {
         command.args(["-f", "rawvideo", "-pix_fmt", "yuv420p"]);
         command.args(["-s", &format!("{}x{}", size.0, size.1)]);
         command.args(["-framerate", &format!("{num}/{den}")]);
-        if probe.start != 0.0 {
+        // ffmpeg starts each input at 0; the video keeps its offset from the clip's first
+        // stream (the audio's, often), so that picture and sound stay in step.
+        if probe.start > 0.0 {
             command.args(["-itsoffset", &format!("{}", probe.start)]);
         }
         if probe.rotation != 0 && self.version >= (6, 0) {
@@ -151,6 +149,9 @@ impl Ffmpeg {
         } else {
             command.args(["-c:a", "aac", "-b:a", "192k"]);
         }
+        // Every frame once, at its own time: an MP4 is otherwise filled to a constant rate from
+        // time 0, which would repeat the first frame over a start offset.
+        command.args([self.fps_mode(), "passthrough"]);
         command.args(["-c:v", encoding.encoder, "-crf", &encoding.crf.to_string()]);
         command.args(encoding.extra);
         command.args(["-pix_fmt", "yuv420p"]);
@@ -208,6 +209,15 @@ impl Ffmpeg {
         Ok(())
     }
 
+    /// The option that says how frames are timed (`-vsync` before ffmpeg 5.1).
+    fn fps_mode(&self) -> &'static str {
+        if self.version >= (5, 1) {
+            "-fps_mode"
+        } else {
+            "-vsync"
+        }
+    }
+
     /// ffmpeg, quiet but for errors, never reading the terminal.
     fn command(&self) -> Command {
         let mut command = Command::new(&self.ffmpeg);
@@ -229,6 +239,14 @@ pub struct Encoding {
     pub crf: u8,
     /// The encoder's other options.
     pub extra: &'static [&'static str],
+}
+
+/// A time ffprobe gives (as text), seconds.
+fn seconds(value: &Value) -> Option<f64> {
+    value
+        .as_str()
+        .and_then(|s| s.parse::<f64>().ok())
+        .filter(|s| s.is_finite())
 }
 
 /// Major and minor version from `ffmpeg -version`'s first line (`ffmpeg version 5.1.9-0+...`,
@@ -452,7 +470,7 @@ pub struct Probe {
     pub rate: (u64, u64),
     /// How many frames it has, where the container says.
     pub frames: Option<u64>,
-    /// When its first frame is shown, seconds.
+    /// When its first frame is shown, seconds after the clip's first stream starts.
     pub start: f64,
     /// The display rotation, degrees (as ffprobe gives it).
     pub rotation: i64,
@@ -519,10 +537,9 @@ impl Probe {
                 .map_err(|_| anyhow!("its frame height {height} is too large"))?,
             rate,
             frames: number(&video["nb_frames"]),
-            start: text("start_time")
-                .and_then(|s| s.parse::<f64>().ok())
-                .filter(|s| s.is_finite())
-                .unwrap_or(0.0),
+            start: seconds(&video["start_time"]).map_or(0.0, |video| {
+                video - seconds(&json["format"]["start_time"]).unwrap_or(video)
+            }),
             rotation,
             siting,
             colour: Colour {
@@ -573,10 +590,10 @@ mod tests {
                  "height": 1080, "pix_fmt": "yuvj420p", "color_range": "pc",
                  "color_space": "bt709", "color_primaries": "unknown",
                  "chroma_location": "center", "r_frame_rate": "30000/1001",
-                 "avg_frame_rate": "30000/1001", "start_time": "0.033367", "nb_frames": "300",
+                 "avg_frame_rate": "30000/1001", "start_time": "10.033367", "nb_frames": "300",
                  "side_data_list": [{"rotation": -90}]},
                 {"index": 2, "codec_type": "audio", "codec_name": "pcm_s16le"}
-            ]}"#,
+            ], "format": {"start_time": "10.000000"}}"#,
         )
         .unwrap();
         let probe = Probe::from_json(&json).unwrap();
