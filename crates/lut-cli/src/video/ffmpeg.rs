@@ -294,14 +294,17 @@ fn tail(bytes: &[u8]) -> String {
 }
 
 /// A child's error output, read as it comes (so the child never blocks on it), the end kept.
-#[derive(Clone)]
-struct Tail(Arc<Mutex<Vec<u8>>>);
+struct Tail {
+    kept: Arc<Mutex<Vec<u8>>>,
+    /// The reader, until it has reached the end of the output.
+    reader: Mutex<Option<std::thread::JoinHandle<()>>>,
+}
 
 impl Tail {
     fn collect(child: &mut Child) -> Self {
-        let tail = Tail(Arc::default());
-        if let Some(mut stderr) = child.stderr.take() {
-            let kept = tail.0.clone();
+        let kept: Arc<Mutex<Vec<u8>>> = Arc::default();
+        let reader = child.stderr.take().map(|mut stderr| {
+            let kept = kept.clone();
             std::thread::spawn(move || {
                 let mut chunk = [0u8; 4096];
                 while let Ok(n @ 1..) = stderr.read(&mut chunk) {
@@ -310,17 +313,29 @@ impl Tail {
                     let excess = kept.len().saturating_sub(STDERR_TAIL_BYTES);
                     kept.drain(..excess);
                 }
-            });
+            })
+        });
+        Tail {
+            kept,
+            reader: Mutex::new(reader),
         }
-        tail
+    }
+
+    /// The output kept, once the child has ended (its output ends with it).
+    fn ended(&self) -> std::sync::MutexGuard<'_, Vec<u8>> {
+        let reader = self.reader.lock().unwrap_or_else(|e| e.into_inner()).take();
+        if let Some(reader) = reader {
+            let _ = reader.join();
+        }
+        self.kept.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     fn text(&self) -> String {
-        tail(&self.0.lock().unwrap_or_else(|e| e.into_inner()))
+        tail(&self.ended())
     }
 
     fn is_empty(&self) -> bool {
-        self.0.lock().unwrap_or_else(|e| e.into_inner()).is_empty()
+        self.ended().is_empty()
     }
 }
 
@@ -334,8 +349,6 @@ impl Running {
             .0
             .wait()
             .with_context(|| format!("cannot wait for the {what}"))?;
-        // Its error output may still be on its way; the reader ends with the pipe.
-        std::thread::sleep(std::time::Duration::from_millis(10));
         if !status.success() {
             bail!("the {what} (ffmpeg) failed ({status}): {}", stderr.text());
         }
