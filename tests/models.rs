@@ -323,10 +323,12 @@ fn samples_flags_are_checked_with_the_flag_named() {
                 "equidistant",
                 "--focal",
                 "1000",
+                "--centre",
+                "5000,5000",
                 "--size",
                 "100x100",
             ],
-            "only 1 ray(s) of the grid land in the 100x100 image",
+            "only 0 ray(s) of the grid land in the 100x100 image",
         ),
     ];
     for (args, message) in cases {
@@ -1039,12 +1041,27 @@ fn sample_angles_are_written_as_clean_decimals() {
     ])
     .ok();
     let text = std::fs::read_to_string(env.path("s.csv")).unwrap();
+    let mut grid = 0;
     for line in text.lines().filter(|l| !l.starts_with('#')).skip(1) {
-        let angles: Vec<&str> = line.split(',').take(2).collect();
-        for a in angles {
-            assert!(a.len() <= 5, "{line}: the angle {a} is not a clean decimal");
+        let angles: Vec<f64> = line
+            .split(',')
+            .take(2)
+            .map(|a| a.parse().unwrap())
+            .collect();
+        let on_grid = (angles[0] / 7.5).fract() == 0.0 && (angles[1] / 10.0).fract() == 0.0;
+        for a in line.split(',').take(2) {
+            // The grid's angles as written by hand; the frame's edge to 12 decimals at most.
+            let decimals = a.split_once('.').map_or(0, |(_, d)| d.len());
+            let clean = if on_grid {
+                a.len() <= 5
+            } else {
+                decimals <= 12
+            };
+            assert!(clean, "{line}: the angle {a} is not a clean decimal");
         }
+        grid += usize::from(on_grid);
     }
+    assert!(grid > 100, "{grid} grid rays");
 }
 
 /// A strongly distorted pinhole calibration: its exact samples' leave-one-out errors grow
@@ -1093,11 +1110,19 @@ fn exact_model_samples_are_never_screened_as_outliers() {
     // Every sample is in the table, so it follows each; the screened table, missing the
     // samples it threw away, is pixels off at them. (On this lens the stored grid is up to
     // 0.09 px from the samples inside and 0.6 px on the last ring, near the fold: the grid's
-    // 0.01 px contract does not hold here, see the stop's note; the frame's edge is issue 17's.)
+    // 0.01 px contract does not hold here, see the stop's note.) The samples on the frame's
+    // border are left out: a table a fraction of a pixel off there puts them just off the frame.
     let samples = read_samples(&env, "exact.csv");
     assert!(samples.is_exact());
-    let rays: String = samples
+    let inside: Vec<_> = samples
         .as_slice()
+        .iter()
+        .filter(|s| {
+            s.pixel.x >= 0.5 && s.pixel.y >= 0.5 && s.pixel.x <= 1278.5 && s.pixel.y <= 718.5
+        })
+        .copied()
+        .collect();
+    let rays: String = inside
         .iter()
         .map(|s| format!("{},{}\n", s.ray.phi_deg(), s.ray.theta_deg()))
         .collect();
@@ -1107,7 +1132,7 @@ fn exact_model_samples_are_never_screened_as_outliers() {
         run.stdout
             .lines()
             .skip(1)
-            .zip(samples.as_slice())
+            .zip(&inside)
             .map(|(line, s)| {
                 // A ray the table no longer covers has no pixel: infinitely far.
                 let xy: Vec<f64> = line
@@ -1126,5 +1151,134 @@ fn exact_model_samples_are_never_screened_as_outliers() {
     assert!(
         exact < 1.0 && screened > 2.0 * exact,
         "{exact} px, screened {screened} px"
+    );
+}
+
+/// Without `--step`, `lut samples` refines its samples until the table they make is the model
+/// within 0.01 px RMS and 0.05 px max over the whole frame, and says so; a coarse `--step`
+/// says what it gives instead. A model that folds back gives its limit by azimuth, which the
+/// table keeps.
+#[test]
+fn samples_reproduce_the_model_to_the_frames_edge_and_stop_at_its_fold() {
+    let env = TestEnv::new();
+    let barrel = [
+        "samples",
+        "--model",
+        "opencv",
+        "--focal",
+        "700",
+        "--centre",
+        "640,360",
+        "--k",
+        "-0.3,0.1",
+        "--p",
+        "0.001,-0.0005",
+        "--size",
+        "1280x720",
+    ];
+    let figures = |stdout: &str| -> (f64, f64) {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with("the table they make is the model within "))
+            .unwrap_or_else(|| panic!("{stdout}"));
+        let numbers: Vec<f64> = line.split(' ').filter_map(|w| w.parse().ok()).collect();
+        (numbers[0], numbers[1])
+    };
+    let run = env
+        .lut(barrel.iter().copied().chain(["-o", "fine.csv"]))
+        .ok();
+    let (rms, max) = figures(&run.stdout);
+    assert!(rms <= 0.01 && max <= 0.05, "{}", run.stdout);
+    assert!(!run.stdout.contains("warning"), "{}", run.stdout);
+    let run = env
+        .lut(
+            barrel
+                .iter()
+                .copied()
+                .chain(["--step", "5x10", "-o", "coarse.csv"]),
+        )
+        .ok();
+    let (rms, max) = figures(&run.stdout);
+    assert!(rms > 0.02 && max > 0.2, "{}", run.stdout);
+    assert_contains(
+        &run.stdout,
+        "warning: that is short of 0.01 px RMS and 0.05 px max",
+    );
+    let (fine, coarse) = (
+        read_samples(&env, "fine.csv"),
+        read_samples(&env, "coarse.csv"),
+    );
+    assert!(
+        fine.len() > 5 * coarse.len(),
+        "{} {}",
+        fine.len(),
+        coarse.len()
+    );
+
+    // Folds between about 58 and 62 degrees, depending on the azimuth.
+    env.lut([
+        "samples",
+        "--model",
+        "opencv",
+        "--focal",
+        "300",
+        "--centre",
+        "999.5,999.5",
+        "--k",
+        "-0.12",
+        "--p",
+        "0.01,-0.02",
+        "--size",
+        "2000x2000",
+        "--step",
+        "5x10",
+        "-o",
+        "fold.csv",
+    ])
+    .ok();
+    let text = std::fs::read_to_string(env.path("fold.csv")).unwrap();
+    let limit = text
+        .lines()
+        .find_map(|l| l.strip_prefix("# phi limit: "))
+        .expect("a phi limit line");
+    assert_eq!(limit.split(' ').count(), 360);
+    let run = env.lut(["build", "fold.csv", "-o", "fold.lut"]).ok();
+    assert_contains(&run.stdout, "(where the lens folds: from 5");
+    // Beyond the fold at theta = 0 (about 59.4 degrees there) the table gives no pixel.
+    let fold_0 = lut_core::unfolded_phi_rad(
+        &OpenCvPinhole::new(
+            Intrinsics::new(300.0, 300.0, 999.5, 999.5),
+            [-0.12, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [0.01, -0.02],
+            [0.0; 4],
+        )
+        .unwrap(),
+        0.0,
+        std::f64::consts::FRAC_PI_2,
+    )
+    .to_degrees();
+    env.write(
+        "rays.csv",
+        format!(
+            "phi_deg,theta_deg\n{},0\n{},0\n",
+            fold_0 - 0.05,
+            fold_0 + 0.05
+        ),
+    );
+    let run = env.lut(["lookup", "fold.lut", "rays.csv"]).ok();
+    let rows: Vec<&str> = run.stdout.lines().skip(1).collect();
+    assert!(
+        rows[0]
+            .split(',')
+            .nth(2)
+            .is_some_and(|x| x.parse::<f64>().is_ok()),
+        "{rows:?}"
+    );
+    assert!(
+        rows[1]
+            .split(',')
+            .nth(2)
+            .is_none_or(|x| x.parse::<f64>().is_err()),
+        "{rows:?}"
     );
 }

@@ -64,6 +64,7 @@ mod map;
 mod models;
 mod panorama;
 mod parallel;
+mod phi_limit;
 mod ray;
 mod remap;
 mod report;
@@ -84,10 +85,12 @@ pub use fisheye_view::{Fisheye, FisheyeProjection};
 pub use gpu::{GpuCorrector, GpuRemapper};
 pub use map::Map;
 pub use models::{
-    DoubleSphere, ExtendedUnified, Ideal, IdealProjection, Intrinsics, KannalaBrandt, LensModel,
-    OCam, OpenCvPinhole, SampleGrid, Unified, model_samples, unfolded_phi_rad,
+    DoubleSphere, ExtendedUnified, Fidelity, Ideal, IdealProjection, Intrinsics, KannalaBrandt,
+    LensModel, ModelAgreement, OCam, OpenCvPinhole, SampleGrid, Unified, faithful_samples,
+    model_agreement, model_samples, unfolded_phi_rad,
 };
 pub use panorama::{Cylindrical, Equirectangular};
+pub use phi_limit::{PHI_LIMIT_AZIMUTHS, PHI_LIMIT_TOLERANCE_RAD, PhiLimit};
 pub use ray::Ray;
 pub use remap::{Channel, Image, Interpolation, RemapOptions, area_pyramid, remap, remap_into};
 pub use report::{CheckReport, ErrorSummary, SampleCheck};

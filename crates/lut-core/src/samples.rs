@@ -1,7 +1,8 @@
 //! Measured samples: rays with the pixel where each lands, and their file formats
 //! (METHOD.md section 3).
 
-use crate::error::{Error, Result, excerpt};
+use crate::error::{Error, Line, Result, excerpt};
+use crate::phi_limit::PhiLimit;
 use crate::ray::Ray;
 use nalgebra::Point2;
 use std::collections::HashMap;
@@ -61,10 +62,15 @@ pub struct Samples {
     image_size: Option<ImageSize>,
     /// The samples are a lens model's exact projections (`# exact`), not measurements.
     exact: bool,
+    /// The largest `phi` the lens images, by azimuth (`# phi limit:`).
+    phi_limit: Option<PhiLimit>,
 }
 
 /// The comment that marks a samples file as a model's exact projections.
 const EXACT_COMMENT: &str = "exact";
+
+/// The comment that gives the samples' [`PhiLimit`].
+const PHI_LIMIT_COMMENT: &str = "phi limit:";
 
 impl Samples {
     /// Validates samples: angles in range, pixels finite and inside `image_size` (if given),
@@ -91,6 +97,7 @@ impl Samples {
             samples,
             image_size,
             exact: false,
+            phi_limit: None,
         })
     }
 
@@ -108,6 +115,31 @@ impl Samples {
         self.exact
     }
 
+    /// The same samples with the largest `phi` the lens images at each azimuth (where a model's
+    /// image folds back): the table covers no ray beyond it. Written and read as the comment
+    /// `# phi limit:` with one value in degrees, or one a degree of azimuth from theta = 0.
+    /// Fails if a sample lies beyond it.
+    pub fn with_phi_limit(mut self, limit: PhiLimit) -> Result<Self> {
+        if let Some(s) = self.samples.iter().find(|s| !limit.admits(s.ray)) {
+            return Err(Error::Parse {
+                line: Line(s.line),
+                message: format!(
+                    "ray (phi {}, theta {}) lies beyond the phi limit at its azimuth, {} deg",
+                    s.ray.phi_deg(),
+                    s.ray.theta_deg(),
+                    limit.at(s.ray.theta_rad).to_degrees()
+                ),
+            });
+        }
+        self.phi_limit = Some(limit);
+        Ok(self)
+    }
+
+    /// The largest `phi` the lens images by azimuth, if the samples give it.
+    pub fn phi_limit(&self) -> Option<&PhiLimit> {
+        self.phi_limit.as_ref()
+    }
+
     /// Parses a samples file: the CSV of METHOD.md section 3 (header `phi_deg,theta_deg,x,y`),
     /// or the report's appendix form, `(10 , 15) --> (221 , 194)` several to a line. Blank lines
     /// and lines starting with `#` are comments; `# image: WxH` declares the image size.
@@ -118,6 +150,7 @@ impl Samples {
     pub fn parse(text: &str) -> Result<Self> {
         let mut image_size = None;
         let mut exact = false;
+        let mut phi_limit = None;
         let mut rows = Vec::new();
         let mut format = None;
         for (index, raw) in text.lines().enumerate() {
@@ -130,6 +163,11 @@ impl Samples {
                 let word = comment.trim();
                 if word == EXACT_COMMENT || word.starts_with("exact:") {
                     exact = true;
+                } else if let Some(values) = word.strip_prefix(PHI_LIMIT_COMMENT) {
+                    if phi_limit.is_some() {
+                        return Err(Error::parse(line, "a second '# phi limit:' line"));
+                    }
+                    phi_limit = Some((parse_phi_limit(values, line)?, line));
                 } else if let Some(size) = parse_image_comment(comment, line)? {
                     if image_size.is_some() {
                         return Err(Error::parse(line, "a second '# image:' line"));
@@ -177,7 +215,17 @@ impl Samples {
             ));
         }
         let samples = Self::new(rows, image_size)?;
-        Ok(if exact { samples.exact() } else { samples })
+        let samples = if exact { samples.exact() } else { samples };
+        match phi_limit {
+            Some((limit, line)) => samples.with_phi_limit(limit).map_err(|e| match e {
+                Error::Parse { line: row, message } => Error::Parse {
+                    line: row,
+                    message: format!("{message} (the '# phi limit:' of line {line})"),
+                },
+                other => other,
+            }),
+            None => Ok(samples),
+        }
     }
 
     /// The samples, each ray once.
@@ -212,6 +260,10 @@ impl Samples {
                 "# {EXACT_COMMENT}: a lens model's projections, not measurements (not screened \
                  for outliers)\n"
             ));
+        }
+        if let Some(limit) = &self.phi_limit {
+            let values: Vec<String> = limit.degrees().iter().map(f64::to_string).collect();
+            out.push_str(&format!("# {PHI_LIMIT_COMMENT} {}\n", values.join(" ")));
         }
         out.push_str("phi_deg,theta_deg,x,y\n");
         // Angles to 12 decimals, so that 30 degrees (stored in radians) is written as 30, not
@@ -257,6 +309,22 @@ fn looks_like_csv_row(line: &str) -> bool {
                 && f.chars()
                     .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '+' | '-' | ' '))
         })
+}
+
+/// The values of a `# phi limit:` comment: degrees separated by spaces.
+fn parse_phi_limit(values: &str, line: usize) -> Result<PhiLimit> {
+    let degrees = values
+        .split_whitespace()
+        .map(|v| {
+            v.parse::<f64>().map_err(|_| {
+                Error::parse(
+                    line,
+                    format!("'# phi limit:' value '{}' is not a number", excerpt(v)),
+                )
+            })
+        })
+        .collect::<Result<Vec<f64>>>()?;
+    PhiLimit::from_degrees(&degrees).map_err(|e| Error::parse(line, format!("'# phi limit:': {e}")))
 }
 
 fn parse_image_comment(comment: &str, line: usize) -> Result<Option<ImageSize>> {
@@ -831,5 +899,47 @@ mod tests {
     fn csv_round_trip() {
         let s = Samples::parse(GOOD).unwrap();
         assert_eq!(Samples::parse(&s.to_csv()).unwrap(), s);
+    }
+
+    #[test]
+    fn a_phi_limit_is_read_written_and_checked_against_the_samples() {
+        let with = |limit: &str| {
+            GOOD.replace(
+                "# image: 400x400\n",
+                &format!("# image: 400x400\n# phi limit: {limit}\n"),
+            )
+        };
+        let s = Samples::parse(&with("12.5")).unwrap();
+        assert_eq!(s.phi_limit().unwrap().degrees(), vec![12.5]);
+        assert!(s.to_csv().contains("# phi limit: 12.5\n"));
+        assert_eq!(Samples::parse(&s.to_csv()).unwrap(), s);
+        let varying: Vec<String> = (0..360)
+            .map(|k| format!("{}", 11.0 + f64::from(k) / 360.0))
+            .collect();
+        let s = Samples::parse(&with(&varying.join(" "))).unwrap();
+        let again = Samples::parse(&s.to_csv()).unwrap();
+        assert_eq!(again.as_slice(), s.as_slice());
+        assert_eq!(
+            again.phi_limit().unwrap().degrees(),
+            s.phi_limit().unwrap().degrees()
+        );
+        let e = err(&with("12.5 x"));
+        assert!(
+            e.starts_with("line 2: '# phi limit:' value 'x' is not a number"),
+            "{e}"
+        );
+        let e = err(&with("12 13"));
+        assert!(
+            e.starts_with("line 2: '# phi limit:': a phi limit has 1 value or 360"),
+            "{e}"
+        );
+        let e = err(&with("9.5"));
+        assert!(
+            e.starts_with("line 5: ray (phi 10, theta 0) lies beyond the phi limit")
+                && e.ends_with("(the '# phi limit:' of line 2)"),
+            "{e}"
+        );
+        let twice = with("12").replace("phi_deg", "# phi limit: 12\nphi_deg");
+        assert!(err(&twice).contains("a second '# phi limit:' line"));
     }
 }

@@ -167,7 +167,7 @@ fn a_photo_of_another_size_is_refused() {
 }
 
 /// Every view kind the shaders know, on a 1200x1200 photo of the FC-E8 and a 1444x964 photo of
-/// the Samyang: `GpuCorrector`'s map (the table evaluated in `f32` at every pixel) against
+/// the Samyang (and a folding model's): `GpuCorrector`'s map (the table evaluated in `f32` at every pixel) against
 /// `Map::new` on the CPU, and its corrected picture against `remap` through that map.
 #[test]
 fn the_gpu_maps_and_corrects_every_view_like_the_cpu() {
@@ -217,9 +217,28 @@ fn the_gpu_maps_and_corrects_every_view_like_the_cpu() {
     ];
     let fc_e8 = include_str!("../../../assets/fc-e8-samples.csv");
     let samyang = include_str!("../../../assets/samyang-12mm/samples.csv");
-    for (text, (pw, ph)) in [(fc_e8, (1200, 1200)), (samyang, (1444, 964))] {
-        let table =
-            Table::from_samples(&Samples::parse(text).unwrap(), &TableOptions::default()).unwrap();
+    // And a pinhole calibration that folds back at 58-62 degrees, by azimuth: the shader keeps
+    // to the table's limit by azimuth.
+    let folding = lut_core::OpenCvPinhole::new(
+        lut_core::Intrinsics::new(300.0, 300.0, 999.5, 999.5),
+        [-0.12, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.01, -0.02],
+        [0.0; 4],
+    )
+    .unwrap();
+    let folding = lut_core::model_samples(
+        &folding,
+        lut_core::ImageSize::new(2000, 2000),
+        &lut_core::SampleGrid::default(),
+    )
+    .unwrap();
+    assert!(folding.phi_limit().unwrap().degrees().len() > 1);
+    for (samples, (pw, ph)) in [
+        (Samples::parse(fc_e8).unwrap(), (1200, 1200)),
+        (Samples::parse(samyang).unwrap(), (1444, 964)),
+        (folding, (1000, 1000)),
+    ] {
+        let table = Table::from_samples(&samples, &TableOptions::default()).unwrap();
         let corrector = gpu.corrector(&table, pw, ph).unwrap();
         let photo = Image::<Rgb<u8>>::from_fn(pw, ph, |x, y| {
             let v = |k: u32| ((x * (3 + k) + y * (5 + 2 * k)) % 251) as u8;
@@ -230,6 +249,7 @@ fn the_gpu_maps_and_corrects_every_view_like_the_cpu() {
             let on_gpu = corrector.map(view).unwrap();
             let (w, h) = cpu.size();
             let (mut worst, mut mismatched, mut covered) = (0f32, 0usize, 0usize);
+            let mut disagree = Vec::new();
             for r in 0..h {
                 for c in 0..w {
                     match (cpu.get(c, r), on_gpu.get(c, r)) {
@@ -238,7 +258,10 @@ fn the_gpu_maps_and_corrects_every_view_like_the_cpu() {
                             worst = worst.max((a - b).norm());
                         }
                         (None, None) => {}
-                        _ => mismatched += 1,
+                        _ => {
+                            mismatched += 1;
+                            disagree.push((c, r));
+                        }
                     }
                 }
             }
@@ -254,8 +277,13 @@ fn the_gpu_maps_and_corrects_every_view_like_the_cpu() {
                 interpolation: Interpolation::Bilinear,
                 fill: Rgb([0, 0, 0]),
             };
-            let expected = lut_core::remap(&photo, &cpu, &options).unwrap();
-            let got = corrector.correct(&photo, view, &options).unwrap();
+            let mut expected = lut_core::remap(&photo, &cpu, &options).unwrap();
+            let mut got = corrector.correct(&photo, view, &options).unwrap();
+            // Where the maps disagree on coverage one picture has the fill: not compared.
+            for &(c, r) in &disagree {
+                got.put_pixel(c, r, Rgb([0, 0, 0]));
+                expected.put_pixel(c, r, Rgb([0, 0, 0]));
+            }
             let (largest, share) = compare(&expected, &got);
             eprintln!("{name}: pictures differ by at most {largest}, in {share:.2e} of values");
             // The photo changes by up to 13 levels a pixel, so a position a few thousandths of

@@ -48,7 +48,25 @@ pub fn run(
             samples_path.display()
         )?;
     }
-    writeln!(out, "coverage: phi up to {:.2} deg", table.max_phi_deg())?;
+    let by_azimuth = match table.phi_limit() {
+        Some(limit) if limit.degrees().len() > 1 => {
+            let least = limit
+                .radians()
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min);
+            format!(
+                " (where the lens folds: from {:.2} deg, by azimuth)",
+                least.to_degrees()
+            )
+        }
+        _ => String::new(),
+    };
+    writeln!(
+        out,
+        "coverage: phi up to {:.2} deg{by_azimuth}",
+        table.max_phi_deg()
+    )?;
     let bytes = table.to_bytes();
     write_atomically(output, |w| Ok(w.write_all(&bytes)?))?;
     writeln!(out, "wrote {} ({} bytes)", output.display(), bytes.len())?;

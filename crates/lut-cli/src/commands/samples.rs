@@ -4,8 +4,9 @@
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
 use lut_core::{
-    ExtendedUnified, Ideal, IdealProjection, ImageSize, Intrinsics, LensModel, OCam, OpenCvPinhole,
-    SampleGrid, model_samples,
+    ExtendedUnified, Fidelity, Ideal, IdealProjection, ImageSize, Intrinsics, LensModel, OCam,
+    OpenCvPinhole, SampleGrid, Table, TableOptions, faithful_samples, model_agreement,
+    model_samples,
 };
 use nalgebra::Point2;
 use std::io::Write;
@@ -79,9 +80,11 @@ pub struct SamplesArgs {
     /// Image size WIDTHxHEIGHT (required unless the calibration file gives it).
     #[arg(long, value_name = "WxH")]
     pub size: Option<String>,
-    /// Grid steps PHI_DEGxTHETA_DEG.
-    #[arg(long, value_name = "PHIxTHETA", default_value = "5x10")]
-    pub step: String,
+    /// Sample a fixed grid, steps PHI_DEGxTHETA_DEG (and the frame's edge), instead of
+    /// refining the samples until the table they make is the model within 0.01 px RMS and
+    /// 0.05 px at most.
+    #[arg(long, value_name = "PHIxTHETA")]
+    pub step: Option<String>,
     /// Sample no ray beyond this phi, degrees.
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub max_phi: Option<f64>,
@@ -132,11 +135,7 @@ pub struct SamplesArgs {
 }
 
 pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
-    let grid = parse_step(&args.step)?;
-    let grid = SampleGrid {
-        max_phi_deg: args.max_phi,
-        ..grid
-    };
+    let grid = args.step.as_deref().map(parse_step).transpose()?;
     let size = args
         .size
         .as_deref()
@@ -198,11 +197,39 @@ pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
         bail!("--max-phi {m}: expected degrees in (0, 180]");
     }
     let image = ImageSize::new(size.0, size.1);
-    let samples = model_samples(model.as_ref(), image, &grid).with_context(|| source.clone())?;
+    let model = model.as_ref();
+    let fidelity = Fidelity::default();
+    let (samples, agreement, how) = match grid {
+        Some(grid) => {
+            let grid = SampleGrid {
+                max_phi_deg: args.max_phi,
+                ..grid
+            };
+            let samples = model_samples(model, image, &grid).with_context(|| source.clone())?;
+            let table = Table::from_samples(&samples, &TableOptions::default())
+                .with_context(|| source.clone())?;
+            let agreement = model_agreement(model, image, args.max_phi, &table);
+            let how = format!(
+                "phi step {} deg, theta step {} deg, and the frame's edge",
+                grid.phi_step_deg, grid.theta_step_deg
+            );
+            (samples, agreement, how)
+        }
+        None => {
+            let (samples, agreement) = faithful_samples(model, image, args.max_phi, &fidelity)
+                .with_context(|| source.clone())?;
+            (
+                samples,
+                agreement,
+                "refined until the table is the model".into(),
+            )
+        }
+    };
     let csv = format!(
-        "# samples of the lens model {source}, phi step {} deg, theta step {} deg\n{}",
-        grid.phi_step_deg,
-        grid.theta_step_deg,
+        "# samples of the lens model {source}, {how}; the table they make is within {} px RMS, \
+         {} px max of the model\n{}",
+        px(agreement.rms_px),
+        px(agreement.max_px),
         samples.to_csv()
     );
     write_atomically(&args.output, |w| Ok(w.write_all(csv.as_bytes())?))?;
@@ -219,7 +246,36 @@ pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
         size.1,
         args.output.display()
     )?;
+    writeln!(
+        out,
+        "the table they make is the model within {} px RMS, {} px max, over {} rays in the frame \
+         (edges and corners included){}",
+        px(agreement.rms_px),
+        px(agreement.max_px),
+        agreement.rays,
+        match (agreement.missing, agreement.invented) {
+            (0, 0) => String::new(),
+            (m, i) => format!("; {m} of them not covered, {i} covered beyond the model's reach"),
+        }
+    )?;
+    if !agreement.meets(&fidelity) {
+        let hint = if args.step.is_some() {
+            "a finer --step, or no --step to refine the samples where needed"
+        } else {
+            "the lens has detail finer than the table resolves (see README, \"Lens models\")"
+        };
+        writeln!(
+            out,
+            "warning: that is short of {} px RMS and {} px max: {hint}",
+            fidelity.rms_px, fidelity.max_px
+        )?;
+    }
     Ok(())
+}
+
+/// A distance in pixels to a ten-thousandth.
+fn px(distance: f64) -> String {
+    format!("{distance:.4}")
 }
 
 /// `PHIxTHETA` steps in degrees.

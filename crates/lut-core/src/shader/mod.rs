@@ -4,6 +4,7 @@
 //! [`Table::shader_table`], [`ViewUniforms`] from [`View::shader_view`]). The `gpu` feature's
 //! [`GpuCorrector`](crate::GpuCorrector) and the web page both draw with it.
 
+use crate::phi_limit::PHI_LIMIT_AZIMUTHS;
 use crate::table::Table;
 use crate::view::Mask;
 use nalgebra::Rotation3;
@@ -31,6 +32,11 @@ pub struct TableUniforms {
     max_phi_rad: f32,
     image: [f32; 2],
     scale: [f32; 2],
+    /// The coverage's `phi` limit at each whole degree of azimuth (the table's [`PhiLimit`],
+    /// else `max_phi_rad` all round).
+    ///
+    /// [`PhiLimit`]: crate::PhiLimit
+    phi_limit_rad: [f32; PHI_LIMIT_AZIMUTHS],
 }
 
 /// A table ready for a shader: its uniforms, and the residual grid's cubic B-spline
@@ -69,6 +75,10 @@ impl Table {
                 max_phi_rad: m.max_phi_rad as f32,
                 image,
                 scale: [scale[0] as f32, scale[1] as f32],
+                phi_limit_rad: match &m.phi_limit {
+                    Some(limit) => limit.radians().map(|v| v as f32),
+                    None => [m.max_phi_rad as f32; PHI_LIMIT_AZIMUTHS],
+                },
             },
             side: nodes as u32,
             coefficients: grid.coefficients(),

@@ -14,6 +14,7 @@ struct Table {
     max_phi: f32,                 // the coverage limit, radians
     image: vec2<f32>,             // the samples' image size; (0, 0) when not declared
     scale: vec2<f32>,             // photo pixels per samples' pixel
+    phi_limit: array<vec4<f32>, 90>, // the phi limit at theta = 0, 1, ..., 359 degrees
 };
 
 struct View {
@@ -153,10 +154,23 @@ fn table_residual(p: vec2<f32>) -> vec2<f32> {
     return sum;
 }
 
+// The phi limit at the azimuth of the azimuthal-plane point `p`: linear between whole degrees.
+fn table_phi_limit(p: vec2<f32>) -> f32 {
+    var t = atan2(p.y, p.x) * (180.0 / TABLE_PI);
+    if t < 0.0 {
+        t += 360.0;
+    }
+    let k = min(u32(floor(t)), 359u);
+    let next = (k + 1u) % 360u;
+    let a = table.phi_limit[k / 4u][k % 4u];
+    let b = table.phi_limit[next / 4u][next % 4u];
+    return mix(a, b, t - f32(k));
+}
+
 // Where the ray at azimuthal-plane point `p` lands in the photo, and 1 in z where the table
 // covers it (phi up to the limit, on the samples' image), 0 elsewhere.
 fn table_position(p: vec2<f32>) -> vec3<f32> {
-    if dot(p, p) > table.max_phi * table.max_phi {
+    if dot(p, p) > table.max_phi * table.max_phi || length(p) > table_phi_limit(p) {
         return vec3<f32>(0.0);
     }
     let s = table_base(p) + table_residual(p);

@@ -1,28 +1,30 @@
 //! The `.lut` file: a table saved as bytes (the caller reads and writes the file).
 //!
 //! Layout, little-endian: the 8-byte magic `FISHLUT\x1a`, a `u32` format version, a `u64`
-//! payload length, the payload, and the CRC-32 of the payload. The payload (version 2) holds the
-//! samples' image size, the coverage limit, the base model's coefficients, the residual grid
-//! (nodes per side, half extent, node values as `f32` pairs) and the samples (kept, then
-//! excluded). A loaded table answers bit for bit as the saved one.
+//! payload length, the payload, and the CRC-32 of the payload. The payload (version 3) holds the
+//! samples' image size, the coverage limit, the limit by azimuth (a flag, then 360 `f64` values
+//! of [`PhiLimit`] if set), the base model's coefficients, the residual grid (nodes per side,
+//! half extent, node values as `f32` pairs) and the samples (kept, then excluded). A loaded
+//! table answers bit for bit as the saved one.
 //!
-//! Version 1 stored no grid: its tables are converted on loading by sampling the
-//! natural-neighbour residual of the kept samples over the stored base model, as `lut build`
-//! does.
+//! Version 2 is version 3 without the limit by azimuth. Version 1 stored no grid either: its
+//! tables are converted on loading by sampling the natural-neighbour residual of the kept
+//! samples over the stored base model, as `lut build` does.
 
 use super::base_model::BaseModel;
 use super::fit::Fit;
 use super::grid::ResidualGrid;
 use super::{Model, Table};
 use crate::error::{Error, Result};
+use crate::phi_limit::{PHI_LIMIT_AZIMUTHS, PhiLimit, azimuth_index};
 use crate::ray::Ray;
 use crate::samples::{ImageSize, Sample, Samples, check_sample};
 use nalgebra::Point2;
 
 /// The first bytes of every `.lut` file.
 pub const MAGIC: &[u8; 8] = b"FISHLUT\x1a";
-/// The format version this crate writes (it reads version 1 too, converting it).
-pub const FORMAT_VERSION: u32 = 2;
+/// The format version this crate writes (it reads versions 1 and 2 too).
+pub const FORMAT_VERSION: u32 = 3;
 
 const HEADER_LEN: usize = 8 + 4 + 8;
 
@@ -47,6 +49,13 @@ impl Table {
             }
         }
         p.f64(m.max_phi_rad);
+        match &m.phi_limit {
+            Some(limit) => {
+                p.u8(1);
+                limit.radians().iter().for_each(|v| p.f64(*v));
+            }
+            None => p.u8(0),
+        }
         let (cx, cy) = m.base.coefficients();
         p.u32(cx.len() as u32);
         cx.iter().chain(cy).for_each(|c| p.f64(*c));
@@ -93,9 +102,9 @@ impl Table {
             )));
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-        if version != FORMAT_VERSION && version != 1 {
+        if !(1..=FORMAT_VERSION).contains(&version) {
             return Err(bad(format!(
-                "format version {version}; this build reads versions 1 and {FORMAT_VERSION} \
+                "format version {version}; this build reads versions 1 to {FORMAT_VERSION} \
                  (a newer `lut` wrote it, or it is damaged)"
             )));
         }
@@ -149,6 +158,23 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
             "coverage limit {max_phi_rad} rad is outside (0, pi)"
         )));
     }
+    let phi_limit = if version >= 3 {
+        match r.u8()? {
+            0 => None,
+            1 => {
+                let at = r.at;
+                let values = (0..PHI_LIMIT_AZIMUTHS)
+                    .map(|_| r.f64())
+                    .collect::<Result<Vec<f64>>>()?;
+                let limit = PhiLimit::from_fn(|theta| values[azimuth_index(theta)])
+                    .map_err(|e| r.error_at(at, e.to_string()))?;
+                Some(limit)
+            }
+            flag => return Err(r.error(format!("phi-limit flag {flag}"))),
+        }
+    } else {
+        None
+    };
     let n = r.count(16)?;
     let count_at = r.last;
     let coefficients_at = r.at;
@@ -215,10 +241,15 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
             format!("the {} samples: {e}", ["kept", "excluded"][k]),
         )
     };
-    let kept = Samples::new(kept, image_size)
-        .map_err(|e| in_set(0, e))?
-        .as_slice()
-        .to_vec();
+    let kept = Samples::new(kept, image_size).map_err(|e| in_set(0, e))?;
+    let kept = match &phi_limit {
+        Some(limit) => kept
+            .with_phi_limit(limit.clone())
+            .map_err(|e| in_set(0, e))?,
+        None => kept,
+    }
+    .as_slice()
+    .to_vec();
     for s in &excluded {
         check_sample(s, image_size).map_err(|e| in_set(1, e))?;
     }
@@ -235,6 +266,7 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
         excluded,
         image_size,
         max_phi_rad,
+        phi_limit,
         base,
         residual,
     }))

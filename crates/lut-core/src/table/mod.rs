@@ -13,6 +13,7 @@ pub(crate) use outliers::screen;
 pub use outliers::{OUTLIER_FLOOR_PX, OUTLIER_SIGMAS};
 
 use crate::error::{Error, Result};
+use crate::phi_limit::PhiLimit;
 use crate::ray::Ray;
 use crate::report::CheckReport;
 use crate::samples::{ImageSize, Sample, Samples};
@@ -43,7 +44,8 @@ pub struct TableOptions {
     pub outliers: OutlierPolicy,
     /// The largest `phi` the lens sees (half its field of view), degrees, in (0, 180) and not
     /// below the outermost kept sample; rays beyond it have no pixel. Default: the outermost
-    /// sample's `phi` plus [`DEFAULT_EXTRAPOLATION_DEG`].
+    /// sample's `phi` plus [`DEFAULT_EXTRAPOLATION_DEG`], or the outermost sample's for a
+    /// model's exact samples ([`Samples::is_exact`]), which reach as far as the model images.
     pub max_phi_deg: Option<f64>,
 }
 
@@ -85,6 +87,8 @@ pub(crate) struct Model {
     pub(crate) excluded: Vec<Sample>,
     pub(crate) image_size: Option<ImageSize>,
     pub(crate) max_phi_rad: f64,
+    /// The samples' [`PhiLimit`], capped at `max_phi_rad`.
+    pub(crate) phi_limit: Option<PhiLimit>,
     pub(crate) base: BaseModel,
     /// The natural-neighbour residual of the kept samples over `base`, on a grid.
     pub(crate) residual: ResidualGrid,
@@ -99,6 +103,13 @@ struct Derived {
 }
 
 impl Model {
+    /// Whether the azimuthal-plane point `p` is within the coverage's `phi` limits.
+    fn covers(&self, p: [f64; 2]) -> bool {
+        let max = self.max_phi_rad;
+        p[0] * p[0] + p[1] * p[1] <= max * max
+            && self.phi_limit.as_ref().is_none_or(|l| l.covers(p))
+    }
+
     /// The table's pixel at an azimuthal-plane point, in the samples' frame, unbounded.
     fn pixel(&self, p: [f64; 2]) -> Point2<f64> {
         let r = self.residual.residual(p);
@@ -164,6 +175,8 @@ impl Table {
         let outermost = kept.iter().map(|s| s.ray.phi_rad).fold(0.0, f64::max);
         let max_phi_rad = match options.max_phi_deg {
             Some(deg) => deg.to_radians(),
+            // A model's exact samples reach as far as it images (model_samples' edge rays).
+            None if samples.is_exact() => outermost,
             None => (outermost + DEFAULT_EXTRAPOLATION_DEG.to_radians()).min(179f64.to_radians()),
         };
         if max_phi_rad < outermost {
@@ -175,12 +188,18 @@ impl Table {
             )));
         }
         let max_phi_rad = fold_free_limit(&fit.base, outermost, max_phi_rad);
+        // The samples' own limit, as far out as it reaches (but never inside a kept sample).
+        let phi_limit = samples.phi_limit().map(|l| l.capped(max_phi_rad));
+        let max_phi_rad = phi_limit
+            .as_ref()
+            .map_or(max_phi_rad, |l| l.max_rad().max(outermost));
         let residual = stored_residual(&fit, &kept, max_phi_rad)?;
         Ok(Self::from_model(Model {
             kept,
             excluded,
             image_size: samples.image_size(),
             max_phi_rad,
+            phi_limit,
             base: fit.base,
             residual,
         }))
@@ -261,6 +280,12 @@ impl Table {
         self.model.max_phi_rad.to_degrees()
     }
 
+    /// The largest `phi` the table covers at each azimuth, where its samples gave one
+    /// ([`Samples::with_phi_limit`]); otherwise [`Table::max_phi_deg`] all round.
+    pub fn phi_limit(&self) -> Option<&PhiLimit> {
+        self.model.phi_limit.as_ref()
+    }
+
     /// The samples the table passes through, in the samples' own pixel frame.
     pub fn samples(&self) -> &[Sample] {
         &self.model.kept
@@ -279,7 +304,18 @@ impl Table {
         if !(0.0..=self.model.max_phi_rad).contains(&ray.phi_rad) || !ray.theta_rad.is_finite() {
             return None;
         }
-        self.pixel_at(ray.azimuthal())
+        let p = ray.azimuthal();
+        if self.model.phi_limit.as_ref().is_some_and(|l| !l.covers(p)) {
+            return None;
+        }
+        self.pixel_at(p)
+    }
+
+    /// Where `ray` lands if the table covers its `phi`, on the image or off it.
+    pub(crate) fn pixel_off_image(&self, ray: Ray) -> Option<Point2<f64>> {
+        let p = ray.azimuthal();
+        (ray.phi_rad >= 0.0 && self.model.covers(p))
+            .then(|| self.samples_to_photo(self.model.pixel(p)))
     }
 
     /// Where the azimuthal-plane point `p` (`phi cos theta, phi sin theta`, radians, with
@@ -291,10 +327,7 @@ impl Table {
 
     /// [`Table::pixel`] of the ray at the azimuthal-plane point `p`; `None` if not covered.
     pub(crate) fn pixel_of_azimuthal(&self, p: [f64; 2]) -> Option<Point2<f64>> {
-        let max = self.model.max_phi_rad;
-        (p[0] * p[0] + p[1] * p[1] <= max * max)
-            .then(|| self.pixel_at(p))
-            .flatten()
+        self.model.covers(p).then(|| self.pixel_at(p)).flatten()
     }
 
     /// The largest third difference of the stored residual over the box `lo..hi` of the
@@ -329,8 +362,9 @@ impl Table {
             linear_guess(base, origin, target),
         )?;
         let solution = newton(|p| self.model.pixel(p), target, start)?;
-        let ray = Ray::from_azimuthal(solution);
-        (ray.phi_rad <= self.model.max_phi_rad).then_some(ray)
+        self.model
+            .covers(solution)
+            .then(|| Ray::from_azimuthal(solution))
     }
 
     fn samples_to_photo(&self, p: Point2<f64>) -> Point2<f64> {
@@ -658,6 +692,7 @@ mod tests {
                     excluded: m.excluded.clone(),
                     image_size: m.image_size,
                     max_phi_rad: m.max_phi_rad,
+                    phi_limit: m.phi_limit.clone(),
                     base: m.base.clone(),
                     residual,
                 });
@@ -898,7 +933,7 @@ mod tests {
             let ray = Ray::from_degrees(f64::from(k % 93), f64::from(k * 37 % 360));
             assert_eq!(old.pixel(ray), t.pixel(ray), "ray {ray:?}");
         }
-        // Saved again, it is a version-2 file.
+        // Saved again, it is a file of the current version.
         assert_eq!(old.to_bytes()[8..12], FORMAT_VERSION.to_le_bytes());
         assert_eq!(old.to_bytes(), t.to_bytes());
     }
@@ -922,9 +957,9 @@ mod tests {
         assert!(err(&bytes[..12]).contains("truncated"));
         assert!(err(b"\x89PNG\r\n\x1a\n rest of a picture").contains("signature"));
         assert!(err(b"").contains("signature"));
-        let mut v3 = bytes.clone();
-        v3[8] = 3;
-        assert!(err(&v3).contains("format version 3"), "{}", err(&v3));
+        let mut v4 = bytes.clone();
+        v4[8] = 4;
+        assert!(err(&v4).contains("format version 4"), "{}", err(&v4));
         let mut longer = bytes.clone();
         longer.push(0);
         assert!(err(&longer).contains("trailing"), "{}", err(&longer));
@@ -936,8 +971,8 @@ mod tests {
             b
         };
         let coefficients = t_coefficient_count(&bytes);
-        // The grid's node count (after flag, size, max phi, count and coefficients).
-        let nodes_at = 20 + 1 + 16 + 8 + 4 + 16 * coefficients;
+        // The grid's node count (after flag, size, max phi, limit flag, count and coefficients).
+        let nodes_at = 20 + 1 + 16 + 8 + 1 + 4 + 16 * coefficients;
         let mut b = bytes.clone();
         b[nodes_at..nodes_at + 4].copy_from_slice(&5000u32.to_le_bytes());
         let e = err(&with_crc(b));
@@ -957,11 +992,98 @@ mod tests {
         b[20] = 7;
         let e = err(&with_crc(b));
         assert!(e.contains("at byte 20: image-size flag 7"), "{e}");
+        let mut b = bytes.clone();
+        b[20 + 1 + 16 + 8] = 2;
+        let e = err(&with_crc(b));
+        assert!(e.contains("at byte 45: phi-limit flag 2"), "{e}");
+    }
+
+    /// `.lut` bytes of a table without a phi limit as version 2 wrote them.
+    fn version_2_bytes(t: &Table) -> Vec<u8> {
+        assert!(t.phi_limit().is_none());
+        let bytes = t.to_bytes();
+        let limit_flag = 20 + 1 + 16 + 8;
+        let mut p = bytes[20..bytes.len() - 4].to_vec();
+        p.remove(limit_flag - 20);
+        let mut out = MAGIC.to_vec();
+        out.extend_from_slice(&2u32.to_le_bytes());
+        out.extend_from_slice(&(p.len() as u64).to_le_bytes());
+        out.extend_from_slice(&p);
+        out.extend_from_slice(&crc32fast::hash(&p).to_le_bytes());
+        out
+    }
+
+    #[test]
+    fn version_2_files_load_as_they_were() {
+        let t = table(FC_E8);
+        let old = Table::from_bytes(&version_2_bytes(&t)).unwrap();
+        assert_eq!(old.to_bytes(), t.to_bytes());
+    }
+
+    #[test]
+    fn a_phi_limit_is_kept_in_the_file_and_covers_no_ray_beyond_it() {
+        // A limit that dips to 37 degrees towards theta = 90 on samples out to 45.
+        let samples = Samples::parse(FC_E8)
+            .unwrap()
+            .as_slice()
+            .iter()
+            .filter(|s| s.ray.phi_deg() <= 45.0)
+            .copied()
+            .collect();
+        let samples = Samples::new(samples, Some(ImageSize::new(400, 400))).unwrap();
+        let limit =
+            PhiLimit::from_fn(|t| (45.0 - 8.0 * t.sin().max(0.0).powi(8)).to_radians()).unwrap();
+        let far = samples
+            .as_slice()
+            .iter()
+            .filter(|s| !limit.admits(s.ray))
+            .count();
+        assert!(far > 0, "some samples lie beyond the limit");
+        let e = samples.clone().with_phi_limit(limit.clone()).unwrap_err();
+        assert!(e.to_string().contains("beyond the phi limit"), "{e}");
+        let kept: Vec<Sample> = samples
+            .as_slice()
+            .iter()
+            .filter(|s| limit.admits(s.ray))
+            .copied()
+            .collect();
+        let samples = Samples::new(kept, samples.image_size())
+            .unwrap()
+            .with_phi_limit(limit.clone())
+            .unwrap();
+        let t = Table::from_samples(&samples, &TableOptions::default()).unwrap();
+        // Capped where the table's coverage ends anyway (its base model's fold-free reach).
+        assert_eq!(
+            t.phi_limit(),
+            Some(&limit.capped(t.max_phi_deg().to_radians()))
+        );
+        let at = |phi: f64, theta: f64| t.pixel(Ray::from_degrees(phi, theta));
+        assert!(at(40.0, 0.0).is_some() && at(40.0, 270.0).is_some());
+        assert!(at(38.0, 90.0).is_none() && at(36.0, 90.0).is_some());
+        // Its inverse refuses the pixels beyond the limit too.
+        let beyond = t.model().pixel(Ray::from_degrees(39.0, 90.0).azimuthal());
+        assert!(t.ray(beyond).is_none());
+        // Saved and loaded, it answers the same, and a damaged limit is refused by offset.
+        let bytes = t.to_bytes();
+        let loaded = Table::from_bytes(&bytes).unwrap();
+        assert_eq!(loaded.phi_limit(), t.phi_limit());
+        assert_eq!(loaded.to_bytes(), bytes);
+        let mut b = bytes.clone();
+        let first = 20 + 1 + 16 + 8 + 1;
+        b[first..first + 8].copy_from_slice(&f64::NAN.to_le_bytes());
+        let end = b.len() - 4;
+        let crc = crc32fast::hash(&b[20..end]);
+        b[end..].copy_from_slice(&crc.to_le_bytes());
+        let e = Table::from_bytes(&b).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("at byte {first}")) && e.contains("phi limit"),
+            "{e}"
+        );
     }
 
     /// The number of base-model coefficients per axis in `.lut` bytes.
     fn t_coefficient_count(bytes: &[u8]) -> usize {
-        let at = 20 + 1 + 16 + 8;
+        let at = 20 + 1 + 16 + 8 + 1;
         u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize
     }
 }

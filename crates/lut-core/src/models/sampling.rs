@@ -1,0 +1,809 @@
+//! The samples a lens model predicts: on a grid of rays and along the edge of what the model
+//! images inside the frame ([`model_samples`]), or refined until the table built from them is
+//! the model to a stated accuracy ([`faithful_samples`], checked by [`model_agreement`]).
+
+use super::LensModel;
+use crate::error::{Error, Result};
+use crate::parallel::map_range;
+use crate::phi_limit::PhiLimit;
+use crate::ray::Ray;
+use crate::samples::{ImageSize, Sample, Samples};
+use crate::table::{Table, TableOptions};
+use nalgebra::Point2;
+use std::collections::HashMap;
+
+/// The grid of rays [`model_samples`] takes, degrees.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleGrid {
+    /// Step between rings of constant phi, degrees (phi = 0, step, 2 step, ...).
+    pub phi_step_deg: f64,
+    /// Step between columns of constant theta, degrees (theta = 0, step, ... below 360).
+    pub theta_step_deg: f64,
+    /// The largest phi to sample, degrees; `None` for as far as the model images.
+    pub max_phi_deg: Option<f64>,
+}
+
+impl Default for SampleGrid {
+    fn default() -> Self {
+        SampleGrid {
+            phi_step_deg: 5.0,
+            theta_step_deg: 10.0,
+            max_phi_deg: None,
+        }
+    }
+}
+
+/// The finest step of the search for where a model's image folds back, radians (0.05 deg).
+const FOLD_SEARCH_STEP_RAD: f64 = 0.05 * std::f64::consts::PI / 180.0;
+
+/// The largest phi at azimuth `theta_rad` up to which the model's image moves steadily away
+/// from the axis' pixel (a projection that folds back would give rays beyond the fold pixels
+/// that belong to other rays): a walk in steps of 0.05 degrees to the first step where the
+/// distance from the axis' pixel stops growing or the model gives no pixel, then refined to
+/// about 1e-10 rad (the farthest point, or the last ray the model images), so that the limit
+/// is a smooth function of the azimuth.
+pub fn unfolded_phi_rad<M: LensModel + ?Sized>(model: &M, theta_rad: f64, limit_rad: f64) -> f64 {
+    let Some(axis) = model.project(Ray::from_radians(0.0, theta_rad)) else {
+        return 0.0;
+    };
+    let distance = |phi: f64| {
+        model
+            .project(Ray::from_radians(phi, theta_rad))
+            .map(|p| (p - axis).norm())
+    };
+    let (mut before, mut last_phi, mut last_distance) = (0.0, 0.0, 0.0);
+    let steps = (limit_rad / FOLD_SEARCH_STEP_RAD).ceil() as usize;
+    for k in 1..=steps {
+        let phi = (k as f64 * FOLD_SEARCH_STEP_RAD).min(limit_rad);
+        let Some(d) = distance(phi) else {
+            // The last ray imaged, between the last step and this one.
+            let (mut lo, mut hi) = (last_phi, phi);
+            while hi - lo > 1e-10 {
+                let mid = 0.5 * (lo + hi);
+                match distance(mid) {
+                    Some(d) if d > last_distance => lo = mid,
+                    _ => hi = mid,
+                }
+            }
+            return lo;
+        };
+        if d.partial_cmp(&last_distance) != Some(std::cmp::Ordering::Greater) {
+            // The farthest point lies between the step before the last and this one.
+            return farthest(|phi| distance(phi).unwrap_or(0.0), before, phi);
+        }
+        before = last_phi;
+        last_phi = phi;
+        last_distance = d;
+    }
+    limit_rad
+}
+
+/// Where `f`, which rises then falls on `lo..hi`, is largest (a golden-section search).
+fn farthest(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+    const INV_PHI: f64 = 0.618_033_988_749_894_8;
+    let mut a = hi - INV_PHI * (hi - lo);
+    let mut b = lo + INV_PHI * (hi - lo);
+    let (mut fa, mut fb) = (f(a), f(b));
+    while hi - lo > 1e-10 {
+        if fa < fb {
+            lo = a;
+            a = b;
+            fa = fb;
+            b = lo + INV_PHI * (hi - lo);
+            fb = f(b);
+        } else {
+            hi = b;
+            b = a;
+            fb = fa;
+            a = hi - INV_PHI * (hi - lo);
+            fa = f(a);
+        }
+    }
+    // The near end of the interval, so that the image still grows up to the answer.
+    lo
+}
+
+/// The samples a model predicts on a `grid` of rays, keeping only the rays that land inside an
+/// image of `image` size and lie before the model's image folds back (see
+/// [`unfolded_phi_rad`]), and along the edge of that region: at every azimuth step of the grid
+/// (at most 1 degree apart) the ray farthest from the axis that still lands in the frame, before
+/// the fold and `grid.max_phi_deg`. The edge is what lets a table built from them reach the
+/// frame's edges and corners instead of extrapolating there. The samples declare `image` as
+/// their image size, are marked [`Samples::exact`], and carry the fold (and `max_phi_deg`) as
+/// their [`PhiLimit`], so that the table covers no ray beyond it.
+///
+/// Fails for steps that are not positive, a grid so fine that it would give more than a
+/// million rays, and a model that puts fewer than three rays in the image.
+pub fn model_samples<M: LensModel + ?Sized>(
+    model: &M,
+    image: ImageSize,
+    grid: &SampleGrid,
+) -> Result<Samples> {
+    let SampleGrid {
+        phi_step_deg,
+        theta_step_deg,
+        max_phi_deg,
+    } = *grid;
+    if !(phi_step_deg > 0.0 && theta_step_deg > 0.0 && phi_step_deg.is_finite()) {
+        return Err(Error::InvalidParameter(format!(
+            "grid steps phi {phi_step_deg} x theta {theta_step_deg} deg must be positive"
+        )));
+    }
+    if let Some(m) = max_phi_deg
+        && !(m > 0.0 && m <= 180.0)
+    {
+        return Err(Error::InvalidParameter(format!(
+            "largest phi {m} deg is outside (0, 180]"
+        )));
+    }
+    let limit_rad = sampling_limit_rad(model, max_phi_deg);
+    let rings = (limit_rad.to_degrees() / phi_step_deg).floor() as usize + 1;
+    let columns = (360.0 / theta_step_deg).ceil() as usize;
+    if rings.saturating_mul(columns) > 1_000_000 {
+        return Err(Error::InvalidParameter(format!(
+            "grid steps phi {phi_step_deg} x theta {theta_step_deg} deg give more than a million \
+             rays"
+        )));
+    }
+    let mut rows = Vec::new();
+    for j in 0..columns {
+        let theta_deg = j as f64 * theta_step_deg;
+        if theta_deg >= 360.0 {
+            break;
+        }
+        let unfolded = unfolded_phi_rad(model, theta_deg.to_radians(), limit_rad);
+        for i in 0..rings {
+            let phi_deg = i as f64 * phi_step_deg;
+            let ray = Ray::from_degrees(phi_deg, theta_deg);
+            // A ring exactly at the limit is kept despite rounding in degrees -> radians.
+            // Samples hold phi below 180 degrees (the ray straight back has no azimuth).
+            if ray.phi_rad > unfolded + 1e-12 || (phi_deg == 0.0 && j > 0) || phi_deg >= 180.0 {
+                continue;
+            }
+            if let Some(pixel) = model.project(ray).filter(|p| image.contains(*p)) {
+                rows.push(Sample {
+                    ray,
+                    pixel,
+                    line: 0,
+                });
+            }
+        }
+    }
+    // An edge ray that is a grid ray (a ring at the limit) would be merged with it.
+    let on_grid = |s: &Sample| {
+        let near = |deg: f64, step: f64| (deg - (deg / step).round() * step).abs() < 1e-6;
+        near(s.ray.phi_deg(), phi_step_deg) && near(s.ray.theta_deg(), theta_step_deg)
+    };
+    rows.extend(
+        edge_samples(model, image, theta_step_deg.min(EDGE_STEP_DEG), limit_rad)
+            .into_iter()
+            .filter(|s| !on_grid(s)),
+    );
+    let phi_limit = fold_limit(model, limit_rad)?;
+    rows.retain(|s| phi_limit.admits(s.ray));
+    if rows.len() < 3 {
+        return Err(Error::InsufficientSamples(format!(
+            "only {} ray(s) of the grid land in the {image} image: is the image size right?",
+            rows.len()
+        )));
+    }
+    Samples::new(rows, Some(image))?
+        .exact()
+        .with_phi_limit(phi_limit)
+}
+
+/// The largest `phi` `model` images at each whole degree of azimuth, up to `limit_rad`:
+/// where its image folds back ([`unfolded_phi_rad`]).
+fn fold_limit<M: LensModel + ?Sized>(model: &M, limit_rad: f64) -> Result<PhiLimit> {
+    // An azimuth along which the model images nothing past the axis gets the least limit.
+    PhiLimit::from_fn(|theta| unfolded_phi_rad(model, theta, limit_rad).max(1e-9))
+}
+
+/// The azimuth step of [`model_samples`]' edge rays at most, degrees.
+const EDGE_STEP_DEG: f64 = 1.0;
+
+/// Samples keep `phi` at most this (the ray straight back has no azimuth, and a table covers
+/// at most 179 degrees), radians.
+const MAX_SAMPLE_PHI_RAD: f64 = 179.0 * std::f64::consts::PI / 180.0;
+
+/// How far inside the edge [`edge_sample`] takes its ray, radians.
+const EDGE_INSET_RAD: f64 = 1e-9;
+
+/// The sample at azimuth `theta_rad` on the edge of what `model` images inside `image`: the
+/// largest `phi` up to `limit_rad` and the fold (as [`unfolded_phi_rad`] finds it) whose
+/// pixel, and every pixel before it along the azimuth, lies in the frame; found to 1e-12 rad.
+fn edge_sample<M: LensModel + ?Sized>(
+    model: &M,
+    image: ImageSize,
+    theta_rad: f64,
+    limit_rad: f64,
+) -> Option<Sample> {
+    let unfolded = unfolded_phi_rad(model, theta_rad, limit_rad.min(MAX_SAMPLE_PHI_RAD));
+    let inside = |phi: f64| {
+        model
+            .project(Ray::from_radians(phi, theta_rad))
+            .filter(|p| image.contains(*p))
+    };
+    inside(0.0)?;
+    let steps = (unfolded / FOLD_SEARCH_STEP_RAD).ceil() as usize;
+    let (mut lo, mut hi) = (0.0, None);
+    for k in 1..=steps {
+        let phi = (k as f64 * FOLD_SEARCH_STEP_RAD).min(unfolded);
+        if inside(phi).is_none() {
+            hi = Some(phi);
+            break;
+        }
+        lo = phi;
+    }
+    if let Some(mut hi) = hi {
+        while hi - lo > 1e-12 {
+            let mid = 0.5 * (lo + hi);
+            if inside(mid).is_some() {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+    }
+    // The edge of the frame or the fold, a hair inside so that the angle as written (to 12
+    // decimals of a degree) is still imaged and on the frame; the axis is a grid ray already.
+    let lo = lo - EDGE_INSET_RAD;
+    if lo <= 0.0 {
+        return None;
+    }
+    let ray = Ray::from_radians(lo, theta_rad);
+    inside(lo).map(|pixel| Sample {
+        ray,
+        pixel,
+        line: 0,
+    })
+}
+
+/// The samples along the edge of what `model` images inside `image`: one every `step_deg` of
+/// azimuth ([`edge_sample`]), and more between two of them wherever the edge bends away from
+/// the straight line between them in the azimuthal plane by more than
+/// [`EDGE_TOLERANCE_RAD`] (the frame's corners, where the frame meets the fold or the limit, a
+/// round image circle), so that the samples' hull follows the edge.
+fn edge_samples<M: LensModel + ?Sized>(
+    model: &M,
+    image: ImageSize,
+    step_deg: f64,
+    limit_rad: f64,
+) -> Vec<Sample> {
+    let columns = (360.0 / step_deg).ceil() as usize;
+    let step_rad = std::f64::consts::TAU / columns as f64;
+    let at = |theta: f64| edge_sample(model, image, theta, limit_rad);
+    let edge: Vec<Option<Sample>> = (0..columns).map(|j| at(j as f64 * step_rad)).collect();
+    let mut out = Vec::new();
+    for j in 0..columns {
+        let (Some(a), Some(b)) = (edge[j], edge[(j + 1) % columns]) else {
+            continue;
+        };
+        out.push(a);
+        let theta = j as f64 * step_rad;
+        split_edge(&at, (theta, a), (theta + step_rad, b), 0, &mut out);
+    }
+    out
+}
+
+/// How far the edge may bend outside the line between two of its samples before
+/// [`edge_samples`] puts one between them, radians of the azimuthal plane.
+const EDGE_TOLERANCE_RAD: f64 = 2e-5;
+
+/// Halvings of a step of the edge at most.
+const EDGE_DEPTH: usize = 16;
+
+/// Adds the edge samples between `a` and `b` (azimuth, sample) that [`edge_samples`] needs.
+fn split_edge(
+    at: &impl Fn(f64) -> Option<Sample>,
+    (ta, a): (f64, Sample),
+    (tb, b): (f64, Sample),
+    depth: usize,
+    out: &mut Vec<Sample>,
+) {
+    if depth == EDGE_DEPTH {
+        return;
+    }
+    let tm = 0.5 * (ta + tb);
+    let Some(m) = at(tm) else {
+        return;
+    };
+    let [pa, pb, pm] = [a, b, m].map(|s| {
+        let [u, v] = s.ray.azimuthal();
+        nalgebra::Vector2::new(u, v)
+    });
+    let chord = pb - pa;
+    let length = chord.norm();
+    // Counter-clockwise, the axis is on the left of the chord and the outside on its right.
+    let outside = if length > 0.0 {
+        -(chord.x * (pm - pa).y - chord.y * (pm - pa).x) / length
+    } else {
+        (pm - pa).norm()
+    };
+    if outside > EDGE_TOLERANCE_RAD {
+        split_edge(at, (ta, a), (tm, m), depth + 1, out);
+        out.push(m);
+        split_edge(at, (tm, m), (tb, b), depth + 1, out);
+    }
+}
+
+/// How closely a table must reproduce the model it was sampled from ([`faithful_samples`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fidelity {
+    /// Root-mean-square distance over the rays checked, pixels.
+    pub rms_px: f64,
+    /// Largest distance, pixels.
+    pub max_px: f64,
+}
+
+impl Default for Fidelity {
+    /// 0.01 px RMS and 0.05 px at most.
+    fn default() -> Self {
+        Fidelity {
+            rms_px: 0.01,
+            max_px: 0.05,
+        }
+    }
+}
+
+/// How closely a table reproduces a lens model over every ray the model images inside its
+/// frame, as [`model_agreement`] measures it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelAgreement {
+    /// The rays checked that the model (before its fold) or the table puts inside the frame.
+    pub rays: usize,
+    /// Root-mean-square distance between the table's and the model's pixel over those rays
+    /// that both give a pixel (on the frame or just off it, where one of them crosses its edge),
+    /// pixels.
+    pub rms_px: f64,
+    /// Largest such distance, pixels.
+    pub max_px: f64,
+    /// Rays the model images in the frame that the table does not cover.
+    pub missing: usize,
+    /// Rays the table puts in the frame that the model does not image (beyond its fold).
+    pub invented: usize,
+}
+
+impl ModelAgreement {
+    /// Whether the distances are within `fidelity` and no ray is missing or invented.
+    pub fn meets(&self, fidelity: &Fidelity) -> bool {
+        self.rms_px <= fidelity.rms_px
+            && self.max_px <= fidelity.max_px
+            && self.missing == 0
+            && self.invented == 0
+    }
+}
+
+/// The check grid of [`model_agreement`]: every 0.25 degree of `phi` and 0.5 degree of
+/// azimuth, offset from the sampling grids by 0.37 of a step so that no check ray is a sample.
+const CHECK_PHI_STEP_DEG: f64 = 0.25;
+const CHECK_THETA_STEP_DEG: f64 = 0.5;
+const CHECK_OFFSET: f64 = 0.37;
+
+/// Check rays this close to the model's fold are not counted, radians (0.006 degrees).
+const FOLD_MARGIN_RAD: f64 = 1e-4;
+
+/// One ray of the check grid where the table is off, or missing (`error_px` infinite).
+struct Miss {
+    error_px: f64,
+    ray: Ray,
+    truth: Point2<f64>,
+}
+
+/// Compares `table` with `model` on the check grid: the rays with `phi` up to `limit_rad` and
+/// the model's fold that it images inside `image`, and the others, which the table must not
+/// cover. Returns the figures and the rays off by more than `report_px`.
+fn compare<M: LensModel + ?Sized>(
+    model: &M,
+    image: ImageSize,
+    limit_rad: f64,
+    table: &Table,
+    report_px: f64,
+) -> (ModelAgreement, Vec<Miss>) {
+    let columns = (360.0 / CHECK_THETA_STEP_DEG).round() as usize;
+    let rings = (180.0 / CHECK_PHI_STEP_DEG).round() as usize;
+    let per_column = map_range(columns, |j| {
+        let theta = ((j as f64 + CHECK_OFFSET) * CHECK_THETA_STEP_DEG).to_radians();
+        let unfolded = unfolded_phi_rad(model, theta, limit_rad);
+        let (mut sum, mut max, mut rays, mut missing, mut invented) = (0.0, 0.0f64, 0, 0, 0);
+        let mut misses = Vec::new();
+        for i in 0..rings {
+            let ray = Ray::from_radians(
+                ((i as f64 + CHECK_OFFSET) * CHECK_PHI_STEP_DEG).to_radians(),
+                theta,
+            );
+            // Within a hair of the fold either answer is right: the fold is found by a walk and
+            // the samples' limit is linear between whole degrees.
+            if (ray.phi_rad - unfolded).abs() < FOLD_MARGIN_RAD {
+                continue;
+            }
+            // The model's pixel before the fold and the table's where it covers the ray, on
+            // the frame or off it: a ray either puts in the frame is compared (one that
+            // crosses the frame's edge is off by a fraction of a pixel, not missing).
+            let truth = (ray.phi_rad <= unfolded)
+                .then(|| model.project(ray))
+                .flatten();
+            let got = table.pixel_off_image(ray);
+            let in_frame = |p: &Option<Point2<f64>>| p.is_some_and(|p| image.contains(p));
+            if !in_frame(&truth) && !in_frame(&got) {
+                continue;
+            }
+            match (truth, got) {
+                (Some(truth), Some(got)) => {
+                    let e = (got - truth).norm();
+                    rays += 1;
+                    sum += e * e;
+                    max = max.max(e);
+                    if e > report_px && image.contains(truth) {
+                        misses.push(Miss {
+                            error_px: e,
+                            ray,
+                            truth,
+                        });
+                    }
+                }
+                (Some(truth), None) => {
+                    rays += 1;
+                    missing += 1;
+                    misses.push(Miss {
+                        error_px: f64::INFINITY,
+                        ray,
+                        truth,
+                    });
+                }
+                (None, _) => invented += 1,
+            }
+        }
+        (sum, max, rays, missing, invented, misses)
+    });
+    let mut agreement = ModelAgreement {
+        rays: 0,
+        rms_px: 0.0,
+        max_px: 0.0,
+        missing: 0,
+        invented: 0,
+    };
+    let mut sum = 0.0;
+    let mut misses = Vec::new();
+    for (s, max, rays, missing, invented, m) in per_column {
+        sum += s;
+        agreement.max_px = agreement.max_px.max(max);
+        agreement.rays += rays;
+        agreement.missing += missing;
+        agreement.invented += invented;
+        misses.extend(m);
+    }
+    let compared = agreement.rays - agreement.missing;
+    agreement.rms_px = if compared > 0 {
+        (sum / compared as f64).sqrt()
+    } else {
+        0.0
+    };
+    (agreement, misses)
+}
+
+/// The largest `phi` that sampling `model` considers, radians: `max_phi_deg` if given, the
+/// model's own limit, and below the ray straight back.
+fn sampling_limit_rad<M: LensModel + ?Sized>(model: &M, max_phi_deg: Option<f64>) -> f64 {
+    max_phi_deg
+        .map_or(f64::INFINITY, f64::to_radians)
+        .min(model.max_phi_rad())
+        .min(MAX_SAMPLE_PHI_RAD)
+}
+
+/// How closely `table` reproduces `model` over the rays that the model images inside the
+/// `image` frame with `phi` up to `max_phi_deg` (all if `None`) and before its fold: a check
+/// grid of every 0.25 degree of `phi` and 0.5 degree of azimuth, which also counts the rays
+/// the table misses or covers wrongly.
+pub fn model_agreement<M: LensModel + ?Sized>(
+    model: &M,
+    image: ImageSize,
+    max_phi_deg: Option<f64>,
+    table: &Table,
+) -> ModelAgreement {
+    let limit = sampling_limit_rad(model, max_phi_deg);
+    compare(model, image, limit, table, f64::INFINITY).0
+}
+
+/// At most this many rounds of refinement in [`faithful_samples`].
+const MAX_ROUNDS: usize = 6;
+
+/// [`faithful_samples`] stops adding samples beyond this many.
+const MAX_FAITHFUL_SAMPLES: usize = 150_000;
+
+/// Samples of `model` from which [`Table::from_samples`] builds a table that reproduces the
+/// model within `fidelity` over every ray it images inside the frame (up to `max_phi_deg`),
+/// edges and corners included, with the agreement of that table ([`model_agreement`]).
+///
+/// Starts from [`model_samples`] on the default grid (5 x 10 degrees, and the frame's edge),
+/// builds the table, and adds the model's sample at the worst check ray of every small cell of
+/// the image (1/320 of its larger side) where the table is off by more than half the allowed
+/// maximum, for at most six rounds. Where the target is not reached by then the samples and
+/// their agreement are still returned: the caller says so.
+pub fn faithful_samples<M: LensModel + ?Sized>(
+    model: &M,
+    image: ImageSize,
+    max_phi_deg: Option<f64>,
+    fidelity: &Fidelity,
+) -> Result<(Samples, ModelAgreement)> {
+    if !(fidelity.rms_px > 0.0 && fidelity.max_px > 0.0) {
+        return Err(Error::InvalidParameter(format!(
+            "the accuracy {} px RMS, {} px max must be positive",
+            fidelity.rms_px, fidelity.max_px
+        )));
+    }
+    let grid = SampleGrid {
+        max_phi_deg,
+        ..SampleGrid::default()
+    };
+    let mut samples = model_samples(model, image, &grid)?;
+    let limit = sampling_limit_rad(model, max_phi_deg);
+    let cell_px = (image.width.max(image.height) / 320.0).max(1.0);
+    let mut round = 0;
+    loop {
+        round += 1;
+        let table = Table::from_samples(&samples, &TableOptions::default())?;
+        let (agreement, misses) = compare(model, image, limit, &table, 0.5 * fidelity.max_px);
+        if agreement.meets(fidelity)
+            || round == MAX_ROUNDS
+            || misses.is_empty()
+            || samples.len() >= MAX_FAITHFUL_SAMPLES
+        {
+            return Ok((samples, agreement));
+        }
+        let mut worst: HashMap<(i64, i64), Miss> = HashMap::new();
+        for miss in misses {
+            let cell = (
+                (miss.truth.x / cell_px).floor() as i64,
+                (miss.truth.y / cell_px).floor() as i64,
+            );
+            match worst.get(&cell) {
+                Some(w) if w.error_px >= miss.error_px => {}
+                _ => {
+                    worst.insert(cell, miss);
+                }
+            }
+        }
+        let phi_limit = samples
+            .phi_limit()
+            .cloned()
+            .expect("model samples carry a limit");
+        let mut rows = samples.as_slice().to_vec();
+        rows.extend(
+            worst
+                .into_values()
+                .filter(|m| phi_limit.admits(m.ray))
+                .map(|m| Sample {
+                    ray: m.ray,
+                    pixel: m.truth,
+                    line: 0,
+                }),
+        );
+        samples = Samples::new(rows, Some(image))?
+            .exact()
+            .with_phi_limit(phi_limit)?;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::{Ideal, IdealProjection, Intrinsics, OpenCvPinhole};
+
+    /// Whether `p` lies on the border of `image` (within 1e-4 px).
+    fn on_border(image: ImageSize, p: Point2<f64>) -> bool {
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-4;
+        image.contains(p)
+            && (near(p.x, -0.5)
+                || near(p.y, -0.5)
+                || near(p.x, image.width - 0.5)
+                || near(p.y, image.height - 0.5))
+    }
+
+    #[test]
+    fn samples_keep_only_rays_in_the_image_and_before_the_limit() {
+        // Equidistant, 100 px per radian, centred in 400x300: rays beyond rho = 149.5 px
+        // vertically leave the image.
+        let lens = Ideal::new(
+            IdealProjection::Equidistant,
+            100.0,
+            Point2::new(199.5, 149.5),
+        )
+        .unwrap();
+        let grid = SampleGrid {
+            phi_step_deg: 10.0,
+            theta_step_deg: 90.0,
+            max_phi_deg: Some(120.0),
+        };
+        let image = ImageSize::new(400, 300);
+        let s = model_samples(&lens, image, &grid).unwrap();
+        // The rays of the grid, and the others on the frame's border or, towards the corners,
+        // at the 120-degree limit (209 px from the centre).
+        let (grid_rays, edge): (Vec<&Sample>, Vec<&Sample>) = s.as_slice().iter().partition(|s| {
+            let (p, t) = (s.ray.phi_deg(), s.ray.theta_deg());
+            (p - (p / 10.0).round() * 10.0).abs() < 1e-9
+                && (t - (t / 90.0).round() * 90.0).abs() < 1e-9
+        });
+        let at_limit = |s: &Sample| (s.ray.phi_deg() - 120.0).abs() < 1e-6;
+        assert!(
+            edge.iter()
+                .all(|s| on_border(image, s.pixel) || at_limit(s))
+        );
+        assert!(edge.iter().any(|s| at_limit(s)) && edge.iter().any(|s| !at_limit(s)));
+        assert!(edge.len() >= 360, "{}", edge.len());
+        // Where the 120-degree circle crosses the frame, the edge has a corner: the crossing is
+        // found, not cut across by the 1-degree steps (phi 120 at y = -0.5: x = 199.5 +- 96.3...).
+        let r = 100.0 * 120f64.to_radians();
+        let crossing = Point2::new(199.5 + (r * r - 150.0f64.powi(2)).sqrt(), -0.5);
+        {
+            let corner = crossing;
+            let nearest = edge
+                .iter()
+                .map(|s| (s.pixel - corner).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(nearest < 0.01, "the crossing {corner:?}: {nearest} px");
+        }
+        assert_eq!(s.phi_limit().unwrap().degrees(), vec![120.0]);
+        let mut found: Vec<(i64, i64)> = grid_rays
+            .iter()
+            .map(|s| {
+                (
+                    s.ray.phi_deg().round() as i64,
+                    s.ray.theta_deg().round() as i64,
+                )
+            })
+            .collect();
+        found.sort();
+        // Along theta 0 and 180: 100 phi <= 199.5 -> phi <= 114 deg -> 10..110 (and 0 once);
+        // along 90 and 270: 100 phi <= 149.5 -> phi <= 85.6 deg -> 10..80.
+        let mut expected = vec![(0, 0)];
+        for t in [0, 90, 180, 270] {
+            let top = if t % 180 == 0 { 110 } else { 80 };
+            expected.extend((1..=top / 10).map(|k| (k * 10, t)));
+        }
+        expected.sort();
+        assert_eq!(found, expected);
+        for s in s.as_slice() {
+            let r = 100.0 * s.ray.phi_rad;
+            let t = s.ray.theta_rad;
+            assert!(
+                (s.pixel - Point2::new(199.5 + r * t.cos(), 149.5 - r * t.sin())).norm() < 1e-9
+            );
+        }
+        assert_eq!(s.image_size(), Some(ImageSize::new(400, 300)));
+    }
+
+    #[test]
+    fn a_folding_model_stops_at_the_fold() {
+        // r = f tan(phi) (1 + k1 r^2) with k1 < 0 peaks where d/dr (r + k1 r^3) = 0:
+        // r^2 = -1 / (3 k1); with k1 = -0.12, r = 1.667, phi = atan(1.667) = 59.04 deg.
+        let lens = OpenCvPinhole::new(
+            Intrinsics::new(100.0, 100.0, 999.5, 999.5),
+            [-0.12, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [0.0, 0.0],
+            [0.0; 4],
+        )
+        .unwrap();
+        let fold = unfolded_phi_rad(&lens, 0.3, lens.max_phi_rad()).to_degrees();
+        let expected = (1.0f64 / (3.0 * 0.12)).sqrt().atan().to_degrees();
+        assert!((fold - expected).abs() < 0.06, "{fold} vs {expected}");
+        let grid = SampleGrid {
+            phi_step_deg: 5.0,
+            theta_step_deg: 30.0,
+            max_phi_deg: None,
+        };
+        let s = model_samples(&lens, ImageSize::new(2000, 2000), &grid).unwrap();
+        // The grid's last ring is at 55 degrees; the edge rays and the limit are at the fold.
+        let ring = |p: f64| (p / 5.0 - (p / 5.0).round()).abs() < 1e-9;
+        let phis: Vec<f64> = s.as_slice().iter().map(|s| s.ray.phi_deg()).collect();
+        let top_ring = phis
+            .iter()
+            .copied()
+            .filter(|p| ring(*p))
+            .fold(0.0, f64::max);
+        assert!((top_ring - 55.0).abs() < 1e-9, "{top_ring}");
+        let top = phis.iter().copied().fold(0.0, f64::max);
+        assert!((top - expected).abs() < 1e-6, "{top} vs {expected}");
+        let limit = s.phi_limit().unwrap().degrees();
+        assert_eq!(limit.len(), 1, "a round lens folds at one phi");
+        assert!((limit[0] - expected).abs() < 1e-6, "{limit:?}");
+    }
+
+    #[test]
+    fn bad_grids() {
+        let lens = Ideal::new(
+            IdealProjection::Equidistant,
+            100.0,
+            Point2::new(199.5, 199.5),
+        )
+        .unwrap();
+        let image = ImageSize::new(400, 400);
+        let grid = |p, t| SampleGrid {
+            phi_step_deg: p,
+            theta_step_deg: t,
+            max_phi_deg: None,
+        };
+        assert!(model_samples(&lens, image, &grid(0.0, 10.0)).is_err());
+        assert!(model_samples(&lens, image, &grid(0.001, 0.001)).is_err());
+        let e = model_samples(&lens, ImageSize::new(1, 1), &grid(5.0, 5.0)).unwrap_err();
+        assert!(e.to_string().contains("land in the 1x1 image"), "{e}");
+    }
+
+    /// A strongly distorted pinhole calibration (barrel, k1 = -0.3) in a 1280x720 frame.
+    fn barrel() -> (OpenCvPinhole, ImageSize) {
+        let lens = OpenCvPinhole::new(
+            Intrinsics::new(700.0, 700.0, 640.0, 360.0),
+            [-0.3, 0.1, 0.0, 0.0, 0.0, 0.0],
+            [0.001, -0.0005],
+            [0.0; 4],
+        )
+        .unwrap();
+        (lens, ImageSize::new(1280, 720))
+    }
+
+    #[test]
+    fn faithful_samples_make_a_table_that_is_the_model_to_the_frames_corners() {
+        let (lens, image) = barrel();
+        let options = TableOptions::default();
+        let grid = model_samples(&lens, image, &SampleGrid::default()).unwrap();
+        let before = model_agreement(
+            &lens,
+            image,
+            None,
+            &Table::from_samples(&grid, &options).unwrap(),
+        );
+        assert!(before.max_px > 0.3 && before.rms_px > 0.02, "{before:?}");
+        let fidelity = Fidelity::default();
+        let (samples, after) = faithful_samples(&lens, image, None, &fidelity).unwrap();
+        assert!(after.meets(&fidelity), "{after:?}");
+        assert!(samples.is_exact() && samples.len() > grid.len());
+        assert!(after.rays > 100_000, "{after:?}");
+        // The figures are those of the table built from the samples.
+        let table = Table::from_samples(&samples, &options).unwrap();
+        assert_eq!(model_agreement(&lens, image, None, &table), after);
+        // The frame's corner pixels are covered, and where the model puts them.
+        for corner in [(0.0, 0.0), (1279.0, 0.0), (0.0, 719.0), (1279.0, 719.0)] {
+            let corner = Point2::new(corner.0, corner.1);
+            let ray = table.ray(corner).expect("a corner has a ray");
+            let model = lens.project(ray).unwrap();
+            assert!(
+                (model - corner).norm() < 0.05,
+                "{corner}: the model puts its ray at {model}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_table_of_a_folding_model_covers_exactly_what_it_images_at_every_azimuth() {
+        // Barrel k1 = -0.12 with decentring: the image folds back between about 58 and 62
+        // degrees, depending on the azimuth, well inside the 2000x2000 frame.
+        let lens = OpenCvPinhole::new(
+            Intrinsics::new(300.0, 300.0, 999.5, 999.5),
+            [-0.12, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [0.01, -0.02],
+            [0.0; 4],
+        )
+        .unwrap();
+        let image = ImageSize::new(2000, 2000);
+        let samples = model_samples(&lens, image, &SampleGrid::default()).unwrap();
+        let limit = samples.phi_limit().unwrap().degrees();
+        let (lo, hi) = limit
+            .iter()
+            .fold((180.0f64, 0.0f64), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+        assert!(limit.len() == 360 && hi - lo > 2.0, "{lo} to {hi}");
+        let table = Table::from_samples(&samples, &TableOptions::default()).unwrap();
+        let a = model_agreement(&lens, image, None, &table);
+        assert_eq!((a.missing, a.invented), (0, 0), "{a:?}");
+        // Through the samples file and a .lut, the same coverage.
+        let read = Samples::parse(&samples.to_csv()).unwrap();
+        let table = Table::from_bytes(
+            &Table::from_samples(&read, &TableOptions::default())
+                .unwrap()
+                .to_bytes(),
+        )
+        .unwrap();
+        let b = model_agreement(&lens, image, None, &table);
+        assert_eq!((b.missing, b.invented), (0, 0), "{b:?}");
+        assert!((a.max_px - b.max_px).abs() < 1e-6, "{a:?} {b:?}");
+    }
+}
