@@ -241,13 +241,32 @@ fn fuzz_view_paths() {
 
 #[test]
 fn fuzz_lut_files() {
-    // A version-1 file (converted on loading) and a version-2 one made here.
+    // The shipped seeds (a version-1 file, converted on loading), a file of the current version
+    // made here, and one with a phi limit by azimuth (a folding pinhole model's).
     let mut seeds = seeds_in(&["fuzz/seeds/table_from_bytes"]);
     let small = std::fs::read(repo().join("fuzz/seeds/samples_parse/small.csv")).expect("a seed");
     let table = Samples::parse(&text(&small))
         .and_then(|s| Table::from_samples(&s, &lut_core::TableOptions::default()))
         .expect("a table of the small samples");
-    seeds.push(("small-v2.lut".into(), table.to_bytes()));
+    seeds.push(("small.lut".into(), table.to_bytes()));
+    let folding = lut_core::OpenCvPinhole::new(
+        lut_core::Intrinsics::new(60.0, 60.0, 199.5, 199.5),
+        [-0.12, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.01, -0.02],
+        [0.0; 4],
+    )
+    .and_then(|lens| {
+        let grid = lut_core::SampleGrid {
+            phi_step_deg: 10.0,
+            theta_step_deg: 30.0,
+            max_phi_deg: None,
+        };
+        lut_core::model_samples(&lens, lut_core::ImageSize::new(400, 400), &grid)
+    })
+    .and_then(|s| Table::from_samples(&s, &lut_core::TableOptions::default()))
+    .expect("a table of a folding model");
+    assert!(folding.phi_limit().is_some());
+    seeds.push(("folding.lut".into(), folding.to_bytes()));
     fuzz(".lut", &seeds, |_, bytes| {
         // The payload's checksum is made right, so that mutations reach the decoder: the
         // magic (8 bytes), version (4) and length (8) come before the payload, its CRC-32 after.

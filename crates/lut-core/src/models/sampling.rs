@@ -806,4 +806,166 @@ mod tests {
         assert_eq!((b.missing, b.invented), (0, 0), "{b:?}");
         assert!((a.max_px - b.max_px).abs() < 1e-6, "{a:?} {b:?}");
     }
+
+    /// The figures of README's table of models: `cargo test -p lut-core --release --lib
+    /// measure_model_agreement -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "a measurement, not a test"]
+    #[allow(clippy::print_stderr)]
+    fn measure_model_agreement() {
+        use crate::models::{DoubleSphere, ExtendedUnified, KannalaBrandt, OCam, Unified};
+        let c = (639.5, 479.5);
+        let wide = ImageSize::new(1280, 960);
+        let h = std::f64::consts::FRAC_PI_2;
+        // rho = 300 u - 15 u^2 + 2 u^3 in the angle u from the axis (tests/models.rs).
+        let ocam = || {
+            let poly = vec![
+                300.0 * h - 15.0 * h * h + 2.0 * h.powi(3),
+                300.0 - 30.0 * h + 6.0 * h * h,
+                -15.0 + 6.0 * h,
+                2.0,
+            ];
+            OCam::new(poly, Point2::new(c.0, c.1), [1.0, 0.001, -0.002]).unwrap()
+        };
+        let pinhole = |f: f64, k: [f64; 2], p: [f64; 2], (w, hh): (u32, u32)| {
+            let centre = (f64::from(w) / 2.0, f64::from(hh) / 2.0);
+            let k = [k[0], k[1], 0.0, 0.0, 0.0, 0.0];
+            OpenCvPinhole::new(Intrinsics::new(f, f, centre.0, centre.1), k, p, [0.0; 4]).unwrap()
+        };
+        type Lens = (&'static str, Box<dyn LensModel>, ImageSize, Option<f64>);
+        let lenses: Vec<Lens> = vec![
+            (
+                "kannala-brandt 1920x1080",
+                Box::new(
+                    KannalaBrandt::new(
+                        Intrinsics::new(900.0, 900.0, 955.0, 545.0),
+                        [0.05, -0.01, 0.003, -0.0005],
+                    )
+                    .unwrap(),
+                ),
+                ImageSize::new(1920, 1080),
+                None,
+            ),
+            (
+                "double sphere",
+                Box::new(
+                    DoubleSphere::new(Intrinsics::new(260.0, 262.0, c.0, c.1), -0.2, 0.59).unwrap(),
+                ),
+                wide,
+                None,
+            ),
+            (
+                "eucm",
+                Box::new(
+                    ExtendedUnified::new(Intrinsics::new(330.0, 331.0, c.0, c.1), 0.6, 1.1)
+                        .unwrap(),
+                ),
+                wide,
+                None,
+            ),
+            ("ocam to 100 deg", Box::new(ocam()), wide, Some(100.0)),
+            ("ocam to 140 deg", Box::new(ocam()), wide, Some(140.0)),
+            ("ocam to 179 deg", Box::new(ocam()), wide, None),
+            (
+                "mei xi 1.79 512x512",
+                Box::new(
+                    Unified::new(
+                        Intrinsics::new(533.3, 533.1, 254.6, 256.6),
+                        1.79,
+                        [-0.05, 0.01],
+                        [0.0, 0.0],
+                    )
+                    .unwrap(),
+                ),
+                ImageSize::new(512, 512),
+                None,
+            ),
+            (
+                "mei xi 0.9",
+                Box::new(
+                    Unified::new(
+                        Intrinsics::new(420.0, 420.0, c.0, c.1),
+                        0.9,
+                        [-0.05, 0.01],
+                        [0.0005, -0.0003],
+                    )
+                    .unwrap(),
+                ),
+                wide,
+                None,
+            ),
+            (
+                "mei xi 0.7, 105 deg corners",
+                Box::new(
+                    Unified::new(
+                        Intrinsics::new(380.0, 380.0, 640.0, 512.0),
+                        0.7,
+                        [-0.1, 0.02],
+                        [0.0005, -0.0003],
+                    )
+                    .unwrap(),
+                ),
+                ImageSize::new(1280, 1024),
+                None,
+            ),
+            (
+                "pinhole k1 -0.3",
+                Box::new(pinhole(700.0, [-0.3, 0.1], [0.001, -0.0005], (1280, 720))),
+                ImageSize::new(1280, 720),
+                None,
+            ),
+            (
+                "pinhole folding at 58-62 deg",
+                Box::new(
+                    OpenCvPinhole::new(
+                        Intrinsics::new(300.0, 300.0, 999.5, 999.5),
+                        [-0.12, 0.0, 0.0, 0.0, 0.0, 0.0],
+                        [0.01, -0.02],
+                        [0.0; 4],
+                    )
+                    .unwrap(),
+                ),
+                ImageSize::new(2000, 2000),
+                None,
+            ),
+            (
+                "pinhole k1 -0.3 k2 0.08",
+                Box::new(pinhole(400.0, [-0.3, 0.08], [0.0, 0.0], (1280, 720))),
+                ImageSize::new(1280, 720),
+                None,
+            ),
+        ];
+        for (name, lens, image, max_phi) in &lenses {
+            let grid = model_samples(
+                lens.as_ref(),
+                *image,
+                &SampleGrid {
+                    max_phi_deg: *max_phi,
+                    ..SampleGrid::default()
+                },
+            )
+            .unwrap();
+            let g = model_agreement(
+                lens.as_ref(),
+                *image,
+                *max_phi,
+                &Table::from_samples(&grid, &TableOptions::default()).unwrap(),
+            );
+            let start = std::time::Instant::now();
+            let (samples, a) =
+                faithful_samples(lens.as_ref(), *image, *max_phi, &Fidelity::default()).unwrap();
+            eprintln!(
+                "{name}: grid {} rays {:.4} / {:.3} px; refined {} rays {:.4} / {:.4} px, {} missing, {} invented, {:.1} s",
+                grid.len(),
+                g.rms_px,
+                g.max_px,
+                samples.len(),
+                a.rms_px,
+                a.max_px,
+                a.missing,
+                a.invented,
+                start.elapsed().as_secs_f64()
+            );
+        }
+    }
 }
