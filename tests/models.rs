@@ -375,7 +375,7 @@ fn a_gyroflow_profile_is_opencv_fisheye_at_its_calibration_size() {
     let (worst, n) = worst_against(&samples, &model);
     assert!(worst < 1e-9 && n > 300, "{worst} {n}");
 
-    // A size other than the calibration's, a model flag, a stretched profile, a bad number.
+    // A size other than the calibration's, a model flag, a bad number.
     let run = env
         .lut([
             "samples",
@@ -405,20 +405,6 @@ fn a_gyroflow_profile_is_opencv_fisheye_at_its_calibration_size() {
     assert_contains(
         &run.stderr,
         "--focal: with --from the parameters come from the file",
-    );
-    env.write(
-        "stretched.json",
-        GYROFLOW.replace(
-            "\"input_horizontal_stretch\": 1.0",
-            "\"input_horizontal_stretch\": 1.33",
-        ),
-    );
-    let run = env
-        .lut(["samples", "--from", "stretched.json", "-o", "x.csv"])
-        .failed();
-    assert_contains(
-        &run.stderr,
-        "stretched.json: input_horizontal_stretch = 1.33",
     );
     env.write("bad.json", GYROFLOW.replace("1186.5", "\"wide\""));
     let run = env
@@ -983,44 +969,102 @@ fn camodocal_camera_files_of_every_model_type() {
     assert_contains(&run.stderr, "model_type 'SCARAMUZZA'");
 }
 
+/// gyroflow's digital lens is refused by name; its radial distortion limit and anamorphic
+/// stretch are applied as gyroflow's shaders apply them (no ray with `tan(phi)` beyond the
+/// limit; the model's pixel divided by the stretch).
 #[test]
-fn gyroflow_fields_lut_does_not_apply_are_refused_by_name() {
+fn gyroflow_profiles_limit_and_stretch_as_gyroflow_does_and_a_digital_lens_is_refused() {
     let env = TestEnv::new();
     let with = |field: &str| GYROFLOW.replacen('{', &format!("{{\n  {field},"), 1);
-    for (field, message) in [
+    env.write("p.json", with(r#""digital_lens": "gopro_superview""#));
+    let run = env
+        .lut(["samples", "--from", "p.json", "-o", "o.csv"])
+        .failed();
+    assert_contains(&run.stderr, "digital_lens = \"gopro_superview\"");
+    let kb = KannalaBrandt::new(
+        Intrinsics::new(1186.5, 1184.9, 1351.2, 1013.8),
+        [0.0512, 0.0123, -0.0031, 0.0007],
+    )
+    .unwrap();
+    // The limit, at the top level or in fisheye_params: phi up to atan(1.3) = 52.43 deg.
+    for (name, text) in [
+        ("top.json", with(r#""radial_distortion_limit": 1.3"#)),
         (
-            r#""digital_lens": "gopro_superview""#,
-            "digital_lens = \"gopro_superview\"",
-        ),
-        (
-            r#""radial_distortion_limit": 1.3"#,
-            "radial_distortion_limit = 1.3",
+            "inner.json",
+            GYROFLOW.replace(
+                r#""RMS_error": 0.51,"#,
+                r#""RMS_error": 0.51, "radial_distortion_limit": 1.3,"#,
+            ),
         ),
     ] {
-        env.write("p.json", with(field));
+        env.write(name, text);
         let run = env
-            .lut(["samples", "--from", "p.json", "-o", "o.csv"])
-            .failed();
-        assert_contains(&run.stderr, message);
+            .lut(["samples", "--from", name, "--step", "5x10", "-o", "l.csv"])
+            .ok();
+        assert_contains(
+            &run.stdout,
+            "radial distortion limit 1.3 (phi up to 52.43 deg)",
+        );
+        let samples = read_samples(&env, "l.csv");
+        let top = samples
+            .as_slice()
+            .iter()
+            .map(|s| s.ray.phi_deg())
+            .fold(0.0, f64::max);
+        assert!((top - 1.3f64.atan().to_degrees()).abs() < 1e-6, "{top}");
+        let (worst, _) = worst_against(&samples, &kb);
+        assert!(worst < 1e-9, "{worst}");
+        let limit = samples.phi_limit().unwrap().degrees();
+        assert!(
+            (limit[0] - 1.3f64.atan().to_degrees()).abs() < 1e-6,
+            "{limit:?}"
+        );
     }
-    // An anamorphic profile (the stretch is the profile's own field).
+    // An anamorphic profile: the same rays at x / 1.33 (and y / 1.1) in the recorded frame.
     env.write(
         "p.json",
         GYROFLOW.replace(
             r#""input_horizontal_stretch": 1.0"#,
-            r#""input_horizontal_stretch": 1.33"#,
+            r#""input_horizontal_stretch": 1.33, "input_vertical_stretch": 1.1"#,
         ),
     );
     let run = env
-        .lut(["samples", "--from", "p.json", "-o", "o.csv"])
+        .lut([
+            "samples", "--from", "p.json", "--step", "5x10", "-o", "a.csv",
+        ])
+        .ok();
+    assert_contains(&run.stdout, "input stretch 1.33 x 1.1");
+    let samples = read_samples(&env, "a.csv");
+    assert_eq!(samples.image_size(), Some(ImageSize::new(2704, 2028)));
+    let mut n = 0;
+    for s in samples.as_slice() {
+        let p = kb.project(s.ray).unwrap();
+        let expected = Point2::new(p.x / 1.33, p.y / 1.1);
+        assert!((s.pixel - expected).norm() < 1e-9, "{s:?} vs {expected}");
+        n += 1;
+    }
+    assert!(n > 300, "{n}");
+    let bad = GYROFLOW.replace(
+        r#""input_horizontal_stretch": 1.0"#,
+        r#""input_horizontal_stretch": -2"#,
+    );
+    env.write("bad.json", bad);
+    let run = env
+        .lut(["samples", "--from", "bad.json", "-o", "o.csv"])
         .failed();
-    assert_contains(&run.stderr, "input_horizontal_stretch = 1.33");
+    assert_contains(
+        &run.stderr,
+        "input_horizontal_stretch = -2: a stretch must be positive",
+    );
     // Empty values are what gyroflow writes when there is none.
     env.write(
         "p.json",
-        with(r#""digital_lens": null, "radial_distortion_limit": 0"#),
+        with(r#""digital_lens": null, "radial_distortion_limit": 0, "input_vertical_stretch": 0"#),
     );
-    env.lut(["samples", "--from", "p.json", "-o", "o.csv"]).ok();
+    env.lut([
+        "samples", "--from", "p.json", "--step", "5x10", "-o", "o.csv",
+    ])
+    .ok();
 }
 
 #[test]

@@ -85,9 +85,9 @@ pub use fisheye_view::{Fisheye, FisheyeProjection};
 pub use gpu::{GpuCorrector, GpuRemapper};
 pub use map::Map;
 pub use models::{
-    DoubleSphere, ExtendedUnified, Fidelity, Ideal, IdealProjection, Intrinsics, KannalaBrandt,
-    LensModel, ModelAgreement, OCam, OpenCvPinhole, SampleGrid, Unified, faithful_samples,
-    model_agreement, model_samples, unfolded_phi_rad,
+    Capped, DoubleSphere, ExtendedUnified, Fidelity, Ideal, IdealProjection, Intrinsics,
+    KannalaBrandt, LensModel, ModelAgreement, OCam, OpenCvPinhole, SampleGrid, Unified,
+    faithful_samples, model_agreement, model_samples, unfolded_phi_rad,
 };
 pub use panorama::{Cylindrical, Equirectangular};
 pub use phi_limit::{PHI_LIMIT_AZIMUTHS, PHI_LIMIT_TOLERANCE_RAD, PhiLimit};

@@ -1,7 +1,11 @@
 //! Gyroflow lens profiles (JSON): `calib_dimension {w, h}`, `fisheye_params.camera_matrix`
 //! (3x3) and `distortion_coeffs`, with `distortion_model` `opencv_fisheye` (the default when
-//! absent) or `opencv_standard`. A digital lens (`digital_lens`), a `radial_distortion_limit`
-//! and an anamorphic stretch are refused by name: lut does not apply them.
+//! absent) or `opencv_standard`. As gyroflow's own shaders do, `radial_distortion_limit` (at the
+//! top level or in `fisheye_params`) bounds the undistorted radius `tan(phi)`, so no ray beyond
+//! `atan(limit)` is imaged, and `input_horizontal_stretch` / `input_vertical_stretch` (an
+//! anamorphic lens, or a squeezed recording) divide the model's pixel: the camera matrix works
+//! in the stretched frame, the profile's `calib_dimension` is the recorded one. A digital lens
+//! (`digital_lens`, GoPro SuperView) is refused by name: lut does not apply it.
 
 use anyhow::{Result, anyhow, bail};
 use serde_json::Value;
@@ -33,14 +37,21 @@ pub fn read(json: &Value) -> Result<Calibration> {
         number(&dim["h"], "calib_dimension.h")?,
         "calib_dimension",
     )?;
-    for key in ["input_horizontal_stretch", "input_vertical_stretch"] {
-        if let Some(v) = json.get(key)
-            && !v.is_null()
-            && number(v, key)? != 1.0
-        {
-            bail!("{key} = {v}: profiles of stretched (anamorphic) input are not supported");
+    // gyroflow writes 0 (or nothing) for no stretch.
+    let stretch = |key: &str| -> Result<f64> {
+        match json.get(key) {
+            None | Some(Value::Null) => Ok(1.0),
+            Some(v) => match number(v, key)? {
+                s if s.abs() <= 0.001 => Ok(1.0),
+                s if s > 0.0 => Ok(s),
+                s => bail!("{key} = {s}: a stretch must be positive"),
+            },
         }
-    }
+    };
+    let (sx, sy) = (
+        stretch("input_horizontal_stretch")?,
+        stretch("input_vertical_stretch")?,
+    );
     // Fields that change where rays land and that lut does not apply: refused by name, never
     // ignored.
     if let Some(lens) = json.get("digital_lens").filter(|v| !is_empty(v)) {
@@ -50,15 +61,27 @@ pub fn read(json: &Value) -> Result<Calibration> {
              use a profile of the unstretched mode"
         );
     }
-    if let Some(limit) = json.get("radial_distortion_limit").filter(|v| !is_empty(v)) {
-        bail!(
-            "radial_distortion_limit = {limit}: the profile limits the distortion model's \
-             radius, which lut does not apply (the samples would go past it)"
-        );
-    }
     let params = json
         .get("fisheye_params")
         .ok_or_else(|| anyhow!("no fisheye_params"))?;
+    let mut limit = None;
+    for (v, key) in [
+        (
+            json.get("radial_distortion_limit"),
+            "radial_distortion_limit",
+        ),
+        (
+            params.get("radial_distortion_limit"),
+            "fisheye_params.radial_distortion_limit",
+        ),
+    ] {
+        if let Some(v) = v.filter(|v| !is_empty(v)) {
+            match number(v, key)? {
+                l if l > 0.0 => limit = Some(limit.map_or(l, |m: f64| m.min(l))),
+                l => bail!("{key} = {l}: the limit of tan(phi) must be positive"),
+            }
+        }
+    }
     let matrix = params
         .get("camera_matrix")
         .and_then(Value::as_array)
@@ -73,6 +96,14 @@ pub fn read(json: &Value) -> Result<Calibration> {
         }
     }
     let intrinsics = intrinsics_of_matrix(&k, "fisheye_params.camera_matrix")?;
+    // u / sx = (fx / sx) x + (skew / sx) y + cx / sx, and v / sy likewise.
+    let intrinsics = lut_core::Intrinsics {
+        fx: intrinsics.fx / sx,
+        skew: intrinsics.skew / sx,
+        cx: intrinsics.cx / sx,
+        fy: intrinsics.fy / sy,
+        cy: intrinsics.cy / sy,
+    };
     let d = params
         .get("distortion_coeffs")
         .and_then(Value::as_array)
@@ -104,10 +135,24 @@ pub fn read(json: &Value) -> Result<Calibration> {
         .get("name")
         .and_then(Value::as_str)
         .map_or(String::new(), |n| format!(" '{n}'"));
+    let mut description = format!("gyroflow profile{name}, {model_name}");
+    if (sx, sy) != (1.0, 1.0) {
+        description.push_str(&format!(", input stretch {sx} x {sy}"));
+    }
+    let model = match limit {
+        Some(l) => {
+            description.push_str(&format!(
+                ", radial distortion limit {l} (phi up to {:.2} deg)",
+                l.atan().to_degrees()
+            ));
+            Box::new(lut_core::Capped::new(model, l.atan())?)
+        }
+        None => model,
+    };
     Ok(Calibration {
         model,
         image_size: Some(size),
-        description: format!("gyroflow profile{name}, {model_name}"),
+        description,
     })
 }
 

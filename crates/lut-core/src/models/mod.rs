@@ -42,6 +42,40 @@ pub trait LensModel: std::fmt::Debug + Send + Sync {
     fn max_phi_rad(&self) -> f64;
 }
 
+/// A model that images no ray beyond `max_phi_rad` from the axis: a calibration's own limit
+/// (gyroflow's `radial_distortion_limit`, a bound on `tan(phi)`), past which its model is not
+/// to be used.
+#[derive(Debug)]
+pub struct Capped {
+    model: Box<dyn LensModel>,
+    max_phi_rad: f64,
+}
+
+impl Capped {
+    /// `model` up to `max_phi_rad`, which must be in (0, pi].
+    pub fn new(model: Box<dyn LensModel>, max_phi_rad: f64) -> Result<Self> {
+        if !(max_phi_rad > 0.0 && max_phi_rad <= std::f64::consts::PI) {
+            return Err(Error::InvalidParameter(format!(
+                "a model's limit of {} deg is outside (0, 180]",
+                max_phi_rad.to_degrees()
+            )));
+        }
+        Ok(Capped { model, max_phi_rad })
+    }
+}
+
+impl LensModel for Capped {
+    fn project(&self, ray: Ray) -> Option<Point2<f64>> {
+        (ray.phi_rad <= self.max_phi_rad)
+            .then(|| self.model.project(ray))
+            .flatten()
+    }
+
+    fn max_phi_rad(&self) -> f64 {
+        self.max_phi_rad.min(self.model.max_phi_rad())
+    }
+}
+
 /// The focal lengths, principal point and skew shared by most models:
 /// `u = fx x + skew y + cx`, `v = fy y + cy` for a model's normalised coordinates `(x, y)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
