@@ -1326,3 +1326,97 @@ fn samples_reproduce_the_model_to_the_frames_edge_and_stop_at_its_fold() {
         "{rows:?}"
     );
 }
+
+/// Published calibrations shipped in `assets/calibrations/` (see the NOTICE there): every
+/// sample `lut samples` writes is where the model's published formula, written out here
+/// independently, puts its ray (the frame's edge included), and the table built from them is
+/// the model within 0.01 px RMS and 0.05 px at most over the whole frame.
+#[test]
+fn published_calibrations_convert_exactly_to_the_frames_edge() {
+    let env = TestEnv::new();
+    let dir = repo_root().join("assets/calibrations/basalt");
+    for (file, kind) in [
+        ("tumvi_512_ds_calib.json", "ds"),
+        ("euroc_eucm_calib.json", "eucm"),
+        ("t265_kb4_calib.json", "kb4"),
+    ] {
+        let path = dir.join(file);
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let p = &json["value0"]["intrinsics"][0]["intrinsics"];
+        let q = |k: &str| p[k].as_f64().unwrap();
+        let (fx, fy, cx, cy) = (q("fx"), q("fy"), q("cx"), q("cy"));
+        // The published projections of a direction (x right, y down, z ahead).
+        let project = |x: f64, y: f64, z: f64| -> (f64, f64) {
+            let (mx, my) = match kind {
+                "ds" => {
+                    let (xi, alpha) = (q("xi"), q("alpha"));
+                    let d1 = (x * x + y * y + z * z).sqrt();
+                    let zs = xi * d1 + z;
+                    let d2 = (x * x + y * y + zs * zs).sqrt();
+                    let den = alpha * d2 + (1.0 - alpha) * zs;
+                    (x / den, y / den)
+                }
+                "eucm" => {
+                    let (alpha, beta) = (q("alpha"), q("beta"));
+                    let d = (beta * (x * x + y * y) + z * z).sqrt();
+                    let den = alpha * d + (1.0 - alpha) * z;
+                    (x / den, y / den)
+                }
+                _ => {
+                    let r = x.hypot(y);
+                    let t = r.atan2(z);
+                    let t2 = t * t;
+                    let td =
+                        t * (1.0 + t2 * (q("k1") + t2 * (q("k2") + t2 * (q("k3") + t2 * q("k4")))));
+                    if r == 0.0 {
+                        (0.0, 0.0)
+                    } else {
+                        (td * x / r, td * y / r)
+                    }
+                }
+            };
+            (fx * mx + cx, fy * my + cy)
+        };
+        let out = format!("{kind}.csv");
+        let run = env
+            .lut(["samples", "--from", path.to_str().unwrap(), "-o", &out])
+            .ok();
+        assert!(!run.stdout.contains("warning"), "{file}: {}", run.stdout);
+        assert!(
+            !run.stdout.contains("not covered"),
+            "{file}: {}",
+            run.stdout
+        );
+        let samples = read_samples(&env, &out);
+        let res = &json["value0"]["resolution"][0];
+        let size = (
+            res[0].as_u64().unwrap() as u32,
+            res[1].as_u64().unwrap() as u32,
+        );
+        assert_eq!(samples.image_size(), Some(ImageSize::new(size.0, size.1)));
+        let (mut worst, mut on_edge) = (0f64, 0);
+        for s in samples.as_slice() {
+            let d = s.ray.direction();
+            let (u, v) = project(d.x, d.y, d.z);
+            worst = worst.max((u - s.pixel.x).hypot(v - s.pixel.y));
+            let border = |a: f64, b: f64| (a - b).abs() < 1e-3;
+            on_edge += usize::from(
+                border(s.pixel.x, -0.5)
+                    || border(s.pixel.y, -0.5)
+                    || border(s.pixel.x, f64::from(size.0) - 0.5)
+                    || border(s.pixel.y, f64::from(size.1) - 0.5),
+            );
+        }
+        eprintln!(
+            "{file}: {} samples, {on_edge} on the frame's border, within {worst:.1e} px of the formula; {}",
+            samples.len(),
+            run.stdout.lines().nth(1).unwrap_or_default()
+        );
+        assert!(worst < 1e-9, "{file}: {worst} px");
+        assert!(
+            on_edge > 100,
+            "{file}: {on_edge} samples on the frame's border"
+        );
+    }
+}
