@@ -518,8 +518,9 @@ const MAX_FAITHFUL_SAMPLES: usize = 150_000;
 /// Starts from [`model_samples`] on the default grid (5 x 10 degrees, and the frame's edge),
 /// builds the table, and adds the model's sample at the worst check ray of every small cell of
 /// the image (1/320 of its larger side) where the table is off by more than half the allowed
-/// maximum, for at most six rounds. Where the target is not reached by then the samples and
-/// their agreement are still returned: the caller says so.
+/// maximum, for at most six rounds, or until the worst rays are samples already (where the
+/// table's stored grid, not the sampling, is what misses them). Where the target is not
+/// reached the samples and their agreement are still returned: the caller says so.
 pub fn faithful_samples<M: LensModel + ?Sized>(
     model: &M,
     image: ImageSize,
@@ -579,9 +580,15 @@ pub fn faithful_samples<M: LensModel + ?Sized>(
                     line: 0,
                 }),
         );
-        samples = Samples::new(rows, Some(image))?
+        let refined = Samples::new(rows, Some(image))?
             .exact()
             .with_phi_limit(phi_limit)?;
+        // Where the worst rays are samples already, the table misses them between its stored
+        // grid's nodes (see `Table`): more samples cannot help.
+        if refined.len() == samples.len() {
+            return Ok((samples, agreement));
+        }
+        samples = refined;
     }
 }
 
