@@ -780,10 +780,9 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_table_of_a_folding_model_covers_exactly_what_it_images_at_every_azimuth() {
-        // Barrel k1 = -0.12 with decentring: the image folds back between about 58 and 62
-        // degrees, depending on the azimuth, well inside the 2000x2000 frame.
+    /// Barrel k1 = -0.12 with decentring: the image folds back between about 58 and 62 degrees,
+    /// depending on the azimuth, well inside the 2000x2000 frame.
+    fn folding() -> (OpenCvPinhole, ImageSize) {
         let lens = OpenCvPinhole::new(
             Intrinsics::new(300.0, 300.0, 999.5, 999.5),
             [-0.12, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -791,7 +790,12 @@ mod tests {
             [0.0; 4],
         )
         .unwrap();
-        let image = ImageSize::new(2000, 2000);
+        (lens, ImageSize::new(2000, 2000))
+    }
+
+    #[test]
+    fn a_table_of_a_folding_model_covers_exactly_what_it_images_at_every_azimuth() {
+        let (lens, image) = folding();
         let samples = model_samples(&lens, image, &SampleGrid::default()).unwrap();
         let limit = samples.phi_limit().unwrap().degrees();
         let (lo, hi) = limit
@@ -923,16 +927,8 @@ mod tests {
             ),
             (
                 "pinhole folding at 58-62 deg",
-                Box::new(
-                    OpenCvPinhole::new(
-                        Intrinsics::new(300.0, 300.0, 999.5, 999.5),
-                        [-0.12, 0.0, 0.0, 0.0, 0.0, 0.0],
-                        [0.01, -0.02],
-                        [0.0; 4],
-                    )
-                    .unwrap(),
-                ),
-                ImageSize::new(2000, 2000),
+                Box::new(folding().0),
+                folding().1,
                 None,
             ),
             (

@@ -913,12 +913,26 @@ mod tests {
                 p.extend_from_slice(&(s.line as u32).to_le_bytes());
             }
         }
+        framed(1, &p)
+    }
+
+    /// A `.lut` file of `version` around `payload`: magic, version, length, payload, CRC-32.
+    fn framed(version: u32, payload: &[u8]) -> Vec<u8> {
         let mut out = MAGIC.to_vec();
-        out.extend_from_slice(&1u32.to_le_bytes());
-        out.extend_from_slice(&(p.len() as u64).to_le_bytes());
-        out.extend_from_slice(&p);
-        out.extend_from_slice(&crc32fast::hash(&p).to_le_bytes());
+        out.extend_from_slice(&version.to_le_bytes());
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(payload);
+        out.extend_from_slice(&crc32fast::hash(payload).to_le_bytes());
         out
+    }
+
+    /// `.lut` bytes whose payload was changed, with its checksum made right again (so that the
+    /// decoder, not the checksum, meets the change).
+    fn with_crc(mut b: Vec<u8>) -> Vec<u8> {
+        let end = b.len() - 4;
+        let crc = crc32fast::hash(&b[20..end]);
+        b[end..].copy_from_slice(&crc.to_le_bytes());
+        b
     }
 
     #[test]
@@ -964,12 +978,6 @@ mod tests {
         longer.push(0);
         assert!(err(&longer).contains("trailing"), "{}", err(&longer));
         // Damage inside a payload whose checksum matches is refused with the byte it is at.
-        let with_crc = |mut b: Vec<u8>| {
-            let end = b.len() - 4;
-            let crc = crc32fast::hash(&b[20..end]);
-            b[end..].copy_from_slice(&crc.to_le_bytes());
-            b
-        };
         let coefficients = t_coefficient_count(&bytes);
         // The grid's node count (after flag, size, max phi, limit flag, count and coefficients).
         let nodes_at = 20 + 1 + 16 + 8 + 1 + 4 + 16 * coefficients;
@@ -1005,12 +1013,7 @@ mod tests {
         let limit_flag = 20 + 1 + 16 + 8;
         let mut p = bytes[20..bytes.len() - 4].to_vec();
         p.remove(limit_flag - 20);
-        let mut out = MAGIC.to_vec();
-        out.extend_from_slice(&2u32.to_le_bytes());
-        out.extend_from_slice(&(p.len() as u64).to_le_bytes());
-        out.extend_from_slice(&p);
-        out.extend_from_slice(&crc32fast::hash(&p).to_le_bytes());
-        out
+        framed(2, &p)
     }
 
     #[test]
@@ -1071,10 +1074,7 @@ mod tests {
         let mut b = bytes.clone();
         let first = 20 + 1 + 16 + 8 + 1;
         b[first..first + 8].copy_from_slice(&f64::NAN.to_le_bytes());
-        let end = b.len() - 4;
-        let crc = crc32fast::hash(&b[20..end]);
-        b[end..].copy_from_slice(&crc.to_le_bytes());
-        let e = Table::from_bytes(&b).unwrap_err().to_string();
+        let e = Table::from_bytes(&with_crc(b)).unwrap_err().to_string();
         assert!(
             e.contains(&format!("at byte {first}")) && e.contains("phi limit"),
             "{e}"
