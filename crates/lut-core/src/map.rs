@@ -177,13 +177,7 @@ impl Map {
                     .map_or([f32::NAN; 2], |p| [p.x, p.y])
             })
             .collect();
-        Map {
-            width,
-            height,
-            source_width,
-            source_height,
-            coords,
-        }
+        Self::from_positions((width, height), (source_width, source_height), coords)
     }
 
     /// A map from its row-major positions (NaN where a pixel shows nothing), each already on

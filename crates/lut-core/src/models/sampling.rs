@@ -218,7 +218,7 @@ fn edge_sample<M: LensModel + ?Sized>(
     theta_rad: f64,
     limit_rad: f64,
 ) -> Option<Sample> {
-    let unfolded = unfolded_phi_rad(model, theta_rad, limit_rad.min(MAX_SAMPLE_PHI_RAD));
+    let unfolded = unfolded_phi_rad(model, theta_rad, limit_rad);
     let inside = |phi: f64| {
         model
             .project(Ray::from_radians(phi, theta_rad))
