@@ -818,12 +818,10 @@ mod tests {
         assert!((a.max_px - b.max_px).abs() < 1e-6, "{a:?} {b:?}");
     }
 
-    /// The figures of README's table of models: `cargo test -p lut-core --release --lib
-    /// measure_model_agreement -- --ignored --nocapture`.
-    #[test]
-    #[ignore = "a measurement, not a test"]
-    #[allow(clippy::print_stderr)]
-    fn measure_model_agreement() {
+    type Lens = (&'static str, Box<dyn LensModel>, ImageSize, Option<f64>);
+
+    /// The lenses of README's table of models.
+    fn lenses() -> Vec<Lens> {
         use crate::models::{DoubleSphere, ExtendedUnified, KannalaBrandt, OCam, Unified};
         let c = (639.5, 479.5);
         let wide = ImageSize::new(1280, 960);
@@ -843,8 +841,7 @@ mod tests {
             let k = [k[0], k[1], 0.0, 0.0, 0.0, 0.0];
             OpenCvPinhole::new(Intrinsics::new(f, f, centre.0, centre.1), k, p, [0.0; 4]).unwrap()
         };
-        type Lens = (&'static str, Box<dyn LensModel>, ImageSize, Option<f64>);
-        let lenses: Vec<Lens> = vec![
+        vec![
             (
                 "kannala-brandt 1920x1080",
                 Box::new(
@@ -937,7 +934,137 @@ mod tests {
                 ImageSize::new(1280, 720),
                 None,
             ),
-        ];
+        ]
+    }
+
+    /// A model's samples on a grid of `phi_step` x `theta_step` degrees (without the edge),
+    /// as if measured: not marked exact, and with normal noise of `noise_px` per coordinate.
+    fn as_measured(
+        lens: &dyn LensModel,
+        image: ImageSize,
+        max_phi_deg: Option<f64>,
+        (phi_step_deg, theta_step_deg): (f64, f64),
+        noise_px: f64,
+    ) -> Vec<Sample> {
+        let grid = SampleGrid {
+            phi_step_deg,
+            theta_step_deg,
+            max_phi_deg,
+        };
+        let exact = model_samples(lens, image, &grid).unwrap();
+        // A fixed linear congruential generator and Box-Muller: the same noise every run.
+        let mut state = 12345u64;
+        let mut uniform = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        let mut normal = move || {
+            let (u, v) = (uniform(), uniform());
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        };
+        let on_grid = |s: &Sample| {
+            let k = s.ray.phi_deg() / phi_step_deg;
+            (k - k.round()).abs() < 1e-6
+        };
+        let mut rows: Vec<Sample> = exact.as_slice().iter().copied().filter(on_grid).collect();
+        for (k, r) in rows.iter_mut().enumerate() {
+            r.line = k + 2;
+            r.pixel += nalgebra::Vector2::new(noise_px * normal(), noise_px * normal());
+        }
+        rows
+    }
+
+    /// Moves the samples at `at` (indices) by `by` pixels, each in another direction.
+    fn slip(rows: &mut [Sample], at: &[usize], by: &[f64]) {
+        for (k, (&i, d)) in at.iter().zip(by).enumerate() {
+            let a = k as f64 * 2.1;
+            rows[i].pixel += nalgebra::Vector2::new(d * a.cos(), d * a.sin());
+        }
+    }
+
+    fn flagged_lines(rows: Vec<Sample>) -> Vec<usize> {
+        let samples = Samples::new(rows, None).unwrap();
+        let screening = crate::table::screen(&samples);
+        let lines = screening.outliers.iter();
+        lines.map(|&i| samples.as_slice()[i].line).collect()
+    }
+
+    /// True samples where the table is hard to predict (near a fold, in a wide frame's
+    /// corners) are not taken for slips: read as measurements, a strongly distorted pinhole
+    /// model's samples on a 5 x 10 degree grid lost 14 of 401 to the screening, a unified
+    /// model's seeing 105 degrees in the corners on a 2 x 5 grid 118 of 3,547.
+    #[test]
+    fn exact_samples_screened_as_measurements_are_not_slips() {
+        let lenses = lenses();
+        for (name, grid) in [
+            ("pinhole k1 -0.3 k2 0.08", (5.0, 10.0)),
+            ("mei xi 0.7, 105 deg corners", (2.0, 5.0)),
+        ] {
+            let (_, lens, image, max_phi) = lenses.iter().find(|l| l.0 == name).unwrap();
+            let rows = as_measured(lens.as_ref(), *image, *max_phi, grid, 0.0);
+            assert!(rows.len() > 400, "{name}");
+            assert_eq!(flagged_lines(rows), Vec::<usize>::new(), "{name}");
+        }
+    }
+
+    /// Slips of 4 px and more in measurements with 0.4 px of noise are flagged, and nothing
+    /// else, on the report's sparse 10 x 15 degree grid and on a 5 x 10 grid.
+    #[test]
+    fn slips_in_noisy_samples_are_flagged() {
+        let lenses = lenses();
+        for (name, grid) in [
+            ("kannala-brandt 1920x1080", (10.0, 15.0)),
+            ("double sphere", (5.0, 10.0)),
+        ] {
+            let (_, lens, image, max_phi) = lenses.iter().find(|l| l.0 == name).unwrap();
+            let mut rows = as_measured(lens.as_ref(), *image, *max_phi, grid, 0.4);
+            let n = rows.len();
+            let at = [n / 7, 2 * n / 7, 3 * n / 7, 4 * n / 7, 5 * n / 7, 6 * n / 7];
+            slip(&mut rows, &at, &[4.0, 5.0, 6.0, 8.0, 10.0, 12.0]);
+            let lines: Vec<usize> = at.iter().map(|&i| rows[i].line).collect();
+            assert_eq!(flagged_lines(rows), lines, "{name} {grid:?}");
+        }
+    }
+
+    /// The figures of ARCHITECTURE's "Outliers": `cargo test -p lut-core --release --lib
+    /// measure_screening -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "a measurement, not a test"]
+    #[allow(clippy::print_stderr)]
+    fn measure_screening() {
+        for (name, lens, image, max_phi) in &lenses() {
+            for grid in [(5.0, 10.0), (2.0, 5.0)] {
+                let rows = as_measured(lens.as_ref(), *image, *max_phi, grid, 0.0);
+                let n = rows.len();
+                let flagged = flagged_lines(rows).len();
+                eprintln!("{name} {grid:?}, exact: {flagged} of {n} flagged");
+            }
+        }
+        for (name, lens, image, max_phi) in lenses().iter().take(6) {
+            for grid in [(10.0, 15.0), (5.0, 10.0)] {
+                let mut rows = as_measured(lens.as_ref(), *image, *max_phi, grid, 0.4);
+                let n = rows.len();
+                let at: Vec<usize> = (1..7).map(|k| k * n / 7).collect();
+                let by = [3.0, 4.0, 5.0, 6.0, 8.0, 12.0];
+                slip(&mut rows, &at, &by);
+                let planted: Vec<usize> = at.iter().map(|&i| rows[i].line).collect();
+                let flagged = flagged_lines(rows);
+                eprintln!(
+                    "{name} {grid:?}, 0.4 px noise: slips of {by:?} px at {planted:?}, flagged {flagged:?}"
+                );
+            }
+        }
+    }
+
+    /// The figures of README's table of models: `cargo test -p lut-core --release --lib
+    /// measure_model_agreement -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "a measurement, not a test"]
+    #[allow(clippy::print_stderr)]
+    fn measure_model_agreement() {
+        let lenses = lenses();
         for (name, lens, image, max_phi) in &lenses {
             let grid = model_samples(
                 lens.as_ref(),

@@ -2,7 +2,6 @@
 
 use super::base_model::LeaveOneOutBase;
 use super::fit::Fit;
-use crate::loo::leave_one_out;
 use crate::parallel::map_range;
 use crate::report::median;
 use crate::samples::{Sample, Samples};
@@ -22,13 +21,19 @@ use nalgebra::{Point2, Vector2};
 /// sample, as the whole refit, for a cost that does not grow with the sample count. Small sets,
 /// and sets whose term count would change without a sample, are refitted whole.
 pub(crate) fn loo_errors(samples: &[Sample]) -> Vec<Option<Vector2<f64>>> {
-    local_loo_errors(samples).unwrap_or_else(|| refit_loo_errors(samples))
+    let all: Vec<usize> = (0..samples.len()).collect();
+    loo_errors_at(samples, &all)
+}
+
+/// [`loo_errors`] of the samples at `indices` only, in that order.
+fn loo_errors_at(samples: &[Sample], indices: &[usize]) -> Vec<Option<Vector2<f64>>> {
+    local_loo_errors(samples, indices).unwrap_or_else(|| refit_loo_errors(samples, indices))
 }
 
 /// Below this many samples, leave-one-out refits the whole fit each time.
 const LOCAL_LOO_FROM: usize = 48;
 
-fn local_loo_errors(samples: &[Sample]) -> Option<Vec<Option<Vector2<f64>>>> {
+fn local_loo_errors(samples: &[Sample], indices: &[usize]) -> Option<Vec<Option<Vector2<f64>>>> {
     if samples.len() < LOCAL_LOO_FROM {
         return None;
     }
@@ -41,7 +46,8 @@ fn local_loo_errors(samples: &[Sample]) -> Option<Vec<Option<Vector2<f64>>>> {
     if fit.residual.len() != points.len() {
         return None;
     }
-    Some(map_range(points.len(), |i| {
+    Some(map_range(indices.len(), |k| {
+        let i = indices[k];
         let (p, pixel) = points[i];
         let Some(base) = base.without(p, pixel) else {
             let others: Vec<Sample> = (0..samples.len())
@@ -63,11 +69,17 @@ fn local_loo_errors(samples: &[Sample]) -> Option<Vec<Option<Vector2<f64>>>> {
     }))
 }
 
-/// Leave-one-out errors by refitting without each sample: the definition, for small sets.
-pub(crate) fn refit_loo_errors(samples: &[Sample]) -> Vec<Option<Vector2<f64>>> {
-    leave_one_out(samples, |others, s| {
-        let fit = Fit::new(others).ok()?;
-        Some(fit.query().pixel(s.ray.azimuthal()))
+/// Leave-one-out errors by refitting without each sample at `indices`: the definition, for
+/// small sets.
+fn refit_loo_errors(samples: &[Sample], indices: &[usize]) -> Vec<Option<Vector2<f64>>> {
+    map_range(indices.len(), |k| {
+        let i = indices[k];
+        let others: Vec<Sample> = (0..samples.len())
+            .filter(|&j| j != i)
+            .map(|j| samples[j])
+            .collect();
+        let fit = Fit::new(&others).ok()?;
+        Some(fit.query().pixel(samples[i].ray.azimuthal()) - samples[i].pixel)
     })
 }
 
@@ -102,8 +114,9 @@ fn threshold_px(lengths: &[f64]) -> f64 {
     (OUTLIER_SIGMAS * sigma).max(OUTLIER_FLOOR_PX)
 }
 
-/// Screens `samples` for outliers. One slip also pulls the predictions of its neighbours, so
-/// the worst sample is removed and the check repeated until none is left above the threshold.
+/// Screens `samples` for outliers: samples whose leave-one-out error is over the threshold and
+/// whose neighbours are better predicted without them. One slip also pulls the predictions of
+/// its neighbours, so the worst such sample is removed and the check repeated until none is left.
 /// Exact samples (a model's projections) are measured once and none is removed.
 pub(crate) fn screen(samples: &Samples) -> Screening {
     let exact = samples.is_exact();
@@ -123,16 +136,14 @@ pub(crate) fn screen(samples: &Samples) -> Screening {
             .map(|e| e.map_or(f64::NAN, |e| e.norm()))
             .collect();
         let threshold = threshold_px(&lengths);
-        let worst = lengths
-            .iter()
-            .enumerate()
-            .filter(|(_, e)| e.is_finite())
-            .max_by(|a, b| a.1.total_cmp(b.1));
-        match worst {
-            Some((i, &length)) if length > threshold && outliers.len() < limit => {
-                outliers.push(remaining.remove(i));
-            }
-            _ => {
+        let slip = if outliers.len() < limit {
+            worst_slip(&subset, &errors, &lengths, threshold)
+        } else {
+            None
+        };
+        match slip {
+            Some(i) => outliers.push(remaining.remove(i)),
+            None => {
                 outliers.sort_unstable();
                 return Screening {
                     outliers,
@@ -142,6 +153,72 @@ pub(crate) fn screen(samples: &Samples) -> Screening {
             }
         }
     }
+}
+
+/// A sample over the threshold is a slip only if leaving it out brings the leave-one-out
+/// errors of its natural neighbours, summed, below this share of what they are with it.
+const SLIP_GAIN: f64 = 0.8;
+
+/// The sample with the largest leave-one-out error over `threshold` that its neighbours are
+/// better predicted without ([`neighbours_gain`]), if any.
+fn worst_slip(
+    samples: &[Sample],
+    errors: &[Option<Vector2<f64>>],
+    lengths: &[f64],
+    threshold: f64,
+) -> Option<usize> {
+    let mut over: Vec<usize> = (0..lengths.len())
+        .filter(|&i| lengths[i] > threshold)
+        .collect();
+    if over.is_empty() {
+        return None;
+    }
+    over.sort_by(|&a, &b| lengths[b].total_cmp(&lengths[a]));
+    let fit = Fit::new(samples).ok();
+    over.into_iter().find(|&i| {
+        fit.as_ref()
+            .and_then(|fit| neighbours_gain(samples, fit, i, errors))
+            .is_none_or(|gain| gain < SLIP_GAIN)
+    })
+}
+
+/// How much better sample `i`'s natural neighbours are predicted without it: the sum of their
+/// leave-one-out error lengths once `i` is left out as well, over that sum with it (`errors`).
+///
+/// A large leave-one-out error alone does not tell a slip from a true sample that is hard to
+/// predict (a wide gap, strong curvature near a fold): both stand out from a threshold made for
+/// measurement noise. What tells them apart is what the sample does to its neighbours. A slip
+/// pulls their predictions towards it, so leaving it out helps them (the FC-E8's slips: 0.11 to
+/// 0.26). A true sample is evidence for them, so leaving it out widens their gaps too and does
+/// not help (a model's exact samples: above 1 nearly everywhere). `None` where it cannot be
+/// told (positions shared by two samples).
+fn neighbours_gain(
+    samples: &[Sample],
+    fit: &Fit,
+    i: usize,
+    errors: &[Option<Vector2<f64>>],
+) -> Option<f64> {
+    if fit.residual.len() != samples.len() {
+        return None;
+    }
+    let neighbours = fit.residual.neighbourhood(i, 1);
+    let others: Vec<Sample> = (0..samples.len())
+        .filter(|&j| j != i)
+        .map(|j| samples[j])
+        .collect();
+    let moved: Vec<usize> = neighbours
+        .iter()
+        .map(|&j| if j > i { j - 1 } else { j })
+        .collect();
+    let without = loo_errors_at(&others, &moved);
+    let (mut with_sum, mut without_sum) = (0.0, 0.0);
+    for (&j, e) in neighbours.iter().zip(&without) {
+        if let (Some(a), Some(b)) = (errors[j], e) {
+            with_sum += a.norm();
+            without_sum += b.norm();
+        }
+    }
+    (with_sum > 0.0).then(|| without_sum / with_sum)
 }
 
 #[cfg(test)]
@@ -159,8 +236,9 @@ mod tests {
         for text in [FC_E8, SAMYANG] {
             let samples = Samples::parse(text).unwrap();
             let samples = samples.as_slice();
-            let local = local_loo_errors(samples).expect("large enough for the local path");
-            let refit = refit_loo_errors(samples);
+            let all: Vec<usize> = (0..samples.len()).collect();
+            let local = local_loo_errors(samples, &all).expect("large enough for the local path");
+            let refit = refit_loo_errors(samples, &all);
             let mut worst = 0f64;
             for (a, b) in local.iter().zip(&refit) {
                 let (a, b) = (a.unwrap(), b.unwrap());
