@@ -1110,7 +1110,9 @@ fn sample_angles_are_written_as_clean_decimals() {
 
 /// A strongly distorted pinhole calibration: its exact samples' leave-one-out errors grow
 /// towards the fold, and screening them as measurements threw 72 of them away. `lut samples`
-/// marks them `# exact`, and the table keeps and passes through every one.
+/// marks them `# exact`, and the table keeps and passes through every one; and screened as
+/// measurements they are no longer taken for slips (their neighbours are not better predicted
+/// without them).
 #[test]
 fn exact_model_samples_are_never_screened_as_outliers() {
     let env = TestEnv::new();
@@ -1134,7 +1136,7 @@ fn exact_model_samples_are_never_screened_as_outliers() {
     .ok();
     let text = std::fs::read_to_string(env.path("exact.csv")).unwrap();
     assert_contains(&text, "\n# exact: a lens model's projections");
-    // Read as measurements (the comment removed), the screening flags dozens.
+    // Read as measurements (the comment removed), the screening flags none.
     env.write(
         "measured.csv",
         text.lines()
@@ -1143,7 +1145,7 @@ fn exact_model_samples_are_never_screened_as_outliers() {
             .join("\n"),
     );
     let run = env.lut(["build", "measured.csv", "-o", "m.lut"]).ok();
-    assert!(!run.stdout.contains("outliers: 0 "), "{}", run.stdout);
+    assert_contains(&run.stdout, "outliers: 0 ");
     let run = env.lut(["build", "exact.csv", "-o", "e.lut"]).ok();
     assert_contains(
         &run.stdout,
@@ -1151,8 +1153,7 @@ fn exact_model_samples_are_never_screened_as_outliers() {
     );
     let run = env.lut(["check", "exact.csv"]).ok();
     assert_contains(&run.stdout, "outliers: not screened");
-    // Every sample is in the table, so it follows each; the screened table, missing the
-    // samples it threw away, is pixels off at them. (On this lens the stored grid is up to
+    // Every sample is in both tables, so they follow each. (On this lens the stored grid is up to
     // 0.09 px from the samples inside and 0.6 px on the last ring, near the fold: the grid's
     // 0.01 px contract does not hold here, see the stop's note.) The samples on the frame's
     // border are left out: a table a fraction of a pixel off there puts them just off the frame.
@@ -1189,11 +1190,8 @@ fn exact_model_samples_are_never_screened_as_outliers() {
             .fold(0f64, f64::max)
     };
     let (exact, screened) = (worst("e.lut"), worst("m.lut"));
-    eprintln!(
-        "exact pinhole samples: the table within {exact:.3} px of them, screened {screened:.2}"
-    );
     assert!(
-        exact < 1.0 && screened > 2.0 * exact,
+        exact < 1.0 && screened < 1.0,
         "{exact} px, screened {screened} px"
     );
 }
