@@ -3,8 +3,8 @@
 
 use crate::error::{Error, Result, excerpt};
 use crate::ray::Ray;
-use crate::report::ErrorSummary;
-use crate::samples::{parse_number, ray_in_range};
+use crate::samples::{csv_fields, data_lines, parse_number, ray_in_range};
+use crate::stats::ErrorSummary;
 use crate::view::Perspective;
 use nalgebra::Point2;
 
@@ -34,13 +34,8 @@ pub struct ControlPoint {
 pub fn parse_control_points(text: &str) -> Result<Vec<ControlPoint>> {
     let mut columns: Option<Columns> = None;
     let mut points = Vec::new();
-    for (index, raw) in text.lines().enumerate() {
-        let line = index + 1;
-        let trimmed = raw.trim().trim_start_matches('\u{feff}');
-        if trimmed.is_empty() || trimmed.starts_with('#') {
-            continue;
-        }
-        let fields: Vec<&str> = trimmed.split(',').map(str::trim).collect();
+    for (line, trimmed) in data_lines(text) {
+        let fields = csv_fields(trimmed);
         let Some(cols) = &columns else {
             columns = Some(Columns::from_header(&fields, line)?);
             continue;

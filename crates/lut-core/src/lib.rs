@@ -59,6 +59,7 @@ mod error;
 mod fisheye_view;
 #[cfg(feature = "gpu")]
 mod gpu;
+mod kernel;
 mod loo;
 mod map;
 mod models;
@@ -70,6 +71,7 @@ mod remap;
 mod report;
 mod samples;
 mod shader;
+mod stats;
 mod table;
 mod target;
 mod view;
@@ -93,9 +95,10 @@ pub use panorama::{Cylindrical, Equirectangular};
 pub use phi_limit::{PHI_LIMIT_AZIMUTHS, PHI_LIMIT_TOLERANCE_RAD, PhiLimit};
 pub use ray::Ray;
 pub use remap::{Channel, Image, Interpolation, RemapOptions, area_pyramid, remap, remap_into};
-pub use report::{CheckReport, ErrorSummary, SampleCheck};
+pub use report::{CheckReport, SampleCheck};
 pub use samples::{ImageSize, MERGE_TOLERANCE_PX, RayRow, Sample, Samples, parse_rays};
 pub use shader::{AREA_WGSL, ShaderTable, TABLE_WGSL, TableUniforms, ViewUniforms};
+pub use stats::ErrorSummary;
 pub use table::{
     DEFAULT_EXTRAPOLATION_DEG, OUTLIER_FLOOR_PX, OUTLIER_SIGMAS, OutlierPolicy, Table, TableOptions,
 };

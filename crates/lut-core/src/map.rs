@@ -1,8 +1,8 @@
 //! The map of a view: for every output pixel, where to sample the fisheye photo.
 
 use crate::error::{Error, Result};
+use crate::kernel::catmull_rom;
 use crate::parallel::for_each_row;
-use crate::remap::catmull_rom;
 use crate::samples::ImageSize;
 use crate::table::Table;
 use crate::view::View;

@@ -1,6 +1,7 @@
 //! Resampling a photo through a [`Map`].
 
 use crate::error::{Error, Result};
+use crate::kernel::catmull_rom;
 use crate::map::Map;
 use crate::parallel::for_each_row;
 use image::{ImageBuffer, Pixel, Primitive};
@@ -496,21 +497,6 @@ impl<S: Primitive> Sampler<'_, S> {
             <S as NumCast>::from(a).unwrap_or_else(S::zero)
         }
     }
-}
-
-/// Catmull-Rom weights for the taps at -1, 0, 1, 2 of a position `t` in [0, 1) (`f32` for
-/// sampling photos, `f64` for [`Map`]'s node grid).
-pub(crate) fn catmull_rom<T: num_traits::Float>(t: T) -> [T; 4] {
-    let c = |v: f64| T::from(v).unwrap_or_else(T::zero);
-    let (half, two, three, four, five) = (c(0.5), c(2.0), c(3.0), c(4.0), c(5.0));
-    let t2 = t * t;
-    let t3 = t2 * t;
-    [
-        half * (-t3 + two * t2 - t),
-        half * (three * t3 - five * t2 + two),
-        half * (-three * t3 + four * t2 + t),
-        half * (t3 - t2),
-    ]
 }
 
 #[cfg(test)]

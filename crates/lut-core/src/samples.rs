@@ -153,12 +153,7 @@ impl Samples {
         let mut phi_limit = None;
         let mut rows = Vec::new();
         let mut format = None;
-        for (index, raw) in text.lines().enumerate() {
-            let line = index + 1;
-            let trimmed = raw.trim().trim_start_matches('\u{feff}');
-            if trimmed.is_empty() {
-                continue;
-            }
+        for (line, trimmed) in text_lines(text) {
             if let Some(comment) = trimmed.strip_prefix('#') {
                 let word = comment.trim();
                 if word == EXACT_COMMENT || word.starts_with("exact:") {
@@ -289,7 +284,7 @@ enum Format {
 }
 
 fn is_csv_header(line: &str) -> bool {
-    let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+    let fields = csv_fields(line);
     fields == ["phi_deg", "theta_deg", "x", "y"]
 }
 
@@ -302,7 +297,7 @@ fn is_appendix_entry(line: &str) -> bool {
 /// Comma-separated plain words or numbers: a CSV row or header, but not ours. (The report's
 /// headings hold `$`, `\`, `(` and `=`.)
 fn looks_like_csv_row(line: &str) -> bool {
-    let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+    let fields = csv_fields(line);
     fields.len() >= 2
         && fields.iter().all(|f| {
             !f.is_empty()
@@ -442,13 +437,8 @@ pub struct RayRow {
 pub fn parse_rays(text: &str) -> Result<Vec<RayRow>> {
     let mut rows = Vec::new();
     let mut header = false;
-    for (index, raw) in text.lines().enumerate() {
-        let line = index + 1;
-        let trimmed = raw.trim().trim_start_matches('\u{feff}');
-        if trimmed.is_empty() || trimmed.starts_with('#') {
-            continue;
-        }
-        let fields: Vec<&str> = trimmed.split(',').map(str::trim).collect();
+    for (line, trimmed) in data_lines(text) {
+        let fields = csv_fields(trimmed);
         if !header {
             if fields != ["phi_deg", "theta_deg"] {
                 return Err(Error::parse(
@@ -488,6 +478,25 @@ pub fn parse_rays(text: &str) -> Result<Vec<RayRow>> {
         return Err(Error::parse(1, "no header 'phi_deg,theta_deg'"));
     }
     Ok(rows)
+}
+
+/// Every line of a text file that is not blank, numbered from 1 and trimmed (of a byte-order
+/// mark too).
+fn text_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.lines()
+        .enumerate()
+        .map(|(index, raw)| (index + 1, raw.trim().trim_start_matches('\u{feff}')))
+        .filter(|(_, line)| !line.is_empty())
+}
+
+/// The lines of a CSV file that hold data: [`text_lines`] without the `#` comments.
+pub(crate) fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text_lines(text).filter(|(_, line)| !line.starts_with('#'))
+}
+
+/// A CSV line's fields, trimmed.
+pub(crate) fn csv_fields(line: &str) -> Vec<&str> {
+    line.split(',').map(str::trim).collect()
 }
 
 /// One line of the report's appendix: entries `(phi , theta) --> (x , y)` separated by

@@ -3,8 +3,8 @@
 use super::base_model::LeaveOneOutBase;
 use super::fit::Fit;
 use crate::parallel::map_range;
-use crate::report::median;
 use crate::samples::{Sample, Samples};
+use crate::stats::median;
 use nalgebra::{Point2, Vector2};
 
 /// Leave-one-out errors of the table's fit (base model plus residual interpolation): each
