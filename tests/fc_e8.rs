@@ -28,7 +28,7 @@ fn exactly_the_three_slips_are_flagged() {
     );
     // Each is about 10 px from where its neighbours put it.
     for s in report.outliers() {
-        assert!((8.0..12.0).contains(&s.loo_error_px), "{s:?}");
+        assert!((8.0..12.0).contains(&s.loo_error_px.unwrap()), "{s:?}");
     }
 }
 

@@ -190,8 +190,8 @@ pub struct ControlCheck {
     /// Where a distortion-free view puts its ray, in the file's coordinates; `None` for a ray
     /// of phi 90 degrees or more, which a perspective view cannot show.
     pub ideal: Option<Point2<f64>>,
-    /// The distance from `ideal` to the measured position, pixels (NaN without `ideal`).
-    pub error_px: f64,
+    /// The distance from `ideal` to the measured position, pixels; `None` without `ideal`.
+    pub error_px: Option<f64>,
 }
 
 /// Every control point's error against its ideal position in a view.
@@ -234,15 +234,11 @@ impl ControlReport {
                 ControlCheck {
                     point: *p,
                     ideal,
-                    error_px: ideal.map_or(f64::NAN, |q| (p.measured - q).norm()),
+                    error_px: ideal.map(|q| (p.measured - q).norm()),
                 }
             })
             .collect();
-        let errors: Vec<f64> = checks
-            .iter()
-            .map(|c| c.error_px)
-            .filter(|e| e.is_finite())
-            .collect();
+        let errors: Vec<f64> = checks.iter().filter_map(|c| c.error_px).collect();
         let max_stated_ideal_difference_px = checks
             .iter()
             .filter_map(|c| Some((c.point.stated_ideal? - c.ideal?).norm()))
@@ -283,7 +279,7 @@ mod tests {
         let report = ControlReport::new(&points, &view, &frame).unwrap();
         for c in &report.points {
             let stated = c.point.stated_error_px.unwrap();
-            assert!((c.error_px - stated).abs() < 0.005, "{c:?}");
+            assert!((c.error_px.unwrap() - stated).abs() < 0.005, "{c:?}");
         }
         assert!((report.summary.mean_px - 0.822).abs() < 0.005);
         // The file's ideal positions are rounded to 0.1 px.
@@ -310,7 +306,7 @@ mod tests {
         let view = Perspective::new(100.0, 90.0).unwrap();
         let report = ControlReport::new(&points, &view, &ControlFrame::default()).unwrap();
         assert_eq!(report.points[0].ideal, None);
-        assert!(report.points[0].error_px.is_nan());
+        assert_eq!(report.points[0].error_px, None);
         assert_eq!(report.summary.count, 1);
         // The axis is at the centre (99.5, 99.5) of the 200x200 canvas.
         assert!((report.summary.mean_px - 94.5 * 2f64.sqrt()).abs() < 1e-9);

@@ -13,15 +13,15 @@ pub struct SampleCheck {
     /// The sample.
     pub sample: Sample,
     /// How far the table built from the other samples puts this ray from where it was
-    /// measured, pixels. For an outlier, "the other samples" are the samples that are not
-    /// outliers.
-    pub loo_error_px: f64,
+    /// measured, pixels; `None` where no prediction could be made. For an outlier, "the other
+    /// samples" are the samples that are not outliers.
+    pub loo_error_px: Option<f64>,
     /// The same error as a vector, pixels: where the table built from the other samples puts
     /// this ray minus where it was measured (`loo_error_px` is its length); `None` where no
     /// prediction could be made.
     pub loo_residual_px: Option<Vector2<f64>>,
     /// The same for the radial-polynomial baseline.
-    pub baseline_loo_error_px: f64,
+    pub baseline_loo_error_px: Option<f64>,
     /// Whether the sample was flagged as an outlier.
     pub outlier: bool,
 }
@@ -68,7 +68,7 @@ impl CheckReport {
                         query.as_mut().map(|q| q.pixel(s.ray.azimuthal()) - s.pixel),
                         baseline
                             .as_ref()
-                            .map_or(f64::NAN, |b| (b.pixel(&s.ray) - s.pixel).norm()),
+                            .map(|b| (b.pixel(&s.ray) - s.pixel).norm()),
                     )
                 } else {
                     let (table, base) = kept_errors.next().expect("one error per kept sample");
@@ -76,29 +76,24 @@ impl CheckReport {
                 };
                 SampleCheck {
                     sample: *s,
-                    loo_error_px: loo_residual_px.map_or(f64::NAN, |e| e.norm()),
+                    loo_error_px: loo_residual_px.map(|e| e.norm()),
                     loo_residual_px,
                     baseline_loo_error_px,
                     outlier: is_outlier(i),
                 }
             })
             .collect();
-        let finite = |v: &[f64]| {
-            v.iter()
-                .copied()
-                .filter(|e| e.is_finite())
-                .collect::<Vec<_>>()
-        };
+        let table: Vec<f64> = screening
+            .kept_errors
+            .iter()
+            .flatten()
+            .map(|e| e.norm())
+            .collect();
+        let baseline: Vec<f64> = baseline_loo.iter().flatten().copied().collect();
         CheckReport {
             samples: checks,
-            table: ErrorSummary::new(&finite(
-                &screening
-                    .kept_errors
-                    .iter()
-                    .map(|e| e.map_or(f64::NAN, |e| e.norm()))
-                    .collect::<Vec<_>>(),
-            )),
-            baseline: ErrorSummary::new(&finite(&baseline_loo)),
+            table: ErrorSummary::new(&table),
+            baseline: ErrorSummary::new(&baseline),
             outlier_threshold_px: screening.threshold_px,
             exact: samples.is_exact(),
         }
@@ -110,10 +105,10 @@ impl CheckReport {
     }
 }
 
-fn baseline_loo_errors(samples: &[Sample]) -> Vec<f64> {
+fn baseline_loo_errors(samples: &[Sample]) -> Vec<Option<f64>> {
     RadialPolynomial::leave_one_out(samples)
         .into_iter()
-        .map(|e| e.map_or(f64::NAN, |e| e.norm()))
+        .map(|e| e.map(|e| e.norm()))
         .collect()
 }
 
@@ -149,7 +144,7 @@ mod tests {
         let report = CheckReport::new(&samples);
         for s in &report.samples {
             let r = s.loo_residual_px.expect("every sample predicted");
-            assert!((r.norm() - s.loo_error_px).abs() < 1e-12);
+            assert!((r.norm() - s.loo_error_px.unwrap()).abs() < 1e-12);
         }
         let slip = report
             .samples

@@ -55,17 +55,18 @@ pub fn run(args: &CheckArgs, out: &mut dyn Write) -> Result<()> {
         writeln!(out, "{}", serde_json::to_string_pretty(&value)?)?;
     } else {
         write_summary(&report, out)?;
-        let mut kept: Vec<&SampleCheck> = report
+        let mut kept: Vec<(&SampleCheck, f64)> = report
             .samples
             .iter()
-            .filter(|s| !s.outlier && s.loo_error_px.is_finite())
+            .filter(|s| !s.outlier)
+            .filter_map(|s| Some((s, s.loo_error_px?)))
             .collect();
-        kept.sort_by(|a, b| b.loo_error_px.total_cmp(&a.loo_error_px));
+        kept.sort_by(|a, b| b.1.total_cmp(&a.1));
         writeln!(
             out,
             "largest leave-one-out errors of the samples that are not outliers:"
         )?;
-        for s in kept.iter().take(WORST_LISTED) {
+        for (s, _) in kept.iter().take(WORST_LISTED) {
             writeln!(out, "  {}", describe(s))?;
         }
         if let Some(p) = &plotted {
@@ -138,10 +139,9 @@ fn describe(s: &SampleCheck) -> String {
     } else {
         String::new()
     };
-    let error = if s.loo_error_px.is_finite() {
-        format!("{:.2} px from where the others put it", s.loo_error_px)
-    } else {
-        "too few other samples to predict it".into()
+    let error = match s.loo_error_px {
+        Some(e) => format!("{e:.2} px from where the others put it"),
+        None => "too few other samples to predict it".into(),
     };
     format!(
         "{line}phi {} deg, theta {} deg -> ({}, {}): {error}",

@@ -77,13 +77,14 @@ pub fn run(args: &CheckArgs, out: &mut dyn Write) -> Result<()> {
             )?;
             continue;
         };
+        let error = c.error_px.unwrap_or(f64::NAN);
         let stated = p
             .stated_error_px
             .map_or(String::new(), |e| format!(" (the file says {e:.2} px)"));
         writeln!(
             out,
             "  {head}, ideal ({:.2}, {:.2}): {:.2} px{stated}",
-            ideal.x, ideal.y, c.error_px
+            ideal.x, ideal.y, error
         )?;
     }
     let s = &report.summary;
@@ -121,8 +122,7 @@ fn min_error(report: &ControlReport) -> f64 {
     report
         .points
         .iter()
-        .map(|c| c.error_px)
-        .filter(|e| e.is_finite())
+        .filter_map(|c| c.error_px)
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -155,7 +155,7 @@ fn to_json(
                 "y_measured": p.measured.y,
                 "x_ideal": c.ideal.map(|q| q.x),
                 "y_ideal": c.ideal.map(|q| q.y),
-                "error_px": c.ideal.map(|_| c.error_px),
+                "error_px": c.error_px,
                 "stated_error_px": p.stated_error_px,
             })
         })

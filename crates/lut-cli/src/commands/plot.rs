@@ -243,8 +243,8 @@ fn default_arrow_scale(report: &CheckReport, px_per_sample_px: f64) -> f64 {
     let mut errors: Vec<f64> = report
         .samples
         .iter()
-        .filter(|s| !s.outlier && s.loo_error_px.is_finite())
-        .map(|s| s.loo_error_px)
+        .filter(|s| !s.outlier)
+        .filter_map(|s| s.loo_error_px)
         .collect();
     errors.sort_by(f64::total_cmp);
     let Some(&p90) = errors.get(errors.len() * 9 / 10) else {
@@ -370,7 +370,8 @@ fn draw_samples_panel(root: &DrawingArea<BitMapBackend, Shift>, d: &Drawing) -> 
     for s in d.report.outliers() {
         let at = f.to_panel(s.sample.pixel);
         panel.draw(&Circle::new(at, OUTLIER_RING_PX, OUTLIER.stroke_width(2)))?;
-        let label = format!("line {}: {:.1} px", s.sample.line, s.loo_error_px);
+        let error = s.loo_error_px.unwrap_or(f64::NAN);
+        let label = format!("line {}: {error:.1} px", s.sample.line);
         // Right of the ring, or left of it near the panel's right edge.
         let width = 8 * label.len() as i32;
         let x = if at.0 + OUTLIER_RING_PX + 4 + width < pw as i32 {
