@@ -4,7 +4,8 @@
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
-use crate::view_args::{FisheyeArg, ViewKind};
+/// The default of `--max-megapixels`: the largest photo `lut` decodes, megapixels.
+pub const DEFAULT_MAX_MEGAPIXELS: f64 = 250.0;
 
 /// Correct fisheye photos with a measured relation-mapping table.
 #[derive(Debug, Parser)]
@@ -73,9 +74,9 @@ pub enum Command {
         max_phi: Option<f64>,
     },
     /// Write the samples a lens model predicts (from parameters or a calibration file).
-    Samples(crate::commands::samples::SamplesArgs),
+    Samples(SamplesArgs),
     /// Draw the printable calibration target for a tube (SVG or PDF, true scale).
-    Target(crate::commands::target::TargetArgs),
+    Target(TargetArgs),
 }
 
 #[derive(Debug, Args)]
@@ -185,7 +186,7 @@ pub struct UndistortArgs {
     #[arg(short, long)]
     pub verbose: bool,
     /// Refuse photos larger than this, megapixels.
-    #[arg(long, value_name = "MPX", default_value_t = crate::photo::DEFAULT_MAX_MEGAPIXELS)]
+    #[arg(long, value_name = "MPX", default_value_t = DEFAULT_MAX_MEGAPIXELS)]
     pub max_megapixels: f64,
     #[command(flatten)]
     pub view: ViewArgs,
@@ -373,4 +374,210 @@ impl FormatArg {
             FormatArg::Webp => image::ImageFormat::WebP,
         }
     }
+}
+
+/// Which geometry the corrected image has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ViewKind {
+    /// A pinhole view: straight lines stay straight; FOV below 180 degrees.
+    Perspective,
+    /// Longitude across, tan(latitude) down: verticals stay vertical; up to 360 degrees across.
+    Cylindrical,
+    /// Longitude across, latitude down: up to 360 x 180 degrees.
+    Equirectangular,
+    /// An ideal fisheye (see --fisheye): up to 360 degrees.
+    Fisheye,
+}
+
+/// The projection of `--view fisheye`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FisheyeArg {
+    /// r = f phi.
+    Equidistant,
+    /// r = 2 f sin(phi / 2).
+    Equisolid,
+}
+
+/// The lens models of `--model`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ModelArg {
+    /// r = f phi (--focal, or --circle and --fov).
+    Equidistant,
+    /// r = 2 f sin(phi / 2).
+    Equisolid,
+    /// r = 2 f tan(phi / 2).
+    Stereographic,
+    /// r = f sin(phi).
+    Orthographic,
+    /// OpenCV fisheye: --focal, --centre, --k k1,k2,k3,k4.
+    KannalaBrandt,
+    /// OpenCV pinhole: --focal, --centre, --k k1[,...,k6], --p p1,p2 (radial terms in order,
+    /// not OpenCV's D order, which puts p1, p2 after k2).
+    Opencv,
+    /// Unified (Mei): --focal, --centre, --xi, --k k1,k2, --p p1,p2.
+    Unified,
+    /// Double sphere: --focal, --centre, --xi, --alpha.
+    DoubleSphere,
+    /// Extended unified: --focal, --centre, --alpha, --beta.
+    Eucm,
+    /// OCamCalib: --poly a0,a1,... (world-to-camera), --centre, --affine c,d,e.
+    Ocam,
+}
+
+impl ModelArg {
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelArg::Equidistant => "equidistant",
+            ModelArg::Equisolid => "equisolid",
+            ModelArg::Stereographic => "stereographic",
+            ModelArg::Orthographic => "orthographic",
+            ModelArg::KannalaBrandt => "kannala-brandt",
+            ModelArg::Opencv => "opencv",
+            ModelArg::Unified => "unified",
+            ModelArg::DoubleSphere => "double-sphere",
+            ModelArg::Eucm => "eucm",
+            ModelArg::Ocam => "ocam",
+        }
+    }
+}
+
+/// The arguments of `lut samples`.
+#[derive(Debug, Args)]
+pub struct SamplesArgs {
+    /// The lens model (with its parameters below), or with --from the model of an OpenCV file
+    /// whose 4 coefficients could be either kannala-brandt or opencv.
+    #[arg(long, value_enum)]
+    pub model: Option<ModelArg>,
+    /// A calibration file: a gyroflow lens profile or Basalt calib (.json), a Kalibr camchain
+    /// or a camodocal camera file (.yaml), an OpenCV calibration (.yaml, .yml or .xml with K
+    /// and D), OCamCalib's calib_results.txt.
+    #[arg(long, value_name = "FILE")]
+    pub from: Option<PathBuf>,
+    /// The calibration file's format, where its name does not say it (e.g. `cal.yml.iss`).
+    #[arg(long, value_enum, requires = "from")]
+    pub format: Option<CalibrationFormat>,
+    /// The camera of a Kalibr camchain or a Basalt calibration [default: cam0].
+    #[arg(long, value_name = "NAME")]
+    pub camera: Option<String>,
+    /// Image size WIDTHxHEIGHT (required unless the calibration file gives it).
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<String>,
+    /// Sample a fixed grid, steps PHI_DEGxTHETA_DEG (and the frame's edge), instead of
+    /// refining the samples until the table they make is the model within 0.01 px RMS and
+    /// 0.05 px at most.
+    #[arg(long, value_name = "PHIxTHETA")]
+    pub step: Option<String>,
+    /// Sample no ray beyond this phi, degrees.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub max_phi: Option<f64>,
+    /// Focal length F or FX,FY, pixels.
+    #[arg(long, value_name = "F[,FY]", allow_hyphen_values = true)]
+    pub focal: Option<String>,
+    /// Principal point (image centre) X,Y, pixels [default: the image's centre].
+    #[arg(
+        long,
+        visible_alias = "center",
+        value_name = "X,Y",
+        allow_hyphen_values = true
+    )]
+    pub centre: Option<String>,
+    /// Skew, pixels (u = fx x + skew y + cx).
+    #[arg(long, value_name = "PX", allow_hyphen_values = true)]
+    pub skew: Option<f64>,
+    /// Image-circle diameter, pixels (ideal models, with --fov).
+    #[arg(long, value_name = "PX", allow_hyphen_values = true)]
+    pub circle: Option<f64>,
+    /// The lens' field of view, degrees (ideal models, with --circle).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub fov: Option<f64>,
+    /// Radial coefficients, comma-separated.
+    #[arg(long, value_name = "K1,K2,...", allow_hyphen_values = true)]
+    pub k: Option<String>,
+    /// Tangential coefficients P1,P2.
+    #[arg(long, value_name = "P1,P2", allow_hyphen_values = true)]
+    pub p: Option<String>,
+    /// xi (unified, double sphere).
+    #[arg(long, allow_hyphen_values = true)]
+    pub xi: Option<f64>,
+    /// alpha (double sphere, eucm).
+    #[arg(long, allow_hyphen_values = true)]
+    pub alpha: Option<f64>,
+    /// beta (eucm).
+    #[arg(long, allow_hyphen_values = true)]
+    pub beta: Option<f64>,
+    /// OCamCalib's world-to-camera polynomial (invpol), a0 first.
+    #[arg(long, value_name = "A0,A1,...", allow_hyphen_values = true)]
+    pub poly: Option<String>,
+    /// OCamCalib's affine parameters C,D,E [default: 1,0,0].
+    #[arg(long, value_name = "C,D,E", allow_hyphen_values = true)]
+    pub affine: Option<String>,
+    /// Where to write the samples CSV.
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+/// The calibration file formats `lut samples --from` reads (`--format` names one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CalibrationFormat {
+    /// A gyroflow lens profile (JSON).
+    Gyroflow,
+    /// A Basalt calibration (JSON, `value0.intrinsics`).
+    Basalt,
+    /// A Kalibr camchain (YAML).
+    Kalibr,
+    /// An OpenCV calibration in YAML (`cv::FileStorage`, or ROS `camera_info`).
+    OpencvYaml,
+    /// An OpenCV calibration in XML (`cv::FileStorage`).
+    OpencvXml,
+    /// camodocal's camera YAML (VINS-Mono, VINS-Fusion).
+    Camodocal,
+    /// OCamCalib's `calib_results.txt`.
+    Ocamcalib,
+}
+
+/// The arguments of `lut target`.
+#[derive(Debug, Args)]
+pub struct TargetArgs {
+    /// The tube's inner diameter, millimetres.
+    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
+    pub diameter_mm: f64,
+    /// Step between rings, degrees (rings at phi = step, 2 step, ...).
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 10.0,
+        allow_hyphen_values = true
+    )]
+    pub phi_step: f64,
+    /// Step between columns, degrees.
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 15.0,
+        allow_hyphen_values = true
+    )]
+    pub theta_step: f64,
+    /// The last ring, degrees (over 90 for a lens that sees more than a hemisphere).
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 90.0,
+        allow_hyphen_values = true
+    )]
+    pub phi_max: f64,
+    /// Page size: a4, a3, letter, or WIDTHxHEIGHT in millimetres. PDF: default a4. SVG: without
+    /// it, one SVG of the whole sheet; with it, one SVG per page (NAME-1.svg, ...).
+    #[arg(long, value_name = "SIZE")]
+    pub page: Option<String>,
+    /// The unprinted border of each page, millimetres.
+    #[arg(
+        long,
+        value_name = "MM",
+        default_value_t = 10.0,
+        allow_hyphen_values = true
+    )]
+    pub margin_mm: f64,
+    /// Where to write: NAME.svg or NAME.pdf.
+    #[arg(short, long)]
+    pub output: PathBuf,
 }

@@ -329,7 +329,7 @@ fn fuzz_calibration_files() {
         let path = Path::new(name);
         let model = name
             .ends_with(".xml")
-            .then_some(crate::commands::samples::ModelArg::KannalaBrandt);
+            .then_some(crate::cli::ModelArg::KannalaBrandt);
         let Ok(calibration) = crate::calibration::read(path, &text(bytes), model, None, None)
         else {
             return;

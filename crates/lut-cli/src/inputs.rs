@@ -11,6 +11,12 @@ use std::path::{Component, Path, PathBuf};
 /// case). Files named directly are read whatever their name.
 pub const PHOTO_EXTENSIONS: [&str; 6] = ["jpg", "jpeg", "png", "tif", "tiff", "webp"];
 
+/// File extensions of clips, which `lut undistort` takes from folders and patterns beside the
+/// photos (lower case). A file named directly is a clip if its name or its first bytes say so.
+pub const CLIP_EXTENSIONS: [&str; 12] = [
+    "mp4", "mov", "m4v", "mkv", "webm", "avi", "mts", "m2ts", "ts", "mpg", "mpeg", "3gp",
+];
+
 /// One photo to correct.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Job {
@@ -134,7 +140,7 @@ fn expand_one(
                 format!(
                     "the folder has no photos ({}) or clips ({}){hint}",
                     PHOTO_EXTENSIONS.join(", "),
-                    crate::video::CLIP_EXTENSIONS.join(", ")
+                    CLIP_EXTENSIONS.join(", ")
                 )
             };
             expanded.problems.push((text.into_owned(), reason));
@@ -165,7 +171,7 @@ fn is_media(path: &Path) -> bool {
     let known = path.extension().is_some_and(|e| {
         PHOTO_EXTENSIONS
             .iter()
-            .chain(&crate::video::CLIP_EXTENSIONS)
+            .chain(&CLIP_EXTENSIONS)
             .any(|known| e.eq_ignore_ascii_case(known))
     });
     visible && known

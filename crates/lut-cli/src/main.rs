@@ -11,6 +11,7 @@ mod interrupt;
 mod outputs;
 mod photo;
 mod progress;
+mod report_text;
 mod video;
 mod view_args;
 

@@ -8,9 +8,6 @@ use std::path::Path;
 
 use crate::cli::FormatArg;
 
-/// The default of `--max-megapixels`: the largest photo `lut` decodes, megapixels.
-pub const DEFAULT_MAX_MEGAPIXELS: f64 = 250.0;
-
 /// The most memory one decoded photo may take, whatever `--max-megapixels` says.
 const MAX_DECODED_BYTES: u64 = 4 << 30;
 

@@ -3,35 +3,12 @@
 //! into a `lut_core::View` with errors that name the flag.
 
 use anyhow::{Result, anyhow, bail};
-use clap::ValueEnum;
 use lut_core::{
     Cylindrical, Equirectangular, Fisheye, FisheyeProjection, Mask, Orientation, Perspective, View,
 };
 
-use crate::cli::{MaskArg, ViewArgs};
+use crate::cli::{FisheyeArg, MaskArg, ViewArgs, ViewKind};
 use crate::files::parse_size;
-
-/// Which geometry the corrected image has.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ViewKind {
-    /// A pinhole view: straight lines stay straight; FOV below 180 degrees.
-    Perspective,
-    /// Longitude across, tan(latitude) down: verticals stay vertical; up to 360 degrees across.
-    Cylindrical,
-    /// Longitude across, latitude down: up to 360 x 180 degrees.
-    Equirectangular,
-    /// An ideal fisheye (see --fisheye): up to 360 degrees.
-    Fisheye,
-}
-
-/// The projection of `--view fisheye`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum FisheyeArg {
-    /// r = f phi.
-    Equidistant,
-    /// r = 2 f sin(phi / 2).
-    Equisolid,
-}
 
 /// The view the flags describe.
 pub fn build_view(args: &ViewArgs) -> Result<Box<dyn View>> {

@@ -2,9 +2,10 @@
 //! baseline, and the outliers.
 
 use crate::baseline::RadialPolynomial;
+use crate::error::{Error, Result};
 use crate::samples::{Sample, Samples};
 use crate::stats::ErrorSummary;
-use crate::table::Fit;
+use crate::table::{Fit, OutlierPolicy, Table, TableOptions};
 use nalgebra::Vector2;
 
 /// One sample's line in the report.
@@ -102,6 +103,36 @@ impl CheckReport {
     /// The samples flagged as outliers.
     pub fn outliers(&self) -> impl Iterator<Item = &SampleCheck> {
         self.samples.iter().filter(|s| s.outlier)
+    }
+}
+
+impl Table {
+    /// Builds the table from samples whose outliers a [`CheckReport`] of the same samples has
+    /// already found, so the screening is not run twice.
+    pub fn from_report(
+        samples: &Samples,
+        report: &CheckReport,
+        options: &TableOptions,
+    ) -> Result<Self> {
+        options.check()?;
+        let same = report.samples.len() == samples.len()
+            && report
+                .samples
+                .iter()
+                .zip(samples.as_slice())
+                .all(|(check, sample)| check.sample == *sample);
+        if !same {
+            return Err(Error::InvalidParameter(
+                "the report is of other samples than the ones given".into(),
+            ));
+        }
+        let outliers: Vec<usize> = match options.outliers {
+            OutlierPolicy::Exclude => (0..samples.len())
+                .filter(|&i| report.samples[i].outlier)
+                .collect(),
+            OutlierPolicy::Keep => Vec::new(),
+        };
+        Self::build(samples, &outliers, options)
     }
 }
 

@@ -15,7 +15,7 @@ use anyhow::{Result, bail};
 use lut_core::{Intrinsics, KannalaBrandt, LensModel, OpenCvPinhole};
 use std::path::Path;
 
-use crate::commands::samples::ModelArg;
+use crate::cli::{CalibrationFormat as Format, ModelArg};
 
 /// A lens model read from a calibration file.
 pub struct Calibration {
@@ -25,25 +25,6 @@ pub struct Calibration {
     pub image_size: Option<(u32, u32)>,
     /// What was read, for messages ("Kalibr cam0, pinhole-equidistant").
     pub description: String,
-}
-
-/// The calibration file formats `lut samples --from` reads (`--format` names one).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Format {
-    /// A gyroflow lens profile (JSON).
-    Gyroflow,
-    /// A Basalt calibration (JSON, `value0.intrinsics`).
-    Basalt,
-    /// A Kalibr camchain (YAML).
-    Kalibr,
-    /// An OpenCV calibration in YAML (`cv::FileStorage`, or ROS `camera_info`).
-    OpencvYaml,
-    /// An OpenCV calibration in XML (`cv::FileStorage`).
-    OpencvXml,
-    /// camodocal's camera YAML (VINS-Mono, VINS-Fusion).
-    Camodocal,
-    /// OCamCalib's `calib_results.txt`.
-    Ocamcalib,
 }
 
 /// Reads a calibration file's `text` in `format`, or (without one) the format its name and

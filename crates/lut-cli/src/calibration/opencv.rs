@@ -13,7 +13,7 @@ use super::{
     Calibration, image_size, intrinsics_of_matrix, opencv_fisheye, opencv_pinhole, yaml_number,
     yaml_numbers, yaml_text,
 };
-use crate::commands::samples::ModelArg;
+use crate::cli::ModelArg;
 
 const MATRIX_KEYS: [&str; 3] = ["camera_matrix", "K", "cameraMatrix"];
 const DISTORTION_KEYS: [&str; 4] = ["distortion_coefficients", "D", "dist_coeffs", "distCoeffs"];

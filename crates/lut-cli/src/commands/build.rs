@@ -6,9 +6,9 @@ use std::io::Write;
 use std::path::Path;
 
 use crate::cli::TableArgs;
-use crate::commands::check::write_summary;
 use crate::files::{check_output, note_slow_screening, read_samples};
 use crate::outputs::write_atomically;
+use crate::report_text::write_summary;
 
 pub fn run(
     samples_path: &Path,

@@ -7,9 +7,9 @@ use nalgebra::Point2;
 use serde_json::{Value, json};
 use std::io::Write;
 
-use super::check::{fmt_num, summary_json, summary_line};
 use crate::cli::CheckArgs;
 use crate::files::{parse_size, read_text};
+use crate::report_text::{fmt_num, summary_json, summary_line};
 
 /// The stated ideal positions may differ from the computed ones by their rounding; past this,
 /// the view given is probably not the one the file was measured in.

@@ -101,8 +101,9 @@ impl Setup {
         let photo = match photo {
             Some(p) => {
                 let bytes = read_bytes(p)?;
-                let decoded = photo::decode(&bytes, (photo::DEFAULT_MAX_MEGAPIXELS * 1e6) as u64)
-                    .with_context(|| format!("--image {}", p.display()))?;
+                let decoded =
+                    photo::decode(&bytes, (crate::cli::DEFAULT_MAX_MEGAPIXELS * 1e6) as u64)
+                        .with_context(|| format!("--image {}", p.display()))?;
                 Some((p.to_path_buf(), decoded.to_rgb8()))
             }
             None => None,

@@ -2,7 +2,6 @@
 //! calibration file (gyroflow, Kalibr, OpenCV).
 
 use anyhow::{Context, Result, anyhow, bail};
-use clap::{Args, ValueEnum};
 use lut_core::{
     ExtendedUnified, Fidelity, Ideal, IdealProjection, ImageSize, Intrinsics, LensModel, OCam,
     OpenCvPinhole, SampleGrid, Table, TableOptions, faithful_samples, model_agreement,
@@ -10,129 +9,11 @@ use lut_core::{
 };
 use nalgebra::Point2;
 use std::io::Write;
-use std::path::PathBuf;
 
 use crate::calibration;
+use crate::cli::{ModelArg, SamplesArgs};
 use crate::files::{check_output, parse_size, read_text};
 use crate::outputs::write_atomically;
-
-/// The lens models of `--model`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ModelArg {
-    /// r = f phi (--focal, or --circle and --fov).
-    Equidistant,
-    /// r = 2 f sin(phi / 2).
-    Equisolid,
-    /// r = 2 f tan(phi / 2).
-    Stereographic,
-    /// r = f sin(phi).
-    Orthographic,
-    /// OpenCV fisheye: --focal, --centre, --k k1,k2,k3,k4.
-    KannalaBrandt,
-    /// OpenCV pinhole: --focal, --centre, --k k1[,...,k6], --p p1,p2 (radial terms in order,
-    /// not OpenCV's D order, which puts p1, p2 after k2).
-    Opencv,
-    /// Unified (Mei): --focal, --centre, --xi, --k k1,k2, --p p1,p2.
-    Unified,
-    /// Double sphere: --focal, --centre, --xi, --alpha.
-    DoubleSphere,
-    /// Extended unified: --focal, --centre, --alpha, --beta.
-    Eucm,
-    /// OCamCalib: --poly a0,a1,... (world-to-camera), --centre, --affine c,d,e.
-    Ocam,
-}
-
-impl ModelArg {
-    pub fn name(self) -> &'static str {
-        match self {
-            ModelArg::Equidistant => "equidistant",
-            ModelArg::Equisolid => "equisolid",
-            ModelArg::Stereographic => "stereographic",
-            ModelArg::Orthographic => "orthographic",
-            ModelArg::KannalaBrandt => "kannala-brandt",
-            ModelArg::Opencv => "opencv",
-            ModelArg::Unified => "unified",
-            ModelArg::DoubleSphere => "double-sphere",
-            ModelArg::Eucm => "eucm",
-            ModelArg::Ocam => "ocam",
-        }
-    }
-}
-
-/// The arguments of `lut samples`.
-#[derive(Debug, Args)]
-pub struct SamplesArgs {
-    /// The lens model (with its parameters below), or with --from the model of an OpenCV file
-    /// whose 4 coefficients could be either kannala-brandt or opencv.
-    #[arg(long, value_enum)]
-    pub model: Option<ModelArg>,
-    /// A calibration file: a gyroflow lens profile or Basalt calib (.json), a Kalibr camchain
-    /// or a camodocal camera file (.yaml), an OpenCV calibration (.yaml, .yml or .xml with K
-    /// and D), OCamCalib's calib_results.txt.
-    #[arg(long, value_name = "FILE")]
-    pub from: Option<PathBuf>,
-    /// The calibration file's format, where its name does not say it (e.g. `cal.yml.iss`).
-    #[arg(long, value_enum, requires = "from")]
-    pub format: Option<crate::calibration::Format>,
-    /// The camera of a Kalibr camchain or a Basalt calibration [default: cam0].
-    #[arg(long, value_name = "NAME")]
-    pub camera: Option<String>,
-    /// Image size WIDTHxHEIGHT (required unless the calibration file gives it).
-    #[arg(long, value_name = "WxH")]
-    pub size: Option<String>,
-    /// Sample a fixed grid, steps PHI_DEGxTHETA_DEG (and the frame's edge), instead of
-    /// refining the samples until the table they make is the model within 0.01 px RMS and
-    /// 0.05 px at most.
-    #[arg(long, value_name = "PHIxTHETA")]
-    pub step: Option<String>,
-    /// Sample no ray beyond this phi, degrees.
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
-    pub max_phi: Option<f64>,
-    /// Focal length F or FX,FY, pixels.
-    #[arg(long, value_name = "F[,FY]", allow_hyphen_values = true)]
-    pub focal: Option<String>,
-    /// Principal point (image centre) X,Y, pixels [default: the image's centre].
-    #[arg(
-        long,
-        visible_alias = "center",
-        value_name = "X,Y",
-        allow_hyphen_values = true
-    )]
-    pub centre: Option<String>,
-    /// Skew, pixels (u = fx x + skew y + cx).
-    #[arg(long, value_name = "PX", allow_hyphen_values = true)]
-    pub skew: Option<f64>,
-    /// Image-circle diameter, pixels (ideal models, with --fov).
-    #[arg(long, value_name = "PX", allow_hyphen_values = true)]
-    pub circle: Option<f64>,
-    /// The lens' field of view, degrees (ideal models, with --circle).
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
-    pub fov: Option<f64>,
-    /// Radial coefficients, comma-separated.
-    #[arg(long, value_name = "K1,K2,...", allow_hyphen_values = true)]
-    pub k: Option<String>,
-    /// Tangential coefficients P1,P2.
-    #[arg(long, value_name = "P1,P2", allow_hyphen_values = true)]
-    pub p: Option<String>,
-    /// xi (unified, double sphere).
-    #[arg(long, allow_hyphen_values = true)]
-    pub xi: Option<f64>,
-    /// alpha (double sphere, eucm).
-    #[arg(long, allow_hyphen_values = true)]
-    pub alpha: Option<f64>,
-    /// beta (eucm).
-    #[arg(long, allow_hyphen_values = true)]
-    pub beta: Option<f64>,
-    /// OCamCalib's world-to-camera polynomial (invpol), a0 first.
-    #[arg(long, value_name = "A0,A1,...", allow_hyphen_values = true)]
-    pub poly: Option<String>,
-    /// OCamCalib's affine parameters C,D,E [default: 1,0,0].
-    #[arg(long, value_name = "C,D,E", allow_hyphen_values = true)]
-    pub affine: Option<String>,
-    /// Where to write the samples CSV.
-    #[arg(short, long)]
-    pub output: PathBuf,
-}
 
 pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
     let grid = args.step.as_deref().map(parse_step).transpose()?;

@@ -1,61 +1,14 @@
 //! `lut target`: the printable calibration target for a tube, as SVG or PDF at true scale.
 
 use anyhow::{Result, anyhow, bail};
-use clap::Args;
 use lut_core::{MM_PER_INCH, Target, TargetItem, TargetOptions, TargetPage};
 use pdf_writer::{Content, Finish, Name, Pdf, Rect, Ref, Str};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use crate::cli::TargetArgs;
 use crate::files::check_output;
 use crate::outputs::{Partial, commit, write_atomically};
-
-/// The arguments of `lut target`.
-#[derive(Debug, Args)]
-pub struct TargetArgs {
-    /// The tube's inner diameter, millimetres.
-    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
-    pub diameter_mm: f64,
-    /// Step between rings, degrees (rings at phi = step, 2 step, ...).
-    #[arg(
-        long,
-        value_name = "DEG",
-        default_value_t = 10.0,
-        allow_hyphen_values = true
-    )]
-    pub phi_step: f64,
-    /// Step between columns, degrees.
-    #[arg(
-        long,
-        value_name = "DEG",
-        default_value_t = 15.0,
-        allow_hyphen_values = true
-    )]
-    pub theta_step: f64,
-    /// The last ring, degrees (over 90 for a lens that sees more than a hemisphere).
-    #[arg(
-        long,
-        value_name = "DEG",
-        default_value_t = 90.0,
-        allow_hyphen_values = true
-    )]
-    pub phi_max: f64,
-    /// Page size: a4, a3, letter, or WIDTHxHEIGHT in millimetres. PDF: default a4. SVG: without
-    /// it, one SVG of the whole sheet; with it, one SVG per page (NAME-1.svg, ...).
-    #[arg(long, value_name = "SIZE")]
-    pub page: Option<String>,
-    /// The unprinted border of each page, millimetres.
-    #[arg(
-        long,
-        value_name = "MM",
-        default_value_t = 10.0,
-        allow_hyphen_values = true
-    )]
-    pub margin_mm: f64,
-    /// Where to write: NAME.svg or NAME.pdf.
-    #[arg(short, long)]
-    pub output: PathBuf,
-}
 
 pub fn run(args: &TargetArgs, out: &mut dyn Write) -> Result<()> {
     let extension = args

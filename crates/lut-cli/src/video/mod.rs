@@ -17,17 +17,12 @@ use std::sync::OnceLock;
 use std::sync::mpsc::{channel, sync_channel};
 
 use crate::cli::{CodecArg, UndistortArgs, ViewArgs};
+use crate::inputs::{CLIP_EXTENSIONS, PHOTO_EXTENSIONS};
 use crate::interrupt;
 use crate::outputs::{Interrupted, Partial, commit};
 use crate::progress::Reporter;
 use ffmpeg::{Encoding, Ffmpeg, Probe};
 use path::ViewPath;
-
-/// File extensions of clips, which `lut undistort` takes from folders and patterns beside the
-/// photos (lower case). A file named directly is a clip if its name or its first bytes say so.
-pub const CLIP_EXTENSIONS: [&str; 12] = [
-    "mp4", "mov", "m4v", "mkv", "webm", "avi", "mts", "m2ts", "ts", "mpg", "mpeg", "3gp",
-];
 
 /// The extension of corrected clips (MP4, which every player plays).
 pub const OUTPUT_EXTENSION: &str = "mp4";
@@ -43,8 +38,7 @@ pub fn is_clip(path: &Path) -> bool {
         path.extension()
             .is_some_and(|e| extensions.iter().any(|known| e.eq_ignore_ascii_case(known)))
     };
-    named(&CLIP_EXTENSIONS)
-        || (!named(&crate::inputs::PHOTO_EXTENSIONS) && starts_like_a_clip(path))
+    named(&CLIP_EXTENSIONS) || (!named(&PHOTO_EXTENSIONS) && starts_like_a_clip(path))
 }
 
 /// The brands of ISO media files that hold still images (HEIF, AVIF), which are photos.

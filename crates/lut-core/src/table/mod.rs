@@ -15,7 +15,6 @@ pub use outliers::{OUTLIER_FLOOR_PX, OUTLIER_SIGMAS};
 use crate::error::{Error, Result};
 use crate::phi_limit::PhiLimit;
 use crate::ray::Ray;
-use crate::report::CheckReport;
 use crate::samples::{ImageSize, Sample, Samples};
 use base_model::{BaseModel, jacobian};
 use grid::{ResidualGrid, Roughness};
@@ -129,35 +128,12 @@ impl Table {
         Self::build(samples, &outliers, options)
     }
 
-    /// Builds the table from samples whose outliers a [`CheckReport`] of the same samples has
-    /// already found, so the screening is not run twice.
-    pub fn from_report(
+    /// The table of `samples` without those at `excluded_idx`.
+    pub(crate) fn build(
         samples: &Samples,
-        report: &CheckReport,
+        excluded_idx: &[usize],
         options: &TableOptions,
     ) -> Result<Self> {
-        options.check()?;
-        let same = report.samples.len() == samples.len()
-            && report
-                .samples
-                .iter()
-                .zip(samples.as_slice())
-                .all(|(check, sample)| check.sample == *sample);
-        if !same {
-            return Err(Error::InvalidParameter(
-                "the report is of other samples than the ones given".into(),
-            ));
-        }
-        let outliers: Vec<usize> = match options.outliers {
-            OutlierPolicy::Exclude => (0..samples.len())
-                .filter(|&i| report.samples[i].outlier)
-                .collect(),
-            OutlierPolicy::Keep => Vec::new(),
-        };
-        Self::build(samples, &outliers, options)
-    }
-
-    fn build(samples: &Samples, excluded_idx: &[usize], options: &TableOptions) -> Result<Self> {
         let all = samples.as_slice();
         let (mut kept, mut excluded) = (Vec::new(), Vec::new());
         for (i, s) in all.iter().enumerate() {

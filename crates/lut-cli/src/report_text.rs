@@ -1,0 +1,135 @@
+//! Reports as text and JSON: the leave-one-out summary that `lut build` and `lut check` print,
+//! error summaries, and numbers as short as the files' own.
+
+use anyhow::Result;
+use lut_core::{CheckReport, ErrorSummary, SampleCheck};
+use serde_json::{Value, json};
+use std::io::Write;
+
+/// The summary that `lut build` and `lut check` print: counts, outliers, the table's and the
+/// baseline's leave-one-out errors.
+pub fn write_summary(report: &CheckReport, out: &mut dyn Write) -> Result<()> {
+    let outliers: Vec<&SampleCheck> = report.outliers().collect();
+    writeln!(out, "samples: {} distinct rays", report.samples.len())?;
+    if report.exact {
+        writeln!(
+            out,
+            "outliers: not screened: the samples are a lens model's exact projections \
+             ('# exact')"
+        )?;
+    } else {
+        writeln!(
+            out,
+            "outliers: {} (leave-one-out error above {:.2} px)",
+            outliers.len(),
+            report.outlier_threshold_px
+        )?;
+    }
+    for s in &outliers {
+        writeln!(out, "  {}", describe(s))?;
+    }
+    writeln!(
+        out,
+        "leave-one-out error of the {} samples that are not outliers:",
+        report.samples.len() - outliers.len()
+    )?;
+    writeln!(
+        out,
+        "  table:                        {}",
+        summary_line(&report.table)
+    )?;
+    writeln!(
+        out,
+        "  radial polynomial (baseline): {}",
+        summary_line(&report.baseline)
+    )?;
+    Ok(())
+}
+
+/// An error summary on one line.
+pub fn summary_line(s: &ErrorSummary) -> String {
+    if s.count == 0 {
+        return "none: too few samples to predict one from the others".into();
+    }
+    format!(
+        "mean {:.3} px, median {:.3} px, rms {:.3} px, max {:.3} px",
+        s.mean_px, s.median_px, s.rms_px, s.max_px
+    )
+}
+
+/// One sample's line: where it was read, its ray and pixel, and its leave-one-out error.
+pub fn describe(s: &SampleCheck) -> String {
+    let line = if s.sample.line > 0 {
+        format!("line {}: ", s.sample.line)
+    } else {
+        String::new()
+    };
+    let error = match s.loo_error_px {
+        Some(e) => format!("{e:.2} px from where the others put it"),
+        None => "too few other samples to predict it".into(),
+    };
+    format!(
+        "{line}phi {} deg, theta {} deg -> ({}, {}): {error}",
+        fmt_num(s.sample.ray.phi_deg()),
+        fmt_num(s.sample.ray.theta_deg()),
+        fmt_num(s.sample.pixel.x),
+        fmt_num(s.sample.pixel.y),
+    )
+}
+
+/// Angles and pixels as short as they can be without losing what a file said.
+pub fn fmt_num(v: f64) -> String {
+    let rounded = (v * 1e6).round() / 1e6;
+    format!("{rounded}")
+}
+
+/// A summary as JSON; `null` figures when there were no errors to summarise.
+pub fn summary_json(s: &ErrorSummary) -> Value {
+    if s.count == 0 {
+        return json!({
+            "count": 0,
+            "mean_px": null,
+            "median_px": null,
+            "rms_px": null,
+            "max_px": null,
+        });
+    }
+    json!({
+        "count": s.count,
+        "mean_px": s.mean_px,
+        "median_px": s.median_px,
+        "rms_px": s.rms_px,
+        "max_px": s.max_px,
+    })
+}
+
+/// The whole report as `lut check --json` writes it.
+pub fn to_json(report: &CheckReport) -> Value {
+    let samples: Vec<Value> = report
+        .samples
+        .iter()
+        .map(|s| {
+            json!({
+                "line": s.sample.line,
+                "phi_deg": (s.sample.ray.phi_deg() * 1e9).round() / 1e9,
+                "theta_deg": (s.sample.ray.theta_deg() * 1e9).round() / 1e9,
+                "x": s.sample.pixel.x,
+                "y": s.sample.pixel.y,
+                "loo_error_px": s.loo_error_px,
+                "baseline_loo_error_px": s.baseline_loo_error_px,
+                "outlier": s.outlier,
+            })
+        })
+        .collect();
+    let mut summary = summary_json(&report.table);
+    summary["outliers"] = json!(report.outliers().count());
+    summary["outlier_threshold_px"] = json!(report.outlier_threshold_px);
+    json!({
+        "samples": samples,
+        "summary": summary,
+        "baseline": {
+            "model": "radial polynomial about a fitted centre, odd powers of phi up to 9",
+            "summary": summary_json(&report.baseline),
+        },
+    })
+}
