@@ -425,6 +425,22 @@ pub enum ModelArg {
 }
 
 impl ModelArg {
+    /// The parameter flags the model takes.
+    pub fn flags(self) -> &'static [&'static str] {
+        use ModelArg::*;
+        match self {
+            Equidistant | Equisolid | Stereographic | Orthographic => {
+                &["--focal", "--centre", "--circle", "--fov"]
+            }
+            KannalaBrandt => &["--focal", "--centre", "--skew", "--k"],
+            Opencv => &["--focal", "--centre", "--skew", "--k", "--p"],
+            Unified => &["--focal", "--centre", "--skew", "--xi", "--k", "--p"],
+            DoubleSphere => &["--focal", "--centre", "--skew", "--xi", "--alpha"],
+            Eucm => &["--focal", "--centre", "--skew", "--alpha", "--beta"],
+            Ocam => &["--centre", "--poly", "--affine"],
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             ModelArg::Equidistant => "equidistant",

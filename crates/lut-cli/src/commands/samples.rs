@@ -214,150 +214,171 @@ fn refuse_parameters(args: &SamplesArgs, with: &str) -> Result<()> {
 }
 
 /// A model from the parameter flags; flags the model does not take are refused.
+/// The model that `--model` and its parameter flags describe, for an image of `size`.
 fn model_from_flags(
     kind: ModelArg,
     args: &SamplesArgs,
     size: (u32, u32),
 ) -> Result<Box<dyn LensModel>> {
     use ModelArg::*;
-    let accepted: &[&str] = match kind {
-        Equidistant | Equisolid | Stereographic | Orthographic => {
-            &["--focal", "--centre", "--circle", "--fov"]
-        }
-        KannalaBrandt => &["--focal", "--centre", "--skew", "--k"],
-        Opencv => &["--focal", "--centre", "--skew", "--k", "--p"],
-        Unified => &["--focal", "--centre", "--skew", "--xi", "--k", "--p"],
-        DoubleSphere => &["--focal", "--centre", "--skew", "--xi", "--alpha"],
-        Eucm => &["--focal", "--centre", "--skew", "--alpha", "--beta"],
-        Ocam => &["--centre", "--poly", "--affine"],
-    };
-    let name = kind.name();
+    let accepted = kind.flags();
     if let Some(flag) = given(args).into_iter().find(|f| !accepted.contains(f)) {
         bail!(
-            "{flag} does not apply to --model {name} (it takes {})",
+            "{flag} does not apply to --model {} (it takes {})",
+            kind.name(),
             accepted.join(", ")
         );
     }
-    let need = |value: Option<f64>, flag: &str| {
-        value.ok_or_else(|| anyhow!("--model {name} needs {flag}"))
-    };
-    let centre = match &args.centre {
-        Some(text) => match parse_list(text, "--centre")?[..] {
-            [x, y] => Point2::new(x, y),
-            _ => bail!("--centre {text}: expected X,Y"),
-        },
-        None => Point2::new(
-            (f64::from(size.0) - 1.0) / 2.0,
-            (f64::from(size.1) - 1.0) / 2.0,
-        ),
-    };
-    let focal = || -> Result<(f64, f64)> {
-        let text = args
+    let p = Parameters::new(args, kind.name(), size)?;
+    Ok(match kind {
+        Equidistant => p.ideal(IdealProjection::Equidistant)?,
+        Equisolid => p.ideal(IdealProjection::Equisolid)?,
+        Stereographic => p.ideal(IdealProjection::Stereographic)?,
+        Orthographic => p.ideal(IdealProjection::Orthographic)?,
+        KannalaBrandt => {
+            let k = p.coefficients(&args.k, "--k", 4)?;
+            Box::new(lut_core::KannalaBrandt::new(
+                p.intrinsics()?,
+                [k[0], k[1], k[2], k[3]],
+            )?)
+        }
+        Opencv => {
+            let k = p.coefficients(&args.k, "--k", 6)?;
+            let tangential = p.coefficients(&args.p, "--p", 2)?;
+            Box::new(OpenCvPinhole::new(
+                p.intrinsics()?,
+                [k[0], k[1], k[2], k[3], k[4], k[5]],
+                [tangential[0], tangential[1]],
+                [0.0; 4],
+            )?)
+        }
+        Unified => {
+            let k = p.coefficients(&args.k, "--k", 2)?;
+            let tangential = p.coefficients(&args.p, "--p", 2)?;
+            Box::new(lut_core::Unified::new(
+                p.intrinsics()?,
+                p.need(args.xi, "--xi")?,
+                [k[0], k[1]],
+                [tangential[0], tangential[1]],
+            )?)
+        }
+        DoubleSphere => Box::new(lut_core::DoubleSphere::new(
+            p.intrinsics()?,
+            p.need(args.xi, "--xi")?,
+            p.need(args.alpha, "--alpha")?,
+        )?),
+        Eucm => Box::new(ExtendedUnified::new(
+            p.intrinsics()?,
+            p.need(args.alpha, "--alpha")?,
+            p.need(args.beta, "--beta")?,
+        )?),
+        Ocam => p.ocam()?,
+    })
+}
+
+/// The parameter flags of one `--model`, read as its model needs them.
+struct Parameters<'a> {
+    args: &'a SamplesArgs,
+    /// The model's name, for errors.
+    name: &'static str,
+    /// `--centre`, or the image's centre.
+    centre: Point2<f64>,
+}
+
+impl<'a> Parameters<'a> {
+    fn new(args: &'a SamplesArgs, name: &'static str, size: (u32, u32)) -> Result<Self> {
+        let centre = match &args.centre {
+            Some(text) => match parse_list(text, "--centre")?[..] {
+                [x, y] => Point2::new(x, y),
+                _ => bail!("--centre {text}: expected X,Y"),
+            },
+            None => Point2::new(
+                (f64::from(size.0) - 1.0) / 2.0,
+                (f64::from(size.1) - 1.0) / 2.0,
+            ),
+        };
+        Ok(Parameters { args, name, centre })
+    }
+
+    fn need(&self, value: Option<f64>, flag: &str) -> Result<f64> {
+        value.ok_or_else(|| anyhow!("--model {} needs {flag}", self.name))
+    }
+
+    fn focal(&self) -> Result<(f64, f64)> {
+        let text = self
+            .args
             .focal
             .as_deref()
-            .ok_or_else(|| anyhow!("--model {name} needs --focal"))?;
+            .ok_or_else(|| anyhow!("--model {} needs --focal", self.name))?;
         match parse_list(text, "--focal")?[..] {
             [f] => Ok((f, f)),
             [fx, fy] => Ok((fx, fy)),
             _ => bail!("--focal {text}: expected F or FX,FY"),
         }
-    };
-    let intrinsics = || -> Result<Intrinsics> {
-        let (fx, fy) = focal()?;
+    }
+
+    fn intrinsics(&self) -> Result<Intrinsics> {
+        let (fx, fy) = self.focal()?;
         Ok(Intrinsics {
-            skew: args.skew.unwrap_or(0.0),
-            ..Intrinsics::new(fx, fy, centre.x, centre.y)
+            skew: self.args.skew.unwrap_or(0.0),
+            ..Intrinsics::new(fx, fy, self.centre.x, self.centre.y)
         })
-    };
-    let coefficients = |text: &Option<String>, flag: &str, n: usize| -> Result<Vec<f64>> {
+    }
+
+    /// Up to `n` values of a list flag, the rest zero.
+    fn coefficients(&self, text: &Option<String>, flag: &str, n: usize) -> Result<Vec<f64>> {
         let values = match text {
             Some(t) => parse_list(t, flag)?,
             None => Vec::new(),
         };
         if values.len() > n {
             bail!(
-                "{flag}: --model {name} takes at most {n} values, not {}",
+                "{flag}: --model {} takes at most {n} values, not {}",
+                self.name,
                 values.len()
             );
         }
         Ok((0..n)
             .map(|i| values.get(i).copied().unwrap_or(0.0))
             .collect())
-    };
-    let model: Box<dyn LensModel> = match kind {
-        Equidistant | Equisolid | Stereographic | Orthographic => {
-            let projection = match kind {
-                Equidistant => IdealProjection::Equidistant,
-                Equisolid => IdealProjection::Equisolid,
-                Stereographic => IdealProjection::Stereographic,
-                _ => IdealProjection::Orthographic,
-            };
-            match (&args.focal, args.circle, args.fov) {
-                (Some(_), None, None) => {
-                    let (fx, fy) = focal()?;
-                    if fx != fy {
-                        bail!("--focal: an ideal fisheye has one focal length");
-                    }
-                    Box::new(Ideal::new(projection, fx, centre)?)
+    }
+
+    /// An ideal fisheye from `--focal`, or from `--circle` and `--fov`.
+    fn ideal(&self, projection: IdealProjection) -> Result<Box<dyn LensModel>> {
+        let args = self.args;
+        match (&args.focal, args.circle, args.fov) {
+            (Some(_), None, None) => {
+                let (fx, fy) = self.focal()?;
+                if fx != fy {
+                    bail!("--focal: an ideal fisheye has one focal length");
                 }
-                (None, Some(d), Some(fov)) => Box::new(
-                    Ideal::from_image_circle(projection, d, fov, centre)
-                        .map_err(|e| anyhow!("--circle {d} --fov {fov}: {e}"))?,
-                ),
-                _ => bail!("--model {name} needs --focal, or --circle and --fov"),
+                Ok(Box::new(Ideal::new(projection, fx, self.centre)?))
             }
+            (None, Some(d), Some(fov)) => Ok(Box::new(
+                Ideal::from_image_circle(projection, d, fov, self.centre)
+                    .map_err(|e| anyhow!("--circle {d} --fov {fov}: {e}"))?,
+            )),
+            _ => bail!("--model {} needs --focal, or --circle and --fov", self.name),
         }
-        KannalaBrandt => {
-            let k = coefficients(&args.k, "--k", 4)?;
-            Box::new(lut_core::KannalaBrandt::new(
-                intrinsics()?,
-                [k[0], k[1], k[2], k[3]],
-            )?)
-        }
-        Opencv => {
-            let k = coefficients(&args.k, "--k", 6)?;
-            let p = coefficients(&args.p, "--p", 2)?;
-            Box::new(OpenCvPinhole::new(
-                intrinsics()?,
-                [k[0], k[1], k[2], k[3], k[4], k[5]],
-                [p[0], p[1]],
-                [0.0; 4],
-            )?)
-        }
-        Unified => {
-            let k = coefficients(&args.k, "--k", 2)?;
-            let p = coefficients(&args.p, "--p", 2)?;
-            Box::new(lut_core::Unified::new(
-                intrinsics()?,
-                need(args.xi, "--xi")?,
-                [k[0], k[1]],
-                [p[0], p[1]],
-            )?)
-        }
-        DoubleSphere => Box::new(lut_core::DoubleSphere::new(
-            intrinsics()?,
-            need(args.xi, "--xi")?,
-            need(args.alpha, "--alpha")?,
-        )?),
-        Eucm => Box::new(ExtendedUnified::new(
-            intrinsics()?,
-            need(args.alpha, "--alpha")?,
-            need(args.beta, "--beta")?,
-        )?),
-        Ocam => {
-            let poly = args
-                .poly
-                .as_deref()
-                .ok_or_else(|| anyhow!("--model ocam needs --poly"))?;
-            let affine = match &args.affine {
-                Some(t) => match parse_list(t, "--affine")?[..] {
-                    [c, d, e] => [c, d, e],
-                    _ => bail!("--affine {t}: expected C,D,E"),
-                },
-                None => [1.0, 0.0, 0.0],
-            };
-            Box::new(OCam::new(parse_list(poly, "--poly")?, centre, affine)?)
-        }
-    };
-    Ok(model)
+    }
+
+    fn ocam(&self) -> Result<Box<dyn LensModel>> {
+        let poly = self
+            .args
+            .poly
+            .as_deref()
+            .ok_or_else(|| anyhow!("--model ocam needs --poly"))?;
+        let affine = match &self.args.affine {
+            Some(t) => match parse_list(t, "--affine")?[..] {
+                [c, d, e] => [c, d, e],
+                _ => bail!("--affine {t}: expected C,D,E"),
+            },
+            None => [1.0, 0.0, 0.0],
+        };
+        Ok(Box::new(OCam::new(
+            parse_list(poly, "--poly")?,
+            self.centre,
+            affine,
+        )?))
+    }
 }
