@@ -5,8 +5,10 @@
 
 use image::{GrayImage, Luma};
 use lut_core::{
-    Ideal, IdealProjection, ImageSize, Interpolation, Map, Orientation, OutlierPolicy, Perspective,
-    Ray, RemapOptions, SampleGrid, Table, TableOptions, View, model_samples, remap,
+    ImageSize, Interpolation, Map, Orientation, OutlierPolicy, Perspective, Ray, RemapOptions,
+    Table, TableOptions, View,
+    models::{Ideal, IdealProjection, SampleGrid, model_samples},
+    remap,
 };
 use nalgebra::Point2;
 

@@ -5,8 +5,11 @@
 
 use crate::util::*;
 use lut_core::{
-    DoubleSphere, ExtendedUnified, ImageSize, Intrinsics, KannalaBrandt, LensModel, OCam,
-    OpenCvPinhole, Ray, SampleGrid, Samples, Table, TableOptions, Unified, model_samples,
+    ImageSize, Ray, Samples, Table, TableOptions,
+    models::{
+        DoubleSphere, ExtendedUnified, Intrinsics, KannalaBrandt, LensModel, OCam, OpenCvPinhole,
+        SampleGrid, Unified, model_samples,
+    },
 };
 use nalgebra::Point2;
 
@@ -1287,7 +1290,7 @@ fn samples_reproduce_the_model_to_the_frames_edge_and_stop_at_its_fold() {
     let run = env.lut(["build", "fold.csv", "-o", "fold.lut"]).ok();
     assert_contains(&run.stdout, "(where the lens folds: from 5");
     // Beyond the fold at theta = 0 (about 59.4 degrees there) the table gives no pixel.
-    let fold_0 = lut_core::unfolded_phi_rad(
+    let fold_0 = lut_core::models::unfolded_phi_rad(
         &OpenCvPinhole::new(
             Intrinsics::new(300.0, 300.0, 999.5, 999.5),
             [-0.12, 0.0, 0.0, 0.0, 0.0, 0.0],

@@ -6,7 +6,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use lut_core::{DegreeGrid, Samples, Table, TableOptions};
+use lut_core::{Samples, Table, TableOptions, degree_grid::DegreeGrid};
 use std::sync::OnceLock;
 
 /// A valid `datax.txt`, `datay.txt` pair: an equidistant lens of 120 px per radian, centred

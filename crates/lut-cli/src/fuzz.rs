@@ -11,7 +11,7 @@ use proptest::test_runner::{Config, TestRunner};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use lut_core::{DegreeGrid, Ray, Samples, Table};
+use lut_core::{Ray, Samples, Table, degree_grid::DegreeGrid};
 
 /// One change to an input.
 #[derive(Debug, Clone)]
@@ -218,7 +218,7 @@ fn fuzz_rays_and_control_points() {
         if let Ok(rays) = lut_core::parse_rays(&text) {
             assert!(rays.iter().all(|r| r.ray.phi_rad.is_finite()));
         }
-        let _ = lut_core::parse_control_points(&text);
+        let _ = lut_core::control::parse_control_points(&text);
     });
 }
 
@@ -249,19 +249,19 @@ fn fuzz_lut_files() {
         .and_then(|s| Table::from_samples(&s, &lut_core::TableOptions::default()))
         .expect("a table of the small samples");
     seeds.push(("small.lut".into(), table.to_bytes()));
-    let folding = lut_core::OpenCvPinhole::new(
-        lut_core::Intrinsics::new(60.0, 60.0, 199.5, 199.5),
+    let folding = lut_core::models::OpenCvPinhole::new(
+        lut_core::models::Intrinsics::new(60.0, 60.0, 199.5, 199.5),
         [-0.12, 0.0, 0.0, 0.0, 0.0, 0.0],
         [0.01, -0.02],
         [0.0; 4],
     )
     .and_then(|lens| {
-        let grid = lut_core::SampleGrid {
+        let grid = lut_core::models::SampleGrid {
             phi_step_deg: 10.0,
             theta_step_deg: 30.0,
             max_phi_deg: None,
         };
-        lut_core::model_samples(&lens, lut_core::ImageSize::new(400, 400), &grid)
+        lut_core::models::model_samples(&lens, lut_core::ImageSize::new(400, 400), &grid)
     })
     .and_then(|s| Table::from_samples(&s, &lut_core::TableOptions::default()))
     .expect("a table of a folding model");

@@ -89,7 +89,7 @@ impl DegreeGrid {
 
     /// The grid's points as samples (for [`Table::from_samples`]), skipping missing ones. The
     /// grid repeats rays (theta 360 is theta 0, and every theta of phi 0 is the axis); the
-    /// repeats must agree within [`MERGE_TOLERANCE_PX`] and are then dropped.
+    /// repeats must agree within 1 px and are then dropped.
     pub fn to_samples(&self, image_size: Option<ImageSize>) -> Result<Samples> {
         let agree = |phi: usize, a: usize, b: usize| -> Result<()> {
             if let (Some(p), Some(q)) = (self.get(phi, a), self.get(phi, b)) {

@@ -11,10 +11,18 @@
 //! from +x with y up; pixel `(0, 0)` is the centre of the top-left pixel, y down.
 //!
 //! Besides the perspective view, [`Map::new`] takes any [`View`]: the panoramas
-//! [`Cylindrical`] and [`Equirectangular`] and the ideal [`Fisheye`]. Without a measurement,
-//! [`model_samples`] makes samples from a published [`LensModel`] ([`KannalaBrandt`],
-//! [`OpenCvPinhole`], [`Unified`], [`DoubleSphere`], [`ExtendedUnified`], [`OCam`], [`Ideal`]);
-//! [`Target`] lays out the printable calibration target for a tube.
+//! [`Cylindrical`] and [`Equirectangular`] and the ideal [`Fisheye`].
+//!
+//! The rest is in modules:
+//! - [`models`]: published lens models ([`KannalaBrandt`](models::KannalaBrandt),
+//!   [`OpenCvPinhole`](models::OpenCvPinhole), [`Unified`](models::Unified),
+//!   [`DoubleSphere`](models::DoubleSphere), [`ExtendedUnified`](models::ExtendedUnified),
+//!   [`OCam`](models::OCam), [`Ideal`](models::Ideal)), and
+//!   [`model_samples`](models::model_samples), samples from a model without a measurement;
+//! - [`target`]: the printable calibration target for a tube;
+//! - [`control`]: control points, rays located in a corrected view, against their ideal place;
+//! - [`degree_grid`]: the report's own 1-degree table files;
+//! - [`shader`]: the table and the views in WGSL, for a GPU of one's own.
 //!
 //! This crate does no file I/O and prints nothing: it takes text, bytes and in-memory images and
 //! returns tables, maps and images.
@@ -49,12 +57,12 @@
 //!   parallel with rayon. Without it the crate builds for `wasm32-unknown-unknown`.
 //! - `gpu`: `GpuRemapper` (remap through a map on the GPU) and `GpuCorrector` (map and remap on
 //!   the GPU from the table, for any view with a [`View::shader_view`]), through wgpu. The WGSL
-//!   they share with the web page, [`TABLE_WGSL`], and its uniforms need no feature.
+//!   they share with the web page, [`shader::TABLE_WGSL`], and its uniforms need no feature.
 
 mod baseline;
 mod chroma;
-mod control;
-mod degree_grid;
+pub mod control;
+pub mod degree_grid;
 mod error;
 mod fisheye_view;
 #[cfg(feature = "gpu")]
@@ -62,7 +70,7 @@ mod gpu;
 mod kernel;
 mod loo;
 mod map;
-mod models;
+pub mod models;
 mod panorama;
 mod parallel;
 mod phi_limit;
@@ -70,38 +78,24 @@ mod ray;
 mod remap;
 mod report;
 mod samples;
-mod shader;
+pub mod shader;
 mod stats;
 mod table;
-mod target;
+pub mod target;
 mod view;
 
 pub use chroma::{ChromaSiting, chroma_size};
-pub use control::{
-    CONTROL_COLUMNS, ControlCheck, ControlFrame, ControlPoint, ControlReport, parse_control_points,
-};
-pub use degree_grid::{DegreeGrid, GRID_PHI_COUNT, GRID_THETA_COUNT};
 pub use error::{Error, Line, Result};
 pub use fisheye_view::{Fisheye, FisheyeProjection};
 #[cfg(feature = "gpu")]
 pub use gpu::{GpuCorrector, GpuRemapper};
 pub use map::Map;
-pub use models::{
-    Capped, DoubleSphere, ExtendedUnified, Fidelity, Ideal, IdealProjection, Intrinsics,
-    KannalaBrandt, LensModel, ModelAgreement, OCam, OpenCvPinhole, SampleGrid, Unified,
-    faithful_samples, model_agreement, model_samples, unfolded_phi_rad,
-};
 pub use panorama::{Cylindrical, Equirectangular};
-pub use phi_limit::{PHI_LIMIT_AZIMUTHS, PHI_LIMIT_TOLERANCE_RAD, PhiLimit};
+pub use phi_limit::PhiLimit;
 pub use ray::Ray;
 pub use remap::{Channel, Image, Interpolation, RemapOptions, area_pyramid, remap, remap_into};
 pub use report::{CheckReport, SampleCheck};
-pub use samples::{ImageSize, MERGE_TOLERANCE_PX, RayRow, Sample, Samples, parse_rays};
-pub use shader::{AREA_WGSL, ShaderTable, TABLE_WGSL, TableUniforms, ViewUniforms};
+pub use samples::{ImageSize, RayRow, Sample, Samples, parse_rays};
 pub use stats::ErrorSummary;
-pub use table::{
-    DEFAULT_EXTRAPOLATION_DEG, OUTLIER_FLOOR_PX, OUTLIER_SIGMAS, OutlierPolicy, Table, TableOptions,
-};
-pub use table::{FORMAT_VERSION, MAGIC};
-pub use target::{LineRole, MM_PER_INCH, Target, TargetItem, TargetOptions, TargetPage};
+pub use table::{MAGIC, OutlierPolicy, Table, TableOptions};
 pub use view::{MAX_CANVAS_PIXELS, Mask, Orientation, Perspective, View};

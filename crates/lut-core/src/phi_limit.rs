@@ -42,7 +42,7 @@ impl PhiLimit {
     }
 
     /// The limit from degrees: one value for all azimuths, or one a degree from theta = 0
-    /// ([`PHI_LIMIT_AZIMUTHS`] of them).
+    /// (360 of them).
     pub fn from_degrees(deg: &[f64]) -> Result<Self> {
         match deg.len() {
             1 => Self::from_fn(|_| deg[0].to_radians()),
@@ -69,7 +69,7 @@ impl PhiLimit {
         phi == 0.0 || phi <= self.at(p[1].atan2(p[0]))
     }
 
-    /// Whether `ray` is within the limit, allowing [`PHI_LIMIT_TOLERANCE_RAD`] (the limit is
+    /// Whether `ray` is within the limit, allowing 1e-7 rad (the limit is
     /// written in degrees to 12 decimals, and is linear between whole degrees).
     pub fn admits(&self, ray: Ray) -> bool {
         ray.phi_rad <= self.at(ray.theta_rad) + PHI_LIMIT_TOLERANCE_RAD
@@ -93,7 +93,7 @@ impl PhiLimit {
     }
 
     /// The values in degrees as [`PhiLimit::from_degrees`] reads them: one (the least) if they
-    /// all agree within half of [`PHI_LIMIT_TOLERANCE_RAD`], else one a degree; each to 12
+    /// all agree within 5e-8 rad, else one a degree; each to 12
     /// decimals.
     pub fn degrees(&self) -> Vec<f64> {
         let clean = |rad: f64| (rad.to_degrees() * 1e12).round() / 1e12;

@@ -74,7 +74,7 @@ const PHI_LIMIT_COMMENT: &str = "phi limit:";
 
 impl Samples {
     /// Validates samples: angles in range, pixels finite and inside `image_size` (if given),
-    /// rows for the same ray merged when they agree within [`MERGE_TOLERANCE_PX`] (theta 360 is
+    /// rows for the same ray merged when they agree within 1 px (theta 360 is
     /// theta 0, and every theta of phi 0 is the same ray) and refused when they do not, at least
     /// three rays, not all on one line.
     pub fn new(rows: Vec<Sample>, image_size: Option<ImageSize>) -> Result<Self> {
@@ -102,7 +102,7 @@ impl Samples {
     }
 
     /// The same samples marked as a lens model's exact projections (what
-    /// [`model_samples`](crate::model_samples) gives): the table neither screens them for
+    /// [`model_samples`](crate::models::model_samples) gives): the table neither screens them for
     /// outliers nor lets the report flag any, since their leave-one-out errors measure the
     /// interpolation, not slips. Written and read as the comment `# exact`.
     pub fn exact(mut self) -> Self {

@@ -23,7 +23,7 @@ pub trait View: Sync {
     /// Where a ray appears in the view (possibly off the canvas); `None` for a ray the
     /// geometry cannot show.
     fn pixel(&self, ray: Ray) -> Option<Point2<f64>>;
-    /// The view as a shader draws it ([`TABLE_WGSL`](crate::TABLE_WGSL)); `None` for a view
+    /// The view as a shader draws it ([`TABLE_WGSL`](crate::shader::TABLE_WGSL)); `None` for a view
     /// the shaders do not know (the default).
     fn shader_view(&self) -> Option<ViewUniforms> {
         None

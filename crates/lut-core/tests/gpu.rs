@@ -219,17 +219,17 @@ fn the_gpu_maps_and_corrects_every_view_like_the_cpu() {
     let samyang = include_str!("../../../assets/samyang-12mm/samples.csv");
     // And a pinhole calibration that folds back at 58-62 degrees, by azimuth: the shader keeps
     // to the table's limit by azimuth.
-    let folding = lut_core::OpenCvPinhole::new(
-        lut_core::Intrinsics::new(300.0, 300.0, 999.5, 999.5),
+    let folding = lut_core::models::OpenCvPinhole::new(
+        lut_core::models::Intrinsics::new(300.0, 300.0, 999.5, 999.5),
         [-0.12, 0.0, 0.0, 0.0, 0.0, 0.0],
         [0.01, -0.02],
         [0.0; 4],
     )
     .unwrap();
-    let folding = lut_core::model_samples(
+    let folding = lut_core::models::model_samples(
         &folding,
         lut_core::ImageSize::new(2000, 2000),
-        &lut_core::SampleGrid::default(),
+        &lut_core::models::SampleGrid::default(),
     )
     .unwrap();
     assert!(folding.phi_limit().unwrap().degrees().len() > 1);

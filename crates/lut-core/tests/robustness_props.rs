@@ -1,7 +1,7 @@
 //! Bad input never panics: arbitrary text for the samples parser, damaged `.lut` bytes (with
 //! and without a matching checksum) for the table loader.
 
-use lut_core::{DegreeGrid, Samples, Table, TableOptions};
+use lut_core::{Samples, Table, TableOptions, degree_grid::DegreeGrid};
 use proptest::prelude::*;
 use std::sync::OnceLock;
 

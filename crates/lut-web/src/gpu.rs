@@ -1,11 +1,14 @@
 //! The corrected view on the GPU: the photo and the stored table's residual grid as textures,
-//! the table and the view as uniforms (lut-core's [`ShaderTable`](lut_core::ShaderTable) and
+//! the table and the view as uniforms (lut-core's [`ShaderTable`](lut_core::shader::ShaderTable) and
 //! [`ViewUniforms`]), drawn by lut-core's `TABLE_WGSL` and `view.wgsl` inside egui through an
 //! `egui_wgpu` paint callback.
 
 use crate::views::PageView;
 use eframe::egui_wgpu::{self, RenderState, wgpu};
-use lut_core::{AREA_WGSL, Interpolation, TABLE_WGSL, Table, ViewUniforms};
+use lut_core::{
+    Interpolation, Table,
+    shader::{AREA_WGSL, TABLE_WGSL, ViewUniforms},
+};
 
 /// The uniform block of `view.wgsl`, `Params`.
 #[repr(C)]
@@ -89,7 +92,7 @@ pub fn init(render_state: &RenderState) {
             uniform_entry(0, std::mem::size_of::<ViewParams>()),
             texture_entry(1),
             texture_entry(2),
-            uniform_entry(3, std::mem::size_of::<lut_core::TableUniforms>()),
+            uniform_entry(3, std::mem::size_of::<lut_core::shader::TableUniforms>()),
         ],
     });
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

@@ -4,7 +4,7 @@
 //! `kb4` (Kannala-Brandt), `pinhole`.
 
 use anyhow::{Result, anyhow, bail};
-use lut_core::{
+use lut_core::models::{
     DoubleSphere, ExtendedUnified, Intrinsics, KannalaBrandt, LensModel, OpenCvPinhole,
 };
 use serde_json::Value;

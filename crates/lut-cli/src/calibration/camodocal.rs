@@ -6,7 +6,7 @@
 //! `image_width` and `image_height`.
 
 use anyhow::{Result, anyhow, bail};
-use lut_core::{Intrinsics, LensModel, Unified};
+use lut_core::models::{Intrinsics, LensModel, Unified};
 use yaml_rust2::Yaml;
 
 use super::{Calibration, image_size, opencv_fisheye, opencv_pinhole, yaml_number, yaml_text};

@@ -97,7 +97,7 @@ pub fn read(json: &Value) -> Result<Calibration> {
     }
     let intrinsics = intrinsics_of_matrix(&k, "fisheye_params.camera_matrix")?;
     // u / sx = (fx / sx) x + (skew / sx) y + cx / sx, and v / sy likewise.
-    let intrinsics = lut_core::Intrinsics {
+    let intrinsics = lut_core::models::Intrinsics {
         fx: intrinsics.fx / sx,
         skew: intrinsics.skew / sx,
         cx: intrinsics.cx / sx,
@@ -145,7 +145,7 @@ pub fn read(json: &Value) -> Result<Calibration> {
                 ", radial distortion limit {l} (phi up to {:.2} deg)",
                 l.atan().to_degrees()
             ));
-            Box::new(lut_core::Capped::new(model, l.atan())?)
+            Box::new(lut_core::models::Capped::new(model, l.atan())?)
         }
         None => model,
     };

@@ -3,7 +3,7 @@
 //! (radtan, none), ds and eucm (none).
 
 use anyhow::{Result, anyhow, bail};
-use lut_core::{
+use lut_core::models::{
     DoubleSphere, ExtendedUnified, Intrinsics, KannalaBrandt, LensModel, OpenCvPinhole, Unified,
 };
 use yaml_rust2::Yaml;

@@ -12,7 +12,7 @@ mod ocamcalib;
 mod opencv;
 
 use anyhow::{Result, bail};
-use lut_core::{Intrinsics, KannalaBrandt, LensModel, OpenCvPinhole};
+use lut_core::models::{Intrinsics, KannalaBrandt, LensModel, OpenCvPinhole};
 use std::path::Path;
 
 use crate::cli::{CalibrationFormat as Format, ModelArg};

@@ -4,7 +4,7 @@
 //! convention"), the affine parameters `c d e`, and the image's height and width.
 
 use anyhow::{Result, anyhow, bail};
-use lut_core::OCam;
+use lut_core::models::OCam;
 use nalgebra::Point2;
 
 use super::{Calibration, image_size};

@@ -2,7 +2,10 @@
 //! positions (the report's appendix 3).
 
 use anyhow::{Context, Result, anyhow, bail};
-use lut_core::{ControlFrame, ControlReport, Perspective, parse_control_points};
+use lut_core::{
+    Perspective,
+    control::{ControlFrame, ControlReport, parse_control_points},
+};
 use nalgebra::Point2;
 use serde_json::{Value, json};
 use std::io::Write;

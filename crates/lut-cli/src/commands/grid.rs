@@ -1,7 +1,7 @@
 //! `lut export-grid` and `lut import-grid`: the report's `datax.txt` / `datay.txt` pair.
 
 use anyhow::{Context, Result};
-use lut_core::{DegreeGrid, ImageSize, Table};
+use lut_core::{ImageSize, Table, degree_grid::DegreeGrid};
 use std::io::Write;
 use std::path::Path;
 

@@ -3,9 +3,11 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use lut_core::{
-    ExtendedUnified, Fidelity, Ideal, IdealProjection, ImageSize, Intrinsics, LensModel, OCam,
-    OpenCvPinhole, SampleGrid, Table, TableOptions, faithful_samples, model_agreement,
-    model_samples,
+    ImageSize, Table, TableOptions,
+    models::{
+        ExtendedUnified, Fidelity, Ideal, IdealProjection, Intrinsics, LensModel, OCam,
+        OpenCvPinhole, SampleGrid, faithful_samples, model_agreement, model_samples,
+    },
 };
 use nalgebra::Point2;
 use std::io::Write;
@@ -237,7 +239,7 @@ fn model_from_flags(
         Orthographic => p.ideal(IdealProjection::Orthographic)?,
         KannalaBrandt => {
             let k = p.coefficients(&args.k, "--k", 4)?;
-            Box::new(lut_core::KannalaBrandt::new(
+            Box::new(lut_core::models::KannalaBrandt::new(
                 p.intrinsics()?,
                 [k[0], k[1], k[2], k[3]],
             )?)
@@ -255,14 +257,14 @@ fn model_from_flags(
         Unified => {
             let k = p.coefficients(&args.k, "--k", 2)?;
             let tangential = p.coefficients(&args.p, "--p", 2)?;
-            Box::new(lut_core::Unified::new(
+            Box::new(lut_core::models::Unified::new(
                 p.intrinsics()?,
                 p.need(args.xi, "--xi")?,
                 [k[0], k[1]],
                 [tangential[0], tangential[1]],
             )?)
         }
-        DoubleSphere => Box::new(lut_core::DoubleSphere::new(
+        DoubleSphere => Box::new(lut_core::models::DoubleSphere::new(
             p.intrinsics()?,
             p.need(args.xi, "--xi")?,
             p.need(args.alpha, "--alpha")?,

@@ -1,7 +1,7 @@
 //! `lut target`: the printable calibration target for a tube, as SVG or PDF at true scale.
 
 use anyhow::{Result, anyhow, bail};
-use lut_core::{MM_PER_INCH, Target, TargetItem, TargetOptions, TargetPage};
+use lut_core::target::{MM_PER_INCH, Target, TargetItem, TargetOptions, TargetPage};
 use pdf_writer::{Content, Finish, Name, Pdf, Rect, Ref, Str};
 use std::io::Write;
 use std::path::{Path, PathBuf};

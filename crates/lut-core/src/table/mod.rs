@@ -7,10 +7,9 @@ mod grid;
 mod natural;
 mod outliers;
 
-pub use file::{FORMAT_VERSION, MAGIC};
+pub use file::MAGIC;
 pub(crate) use fit::Fit;
 pub(crate) use outliers::screen;
-pub use outliers::{OUTLIER_FLOOR_PX, OUTLIER_SIGMAS};
 
 use crate::error::{Error, Result};
 use crate::phi_limit::PhiLimit;
@@ -43,7 +42,7 @@ pub struct TableOptions {
     pub outliers: OutlierPolicy,
     /// The largest `phi` the lens sees (half its field of view), degrees, in (0, 180) and not
     /// below the outermost kept sample; rays beyond it have no pixel. Default: the outermost
-    /// sample's `phi` plus [`DEFAULT_EXTRAPOLATION_DEG`], or the outermost sample's for a
+    /// sample's `phi` plus 5 degrees, or the outermost sample's for a
     /// model's exact samples ([`Samples::is_exact`]), which reach as far as the model images.
     pub max_phi_deg: Option<f64>,
 }
@@ -924,7 +923,7 @@ mod tests {
             assert_eq!(old.pixel(ray), t.pixel(ray), "ray {ray:?}");
         }
         // Saved again, it is a file of the current version.
-        assert_eq!(old.to_bytes()[8..12], FORMAT_VERSION.to_le_bytes());
+        assert_eq!(old.to_bytes()[8..12], file::FORMAT_VERSION.to_le_bytes());
         assert_eq!(old.to_bytes(), t.to_bytes());
     }
 
