@@ -275,13 +275,7 @@ fn formats_quality_and_bit_depth() {
     let size = |p: &str| std::fs::metadata(env.path(p)).unwrap().len();
     assert!(size("q30/deep.jpg") * 2 < size("q95/deep.jpg"));
     let q95 = image::open(env.path("q95/deep.jpg")).unwrap().to_rgb8();
-    let mean_diff: f64 = q95
-        .as_raw()
-        .iter()
-        .zip(tiff.to_rgb8().as_raw())
-        .map(|(a, b)| f64::from(a.abs_diff(*b)))
-        .sum::<f64>()
-        / q95.as_raw().len() as f64;
+    let mean_diff = differences(&q95, &tiff.to_rgb8()).mean;
     assert!(
         mean_diff < 3.0,
         "JPEG q95 differs by {mean_diff} grey levels"
@@ -507,15 +501,10 @@ fn gpu_corrects_like_the_cpu_and_refuses_sixteen_bit_photos() {
         let cpu = image::open(env.path(&format!("cpu/{name}")))
             .unwrap()
             .to_rgb8();
-        let max = gpu
-            .as_raw()
-            .iter()
-            .zip(cpu.as_raw())
-            .map(|(a, b)| a.abs_diff(*b))
-            .max();
+        let max = differences(&gpu, &cpu).max;
         // The GPU evaluates the table in f32 at every pixel, a few thousandths of a pixel from
         // the CPU's map: now and then a level apart, never more than two.
-        assert!(max <= Some(2), "{name}: the GPU differs by {max:?} levels");
+        assert!(max <= 2, "{name}: the GPU differs by {max} levels");
     }
     // A 16-bit photo is refused with --gpu, by name, and the others are still corrected.
     let photo = image::open(env.path("shoot/day1/a.jpg")).unwrap();

@@ -62,19 +62,6 @@ fn ffmpeg_remap(env: &TestEnv, input: &str, prefix: &str, output: &str) -> RgbIm
     image::open(env.path(output)).unwrap().to_rgb8()
 }
 
-/// Differences per channel value: (mean, max).
-fn differences(a: &RgbImage, b: &RgbImage) -> (f64, u8) {
-    assert_eq!(a.dimensions(), b.dimensions());
-    let diffs: Vec<u8> = a
-        .as_raw()
-        .iter()
-        .zip(b.as_raw())
-        .map(|(x, y)| x.abs_diff(*y))
-        .collect();
-    let mean = diffs.iter().map(|&d| f64::from(d)).sum::<f64>() / diffs.len() as f64;
-    (mean, diffs.into_iter().max().unwrap_or(0))
-}
-
 fn export(env: &TestEnv, extra: &[&str]) {
     env.lut(
         [
@@ -117,7 +104,7 @@ fn ffmpeg_applies_the_pgm_maps_exactly_as_lut_does() {
     .ok();
     let ours = image::open(env.path("lut/street.png")).unwrap().to_rgb8();
     let theirs = ffmpeg_remap(&env, "street.png", "maps/street", "ffmpeg.png");
-    let (mean, max) = differences(&ours, &theirs);
+    let Differences { mean, max } = differences(&ours, &theirs);
     assert_eq!(max, 0, "ffmpeg differs from lut: mean {mean}, max {max}");
     // The view is not all fill: the comparison means something.
     assert!(ours.pixels().filter(|p| p.0 != [0, 0, 0]).count() > 640 * 480 / 2);
@@ -158,7 +145,7 @@ fn opencv_applies_the_npy_maps_within_one_grey_level() {
     .ok();
     let ours = image::open(env.path("lut/street.png")).unwrap().to_rgb8();
     let theirs = cv2_remap(&env, &python, "street.png", "maps/street", "cv2.png");
-    let (mean, max) = differences(&ours, &theirs);
+    let Differences { mean, max } = differences(&ours, &theirs);
     eprintln!("cv2.remap vs lut bilinear: mean {mean:.4}, max {max} grey levels");
     assert!(
         max <= 1,
@@ -228,7 +215,7 @@ fn redistorting_maps_put_the_view_back_into_the_photo() {
         "back-cv2.png",
     );
     for (tool, back) in [("ffmpeg", &ffmpeg_back), ("cv2", &cv2_back)] {
-        let (mean, _) = differences(&shown(&photo), back);
+        let mean = differences(&shown(&photo), back).mean;
         // Mean over the whole frame; the shown region carries it all.
         let mean_shown = mean * (722.0 * 482.0) / covered as f64;
         eprintln!("{tool}: photo -> view -> photo differs by {mean_shown:.2} grey levels");

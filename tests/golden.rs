@@ -31,15 +31,7 @@ fn golden_street_correction() {
     let golden = image::open(&path)
         .unwrap_or_else(|e| panic!("{GOLDEN}: {e} (LUT_BLESS=1 writes it)"))
         .to_rgb8();
-    assert_eq!(golden.dimensions(), corrected.dimensions());
-    let diffs: Vec<u8> = golden
-        .as_raw()
-        .iter()
-        .zip(corrected.as_raw())
-        .map(|(a, b)| a.abs_diff(*b))
-        .collect();
-    let mean = diffs.iter().map(|&d| f64::from(d)).sum::<f64>() / diffs.len() as f64;
-    let max = diffs.iter().copied().max().unwrap_or(0);
+    let Differences { mean, max } = differences(&golden, &corrected);
     assert!(
         mean < 0.25 && max <= 8,
         "differs from {GOLDEN}: mean {mean:.3}, max {max}"

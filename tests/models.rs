@@ -13,6 +13,17 @@ use lut_core::{
 };
 use nalgebra::Point2;
 
+/// Runs `lut samples ARGS -o x.csv`, which must fail with `message` in its errors.
+#[track_caller]
+fn samples_refused(env: &TestEnv, args: &[&str], message: &str) {
+    let all: Vec<&str> = std::iter::once("samples")
+        .chain(args.iter().copied())
+        .chain(["-o", "x.csv"])
+        .collect();
+    let run = env.lut(all).failed();
+    assert_contains(&run.stderr, message);
+}
+
 /// The largest distance between the samples' pixels and the model's projection of their rays,
 /// and the number of samples.
 fn worst_against(samples: &Samples, model: &dyn LensModel) -> (f64, usize) {
@@ -379,49 +390,28 @@ fn a_gyroflow_profile_is_opencv_fisheye_at_its_calibration_size() {
     assert!(worst < 1e-9 && n > 300, "{worst} {n}");
 
     // A size other than the calibration's, a model flag, a bad number.
-    let run = env
-        .lut([
-            "samples",
-            "--from",
-            "profile.json",
-            "--size",
-            "1920x1080",
-            "-o",
-            "x.csv",
-        ])
-        .failed();
-    assert_contains(
-        &run.stderr,
+    samples_refused(
+        &env,
+        &["--from", "profile.json", "--size", "1920x1080"],
         "--size 1920x1080: profile.json is a calibration of 2704x2028 images",
     );
-    let run = env
-        .lut([
-            "samples",
-            "--from",
-            "profile.json",
-            "--focal",
-            "3",
-            "-o",
-            "x.csv",
-        ])
-        .failed();
-    assert_contains(
-        &run.stderr,
+    samples_refused(
+        &env,
+        &["--from", "profile.json", "--focal", "3"],
         "--focal: with --from the parameters come from the file",
     );
     env.write("bad.json", GYROFLOW.replace("1186.5", "\"wide\""));
-    let run = env
-        .lut(["samples", "--from", "bad.json", "-o", "x.csv"])
-        .failed();
-    assert_contains(
-        &run.stderr,
+    samples_refused(
+        &env,
+        &["--from", "bad.json"],
         "bad.json: fisheye_params.camera_matrix: '\"wide\"' is not a number",
     );
     env.write("broken.json", "{\n  \"calib_dimension\": {\n  oops\n}");
-    let run = env
-        .lut(["samples", "--from", "broken.json", "-o", "x.csv"])
-        .failed();
-    assert_contains(&run.stderr, "broken.json: line 3, column 3: not valid JSON");
+    samples_refused(
+        &env,
+        &["--from", "broken.json"],
+        "broken.json: line 3, column 3: not valid JSON",
+    );
 }
 
 const CAMCHAIN: &str = "\
@@ -552,61 +542,38 @@ fn a_kalibr_camchain_gives_each_camera_its_model() {
         std::fs::read(env.path("default.csv")).unwrap(),
         std::fs::read(env.path("cam0.csv")).unwrap()
     );
-    let run = env
-        .lut([
-            "samples",
-            "--from",
-            "camchain.yaml",
-            "--camera",
-            "cam7",
-            "-o",
-            "x.csv",
-        ])
-        .failed();
-    assert_contains(
-        &run.stderr,
+    samples_refused(
+        &env,
+        &["--from", "camchain.yaml", "--camera", "cam7"],
         "no camera 'cam7' (the camchain has cam0, cam1, cam2, cam3, cam4)",
     );
     env.write(
         "short.yaml",
         CAMCHAIN.replace("[0.6, 1.1, 330.0", "[1.1, 330.0"),
     );
-    let run = env
-        .lut([
-            "samples",
-            "--from",
-            "short.yaml",
-            "--camera",
-            "cam3",
-            "-o",
-            "x.csv",
-        ])
-        .failed();
-    assert_contains(
-        &run.stderr,
+    samples_refused(
+        &env,
+        &["--from", "short.yaml", "--camera", "cam3"],
         "cam3.intrinsics: the eucm model has 6 intrinsics (alpha, beta, fu, fv, pu, pv), found 5",
     );
     env.write(
         "fov.yaml",
         CAMCHAIN.replace("distortion_model: equidistant", "distortion_model: fov"),
     );
-    let run = env
-        .lut([
-            "samples", "--from", "fov.yaml", "--camera", "cam4", "-o", "x.csv",
-        ])
-        .failed();
-    assert_contains(
-        &run.stderr,
+    samples_refused(
+        &env,
+        &["--from", "fov.yaml", "--camera", "cam4"],
         "camera_model 'pinhole' with distortion_model 'fov' is not supported",
     );
     env.write(
         "broken.yaml",
         "cam0:\n  camera_model: [ds\n  intrinsics: 3\n",
     );
-    let run = env
-        .lut(["samples", "--from", "broken.yaml", "-o", "x.csv"])
-        .failed();
-    assert_contains(&run.stderr, "broken.yaml: line 3: not valid YAML");
+    samples_refused(
+        &env,
+        &["--from", "broken.yaml"],
+        "broken.yaml: line 3: not valid YAML",
+    );
 }
 
 /// What OpenCV's `FileStorage` writes for a pinhole calibration (5 coefficients).
@@ -664,11 +631,9 @@ fn opencv_yaml_and_xml_calibrations() {
 
     // Four coefficients: the fisheye or the pinhole model, so --model must say which.
     env.write("cal.xml", OPENCV_XML);
-    let run = env
-        .lut(["samples", "--from", "cal.xml", "-o", "x.csv"])
-        .failed();
-    assert_contains(
-        &run.stderr,
+    samples_refused(
+        &env,
+        &["--from", "cal.xml"],
         "cal.xml: D: 4 coefficients are either OpenCV's fisheye model",
     );
     let run = env
@@ -706,13 +671,9 @@ fn opencv_yaml_and_xml_calibrations() {
 
     // Bad values are named.
     env.write("bad.xml", OPENCV_XML.replace("4.12e+02", "4.12e+0x"));
-    let run = env
-        .lut([
-            "samples", "--from", "bad.xml", "--model", "opencv", "-o", "x.csv",
-        ])
-        .failed();
-    assert_contains(
-        &run.stderr,
+    samples_refused(
+        &env,
+        &["--from", "bad.xml", "--model", "opencv"],
         "bad.xml: line 10: K: '4.12e+0x' is not a number",
     );
     env.write(
@@ -722,18 +683,17 @@ fn opencv_yaml_and_xml_calibrations() {
             "cols: 3\n   dt: d\n   data: [ 9.1e+02,",
         ),
     );
-    let run = env
-        .lut(["samples", "--from", "nine.yml", "-o", "x.csv"])
-        .failed();
-    assert_contains(
-        &run.stderr,
+    samples_refused(
+        &env,
+        &["--from", "nine.yml"],
         "nine.yml: camera_matrix: 3x3 matrix with 8 values in data",
     );
     env.write("cal.ini", "K: 1");
-    let run = env
-        .lut(["samples", "--from", "cal.ini", "-o", "x.csv"])
-        .failed();
-    assert_contains(&run.stderr, "cannot tell the format from the name");
+    samples_refused(
+        &env,
+        &["--from", "cal.ini"],
+        "cannot tell the format from the name",
+    );
 }
 
 #[test]
@@ -778,11 +738,9 @@ fn an_ocamcalib_results_file() {
             &format!("7 {}", invpol.join(" ")),
         ),
     );
-    let run = env
-        .lut(["samples", "--from", "short.txt", "-o", "x.csv"])
-        .failed();
-    assert_contains(
-        &run.stderr,
+    samples_refused(
+        &env,
+        &["--from", "short.txt"],
         "short.txt: line 7: the inverse polynomial starts with its length 7, but 4 coefficients follow",
     );
 }
@@ -846,18 +804,11 @@ fn a_basalt_calibration() {
         let (worst, n) = worst_against(&samples, model);
         assert!(worst < 1e-6 && n > 50, "{cam}: {worst} {n}");
     }
-    let run = env
-        .lut([
-            "samples",
-            "--from",
-            "calib.json",
-            "--camera",
-            "cam3",
-            "-o",
-            "x.csv",
-        ])
-        .failed();
-    assert_contains(&run.stderr, "no camera 'cam3' (the file has 3 camera(s)");
+    samples_refused(
+        &env,
+        &["--from", "calib.json", "--camera", "cam3"],
+        "no camera 'cam3' (the file has 3 camera(s)",
+    );
 }
 
 /// camodocal's camera files as VINS-Fusion ships them (the EuRoC pinhole camera, a MEI camera,
@@ -955,21 +906,20 @@ fn camodocal_camera_files_of_every_model_type() {
     .ok();
     // Bad values name their key.
     env.write("bad.yaml", kb.replace("mu: 230.4", "mu: wide"));
-    let run = env
-        .lut(["samples", "--from", "bad.yaml", "-o", "x.csv"])
-        .failed();
-    assert_contains(
-        &run.stderr,
+    samples_refused(
+        &env,
+        &["--from", "bad.yaml"],
         "projection_parameters.mu: 'wide' is not a number",
     );
     env.write(
         "scaramuzza.yaml",
         kb.replace("KANNALA_BRANDT", "SCARAMUZZA"),
     );
-    let run = env
-        .lut(["samples", "--from", "scaramuzza.yaml", "-o", "x.csv"])
-        .failed();
-    assert_contains(&run.stderr, "model_type 'SCARAMUZZA'");
+    samples_refused(
+        &env,
+        &["--from", "scaramuzza.yaml"],
+        "model_type 'SCARAMUZZA'",
+    );
 }
 
 /// gyroflow's digital lens is refused by name; its radial distortion limit and anamorphic

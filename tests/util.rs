@@ -154,6 +154,34 @@ pub fn assert_contains(text: &str, needle: &str) {
     assert!(text.contains(needle), "{needle:?} missing from:\n{text}");
 }
 
+/// How two 8-bit images of one size differ, channel value by channel value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Differences {
+    /// The mean difference, levels.
+    pub mean: f64,
+    /// The largest difference, levels.
+    pub max: u8,
+}
+
+/// The [`Differences`] of two images of the same size and layout.
+#[track_caller]
+pub fn differences<P: image::Pixel<Subpixel = u8>>(
+    a: &image::ImageBuffer<P, Vec<u8>>,
+    b: &image::ImageBuffer<P, Vec<u8>>,
+) -> Differences {
+    assert_eq!(a.dimensions(), b.dimensions(), "images of different sizes");
+    let (mut sum, mut max) = (0u64, 0u8);
+    for (x, y) in a.as_raw().iter().zip(b.as_raw()) {
+        let d = x.abs_diff(*y);
+        sum += u64::from(d);
+        max = max.max(d);
+    }
+    Differences {
+        mean: sum as f64 / a.as_raw().len().max(1) as f64,
+        max,
+    }
+}
+
 /// Root mean square and maximum of a set of errors.
 pub fn rms_max(errors: &[f64]) -> (f64, f64) {
     let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();

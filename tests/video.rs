@@ -125,17 +125,6 @@ fn frame(env: &TestEnv, clip: &str, n: usize, png: &str) -> RgbImage {
     image::open(env.path(png)).unwrap().to_rgb8()
 }
 
-fn mean_difference(a: &RgbImage, b: &RgbImage) -> f64 {
-    assert_eq!(a.dimensions(), b.dimensions());
-    let sum: u64 = a
-        .as_raw()
-        .iter()
-        .zip(b.as_raw())
-        .map(|(x, y)| u64::from(x.abs_diff(*y)))
-        .sum();
-    sum as f64 / a.as_raw().len() as f64
-}
-
 #[test]
 fn a_clip_keeps_its_frames_timestamps_audio_and_rotation() {
     let Some(env) = clip() else { return };
@@ -202,7 +191,7 @@ fn codec_error(env: &TestEnv, picture: &str) -> f64 {
         .args(["-i", picture, "-c:v", "libx264", "-crf", "23"])
         .args(["-pix_fmt", "yuv420p", "round-trip.mp4"]));
     let back = frame(env, "round-trip.mp4", 0, "round-trip.png");
-    mean_difference(&back, &image::open(env.path(picture)).unwrap().to_rgb8())
+    differences(&back, &image::open(env.path(picture)).unwrap().to_rgb8()).mean
 }
 
 #[test]
@@ -213,7 +202,7 @@ fn a_frame_of_the_corrected_clip_is_the_photo_path_within_the_codecs_own_error()
     undistort(&env, &["frame.png"], "photo", &[]).ok();
     let photo = image::open(env.path("photo/frame.png")).unwrap().to_rgb8();
     let corrected = frame(&env, "out/clip.mp4", 10, "corrected.png");
-    let difference = mean_difference(&corrected, &photo);
+    let difference = differences(&corrected, &photo).mean;
     let codec = codec_error(&env, "photo/frame.png");
     eprintln!("clip against photo path: {difference:.3} levels; codec round trip {codec:.3}");
     assert!(difference < codec, "{difference} >= {codec}");
@@ -256,10 +245,10 @@ fn a_moving_view_turns_the_picture_the_way_its_path_says() {
     let moved5 = frame(&env, "out/clip.mp4", 5, "m5.png");
     let moved15 = frame(&env, "out/clip.mp4", 15, "m15.png");
     let turned = photo(15, "10", "105");
-    let right = mean_difference(&moved15, &turned);
+    let right = differences(&moved15, &turned).mean;
     let codec = codec_error(&env, "yaw10/f15.png");
-    let wrong = mean_difference(&moved15, &photo(15, "-10", "105"));
-    let early = mean_difference(&moved5, &photo(5, "-10", "115"));
+    let wrong = differences(&moved15, &photo(15, "-10", "105")).mean;
+    let early = differences(&moved5, &photo(5, "-10", "115")).mean;
     eprintln!(
         "frame 15: {right:.2} levels from yaw 10, {wrong:.2} from yaw -10; frame 5: {early:.2}; \
          codec {codec:.2}"
@@ -276,7 +265,7 @@ fn a_moving_view_turns_the_picture_the_way_its_path_says() {
         return;
     }
     gpu.ok();
-    let on_gpu = mean_difference(&frame(&env, "gpu/clip.mp4", 15, "g15.png"), &turned);
+    let on_gpu = differences(&frame(&env, "gpu/clip.mp4", 15, "g15.png"), &turned).mean;
     assert!(on_gpu < codec, "{on_gpu} {codec}");
 }
 
