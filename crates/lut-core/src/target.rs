@@ -8,8 +8,7 @@
 //! where the sheet closes on itself). The end cap carries the phi = 0 dot on the axis.
 //!
 //! [`Target::pages`] gives drawings in millimetres, page by page (x right, y down from the
-//! page's top-left corner); [`TargetPage::to_svg`] writes one as SVG at true scale. The command-line
-//! tool writes the same drawings as PDF.
+//! page's top-left corner), as plain data: the command-line tool writes them as SVG and PDF.
 
 use crate::error::{Error, Result};
 
@@ -570,114 +569,6 @@ fn fmt_deg(v: f64) -> String {
     } else {
         format!("{r}")
     }
-}
-
-impl TargetPage {
-    /// The page as an SVG document at true scale (`width="210mm"`, one user unit a
-    /// millimetre). Lines carry `class="ring" data-phi-deg=...`, `class="column"
-    /// data-theta-deg=...` or `class="lens"`, and the root `data-sheet-origin-mm="s,y"`.
-    pub fn to_svg(&self) -> String {
-        let mut s = format!(
-            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n\
-             <svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}mm\" height=\"{h}mm\" \
-             viewBox=\"0 0 {w} {h}\"{origin}>\n\
-             <rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n",
-            w = num(self.width_mm),
-            h = num(self.height_mm),
-            origin = match self.sheet_origin_mm {
-                Some((x, y)) => format!(" data-sheet-origin-mm=\"{},{}\"", num(x), num(y)),
-                None => String::new(),
-            }
-        );
-        for item in &self.items {
-            match item {
-                TargetItem::Line {
-                    from,
-                    to,
-                    width_mm,
-                    dashed,
-                    role,
-                } => {
-                    let class = match role {
-                        LineRole::Ring(phi) => {
-                            format!(" class=\"ring\" data-phi-deg=\"{}\"", num(*phi))
-                        }
-                        LineRole::Column(t) => {
-                            format!(" class=\"column\" data-theta-deg=\"{}\"", num(*t))
-                        }
-                        LineRole::Lens => " class=\"lens\"".into(),
-                        LineRole::Mark => " class=\"mark\"".into(),
-                    };
-                    s += &format!(
-                        "<line{class} x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\" \
-                         stroke-width=\"{}\"{}/>\n",
-                        num(from.0),
-                        num(from.1),
-                        num(to.0),
-                        num(to.1),
-                        num(*width_mm),
-                        if *dashed {
-                            " stroke-dasharray=\"2 1\""
-                        } else {
-                            ""
-                        }
-                    );
-                }
-                TargetItem::Circle {
-                    centre,
-                    radius_mm,
-                    filled,
-                } => {
-                    s += &format!(
-                        "<circle cx=\"{}\" cy=\"{}\" r=\"{}\" {}/>\n",
-                        num(centre.0),
-                        num(centre.1),
-                        num(*radius_mm),
-                        if *filled {
-                            "fill=\"black\""
-                        } else {
-                            "fill=\"none\" stroke=\"black\" stroke-width=\"0.3\""
-                        }
-                    );
-                }
-                TargetItem::Text {
-                    at,
-                    size_mm,
-                    centred,
-                    text,
-                } => {
-                    s += &format!(
-                        "<text x=\"{}\" y=\"{}\" font-family=\"Helvetica, Arial, sans-serif\" \
-                         font-size=\"{}\"{}>{}</text>\n",
-                        num(at.0),
-                        num(at.1),
-                        num(*size_mm),
-                        if *centred {
-                            " text-anchor=\"middle\""
-                        } else {
-                            ""
-                        },
-                        escape_xml(text)
-                    );
-                }
-            }
-        }
-        s += "</svg>\n";
-        s
-    }
-}
-
-/// A coordinate with a micrometre's precision and no trailing zeros.
-fn num(v: f64) -> String {
-    let s = format!("{v:.4}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.into() }
-}
-
-fn escape_xml(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
 }
 
 #[cfg(test)]

@@ -1,7 +1,8 @@
-//! `lut target`: the printable calibration target for a tube, as SVG or PDF at true scale.
+//! `lut target`: the printable calibration target for a tube, as SVG or PDF at true scale: the
+//! two writers of lut-core's drawings side by side.
 
 use anyhow::{Result, anyhow, bail};
-use lut_core::target::{MM_PER_INCH, Target, TargetItem, TargetOptions, TargetPage};
+use lut_core::target::{LineRole, MM_PER_INCH, Target, TargetItem, TargetOptions, TargetPage};
 use pdf_writer::{Content, Finish, Name, Pdf, Rect, Ref, Str};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -54,7 +55,7 @@ pub fn run(args: &TargetArgs, out: &mut dyn Write) -> Result<()> {
     } else if args.page.is_none() {
         check_output(&args.output, &[])?;
         let page = target.whole_sheet();
-        write_atomically(&args.output, |f| Ok(f.write_all(page.to_svg().as_bytes())?))?;
+        write_atomically(&args.output, |f| Ok(f.write_all(to_svg(&page).as_bytes())?))?;
         writeln!(
             out,
             "wrote {}: the {w:.1} x {h:.1} mm sheet and the end cap on one {:.1} x {:.1} mm page",
@@ -75,7 +76,7 @@ pub fn run(args: &TargetArgs, out: &mut dyn Write) -> Result<()> {
             .iter()
             .zip(&names)
             .map(|(page, name)| {
-                Partial::written(name, |f| Ok(f.write_all(page.to_svg().as_bytes())?))
+                Partial::written(name, |f| Ok(f.write_all(to_svg(page).as_bytes())?))
             })
             .collect::<Result<_>>()?;
         commit(parts)?;
@@ -118,6 +119,114 @@ fn parse_page(text: &str) -> Result<(f64, f64)> {
 
 /// Points per millimetre.
 const PT_PER_MM: f32 = (72.0 / MM_PER_INCH) as f32;
+
+/// The page as an SVG document at true scale (`width="210mm"`, one user unit a
+/// millimetre). Lines carry `class="ring" data-phi-deg=...`, `class="column"
+/// data-theta-deg=...` or `class="lens"`, and the root `data-sheet-origin-mm="s,y"`.
+fn to_svg(page: &TargetPage) -> String {
+    let mut s = format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n\
+         <svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}mm\" height=\"{h}mm\" \
+         viewBox=\"0 0 {w} {h}\"{origin}>\n\
+         <rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n",
+        w = num(page.width_mm),
+        h = num(page.height_mm),
+        origin = match page.sheet_origin_mm {
+            Some((x, y)) => format!(" data-sheet-origin-mm=\"{},{}\"", num(x), num(y)),
+            None => String::new(),
+        }
+    );
+    for item in &page.items {
+        match item {
+            TargetItem::Line {
+                from,
+                to,
+                width_mm,
+                dashed,
+                role,
+            } => {
+                let class = match role {
+                    LineRole::Ring(phi) => {
+                        format!(" class=\"ring\" data-phi-deg=\"{}\"", num(*phi))
+                    }
+                    LineRole::Column(t) => {
+                        format!(" class=\"column\" data-theta-deg=\"{}\"", num(*t))
+                    }
+                    LineRole::Lens => " class=\"lens\"".into(),
+                    LineRole::Mark => " class=\"mark\"".into(),
+                    _ => String::new(),
+                };
+                s += &format!(
+                    "<line{class} x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\" \
+                     stroke-width=\"{}\"{}/>\n",
+                    num(from.0),
+                    num(from.1),
+                    num(to.0),
+                    num(to.1),
+                    num(*width_mm),
+                    if *dashed {
+                        " stroke-dasharray=\"2 1\""
+                    } else {
+                        ""
+                    }
+                );
+            }
+            TargetItem::Circle {
+                centre,
+                radius_mm,
+                filled,
+            } => {
+                s += &format!(
+                    "<circle cx=\"{}\" cy=\"{}\" r=\"{}\" {}/>\n",
+                    num(centre.0),
+                    num(centre.1),
+                    num(*radius_mm),
+                    if *filled {
+                        "fill=\"black\""
+                    } else {
+                        "fill=\"none\" stroke=\"black\" stroke-width=\"0.3\""
+                    }
+                );
+            }
+            TargetItem::Text {
+                at,
+                size_mm,
+                centred,
+                text,
+            } => {
+                s += &format!(
+                    "<text x=\"{}\" y=\"{}\" font-family=\"Helvetica, Arial, sans-serif\" \
+                     font-size=\"{}\"{}>{}</text>\n",
+                    num(at.0),
+                    num(at.1),
+                    num(*size_mm),
+                    if *centred {
+                        " text-anchor=\"middle\""
+                    } else {
+                        ""
+                    },
+                    escape_xml(text)
+                );
+            }
+            _ => {}
+        }
+    }
+    s += "</svg>\n";
+    s
+}
+
+/// A coordinate with a micrometre's precision and no trailing zeros.
+fn num(v: f64) -> String {
+    let s = format!("{v:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.into() }
+}
+
+fn escape_xml(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
 
 /// The pages as one PDF, each at true scale, text in the standard Helvetica font.
 fn to_pdf(pages: &[TargetPage]) -> Vec<u8> {
