@@ -197,20 +197,7 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     let start = Instant::now();
     let mut notes = std::io::stderr().lock();
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
-    if args.quality.is_some() && args.format != FormatArg::Jpeg {
-        bail!(
-            "--quality applies to JPEG; PNG, TIFF and WebP are written lossless (use --format jpeg)"
-        );
-    }
-    if args.max_megapixels.is_nan() || args.max_megapixels <= 0.0 {
-        bail!("--max-megapixels {}: must be positive", args.max_megapixels);
-    }
-    if args.suffix.contains(['/', std::path::MAIN_SEPARATOR]) {
-        bail!(
-            "--suffix {}: must not contain a path separator",
-            args.suffix
-        );
-    }
+    check_flags(args)?;
     let settings = Settings::new(args, &mut notes)?;
     drop(notes);
     std::fs::create_dir_all(&args.output)
@@ -247,6 +234,38 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     for (input, reason) in &expanded.problems {
         reporter.failure(&format!("error: {input}: {reason}"));
     }
+    let outcomes = correct_all(&settings, &work, &reporter);
+    interrupt::finishing();
+    reporter.finish();
+    summarise(&work, &outcomes, &expanded.problems, noun, start)
+}
+
+/// Refuses flags that contradict each other or cannot be right.
+fn check_flags(args: &UndistortArgs) -> Result<()> {
+    if args.quality.is_some() && args.format != FormatArg::Jpeg {
+        bail!(
+            "--quality applies to JPEG; PNG, TIFF and WebP are written lossless (use --format jpeg)"
+        );
+    }
+    if args.max_megapixels.is_nan() || args.max_megapixels <= 0.0 {
+        bail!("--max-megapixels {}: must be positive", args.max_megapixels);
+    }
+    if args.suffix.contains(['/', std::path::MAIN_SEPARATOR]) {
+        bail!(
+            "--suffix {}: must not contain a path separator",
+            args.suffix
+        );
+    }
+    Ok(())
+}
+
+/// Corrects every photo and clip of `work`, in list order, and says how each went (not done
+/// for those an interruption left).
+fn correct_all(
+    settings: &Settings,
+    work: &[(&Job, &Plan, bool)],
+    reporter: &Reporter,
+) -> Vec<Outcome> {
     let maps = Maps::default();
     let outcomes: Vec<Mutex<Option<Outcome>>> = work.iter().map(|_| Mutex::new(None)).collect();
     let next = AtomicUsize::new(0);
@@ -264,31 +283,39 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
                     let Some(&(job, plan, clip)) = work.get(index) else {
                         break;
                     };
-                    let outcome = process(&settings, &maps, job, plan, clip, &reporter);
+                    let outcome = process(settings, &maps, job, plan, clip, reporter);
                     reporter.advance();
                     *outcomes[index].lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
                 }
             });
         }
     });
-    interrupt::finishing();
-    reporter.finish();
-
-    let outcomes: Vec<Outcome> = outcomes
+    outcomes
         .into_iter()
         .map(|o| {
             o.into_inner()
                 .unwrap_or_else(|e| e.into_inner())
                 .unwrap_or(Outcome::NotDone)
         })
-        .collect();
+        .collect()
+}
+
+/// Writes the batch's summary (what was corrected, skipped, failed or not done, and the
+/// problems with the inputs) and gives the exit code.
+fn summarise(
+    work: &[(&Job, &Plan, bool)],
+    outcomes: &[Outcome],
+    problems: &[(String, String)],
+    noun: &str,
+    start: Instant,
+) -> Result<ExitCode> {
     let count = |f: fn(&Outcome) -> bool| outcomes.iter().filter(|o| f(o)).count();
     let corrected = count(|o| matches!(o, Outcome::Corrected));
     let skipped = count(|o| matches!(o, Outcome::Skipped));
     let not_done = count(|o| matches!(o, Outcome::NotDone));
     let failures: Vec<(&Job, &str)> = work
         .iter()
-        .zip(&outcomes)
+        .zip(outcomes)
         .filter_map(|((job, _, _), o)| match o {
             Outcome::Failed(reason) => Some((*job, reason.as_str())),
             _ => None,
@@ -312,18 +339,14 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     if !failures.is_empty() {
         write!(log, ", {} failed", failures.len())?;
     }
-    if !expanded.problems.is_empty() {
-        write!(
-            log,
-            ", and {} problem(s) with the inputs",
-            expanded.problems.len()
-        )?;
+    if !problems.is_empty() {
+        write!(log, ", and {} problem(s) with the inputs", problems.len())?;
     }
     writeln!(log, ", in {:.2} s", start.elapsed().as_secs_f64())?;
     for (job, reason) in &failures {
         writeln!(log, "  failed: {}: {reason}", job.input.display())?;
     }
-    for (input, reason) in &expanded.problems {
+    for (input, reason) in problems {
         writeln!(log, "  input: {input}: {reason}")?;
     }
     let leftovers = crate::outputs::unclaimed_leftovers();
@@ -345,7 +368,7 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
         )?;
         return Ok(interrupt::exit_code());
     }
-    Ok(if failures.is_empty() && expanded.problems.is_empty() {
+    Ok(if failures.is_empty() && problems.is_empty() {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE
