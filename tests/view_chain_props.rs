@@ -10,13 +10,13 @@ use proptest::prelude::*;
 use std::sync::OnceLock;
 
 /// The largest error of the table against the lens for rays inside the samples' field
-/// (phi <= 90) whose pixel lies at least 1 px inside the image: ARCHITECTURE.md measures
-/// 0.00000 px (Kannala-Brandt) and 0.0096 px (Mei) there.
+/// (phi <= 90) whose pixel lies at least 1 px inside the image: BENCHMARKS.md, "Accuracy",
+/// measures 0.00000 px (Kannala-Brandt) and 0.0096 px (Mei) there.
 const SYMMETRIC_TOLERANCE_PX: f64 = 1e-3;
 const ASYMMETRIC_TOLERANCE_PX: f64 = 0.03;
-/// The `Map` computes exact positions on a node grid and interpolates between them, promising
-/// 5e-3 px at each cell's check pixels (`INTERPOLATION_TOLERANCE_PX` in lut-core's map.rs);
-/// elsewhere in a cell it may be a little further off.
+/// The `Map` computes exact positions on a node grid and splines between them only where its
+/// error bound stays within 1/128 px (`INTERPOLATION_TOLERANCE_PX` in lut-core's map.rs); the
+/// test allows a little more.
 const MAP_TOLERANCE_PX: f64 = 0.01;
 
 type Case = (Box<dyn Lens + Send + Sync>, Table, f64);

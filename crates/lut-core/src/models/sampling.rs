@@ -1028,7 +1028,7 @@ mod tests {
         }
     }
 
-    /// The figures of ARCHITECTURE's "Outliers": `cargo test -p lut-core --release --lib
+    /// The figures of BENCHMARKS.md, "Outlier screening": `cargo test -p lut-core --release --lib
     /// measure_screening -- --ignored --nocapture`.
     #[test]
     #[ignore = "a measurement, not a test"]
