@@ -347,111 +347,9 @@ impl LutApp {
     }
 
     fn controls(&mut self, ui: &mut egui::Ui) {
-        ui.horizontal_wrapped(|ui| {
-            if ui.button("Open photo / samples / .lut…").clicked() {
-                pick_files(ui.ctx(), &self.inbox);
-            }
-            let current = self.demo.map_or("your files", Demo::label);
-            egui::ComboBox::from_label("demo")
-                .selected_text(current)
-                .show_ui(ui, |ui| {
-                    for d in [Demo::Street, Demo::FcE8] {
-                        if ui
-                            .selectable_label(self.demo == Some(d), d.label())
-                            .clicked()
-                        {
-                            self.jobs.push(Job::Demo(d));
-                        }
-                    }
-                });
-            let (w, h) = (self.settings.width, self.settings.height);
-            let download = ui.add_enabled(
-                self.ready.is_some(),
-                egui::Button::new(format!("Download PNG ({w}x{h})")),
-            );
-            self.download_rect = Some(download.rect);
-            if download.clicked() {
-                self.jobs.push(Job::Download);
-            }
-            if !self.jobs.is_empty() {
-                ui.spinner();
-                ui.label("working…");
-            }
-        });
-        ui.horizontal_wrapped(|ui| {
-            let s = &mut self.settings;
-            egui::ComboBox::from_label("view")
-                .selected_text(s.kind.label())
-                .show_ui(ui, |ui| {
-                    for kind in ViewKind::ALL {
-                        ui.selectable_value(&mut s.kind, kind, kind.label());
-                    }
-                });
-            s.fov_deg = s.fov_deg.min(s.kind.max_fov_deg());
-            let fov_name = if s.kind.has_radius() {
-                "FOV (deg)"
-            } else {
-                "horizontal FOV (deg)"
-            };
-            let fov = ui.add(
-                egui::Slider::new(&mut s.fov_deg, 1.0..=s.kind.max_fov_deg())
-                    .text(fov_name)
-                    .fixed_decimals(1),
-            );
-            self.fov_slider_rect = Some(fov.rect);
-            ui.add_enabled(
-                s.kind.has_radius(),
-                egui::Slider::new(&mut s.radius_px, 10.0..=2000.0)
-                    .logarithmic(true)
-                    .text("radius W (px)")
-                    .fixed_decimals(0),
-            );
-            ui.label("canvas");
-            ui.add(
-                egui::DragValue::new(&mut s.width)
-                    .range(16..=8192)
-                    .suffix(" px"),
-            );
-            ui.label("x");
-            ui.add(
-                egui::DragValue::new(&mut s.height)
-                    .range(16..=8192)
-                    .suffix(" px"),
-            );
-        });
-        ui.horizontal_wrapped(|ui| {
-            let s = &mut self.settings;
-            ui.add(
-                egui::DragValue::new(&mut s.yaw_deg)
-                    .range(-180.0..=180.0)
-                    .speed(0.5)
-                    .prefix("yaw ")
-                    .suffix("°"),
-            );
-            ui.add(
-                egui::DragValue::new(&mut s.pitch_deg)
-                    .range(-90.0..=90.0)
-                    .speed(0.5)
-                    .prefix("pitch ")
-                    .suffix("°"),
-            );
-            if ui.button("look ahead").clicked() {
-                s.yaw_deg = 0.0;
-                s.pitch_deg = 0.0;
-            }
-            ui.add_enabled(
-                s.kind.has_radius(),
-                egui::Checkbox::new(&mut s.circle_mask, "circle mask"),
-            );
-            egui::ComboBox::from_label("sampling")
-                .selected_text(interpolation_name(s.interpolation))
-                .show_ui(ui, |ui| {
-                    for i in Interpolation::ALL {
-                        ui.selectable_value(&mut s.interpolation, i, interpolation_name(i));
-                    }
-                });
-            ui.checkbox(&mut self.show_samples, "sample points");
-        });
+        ui.horizontal_wrapped(|ui| self.file_row(ui));
+        ui.horizontal_wrapped(|ui| self.view_row(ui));
+        ui.horizontal_wrapped(|ui| self.orientation_row(ui));
         ui.horizontal_wrapped(|ui| {
             ui.small(self.describe());
         });
@@ -466,6 +364,117 @@ impl LutApp {
                 }
             });
         }
+    }
+
+    /// Opening files, the demos, the download and the spinner.
+    fn file_row(&mut self, ui: &mut egui::Ui) {
+        if ui.button("Open photo / samples / .lut…").clicked() {
+            pick_files(ui.ctx(), &self.inbox);
+        }
+        let current = self.demo.map_or("your files", Demo::label);
+        egui::ComboBox::from_label("demo")
+            .selected_text(current)
+            .show_ui(ui, |ui| {
+                for d in [Demo::Street, Demo::FcE8] {
+                    if ui
+                        .selectable_label(self.demo == Some(d), d.label())
+                        .clicked()
+                    {
+                        self.jobs.push(Job::Demo(d));
+                    }
+                }
+            });
+        let (w, h) = (self.settings.width, self.settings.height);
+        let download = ui.add_enabled(
+            self.ready.is_some(),
+            egui::Button::new(format!("Download PNG ({w}x{h})")),
+        );
+        self.download_rect = Some(download.rect);
+        if download.clicked() {
+            self.jobs.push(Job::Download);
+        }
+        if !self.jobs.is_empty() {
+            ui.spinner();
+            ui.label("working…");
+        }
+    }
+
+    /// The view's kind, FOV, radius and canvas.
+    fn view_row(&mut self, ui: &mut egui::Ui) {
+        let s = &mut self.settings;
+        egui::ComboBox::from_label("view")
+            .selected_text(s.kind.label())
+            .show_ui(ui, |ui| {
+                for kind in ViewKind::ALL {
+                    ui.selectable_value(&mut s.kind, kind, kind.label());
+                }
+            });
+        s.fov_deg = s.fov_deg.min(s.kind.max_fov_deg());
+        let fov_name = if s.kind.has_radius() {
+            "FOV (deg)"
+        } else {
+            "horizontal FOV (deg)"
+        };
+        let fov = ui.add(
+            egui::Slider::new(&mut s.fov_deg, 1.0..=s.kind.max_fov_deg())
+                .text(fov_name)
+                .fixed_decimals(1),
+        );
+        self.fov_slider_rect = Some(fov.rect);
+        ui.add_enabled(
+            s.kind.has_radius(),
+            egui::Slider::new(&mut s.radius_px, 10.0..=2000.0)
+                .logarithmic(true)
+                .text("radius W (px)")
+                .fixed_decimals(0),
+        );
+        ui.label("canvas");
+        ui.add(
+            egui::DragValue::new(&mut s.width)
+                .range(16..=8192)
+                .suffix(" px"),
+        );
+        ui.label("x");
+        ui.add(
+            egui::DragValue::new(&mut s.height)
+                .range(16..=8192)
+                .suffix(" px"),
+        );
+    }
+
+    /// Where the view looks, its mask, the sampling and the sample points.
+    fn orientation_row(&mut self, ui: &mut egui::Ui) {
+        let s = &mut self.settings;
+        ui.add(
+            egui::DragValue::new(&mut s.yaw_deg)
+                .range(-180.0..=180.0)
+                .speed(0.5)
+                .prefix("yaw ")
+                .suffix("°"),
+        );
+        ui.add(
+            egui::DragValue::new(&mut s.pitch_deg)
+                .range(-90.0..=90.0)
+                .speed(0.5)
+                .prefix("pitch ")
+                .suffix("°"),
+        );
+        if ui.button("look ahead").clicked() {
+            s.yaw_deg = 0.0;
+            s.pitch_deg = 0.0;
+        }
+        ui.add_enabled(
+            s.kind.has_radius(),
+            egui::Checkbox::new(&mut s.circle_mask, "circle mask"),
+        );
+        egui::ComboBox::from_label("sampling")
+            .selected_text(interpolation_name(s.interpolation))
+            .show_ui(ui, |ui| {
+                for i in Interpolation::ALL {
+                    ui.selectable_value(&mut s.interpolation, i, interpolation_name(i));
+                }
+            });
+        ui.checkbox(&mut self.show_samples, "sample points");
     }
 
     fn describe(&self) -> String {
