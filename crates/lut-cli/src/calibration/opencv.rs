@@ -103,13 +103,60 @@ pub fn read_xml(text: &str, model: Option<ModelArg>) -> Result<Calibration> {
             root.tag_name().name()
         );
     }
-    let child = |name: &str| {
-        root.children()
-            .find(|n| n.is_element() && n.tag_name().name() == name)
+    let xml = Storage { doc: &doc, root };
+    let matrix_key = MATRIX_KEYS
+        .iter()
+        .find(|k| xml.child(k).is_some())
+        .ok_or_else(|| {
+            anyhow!(
+                "no camera matrix: expected one of <{}>",
+                MATRIX_KEYS.join(">, <")
+            )
+        })?;
+    let distortion_key = DISTORTION_KEYS
+        .iter()
+        .find(|k| xml.child(k).is_some())
+        .ok_or_else(|| {
+            anyhow!(
+                "no distortion coefficients: expected one of <{}>",
+                DISTORTION_KEYS.join(">, <")
+            )
+        })?;
+    let size = xml.size()?;
+    let found = Found {
+        matrix_key: matrix_key.to_string(),
+        matrix: xml.matrix(matrix_key)?,
+        distortion_key: distortion_key.to_string(),
+        distortion: xml.matrix(distortion_key)?,
+        size,
+        model_name: xml
+            .child("distortion_model")
+            .and_then(|n| n.text())
+            .map(|t| t.trim().to_owned()),
     };
-    let line_of = |n: roxmltree::Node| doc.text_pos_at(n.range().start).row;
-    // The numbers of an element's text; a bad one is reported at its own line.
-    let numbers = |n: roxmltree::Node, key: &str| -> Result<Vec<f64>> {
+    calibration(found, model, "OpenCV XML")
+}
+
+/// An OpenCV `FileStorage` XML document, read element by element with the lines of errors.
+struct Storage<'a, 'input> {
+    doc: &'a roxmltree::Document<'input>,
+    root: roxmltree::Node<'a, 'input>,
+}
+
+impl<'a, 'input> Storage<'a, 'input> {
+    /// The top-level element `name`.
+    fn child(&self, name: &str) -> Option<roxmltree::Node<'a, 'input>> {
+        self.root
+            .children()
+            .find(|n| n.is_element() && n.tag_name().name() == name)
+    }
+
+    fn line_of(&self, n: roxmltree::Node) -> u32 {
+        self.doc.text_pos_at(n.range().start).row
+    }
+
+    /// The numbers of an element's text; a bad one is reported at its own line.
+    fn numbers(&self, n: roxmltree::Node, key: &str) -> Result<Vec<f64>> {
         let Some(text_node) = n.first_child().filter(|c| c.is_text()) else {
             return Ok(Vec::new());
         };
@@ -124,88 +171,62 @@ pub fn read_xml(text: &str, model: Option<ModelArg>) -> Result<Calibration> {
             let Some(value) = value else {
                 bail!(
                     "line {}: {key}: '{token}' is not a number",
-                    doc.text_pos_at(start + token_start).row
+                    self.doc.text_pos_at(start + token_start).row
                 );
             };
             values.push(value);
             rest = &rest[at + token.len()..];
         }
         Ok(values)
-    };
-    let matrix = |key: &str| -> Result<Vec<f64>> {
-        let node = child(key).expect("found above");
-        match node
-            .children()
-            .find(|n| n.is_element() && n.tag_name().name() == "data")
+    }
+
+    /// The values of the top-level matrix `key` (an element found before): its `<data>`,
+    /// checked against its `<rows>` and `<cols>`, or its own text.
+    fn matrix(&self, key: &str) -> Result<Vec<f64>> {
+        let node = self.child(key).expect("found above");
+        let element = |name: &str| {
+            node.children()
+                .find(|n| n.is_element() && n.tag_name().name() == name)
+        };
+        let Some(data) = element("data") else {
+            return self.numbers(node, key);
+        };
+        let values = self.numbers(data, key)?;
+        let dim = |name: &str| {
+            element(name)
+                .and_then(|n| n.text())
+                .and_then(|t| t.trim().parse::<usize>().ok())
+        };
+        if let (Some(r), Some(c)) = (dim("rows"), dim("cols"))
+            && r * c != values.len()
         {
-            Some(data) => {
-                let values = numbers(data, key)?;
-                let dim = |name: &str| {
-                    node.children()
-                        .find(|n| n.is_element() && n.tag_name().name() == name)
-                        .and_then(|n| n.text())
-                        .and_then(|t| t.trim().parse::<usize>().ok())
-                };
-                if let (Some(r), Some(c)) = (dim("rows"), dim("cols"))
-                    && r * c != values.len()
-                {
-                    bail!(
-                        "line {}: {key}: {r}x{c} matrix with {} values",
-                        line_of(node),
-                        values.len()
-                    );
-                }
-                Ok(values)
+            bail!(
+                "line {}: {key}: {r}x{c} matrix with {} values",
+                self.line_of(node),
+                values.len()
+            );
+        }
+        Ok(values)
+    }
+
+    /// `image_width` and `image_height`, both or neither.
+    fn size(&self) -> Result<Option<(u32, u32)>> {
+        let one = |n: roxmltree::Node, k: &str| -> Result<f64> {
+            match self.numbers(n, k)?[..] {
+                [v] => Ok(v),
+                _ => bail!("line {}: {k}: expected one number", self.line_of(n)),
             }
-            None => numbers(node, key),
-        }
-    };
-    let matrix_key = MATRIX_KEYS
-        .iter()
-        .find(|k| child(k).is_some())
-        .ok_or_else(|| {
-            anyhow!(
-                "no camera matrix: expected one of <{}>",
-                MATRIX_KEYS.join(">, <")
-            )
-        })?;
-    let distortion_key = DISTORTION_KEYS
-        .iter()
-        .find(|k| child(k).is_some())
-        .ok_or_else(|| {
-            anyhow!(
-                "no distortion coefficients: expected one of <{}>",
-                DISTORTION_KEYS.join(">, <")
-            )
-        })?;
-    let size = match (child("image_width"), child("image_height")) {
-        (Some(w), Some(h)) => {
-            let n = |n: roxmltree::Node, k: &str| -> Result<f64> {
-                match numbers(n, k)?[..] {
-                    [v] => Ok(v),
-                    _ => bail!("line {}: {k}: expected one number", line_of(n)),
-                }
-            };
-            Some(image_size(
-                n(w, "image_width")?,
-                n(h, "image_height")?,
+        };
+        match (self.child("image_width"), self.child("image_height")) {
+            (Some(w), Some(h)) => Ok(Some(image_size(
+                one(w, "image_width")?,
+                one(h, "image_height")?,
                 "image_width/height",
-            )?)
+            )?)),
+            (None, None) => Ok(None),
+            _ => bail!("only one of image_width and image_height"),
         }
-        (None, None) => None,
-        _ => bail!("only one of image_width and image_height"),
-    };
-    let found = Found {
-        matrix_key: matrix_key.to_string(),
-        matrix: matrix(matrix_key)?,
-        distortion_key: distortion_key.to_string(),
-        distortion: matrix(distortion_key)?,
-        size,
-        model_name: child("distortion_model")
-            .and_then(|n| n.text())
-            .map(|t| t.trim().to_owned()),
-    };
-    calibration(found, model, "OpenCV XML")
+    }
 }
 
 fn calibration(found: Found, model: Option<ModelArg>, format: &str) -> Result<Calibration> {
