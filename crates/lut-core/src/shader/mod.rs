@@ -1,7 +1,8 @@
 //! The table and the views as shaders evaluate them: [`TABLE_WGSL`], the WGSL that turns a
 //! view's pixel into a ray and a ray into the table's photo position, with the CPU's formulas in
 //! `f32`, and the uniforms it reads, as plain data ([`TableUniforms`] from
-//! [`Table::shader_table`], [`ViewUniforms`] from [`View::shader_view`]). The `gpu` feature's
+//! [`Table::shader_table`], [`ViewUniforms`] from
+//! [`View::shader_view`](crate::View::shader_view)). The `gpu` feature's
 //! [`GpuCorrector`](crate::GpuCorrector) and the web page both draw with it.
 
 use crate::phi_limit::PHI_LIMIT_AZIMUTHS;
