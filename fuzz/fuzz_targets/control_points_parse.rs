@@ -4,7 +4,10 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use lut_core::{Perspective, control::{ControlFrame, ControlReport, parse_control_points}};
+use lut_core::{
+    Perspective,
+    control::{ControlFrame, ControlReport, parse_control_points},
+};
 
 fuzz_target!(|text: &str| {
     let Ok(points) = parse_control_points(text) else {
