@@ -11,7 +11,21 @@ pub(crate) fn leave_one_out<F>(samples: &[Sample], predict: F) -> Vec<Option<Vec
 where
     F: Fn(&[Sample], &Sample) -> Option<Point2<f64>> + Sync + Send,
 {
-    map_range(samples.len(), |i| {
+    let all: Vec<usize> = (0..samples.len()).collect();
+    leave_one_out_at(samples, &all, predict)
+}
+
+/// [`leave_one_out`] of the samples at `indices` only, in that order.
+pub(crate) fn leave_one_out_at<F>(
+    samples: &[Sample],
+    indices: &[usize],
+    predict: F,
+) -> Vec<Option<Vector2<f64>>>
+where
+    F: Fn(&[Sample], &Sample) -> Option<Point2<f64>> + Sync + Send,
+{
+    map_range(indices.len(), |k| {
+        let i = indices[k];
         let others: Vec<Sample> = samples
             .iter()
             .enumerate()

@@ -2,6 +2,7 @@
 
 use super::base_model::LeaveOneOutBase;
 use super::fit::Fit;
+use crate::loo::leave_one_out_at;
 use crate::parallel::map_range;
 use crate::samples::{Sample, Samples};
 use crate::stats::median;
@@ -72,14 +73,9 @@ fn local_loo_errors(samples: &[Sample], indices: &[usize]) -> Option<Vec<Option<
 /// Leave-one-out errors by refitting without each sample at `indices`: the definition, for
 /// small sets.
 fn refit_loo_errors(samples: &[Sample], indices: &[usize]) -> Vec<Option<Vector2<f64>>> {
-    map_range(indices.len(), |k| {
-        let i = indices[k];
-        let others: Vec<Sample> = (0..samples.len())
-            .filter(|&j| j != i)
-            .map(|j| samples[j])
-            .collect();
-        let fit = Fit::new(&others).ok()?;
-        Some(fit.query().pixel(samples[i].ray.azimuthal()) - samples[i].pixel)
+    leave_one_out_at(samples, indices, |others, s| {
+        let fit = Fit::new(others).ok()?;
+        Some(fit.query().pixel(s.ray.azimuthal()))
     })
 }
 
