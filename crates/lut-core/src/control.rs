@@ -234,7 +234,9 @@ impl ControlReport {
                 ControlCheck {
                     point: *p,
                     ideal,
-                    error_px: ideal.map(|q| (p.measured - q).norm()),
+                    error_px: ideal
+                        .map(|q| (p.measured - q).norm())
+                        .filter(|e| e.is_finite()),
                 }
             })
             .collect();

@@ -14,8 +14,8 @@ pub struct SampleCheck {
     /// The sample.
     pub sample: Sample,
     /// How far the table built from the other samples puts this ray from where it was
-    /// measured, pixels; `None` where no prediction could be made. For an outlier, "the other
-    /// samples" are the samples that are not outliers.
+    /// measured, pixels; `None` where no finite prediction could be made. For an outlier, "the
+    /// other samples" are the samples that are not outliers.
     pub loo_error_px: Option<f64>,
     /// The same error as a vector, pixels: where the table built from the other samples puts
     /// this ray minus where it was measured (`loo_error_px` is its length); `None` where no
@@ -69,7 +69,8 @@ impl CheckReport {
                         query.as_mut().map(|q| q.pixel(s.ray.azimuthal()) - s.pixel),
                         baseline
                             .as_ref()
-                            .map(|b| (b.pixel(&s.ray) - s.pixel).norm()),
+                            .map(|b| (b.pixel(&s.ray) - s.pixel).norm())
+                            .filter(|e| e.is_finite()),
                     )
                 } else {
                     let (table, base) = kept_errors.next().expect("one error per kept sample");
@@ -77,7 +78,7 @@ impl CheckReport {
                 };
                 SampleCheck {
                     sample: *s,
-                    loo_error_px: loo_residual_px.map(|e| e.norm()),
+                    loo_error_px: loo_residual_px.map(|e| e.norm()).filter(|e| e.is_finite()),
                     loo_residual_px,
                     baseline_loo_error_px,
                     outlier: is_outlier(i),
@@ -89,6 +90,7 @@ impl CheckReport {
             .iter()
             .flatten()
             .map(|e| e.norm())
+            .filter(|e| e.is_finite())
             .collect();
         let baseline: Vec<f64> = baseline_loo.iter().flatten().copied().collect();
         CheckReport {
@@ -136,10 +138,11 @@ impl Table {
     }
 }
 
+/// The baseline's leave-one-out error lengths; `None` where there is no finite prediction.
 fn baseline_loo_errors(samples: &[Sample]) -> Vec<Option<f64>> {
     RadialPolynomial::leave_one_out(samples)
         .into_iter()
-        .map(|e| e.map(|e| e.norm()))
+        .map(|e| e.map(|e| e.norm()).filter(|e| e.is_finite()))
         .collect()
 }
 
