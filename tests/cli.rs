@@ -26,6 +26,11 @@ fn build_reports_outliers_and_writes_a_table() {
         std::fs::read(samples).unwrap(),
         std::fs::read(asset("fc-e8-samples.csv")).unwrap()
     );
+    // The hand-read samples' noise is estimated and smoothed.
+    assert_contains(
+        &run.stdout,
+        "smoothing: weight 3.16, chosen by leave-one-out; estimated noise 0.303 px per coordinate",
+    );
     // Nothing but the input and the table in the folder.
     assert_eq!(env.list("."), ["fc-e8.csv", "fc-e8.lut"]);
 }
@@ -34,10 +39,17 @@ fn build_reports_outliers_and_writes_a_table() {
 fn lookup_prints_pixels_and_leaves_uncovered_rays_empty() {
     let env = TestEnv::new();
     env.copy_asset("fc-e8-samples.csv", "fc-e8.csv");
-    env.lut(["build", "fc-e8.csv", "-o", "t.lut"]).ok();
+    // Unsmoothed, so that the table passes through the samples.
+    env.lut(["build", "fc-e8.csv", "-o", "t.lut", "--smoothing", "0"])
+        .ok();
     env.write("rays.csv", "phi_deg,theta_deg\n0,0\n20,0\n120,45\n");
     for table in ["t.lut", "fc-e8.csv"] {
-        let run = env.lut(["lookup", table, "rays.csv"]).ok();
+        let run = if table.ends_with(".csv") {
+            env.lut(["lookup", table, "rays.csv", "--smoothing", "0"])
+        } else {
+            env.lut(["lookup", table, "rays.csv"])
+        }
+        .ok();
         if table.ends_with(".csv") {
             assert_contains(
                 &run.stderr,
@@ -476,4 +488,71 @@ fn undistort_notes_samples_without_an_image_size() {
     let run = env.lut(args).ok();
     assert_contains(&run.stderr, "nosize.csv: the samples declare no image size");
     assert_eq!(image::open(env.path("out/street.png")).unwrap().width(), 64);
+}
+
+#[test]
+fn smoothing_is_stated_or_left_out_by_flag() {
+    let env = TestEnv::new();
+    env.copy_asset("fc-e8-samples.csv", "fc-e8.csv");
+    let run = env.lut(["check", "fc-e8.csv", "--smoothing", "50"]).ok();
+    assert_contains(
+        &run.stdout,
+        "smoothing: weight 50 (--smoothing); estimated noise",
+    );
+    let run = env.lut(["check", "fc-e8.csv", "--smoothing", "0"]).ok();
+    assert_contains(&run.stdout, "smoothing: none (--smoothing)\n");
+    assert_contains(&run.stdout, "mean 0.491 px");
+    // --exact: nothing screened (the three slips stay) and nothing smoothed.
+    let run = env
+        .lut(["build", "fc-e8.csv", "-o", "exact.lut", "--exact"])
+        .ok();
+    assert_contains(&run.stdout, "outliers: not screened");
+    assert_contains(&run.stdout, "smoothing: none: the samples are exact\n");
+    let run = env.lut(["check", "fc-e8.csv", "--json"]).ok();
+    let json: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    let smoothing = &json["summary"]["smoothing"];
+    assert_eq!(smoothing["reason"], "chosen");
+    assert!(smoothing["weight"].as_f64().unwrap() > 0.0, "{smoothing}");
+    // Bad weights name the flag; a built table refuses them.
+    for bad in ["-1", "nan", "inf"] {
+        let run = env
+            .lut(["build", "fc-e8.csv", "-o", "t.lut", "--smoothing", bad])
+            .failed();
+        assert_contains(
+            &run.stderr,
+            &format!("--smoothing {}", bad.replace("nan", "NaN")),
+        );
+    }
+    // A usage error (clap's exit status 2).
+    let run = env.lut([
+        "build",
+        "fc-e8.csv",
+        "-o",
+        "t.lut",
+        "--smoothing",
+        "1",
+        "--exact",
+    ]);
+    assert_eq!(run.status.code(), Some(2), "{}", run.stderr);
+    assert_contains(&run.stderr, "cannot be used with");
+    env.write("rays.csv", "phi_deg,theta_deg\n0,0\n");
+    let run = env
+        .lut(["lookup", "exact.lut", "rays.csv", "--smoothing", "1"])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "--exact and --smoothing apply when a table is built",
+    );
+    // Too few samples for a stated weight: the error says how many it takes.
+    env.write(
+        "few.csv",
+        "phi_deg,theta_deg,x,y\n0,0,100,100\n10,0,120,100\n10,90,100,80\n10,180,80,100\n",
+    );
+    let run = env
+        .lut(["build", "few.csv", "-o", "few.lut", "--smoothing", "1"])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "smoothing takes 48 to 1000 samples, and the table keeps 4",
+    );
 }

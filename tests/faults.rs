@@ -509,12 +509,20 @@ fn lookup_reads_standard_input_and_build_can_skip_screening() {
     // --keep-outliers keeps the FC-E8's three slips in the table without screening for them.
     env.copy_asset("fc-e8-samples.csv", "fc-e8.csv");
     let run = env
-        .lut(["build", "fc-e8.csv", "-o", "kept.lut", "--keep-outliers"])
+        .lut([
+            "build",
+            "fc-e8.csv",
+            "-o",
+            "kept.lut",
+            "--keep-outliers",
+            "--smoothing",
+            "0",
+        ])
         .ok();
     assert_contains(&run.stdout, "outliers: not screened (--keep-outliers)");
     assert!(!run.stdout.contains("leave-one-out"), "{}", run.stdout);
-    // The slip of line 105 (phi 30, theta 300 -> (232, 267)) is in it, so the table passes
-    // through it.
+    // The slip of line 105 (phi 30, theta 300 -> (232, 267)) is in it, so the table, not
+    // smoothed, passes through it.
     env.write("slip.csv", "phi_deg,theta_deg\n30,300\n");
     let run = env.lut(["lookup", "kept.lut", "slip.csv"]).ok();
     let pixel: Vec<f64> = run

@@ -1,10 +1,40 @@
 //! The report's own data: the Nikon FC-E8 samples of appendix 1.
 
 use crate::util::asset_text;
-use lut_core::{CheckReport, Samples, Table, TableOptions};
+use lut_core::{CheckReport, Samples, Smoothing, SmoothingReason, Table, TableOptions};
+
+fn report_with(smoothing: Smoothing) -> CheckReport {
+    let samples = Samples::parse(&asset_text("fc-e8-samples.csv")).unwrap();
+    CheckReport::new(&samples, smoothing).unwrap()
+}
 
 fn report() -> CheckReport {
-    CheckReport::new(&Samples::parse(&asset_text("fc-e8-samples.csv")).unwrap())
+    report_with(Smoothing::Auto)
+}
+
+/// The FC-E8's samples were read by hand to whole pixels (a rounding noise of 0.29 px per
+/// coordinate, besides the reading's own): the smoothing chosen from them estimates that noise
+/// and predicts each clean sample better than the table through all of them (0.491 px) and
+/// the base model alone (0.474 px).
+#[test]
+fn the_reading_noise_is_estimated_and_smoothed() {
+    let smoothed = report();
+    let s = smoothed.smoothing;
+    assert_eq!(s.reason, SmoothingReason::Chosen);
+    assert!(s.weight > 0.0, "{s:?}");
+    let noise = s.noise_px.unwrap();
+    assert!((0.25..0.35).contains(&noise), "{s:?}");
+    assert!(smoothed.table.mean_px <= 0.465, "{:?}", smoothed.table);
+    let plain = report_with(Smoothing::Off);
+    assert!(
+        (plain.table.mean_px - 0.491).abs() < 0.001,
+        "{:?}",
+        plain.table
+    );
+    assert_eq!(plain.smoothing.weight, 0.0);
+    // The same outliers either way.
+    let lines = |r: &CheckReport| r.outliers().map(|s| s.sample.line).collect::<Vec<_>>();
+    assert_eq!(lines(&smoothed), lines(&plain));
 }
 
 #[test]
@@ -55,8 +85,10 @@ fn the_table_leaves_the_outliers_out_unless_told_to_keep_them() {
     // Built from a report, the same table without screening twice.
     let from_report = Table::from_report(&samples, &report(), &TableOptions::default()).unwrap();
     assert_eq!(from_report.samples(), table.samples());
+    // Kept and not smoothed, a slip is passed through.
     let keep = TableOptions {
         outliers: lut_core::OutlierPolicy::Keep,
+        smoothing: Smoothing::Off,
         ..TableOptions::default()
     };
     let kept = Table::from_samples(&samples, &keep).unwrap();

@@ -136,6 +136,8 @@ pub struct CheckArgs {
         allow_hyphen_values = true
     )]
     pub centre: Option<String>,
+    #[command(flatten)]
+    pub smoothing: SmoothingArgs,
 }
 
 /// How a table is built from samples (for commands that accept a samples CSV as the table).
@@ -148,6 +150,22 @@ pub struct TableArgs {
     /// outermost sample plus 5 degrees.
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub max_phi: Option<f64>,
+    #[command(flatten)]
+    pub smoothing: SmoothingArgs,
+}
+
+/// How a table treats the samples' noise.
+#[derive(Debug, Args, Clone, Copy)]
+pub struct SmoothingArgs {
+    /// The samples are a lens model's exact projections, as a `# exact` line in their file
+    /// says: none is screened as an outlier or smoothed, and the table passes through them all.
+    #[arg(long, conflicts_with = "smoothing")]
+    pub exact: bool,
+    /// How much to smooth the samples' noise: a weight above 0, or 0 for none (the table then
+    /// passes through every sample it keeps). Default: chosen from the samples by
+    /// leave-one-out, none for exact ones.
+    #[arg(long, value_name = "WEIGHT", allow_hyphen_values = true)]
+    pub smoothing: Option<f64>,
 }
 
 #[derive(Debug, Args)]

@@ -2,11 +2,11 @@
 //! loading tables, and writing outputs whole or not at all.
 
 use anyhow::{Context, Result, anyhow, bail};
-use lut_core::{Samples, Table, TableOptions};
+use lut_core::{Samples, Smoothing, Table, TableOptions};
 use std::io::Write;
 use std::path::Path;
 
-use crate::cli::TableArgs;
+use crate::cli::{SmoothingArgs, TableArgs};
 
 /// Reads a file; errors name it.
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
@@ -58,8 +58,12 @@ pub fn note_slow_screening(
     Ok(())
 }
 
-/// Table options from the `--max-phi` and `--keep-outliers` flags, checked.
-pub fn table_options(max_phi: Option<f64>, keep_outliers: bool) -> Result<TableOptions> {
+/// Table options from the `--max-phi` and `--keep-outliers` flags and the smoothing, checked.
+pub fn table_options(
+    max_phi: Option<f64>,
+    keep_outliers: bool,
+    smoothing: Smoothing,
+) -> Result<TableOptions> {
     let options = TableOptions {
         outliers: if keep_outliers {
             lut_core::OutlierPolicy::Keep
@@ -67,6 +71,7 @@ pub fn table_options(max_phi: Option<f64>, keep_outliers: bool) -> Result<TableO
             lut_core::OutlierPolicy::Exclude
         },
         max_phi_deg: max_phi,
+        smoothing,
     };
     options.check().map_err(|e| {
         anyhow!(
@@ -79,7 +84,25 @@ pub fn table_options(max_phi: Option<f64>, keep_outliers: bool) -> Result<TableO
 
 impl TableArgs {
     pub fn options(&self) -> Result<TableOptions> {
-        table_options(self.max_phi, self.keep_outliers)
+        table_options(self.max_phi, self.keep_outliers, self.smoothing.setting()?)
+    }
+}
+
+impl SmoothingArgs {
+    /// The smoothing `--smoothing` states (none for `--exact`), checked.
+    pub fn setting(&self) -> Result<Smoothing> {
+        match self.smoothing {
+            None if self.exact => Ok(Smoothing::Off),
+            None => Ok(Smoothing::Auto),
+            Some(0.0) => Ok(Smoothing::Off),
+            Some(w) if w > 0.0 && w.is_finite() => Ok(Smoothing::Weight(w)),
+            Some(w) => bail!("--smoothing {w}: the weight must be a finite number, 0 or above"),
+        }
+    }
+
+    /// The samples, marked exact if `--exact` says so.
+    pub fn samples(&self, samples: Samples) -> Samples {
+        if self.exact { samples.exact() } else { samples }
     }
 }
 
@@ -92,10 +115,12 @@ pub fn load_table(path: &Path, args: &TableArgs, notes: &mut dyn Write) -> Resul
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("lut"));
     if bytes.starts_with(lut_core::MAGIC) || is_lut_name {
-        if args.max_phi.is_some() || args.keep_outliers {
+        let s = &args.smoothing;
+        if args.max_phi.is_some() || args.keep_outliers || s.exact || s.smoothing.is_some() {
             bail!(
-                "--max-phi and --keep-outliers apply when a table is built from samples, and {} \
-                 is a built table: rebuild it with `lut build` and those options",
+                "--max-phi, --keep-outliers, --exact and --smoothing apply when a table is built \
+                 from samples, and {} is a built table: rebuild it with `lut build` and those \
+                 options",
                 path.display()
             );
         }
@@ -103,6 +128,7 @@ pub fn load_table(path: &Path, args: &TableArgs, notes: &mut dyn Write) -> Resul
     }
     let samples =
         Samples::parse(&text_of(path, bytes)?).with_context(|| format!("{}", path.display()))?;
+    let samples = args.smoothing.samples(samples);
     if !args.keep_outliers {
         note_slow_screening(path, &samples, true, notes)?;
     }

@@ -2,7 +2,10 @@
 //! error summaries, and numbers as short as the files' own.
 
 use anyhow::Result;
-use lut_core::{CheckReport, ErrorSummary, SampleCheck};
+use lut_core::{
+    CheckReport, ErrorSummary, SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, SampleCheck,
+    SmoothingChoice, SmoothingReason,
+};
 use serde_json::{Value, json};
 use std::io::Write;
 
@@ -15,7 +18,7 @@ pub fn write_summary(report: &CheckReport, out: &mut dyn Write) -> Result<()> {
         writeln!(
             out,
             "outliers: not screened: the samples are a lens model's exact projections \
-             ('# exact')"
+             ('# exact' or --exact)"
         )?;
     } else {
         writeln!(
@@ -28,6 +31,7 @@ pub fn write_summary(report: &CheckReport, out: &mut dyn Write) -> Result<()> {
     for s in &outliers {
         writeln!(out, "  {}", describe(s))?;
     }
+    writeln!(out, "{}", smoothing_line(&report.smoothing))?;
     writeln!(
         out,
         "leave-one-out error of the {} samples that are not outliers:",
@@ -44,6 +48,42 @@ pub fn write_summary(report: &CheckReport, out: &mut dyn Write) -> Result<()> {
         summary_line(&report.baseline)
     )?;
     Ok(())
+}
+
+/// The smoothing a table was built with, and the noise estimated, on one line.
+pub fn smoothing_line(choice: &SmoothingChoice) -> String {
+    let weight = if choice.weight > 0.0 {
+        format!("weight {}", short(choice.weight))
+    } else {
+        "none".to_string()
+    };
+    let why = match choice.reason {
+        SmoothingReason::Chosen if choice.weight > 0.0 => ", chosen by leave-one-out".to_string(),
+        SmoothingReason::Chosen => {
+            ": the samples show no noise worth smoothing (leave-one-out)".into()
+        }
+        SmoothingReason::Exact => ": the samples are exact".into(),
+        SmoothingReason::OutOfRange(n) => format!(
+            ": {n} samples, and the choice takes {SMOOTHING_MIN_SAMPLES} to \
+             {SMOOTHING_MAX_SAMPLES} (--smoothing WEIGHT states one)"
+        ),
+        _ => " (--smoothing)".into(),
+    };
+    let noise = choice.noise_px.map_or(String::new(), |n| {
+        format!("; estimated noise {n:.3} px per coordinate")
+    });
+    format!("smoothing: {weight}{why}{noise}")
+}
+
+/// A positive number to three significant digits, without trailing zeros.
+fn short(v: f64) -> String {
+    let digits = (2 - v.log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
 }
 
 /// An error summary on one line.
@@ -124,6 +164,17 @@ pub fn to_json(report: &CheckReport) -> Value {
     let mut summary = summary_json(&report.table);
     summary["outliers"] = json!(report.outliers().count());
     summary["outlier_threshold_px"] = json!(report.outlier_threshold_px);
+    let s = &report.smoothing;
+    summary["smoothing"] = json!({
+        "weight": s.weight,
+        "noise_px": s.noise_px,
+        "reason": match s.reason {
+            SmoothingReason::Chosen => "chosen",
+            SmoothingReason::Exact => "exact",
+            SmoothingReason::OutOfRange(_) => "sample count out of range",
+            _ => "stated",
+        },
+    });
     json!({
         "samples": samples,
         "summary": summary,

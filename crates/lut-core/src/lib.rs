@@ -97,5 +97,8 @@ pub use remap::{Channel, Image, Interpolation, RemapOptions, area_pyramid, remap
 pub use report::{CheckReport, SampleCheck};
 pub use samples::{ImageSize, RayRow, Sample, Samples, parse_rays};
 pub use stats::ErrorSummary;
-pub use table::{MAGIC, OutlierPolicy, Table, TableOptions};
+pub use table::{
+    MAGIC, OutlierPolicy, SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, Smoothing, SmoothingChoice,
+    SmoothingReason, Table, TableOptions,
+};
 pub use view::{MAX_CANVAS_PIXELS, Mask, Orientation, Perspective, View};

@@ -5,7 +5,9 @@ use crate::baseline::RadialPolynomial;
 use crate::error::{Error, Result};
 use crate::samples::{Sample, Samples};
 use crate::stats::ErrorSummary;
-use crate::table::{Fit, OutlierPolicy, Table, TableOptions};
+use crate::table::{
+    Fit, OutlierPolicy, Smoothing, SmoothingChoice, Table, TableOptions, decide_smoothing,
+};
 use nalgebra::Vector2;
 
 /// One sample's line in the report.
@@ -15,7 +17,9 @@ pub struct SampleCheck {
     pub sample: Sample,
     /// How far the table built from the other samples puts this ray from where it was
     /// measured, pixels; `None` where no finite prediction could be made. For an outlier, "the
-    /// other samples" are the samples that are not outliers.
+    /// other samples" are the samples that are not outliers. For a smoothed table, the table
+    /// built without this sample's measurement keeps its ray as a node, whose value the
+    /// neighbours and the smoothing give it (`ARCHITECTURE.md`, "Smoothing").
     pub loo_error_px: Option<f64>,
     /// The same error as a vector, pixels: where the table built from the other samples puts
     /// this ray minus where it was measured (`loo_error_px` is its length); `None` where no
@@ -34,6 +38,9 @@ pub struct CheckReport {
     pub samples: Vec<SampleCheck>,
     /// The table's leave-one-out errors over the samples that are not outliers.
     pub table: ErrorSummary,
+    /// The smoothing of the table of the samples that are not outliers, whose leave-one-out
+    /// errors these are.
+    pub smoothing: SmoothingChoice,
     /// The baseline's leave-one-out errors over the same samples.
     pub baseline: ErrorSummary,
     /// The error above which a sample was flagged, pixels (from the last screening round).
@@ -44,9 +51,10 @@ pub struct CheckReport {
 }
 
 impl CheckReport {
-    /// Screens the samples for outliers (see `ARCHITECTURE.md`) and measures every sample's
-    /// leave-one-out error for the table and for the baseline.
-    pub fn new(samples: &Samples) -> Self {
+    /// Screens the samples for outliers (see `ARCHITECTURE.md`), decides the smoothing of the
+    /// table of those that are kept, and measures every sample's leave-one-out error for that
+    /// table and for the baseline. Fails only for a stated smoothing the samples cannot take.
+    pub fn new(samples: &Samples, smoothing: Smoothing) -> Result<Self> {
         let all = samples.as_slice();
         let screening = crate::table::screen(samples);
         let is_outlier = |i: usize| screening.outliers.binary_search(&i).is_ok();
@@ -54,12 +62,14 @@ impl CheckReport {
             .filter(|&i| !is_outlier(i))
             .map(|i| all[i])
             .collect();
+        let decided = decide_smoothing(&kept, samples.is_exact(), smoothing)?;
+        let kept_errors = decided.errors.unwrap_or(screening.kept_errors);
         let baseline_loo = baseline_loo_errors(&kept);
         // Outliers are predicted from all the samples that are kept.
-        let fit = Fit::new(&kept).ok();
+        let fit = Fit::smoothed(&kept, decided.choice.weight).ok();
         let mut query = fit.as_ref().map(Fit::query);
         let baseline = RadialPolynomial::fit(&kept);
-        let mut kept_errors = screening.kept_errors.iter().zip(&baseline_loo);
+        let mut kept_pairs = kept_errors.iter().zip(&baseline_loo);
         let checks = all
             .iter()
             .enumerate()
@@ -73,7 +83,7 @@ impl CheckReport {
                             .filter(|e| e.is_finite()),
                     )
                 } else {
-                    let (table, base) = kept_errors.next().expect("one error per kept sample");
+                    let (table, base) = kept_pairs.next().expect("one error per kept sample");
                     (*table, *base)
                 };
                 SampleCheck {
@@ -85,21 +95,21 @@ impl CheckReport {
                 }
             })
             .collect();
-        let table: Vec<f64> = screening
-            .kept_errors
+        let table: Vec<f64> = kept_errors
             .iter()
             .flatten()
             .map(|e| e.norm())
             .filter(|e| e.is_finite())
             .collect();
         let baseline: Vec<f64> = baseline_loo.iter().flatten().copied().collect();
-        CheckReport {
+        Ok(CheckReport {
             samples: checks,
             table: ErrorSummary::new(&table),
+            smoothing: decided.choice,
             baseline: ErrorSummary::new(&baseline),
             outlier_threshold_px: screening.threshold_px,
             exact: samples.is_exact(),
-        }
+        })
     }
 
     /// The samples flagged as outliers.
@@ -109,8 +119,10 @@ impl CheckReport {
 }
 
 impl Table {
-    /// Builds the table from samples whose outliers a [`CheckReport`] of the same samples has
-    /// already found, so the screening is not run twice.
+    /// Builds the table from samples whose outliers and smoothing a [`CheckReport`] of the
+    /// same samples has already decided, so neither is decided twice (`options.smoothing` is
+    /// the report's, not consulted here; with [`OutlierPolicy::Keep`] the smoothing is decided
+    /// again for all the samples).
     pub fn from_report(
         samples: &Samples,
         report: &CheckReport,
@@ -134,7 +146,8 @@ impl Table {
                 .collect(),
             OutlierPolicy::Keep => Vec::new(),
         };
-        Self::build(samples, &outliers, options)
+        let smoothing = (options.outliers == OutlierPolicy::Exclude).then_some(report.smoothing);
+        Self::build(samples, &outliers, options, smoothing)
     }
 }
 
@@ -175,7 +188,7 @@ mod tests {
     #[test]
     fn residual_vectors_point_from_the_measurement_to_the_prediction() {
         let (samples, line) = samples_with_a_slip();
-        let report = CheckReport::new(&samples);
+        let report = CheckReport::new(&samples, Smoothing::Auto).unwrap();
         for s in &report.samples {
             let r = s.loo_residual_px.expect("every sample predicted");
             assert!((r.norm() - s.loo_error_px.unwrap()).abs() < 1e-12);

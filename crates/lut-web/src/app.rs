@@ -480,8 +480,16 @@ impl LutApp {
     fn describe(&self) -> String {
         let mut parts = Vec::new();
         if let (Some(photo), Some(lens)) = (&self.photo, &self.lens) {
+            // A noisy set's table is smoothed (`lut build` prints the same choice).
+            let smoothing = match lens.table.smoothing() {
+                Some(s) if s.weight > 0.0 => format!(
+                    ", smoothed for {:.2} px of noise",
+                    s.noise_px.unwrap_or(f64::NAN)
+                ),
+                _ => String::new(),
+            };
             parts.push(format!(
-                "{} ({}x{}) with {}: {} samples, {} outliers left out, max phi {:.1}°",
+                "{} ({}x{}) with {}: {} samples, {} outliers left out{smoothing}, max phi {:.1}°",
                 photo.name,
                 photo.full.width(),
                 photo.full.height(),

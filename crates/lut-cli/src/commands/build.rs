@@ -8,7 +8,7 @@ use std::path::Path;
 use crate::cli::TableArgs;
 use crate::files::{check_output, note_slow_screening, read_samples};
 use crate::outputs::write_atomically;
-use crate::report_text::write_summary;
+use crate::report_text::{smoothing_line, write_summary};
 
 pub fn run(
     samples_path: &Path,
@@ -18,7 +18,7 @@ pub fn run(
 ) -> Result<()> {
     let options = args.options()?;
     check_output(output, &[samples_path])?;
-    let samples = read_samples(samples_path)?;
+    let samples = args.smoothing.samples(read_samples(samples_path)?);
     let built = |table: Result<Table, lut_core::Error>| {
         table.with_context(|| format!("cannot build a table from {}", samples_path.display()))
     };
@@ -31,10 +31,14 @@ pub fn run(
             out,
             "outliers: not screened (--keep-outliers); all samples are in the table"
         )?;
+        if let Some(choice) = table.smoothing() {
+            writeln!(out, "{}", smoothing_line(choice))?;
+        }
         table
     } else {
         note_slow_screening(samples_path, &samples, true, &mut std::io::stderr().lock())?;
-        let report = CheckReport::new(&samples);
+        let report = CheckReport::new(&samples, options.smoothing)
+            .with_context(|| format!("cannot build a table from {}", samples_path.display()))?;
         let table = built(Table::from_report(&samples, &report, &options))?;
         write_summary(&report, out)?;
         table

@@ -17,7 +17,8 @@ pub fn run(args: &CheckArgs, out: &mut dyn Write) -> Result<()> {
     let Some(samples_path) = &args.samples else {
         return control::run(args, out);
     };
-    let samples = read_samples(samples_path)?;
+    let samples = args.smoothing.samples(read_samples(samples_path)?);
+    let smoothing = args.smoothing.setting()?;
     // Before the long work: the plot's destination and photo.
     let plot_setup = match &args.plot {
         Some(path) => {
@@ -33,7 +34,8 @@ pub fn run(args: &CheckArgs, out: &mut dyn Write) -> Result<()> {
         None => None,
     };
     note_slow_screening(samples_path, &samples, false, &mut std::io::stderr().lock())?;
-    let report = CheckReport::new(&samples);
+    let report = CheckReport::new(&samples, smoothing)
+        .with_context(|| format!("cannot check {}", samples_path.display()))?;
     let plotted = match plot_setup {
         Some(setup) => {
             let table = Table::from_report(&samples, &report, &TableOptions::default())

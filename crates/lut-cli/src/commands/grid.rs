@@ -41,7 +41,7 @@ pub fn import(
     out: &mut dyn Write,
 ) -> Result<()> {
     // The grid is already an interpolated table: no sample of it is a measurement to screen.
-    let options = table_options(max_phi, true)?;
+    let options = table_options(max_phi, true, lut_core::Smoothing::Off)?;
     check_output(output, &[datax, datay])?;
     let image_size = image
         .map(|s| parse_size(s, "--image").map(|(w, h)| ImageSize::new(w, h)))

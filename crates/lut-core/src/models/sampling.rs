@@ -1098,4 +1098,95 @@ mod tests {
             );
         }
     }
+
+    /// A table of samples with `noise_px` of noise against the lens they were drawn from, over
+    /// the samples' field (rays up to the outermost sample), with the smoothing it chose and
+    /// the sample count.
+    fn noisy_table_error(
+        lens: &dyn LensModel,
+        image: ImageSize,
+        max_phi: Option<f64>,
+        (grid, noise_px): ((f64, f64), f64),
+        smoothing: crate::Smoothing,
+    ) -> (ModelAgreement, crate::SmoothingChoice, usize) {
+        // Noise can push a sample at the frame's edge off it: such a sample is not measured.
+        let mut rows = as_measured(lens, image, max_phi, grid, noise_px);
+        rows.retain(|s| image.contains(s.pixel));
+        let n = rows.len();
+        let outermost = rows.iter().map(|s| s.ray.phi_deg()).fold(0.0, f64::max);
+        let samples = Samples::new(rows, Some(image)).unwrap();
+        let options = crate::TableOptions {
+            smoothing,
+            ..Default::default()
+        };
+        let table = Table::from_samples(&samples, &options).unwrap();
+        let agreement = model_agreement(lens, image, Some(outermost), &table);
+        (agreement, *table.smoothing().unwrap(), n)
+    }
+
+    /// Measured samples are noisy: with 0.4 px of noise per coordinate on the report's
+    /// 10 x 15 degree grid and on a 5 x 10 grid, the table through every sample is about the
+    /// noise itself from the lens (0.40-0.42 px RMS); the smoothing chosen from the samples
+    /// brings it within 0.2 px (0.07-0.17) and estimates the noise within 0.03 px. The same
+    /// lenses' exact samples, read as measurements, are not smoothed.
+    #[test]
+    fn noisy_samples_are_smoothed_towards_the_lens() {
+        use crate::{Smoothing, SmoothingReason};
+        let lenses = lenses();
+        for name in ["double sphere", "eucm", "mei xi 1.79 512x512"] {
+            let (_, lens, image, max_phi) = lenses.iter().find(|l| l.0 == name).unwrap();
+            let (lens, image, max_phi) = (lens.as_ref(), *image, *max_phi);
+            for grid in [(10.0, 15.0), (5.0, 10.0)] {
+                let case = format!("{name} {grid:?}");
+                let noisy = (grid, 0.4);
+                let (plain, _, _) = noisy_table_error(lens, image, max_phi, noisy, Smoothing::Off);
+                let (smoothed, choice, _) =
+                    noisy_table_error(lens, image, max_phi, noisy, Smoothing::Auto);
+                assert!(plain.rms_px > 0.38, "{case}: {plain:?}");
+                assert!(smoothed.rms_px <= 0.2, "{case}: {smoothed:?}");
+                assert!(choice.weight > 0.0 && choice.reason == SmoothingReason::Chosen);
+                let noise = choice.noise_px.unwrap();
+                assert!((noise - 0.4).abs() <= 0.03, "{case}: {choice:?}");
+                let (exact, choice, _) =
+                    noisy_table_error(lens, image, max_phi, (grid, 0.0), Smoothing::Auto);
+                assert_eq!(choice.weight, 0.0, "{case}: {choice:?}");
+                assert!(exact.rms_px < 0.01, "{case}: {exact:?}");
+            }
+        }
+    }
+
+    /// `cargo test -p lut-core --release --lib measure_smoothing -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "a measurement, not a test"]
+    #[allow(clippy::print_stderr)]
+    fn measure_smoothing() {
+        for (name, lens, image, max_phi) in &lenses() {
+            for grid in [(10.0, 15.0), (5.0, 10.0)] {
+                let start = std::time::Instant::now();
+                let (lens, image, max_phi) = (lens.as_ref(), *image, *max_phi);
+                let noisy = (grid, 0.4);
+                let (smoothed, choice, n) =
+                    noisy_table_error(lens, image, max_phi, noisy, crate::Smoothing::Auto);
+                let took = start.elapsed().as_secs_f64();
+                let (plain, _, _) =
+                    noisy_table_error(lens, image, max_phi, noisy, crate::Smoothing::Off);
+                let (exact, exact_choice, _) =
+                    noisy_table_error(lens, image, max_phi, (grid, 0.0), crate::Smoothing::Auto);
+                eprintln!(
+                    "{name} {grid:?} exact, as measured: weight {}, {:.4}/{:.4} px RMS/max",
+                    exact_choice.weight, exact.rms_px, exact.max_px
+                );
+                eprintln!(
+                    "{name} {grid:?} ({n} samples, 0.4 px noise): interpolated {:.3}/{:.3}, \
+                     smoothed {:.3}/{:.3} px RMS/max; weight {:.3}, noise {:.3} px; {took:.2} s",
+                    plain.rms_px,
+                    plain.max_px,
+                    smoothed.rms_px,
+                    smoothed.max_px,
+                    choice.weight,
+                    choice.noise_px.unwrap_or(f64::NAN)
+                );
+            }
+        }
+    }
 }

@@ -222,6 +222,23 @@ impl LeaveOneOutBase {
         &self.full
     }
 
+    /// The base model's hat matrix in two factors: the terms at `points` (one row each) and
+    /// the same rows times `(A'A)^-1`, so that entry `(j, i)` of the hat matrix (how much the
+    /// fit at point `j` moves with the pixel at point `i`) is the dot product of row `j` of the
+    /// first and row `i` of the second.
+    pub(crate) fn hat_factors(&self, points: &[[f64; 2]]) -> (DMatrix<f64>, DMatrix<f64>) {
+        let count = self.full.coef_x.len();
+        let mut t = DMatrix::<f64>::zeros(points.len(), count);
+        for (row, p) in points.iter().enumerate() {
+            let values = terms(*p);
+            for (col, v) in values[..count].iter().enumerate() {
+                t[(row, col)] = *v;
+            }
+        }
+        let tg = &t * &self.gram_inverse;
+        (t, tg)
+    }
+
     /// The fit without the point at `p` whose pixel is `pixel`; `None` where the correction does
     /// not apply (fewer terms without it, or a point the fit cannot do without).
     pub(crate) fn without(&self, p: [f64; 2], pixel: Point2<f64>) -> Option<BaseModel> {

@@ -269,6 +269,7 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
         phi_limit,
         base,
         residual,
+        smoothing: None,
     }))
 }
 

@@ -4,7 +4,8 @@
 
 use super::base_model::BaseModel;
 use super::natural::{Query, ResidualField};
-use crate::error::Result;
+use super::smoothing::smooth;
+use crate::error::{Error, Result};
 use crate::samples::Sample;
 use nalgebra::Point2;
 
@@ -24,6 +25,34 @@ impl Fit {
             .collect();
         let base = BaseModel::fit(&points)?;
         Self::with_base(base, &points)
+    }
+
+    /// The fit of the samples with their residual smoothed by `weight` (0: [`Fit::new`]; see
+    /// [`smoothing`](super::smoothing)).
+    pub(crate) fn smoothed(samples: &[Sample], weight: f64) -> Result<Self> {
+        let fit = Self::new(samples)?;
+        if weight == 0.0 {
+            return Ok(fit);
+        }
+        let positions: Vec<[f64; 2]> = samples.iter().map(|s| s.ray.azimuthal()).collect();
+        let residuals: Vec<[f64; 2]> = samples
+            .iter()
+            .map(|s| {
+                let r = s.pixel - fit.base.pixel(s.ray.azimuthal());
+                [r.x, r.y]
+            })
+            .collect();
+        let smoothed = smooth(&fit.residual, &positions, &residuals, weight).ok_or_else(|| {
+            Error::InvalidParameter(format!(
+                "smoothing weight {weight}: the samples' roughness cannot be measured (two \
+                 share a position)"
+            ))
+        })?;
+        let points: Vec<([f64; 2], [f64; 2])> = positions.into_iter().zip(smoothed).collect();
+        Ok(Fit {
+            residual: ResidualField::new(&points)?,
+            base: fit.base,
+        })
     }
 
     /// The fit for a given base model (as stored in a `.lut` file).

@@ -6,10 +6,15 @@ mod fit;
 mod grid;
 mod natural;
 mod outliers;
+mod smoothing;
 
 pub use file::MAGIC;
 pub(crate) use fit::Fit;
 pub(crate) use outliers::screen;
+pub(crate) use smoothing::decide as decide_smoothing;
+pub use smoothing::{
+    SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, Smoothing, SmoothingChoice, SmoothingReason,
+};
 
 use crate::error::{Error, Result};
 use crate::phi_limit::PhiLimit;
@@ -45,15 +50,24 @@ pub struct TableOptions {
     /// sample's `phi` plus 5 degrees, or the outermost sample's for a
     /// model's exact samples ([`Samples::is_exact`]), which reach as far as the model images.
     pub max_phi_deg: Option<f64>,
+    /// How much to smooth the residual of noisy samples (default: chosen from the samples).
+    pub smoothing: Smoothing,
 }
 
 impl TableOptions {
     /// Checks the options on their own (the build checks them against the samples too).
     pub fn check(&self) -> Result<()> {
-        match self.max_phi_deg {
-            Some(deg) if !(deg > 0.0 && deg < 180.0) => Err(Error::InvalidParameter(format!(
+        if let Some(deg) = self.max_phi_deg
+            && !(deg > 0.0 && deg < 180.0)
+        {
+            return Err(Error::InvalidParameter(format!(
                 "max phi {deg} deg is outside (0, 180)"
-            ))),
+            )));
+        }
+        match self.smoothing {
+            Smoothing::Weight(w) if !(w > 0.0 && w.is_finite()) => Err(Error::InvalidParameter(
+                format!("smoothing weight {w} must be finite and above 0"),
+            )),
             _ => Ok(()),
         }
     }
@@ -63,9 +77,10 @@ impl TableOptions {
 /// pixel saw.
 ///
 /// The table is a smooth base model fitted to the samples plus the natural-neighbour
-/// interpolation of what the base model leaves, stored as a cubic B-spline grid that follows it
-/// within 0.002 px RMS and 0.01 px (see `ARCHITECTURE.md`, "The stored table"). It passes
-/// within 0.01 px of every sample it keeps. It covers the rays with `phi` up to [`Table::max_phi_deg`] that land inside
+/// interpolation of what the base model leaves (smoothed, for noisy samples: [`Smoothing`]),
+/// stored as a cubic B-spline grid that follows it within 0.002 px RMS and 0.01 px (see
+/// `ARCHITECTURE.md`, "The stored table"). Unsmoothed, it passes within 0.01 px of every
+/// sample it keeps. It covers the rays with `phi` up to [`Table::max_phi_deg`] that land inside
 /// the image (when the samples declare its size); beyond the samples' convex hull the base model
 /// extrapolates, with the residual held at its value on the hull.
 ///
@@ -90,6 +105,9 @@ pub(crate) struct Model {
     pub(crate) base: BaseModel,
     /// The natural-neighbour residual of the kept samples over `base`, on a grid.
     pub(crate) residual: ResidualGrid,
+    /// The smoothing the table was built with; `None` for a table read from a file (which
+    /// stores the smoothed grid, not how it was smoothed).
+    pub(crate) smoothing: Option<SmoothingChoice>,
 }
 
 /// What a table derives from its model on building or loading.
@@ -117,21 +135,23 @@ impl Model {
 
 impl Table {
     /// Builds the table from samples, screening them for outliers first unless
-    /// `options.outliers` says to keep them.
+    /// `options.outliers` says to keep them, and smoothing them as `options.smoothing` says.
     pub fn from_samples(samples: &Samples, options: &TableOptions) -> Result<Self> {
         options.check()?;
         let outliers = match options.outliers {
             OutlierPolicy::Exclude => screen(samples).outliers,
             OutlierPolicy::Keep => Vec::new(),
         };
-        Self::build(samples, &outliers, options)
+        Self::build(samples, &outliers, options, None)
     }
 
-    /// The table of `samples` without those at `excluded_idx`.
+    /// The table of `samples` without those at `excluded_idx`, smoothed as `smoothing` says,
+    /// or as `options.smoothing` decides if `None`.
     pub(crate) fn build(
         samples: &Samples,
         excluded_idx: &[usize],
         options: &TableOptions,
+        smoothing: Option<SmoothingChoice>,
     ) -> Result<Self> {
         let all = samples.as_slice();
         let (mut kept, mut excluded) = (Vec::new(), Vec::new());
@@ -146,7 +166,11 @@ impl Table {
         let kept = Samples::new(kept, samples.image_size())?
             .as_slice()
             .to_vec();
-        let fit = Fit::new(&kept)?;
+        let smoothing = match smoothing {
+            Some(choice) => choice,
+            None => decide_smoothing(&kept, samples.is_exact(), options.smoothing)?.choice,
+        };
+        let fit = Fit::smoothed(&kept, smoothing.weight)?;
         let outermost = kept.iter().map(|s| s.ray.phi_rad).fold(0.0, f64::max);
         let max_phi_rad = match options.max_phi_deg {
             Some(deg) => deg.to_radians(),
@@ -177,6 +201,7 @@ impl Table {
             phi_limit,
             base: fit.base,
             residual,
+            smoothing: Some(smoothing),
         }))
     }
 
@@ -264,6 +289,11 @@ impl Table {
     /// The samples the table passes through, in the samples' own pixel frame.
     pub fn samples(&self) -> &[Sample] {
         &self.model.kept
+    }
+
+    /// The smoothing the table was built with; `None` for a table read from a `.lut` file.
+    pub fn smoothing(&self) -> Option<&SmoothingChoice> {
+        self.model.smoothing.as_ref()
     }
 
     /// The samples left out as outliers, in the samples' own pixel frame.
@@ -591,17 +621,23 @@ mod tests {
         Table::from_samples(&Samples::parse(text).unwrap(), &TableOptions::default()).unwrap()
     }
 
-    /// The stored table against the natural-neighbour fit it samples, over the covered field:
-    /// (RMS, max) of the distance, pixels, on a polar grid of rays every 0.1 degree of phi and
-    /// 0.5 of theta.
+    /// The table through every sample it keeps ([`Smoothing::Off`]).
+    fn unsmoothed(text: &str) -> Table {
+        let options = TableOptions {
+            smoothing: Smoothing::Off,
+            ..Default::default()
+        };
+        Table::from_samples(&Samples::parse(text).unwrap(), &options).unwrap()
+    }
+
+    /// The stored table against the natural-neighbour fit it samples (smoothed as the table
+    /// was), over the covered field: (RMS, max) of the distance, pixels, on a polar grid of rays
+    /// every 0.1 degree of phi and 0.5 of theta.
     fn grid_error(t: &Table) -> (f64, f64) {
         let m = t.model();
-        let points: Vec<_> = m
-            .kept
-            .iter()
-            .map(|s| (s.ray.azimuthal(), s.pixel))
-            .collect();
-        let fit = Fit::with_base(m.base.clone(), &points).unwrap();
+        let weight = m.smoothing.map_or(0.0, |s| s.weight);
+        let fit = Fit::smoothed(&m.kept, weight).unwrap();
+        assert_eq!(fit.base, m.base);
         let mut query = fit.query();
         let (mut sum, mut max, mut n) = (0.0, 0f64, 0);
         let phis = (m.max_phi_rad.to_degrees() * 10.0).floor() as usize;
@@ -670,6 +706,7 @@ mod tests {
                     phi_limit: m.phi_limit.clone(),
                     base: m.base.clone(),
                     residual,
+                    smoothing: None,
                 });
                 let (rms, max) = grid_error(&t2);
                 eprintln!("{name} {nodes}: rms {rms:.2e} max {max:.2e} px, grid {took:?}");
@@ -688,7 +725,7 @@ mod tests {
     #[test]
     fn passes_through_every_kept_sample() {
         for text in [FC_E8, SAMYANG] {
-            let t = table(text);
+            let t = unsmoothed(text);
             for s in t.samples() {
                 let p = t.pixel(s.ray).expect("a sample is covered");
                 assert!(
@@ -912,7 +949,8 @@ mod tests {
 
     #[test]
     fn version_1_files_are_converted_on_loading() {
-        let t = table(FC_E8);
+        // Version 1 had no smoothing: its tables pass through their samples.
+        let t = unsmoothed(FC_E8);
         let old = Table::from_bytes(&version_1_bytes(&t)).unwrap();
         assert_eq!(old.samples(), t.samples());
         assert_eq!(old.excluded(), t.excluded());
