@@ -23,6 +23,7 @@
 use super::base_model::LeaveOneOutBase;
 use super::natural::ResidualField;
 use crate::error::{Error, Result};
+use crate::parallel::map_range;
 use crate::samples::Sample;
 use nalgebra::{DMatrix, DVector, Matrix3, Point2, Vector2, Vector3};
 
@@ -266,9 +267,8 @@ struct LeaveOneOut {
     q: DMatrix<f64>,
     q_squared: DMatrix<f64>,
     mu: DVector<f64>,
-    /// `Q' r` (two columns) and `Q' T`, with `T` the base model's terms at the samples.
-    q_r: DMatrix<f64>,
-    q_t: DMatrix<f64>,
+    /// `Q' [r T]`: the residuals (two columns), then the base model's terms at the samples.
+    q_rt: DMatrix<f64>,
     /// `T (A'A)^-1`, whose rows' dot products with `T`'s give `P`.
     t_g: DMatrix<f64>,
     /// `P_ii`.
@@ -321,8 +321,9 @@ impl LeaveOneOut {
             inside,
             unsmoothed,
             q_squared: q.component_mul(&q),
-            q_r: q.tr_mul(&r),
-            q_t: q.tr_mul(&t),
+            q_rt: q.tr_mul(&DMatrix::from_fn(n, 2 + t.ncols(), |i, c| {
+                if c < 2 { r[(i, c)] } else { t[(i, c - 2)] }
+            })),
             mu: eigen.eigenvalues,
             q,
             t_g,
@@ -344,49 +345,48 @@ impl LeaveOneOut {
 
     /// The weight of `weights` whose leave-one-out errors have the least sum of squares over
     /// the samples inside the hull; `None` if no weight gives every sample a finite prediction.
+    /// The weights are tried in parallel.
     fn best(&self, weights: impl Iterator<Item = f64>) -> Option<Best> {
+        let weights: Vec<f64> = weights.collect();
+        map_range(weights.len(), |k| self.at(weights[k]))
+            .into_iter()
+            .flatten()
+            .min_by(|a, b| a.score.total_cmp(&b.score))
+    }
+
+    /// The leave-one-out errors and the noise estimate at weight `w`; `None` where a prediction
+    /// is not finite.
+    fn at(&self, w: f64) -> Option<Best> {
         let n = self.r.nrows();
-        let mut best: Option<Best> = None;
-        for w in weights {
-            let f = self.mu.map(|mu| 1.0 / (1.0 + w * mu.max(0.0)));
-            let scale_rows = |m: &DMatrix<f64>| {
-                let mut m = m.clone();
-                for (k, mut row) in m.row_iter_mut().enumerate() {
-                    row *= f[k];
-                }
-                m
-            };
-            let s = &self.q * scale_rows(&self.q_r);
-            let hp = &self.q * scale_rows(&self.q_t);
-            let h_diag = &self.q_squared * &f;
-            let mut errors = Vec::with_capacity(n);
-            let (mut sum, mut rss, mut dof) = (0.0, 0.0, 0.0);
-            for i in 0..n {
-                let hp_ii = hp.row(i).dot(&self.t_g.row(i));
-                let (h, p) = (h_diag[i], self.p_diag[i]);
-                dof += p + h - hp_ii;
-                let r = Vector2::new(self.r[(i, 0)], self.r[(i, 1)]);
-                let fitted = Vector2::new(s[(i, 0)], s[(i, 1)]) - r;
-                rss += fitted.norm_squared();
-                let e = (fitted + r * ((hp_ii - p) / (1.0 - p))) / (1.0 - h);
-                if self.inside[i] {
-                    sum += e.norm_squared();
-                }
-                errors.push(e);
-            }
-            let left = n as f64 - dof;
-            if !(sum.is_finite() && left > 0.0) {
-                continue;
-            }
-            if best.as_ref().is_none_or(|b| sum < b.score) {
-                best = Some(Best {
-                    weight: w,
-                    score: sum,
-                    errors,
-                    noise_px: (rss / (2.0 * left)).sqrt(),
-                });
-            }
+        let f = self.mu.map(|mu| 1.0 / (1.0 + w * mu.max(0.0)));
+        // H r and H T in one product: Q diag(f) Q' [r T].
+        let mut scaled = self.q_rt.clone();
+        for (k, mut row) in scaled.row_iter_mut().enumerate() {
+            row *= f[k];
         }
-        best
+        let h_rt = &self.q * scaled;
+        let h_diag = &self.q_squared * &f;
+        let mut errors = Vec::with_capacity(n);
+        let (mut score, mut rss, mut dof) = (0.0, 0.0, 0.0);
+        for i in 0..n {
+            let hp_ii = h_rt.row(i).columns(2, self.t_g.ncols()).dot(&self.t_g.row(i));
+            let (h, p) = (h_diag[i], self.p_diag[i]);
+            dof += p + h - hp_ii;
+            let r = Vector2::new(self.r[(i, 0)], self.r[(i, 1)]);
+            let fitted = Vector2::new(h_rt[(i, 0)], h_rt[(i, 1)]) - r;
+            rss += fitted.norm_squared();
+            let e = (fitted + r * ((hp_ii - p) / (1.0 - p))) / (1.0 - h);
+            if self.inside[i] {
+                score += e.norm_squared();
+            }
+            errors.push(e);
+        }
+        let left = n as f64 - dof;
+        (score.is_finite() && left > 0.0).then(|| Best {
+            weight: w,
+            score,
+            errors,
+            noise_px: (rss / (2.0 * left)).sqrt(),
+        })
     }
 }
