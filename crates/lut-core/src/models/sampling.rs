@@ -1009,20 +1009,25 @@ mod tests {
         }
     }
 
-    /// Slips of 4 px and more in measurements with 0.4 px of noise are flagged, and nothing
-    /// else, on the report's sparse 10 x 15 degree grid and on a 5 x 10 grid.
+    /// Slips of 3 px and more in measurements with 0.4 px of noise are flagged, and nothing
+    /// else, on the report's sparse 10 x 15 degree grid and on a 5 x 10 grid. The 3 px slips are
+    /// just over the threshold; on the two OCam sets only the threshold made from the smoothed
+    /// table's leave-one-out catches them (the interpolating table's passes on its neighbours'
+    /// noise and missed both).
     #[test]
     fn slips_in_noisy_samples_are_flagged() {
         let lenses = lenses();
         for (name, grid) in [
             ("kannala-brandt 1920x1080", (10.0, 15.0)),
             ("double sphere", (5.0, 10.0)),
+            ("ocam to 140 deg", (10.0, 15.0)),
+            ("ocam to 179 deg", (5.0, 10.0)),
         ] {
             let (_, lens, image, max_phi) = lenses.iter().find(|l| l.0 == name).unwrap();
             let mut rows = as_measured(lens.as_ref(), *image, *max_phi, grid, 0.4);
             let n = rows.len();
             let at = [n / 7, 2 * n / 7, 3 * n / 7, 4 * n / 7, 5 * n / 7, 6 * n / 7];
-            slip(&mut rows, &at, &[4.0, 5.0, 6.0, 8.0, 10.0, 12.0]);
+            slip(&mut rows, &at, &[3.0, 4.0, 5.0, 6.0, 8.0, 12.0]);
             let lines: Vec<usize> = at.iter().map(|&i| rows[i].line).collect();
             assert_eq!(flagged_lines(rows), lines, "{name} {grid:?}");
         }

@@ -2,6 +2,7 @@
 
 use super::base_model::LeaveOneOutBase;
 use super::fit::Fit;
+use super::smoothing::{Smoothing, decide};
 use crate::loo::leave_one_out_at;
 use crate::parallel::map_range;
 use crate::samples::{Sample, Samples};
@@ -93,12 +94,25 @@ const MAX_OUTLIER_SHARE: f64 = 0.1;
 pub(crate) struct Screening {
     /// Indices of the outliers, ascending.
     pub(crate) outliers: Vec<usize>,
-    /// The leave-one-out error of every other sample (in order), predicted from the samples
-    /// that are not outliers, as the vector prediction minus measurement; `None` where no
-    /// prediction could be made.
+    /// The leave-one-out error of every other sample (in order) for the table through them
+    /// (not smoothed), predicted from the samples that are not outliers, as the vector
+    /// prediction minus measurement; `None` where no prediction could be made.
     pub(crate) kept_errors: Vec<Option<Vector2<f64>>>,
     /// The threshold of the last round, pixels.
     pub(crate) threshold_px: f64,
+}
+
+/// The leave-one-out errors a screening round judges by: the smoothed table's where the
+/// samples are noisy enough to be smoothed ([`Smoothing::Auto`]), else `interpolant`, the
+/// table's through every sample.
+fn judged_errors(
+    samples: &[Sample],
+    interpolant: &[Option<Vector2<f64>>],
+) -> Vec<Option<Vector2<f64>>> {
+    decide(samples, false, Smoothing::Auto)
+        .ok()
+        .and_then(|d| d.errors)
+        .unwrap_or_else(|| interpolant.to_vec())
 }
 
 /// The outlier threshold for a set of leave-one-out error lengths, pixels. For errors with
@@ -113,7 +127,9 @@ fn threshold_px(lengths: &[f64]) -> f64 {
 /// Screens `samples` for outliers: samples whose leave-one-out error is over the threshold and
 /// whose neighbours are better predicted without them. One slip also pulls the predictions of
 /// its neighbours, so the worst such sample is removed and the check repeated until none is left.
-/// Exact samples (a model's projections) are measured once and none is removed.
+/// The errors are those of the table the remaining samples make, smoothed where they are noisy
+/// (so that the threshold is made for the noise, not for the noise the interpolation passes
+/// on). Exact samples (a model's projections) are measured once and none is removed.
 pub(crate) fn screen(samples: &Samples) -> Screening {
     let exact = samples.is_exact();
     let samples = samples.as_slice();
@@ -126,14 +142,19 @@ pub(crate) fn screen(samples: &Samples) -> Screening {
     };
     loop {
         let subset: Vec<Sample> = remaining.iter().map(|&i| samples[i]).collect();
-        let errors = loo_errors(&subset);
+        let interpolant = loo_errors(&subset);
+        let errors = if exact {
+            interpolant.clone()
+        } else {
+            judged_errors(&subset, &interpolant)
+        };
         let lengths: Vec<f64> = errors
             .iter()
             .map(|e| e.map_or(f64::NAN, |e| e.norm()))
             .collect();
         let threshold = threshold_px(&lengths);
         let slip = if outliers.len() < limit {
-            worst_slip(&subset, &errors, &lengths, threshold)
+            worst_slip(&subset, &interpolant, &lengths, threshold)
         } else {
             None
         };
@@ -143,7 +164,7 @@ pub(crate) fn screen(samples: &Samples) -> Screening {
                 outliers.sort_unstable();
                 return Screening {
                     outliers,
-                    kept_errors: errors,
+                    kept_errors: interpolant,
                     threshold_px: threshold,
                 };
             }
@@ -155,11 +176,12 @@ pub(crate) fn screen(samples: &Samples) -> Screening {
 /// errors of its natural neighbours, summed, below this share of what they are with it.
 const SLIP_GAIN: f64 = 0.8;
 
-/// The sample with the largest leave-one-out error over `threshold` that its neighbours are
-/// better predicted without ([`neighbours_gain`]), if any.
+/// The sample whose leave-one-out error (`lengths`) is the largest over `threshold` that its
+/// neighbours are better predicted without ([`neighbours_gain`], from the interpolating
+/// table's leave-one-out errors `interpolant`), if any.
 fn worst_slip(
     samples: &[Sample],
-    errors: &[Option<Vector2<f64>>],
+    interpolant: &[Option<Vector2<f64>>],
     lengths: &[f64],
     threshold: f64,
 ) -> Option<usize> {
@@ -173,7 +195,7 @@ fn worst_slip(
     let fit = Fit::new(samples).ok();
     over.into_iter().find(|&i| {
         fit.as_ref()
-            .and_then(|fit| neighbours_gain(samples, fit, i, errors))
+            .and_then(|fit| neighbours_gain(samples, fit, i, interpolant))
             .is_none_or(|gain| gain < SLIP_GAIN)
     })
 }

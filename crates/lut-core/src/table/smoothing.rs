@@ -369,7 +369,10 @@ impl LeaveOneOut {
         let mut errors = Vec::with_capacity(n);
         let (mut score, mut rss, mut dof) = (0.0, 0.0, 0.0);
         for i in 0..n {
-            let hp_ii = h_rt.row(i).columns(2, self.t_g.ncols()).dot(&self.t_g.row(i));
+            let hp_ii = h_rt
+                .row(i)
+                .columns(2, self.t_g.ncols())
+                .dot(&self.t_g.row(i));
             let (h, p) = (h_diag[i], self.p_diag[i]);
             dof += p + h - hp_ii;
             let r = Vector2::new(self.r[(i, 0)], self.r[(i, 1)]);
