@@ -103,13 +103,14 @@ pub(crate) struct Screening {
 }
 
 /// The leave-one-out errors a screening round judges by: the smoothed table's where the
-/// samples are noisy enough to be smoothed ([`Smoothing::Auto`]), else `interpolant`, the
-/// table's through every sample.
+/// samples are noisy enough to be smoothed ([`Smoothing::Auto`]; never `exact` ones), else
+/// `interpolant`, the table's through every sample.
 fn judged_errors(
     samples: &[Sample],
+    exact: bool,
     interpolant: &[Option<Vector2<f64>>],
 ) -> Vec<Option<Vector2<f64>>> {
-    decide(samples, false, Smoothing::Auto)
+    decide(samples, exact, Smoothing::Auto)
         .ok()
         .and_then(|d| d.errors)
         .unwrap_or_else(|| interpolant.to_vec())
@@ -143,11 +144,7 @@ pub(crate) fn screen(samples: &Samples) -> Screening {
     loop {
         let subset: Vec<Sample> = remaining.iter().map(|&i| samples[i]).collect();
         let interpolant = loo_errors(&subset);
-        let errors = if exact {
-            interpolant.clone()
-        } else {
-            judged_errors(&subset, &interpolant)
-        };
+        let errors = judged_errors(&subset, exact, &interpolant);
         let lengths: Vec<f64> = errors
             .iter()
             .map(|e| e.map_or(f64::NAN, |e| e.norm()))
