@@ -55,6 +55,8 @@ fn lookup_prints_pixels_and_leaves_uncovered_rays_empty() {
                 &run.stderr,
                 "fc-e8.csv: 3 outlier(s) left out of the table (line 105, line 142, line 237)",
             );
+            // Not smoothed (--smoothing 0), so nothing is said about it.
+            assert!(!run.stderr.contains("smoothing"), "{}", run.stderr);
         }
         let lines: Vec<&str> = run.stdout.lines().collect();
         assert_eq!(lines[0], "phi_deg,theta_deg,x,y");
@@ -499,6 +501,14 @@ fn smoothing_is_stated_or_left_out_by_flag() {
         &run.stdout,
         "smoothing: weight 50 (--smoothing); estimated noise",
     );
+    // A table built on the fly says how it was smoothed.
+    env.write("rays.csv", "phi_deg,theta_deg\n0,0\n");
+    let run = env.lut(["lookup", "fc-e8.csv", "rays.csv"]).ok();
+    assert_contains(
+        &run.stderr,
+        "fc-e8.csv: smoothing: weight 3.16, chosen by leave-one-out; estimated noise 0.303 px per \
+         coordinate (--smoothing 0 passes the table through every sample)",
+    );
     let run = env.lut(["check", "fc-e8.csv", "--smoothing", "0"]).ok();
     assert_contains(&run.stdout, "smoothing: none (--smoothing)\n");
     assert_contains(&run.stdout, "mean 0.491 px");
@@ -535,7 +545,6 @@ fn smoothing_is_stated_or_left_out_by_flag() {
     ]);
     assert_eq!(run.status.code(), Some(2), "{}", run.stderr);
     assert_contains(&run.stderr, "cannot be used with");
-    env.write("rays.csv", "phi_deg,theta_deg\n0,0\n");
     let run = env
         .lut(["lookup", "exact.lut", "rays.csv", "--smoothing", "1"])
         .failed();

@@ -149,6 +149,14 @@ pub fn load_table(path: &Path, args: &TableArgs, notes: &mut dyn Write) -> Resul
             lines.join(", ")
         )?;
     }
+    if let Some(choice) = table.smoothing().filter(|c| c.weight > 0.0) {
+        writeln!(
+            notes,
+            "{}: {} (--smoothing 0 passes the table through every sample)",
+            path.display(),
+            crate::report_text::smoothing_line(choice)
+        )?;
+    }
     Ok(table)
 }
 
