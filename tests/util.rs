@@ -118,7 +118,7 @@ pub fn grid_samples(lens: &dyn Lens, phi_step: usize, theta_step: usize) -> Samp
                 rows.push(Sample {
                     ray,
                     pixel,
-                    line: 0,
+                    line: None,
                 });
             }
         }

@@ -138,7 +138,7 @@ pub fn load_table(path: &Path, args: &TableArgs, notes: &mut dyn Write) -> Resul
         let lines: Vec<String> = table
             .excluded()
             .iter()
-            .map(|s| format!("line {}", s.line))
+            .map(lut_core::Sample::origin)
             .collect();
         writeln!(
             notes,

@@ -99,11 +99,10 @@ pub fn summary_line(s: &ErrorSummary) -> String {
 
 /// One sample's line: where it was read, its ray and pixel, and its leave-one-out error.
 pub fn describe(s: &SampleCheck) -> String {
-    let line = if s.sample.line > 0 {
-        format!("line {}: ", s.sample.line)
-    } else {
-        String::new()
-    };
+    let line = s
+        .sample
+        .line
+        .map_or(String::new(), |l| format!("line {l}: "));
     let error = match s.loo_error_px {
         Some(e) => format!("{e:.2} px from where the others put it"),
         None => "too few other samples to predict it".into(),

@@ -117,7 +117,7 @@ impl DegreeGrid {
                     rows.push(Sample {
                         ray: Ray::from_degrees(phi as f64, theta as f64),
                         pixel,
-                        line: 0,
+                        line: None,
                     });
                 }
             }

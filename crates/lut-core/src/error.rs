@@ -8,12 +8,13 @@ pub struct Line(pub usize);
 
 impl fmt::Display for Line {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.0 {
-            // Samples made in code rather than read from text have no line.
-            0 => write!(f, "a sample not read from text"),
-            n => write!(f, "line {n}"),
-        }
+        write!(f, "line {}", self.0)
     }
+}
+
+/// A row's line as messages name it; samples made in code rather than read from text have none.
+pub(crate) fn row(line: &Option<Line>) -> String {
+    line.map_or_else(|| "a sample not read from text".into(), |l| l.to_string())
 }
 
 /// Everything that can go wrong in `lut-core`. Messages carry the offending values and, for
@@ -31,14 +32,16 @@ pub enum Error {
     },
     /// Two rows give the same ray but pixels more than the tolerance apart.
     #[error(
-        "{first} and {second} give the same ray (phi {phi_deg} deg, theta {theta_deg} deg) \
-         but pixels {distance_px:.2} px apart (more than {tolerance_px} px)"
+        "{} and {} give the same ray (phi {phi_deg} deg, theta {theta_deg} deg) \
+         but pixels {distance_px:.2} px apart (more than {tolerance_px} px)",
+        row(.first),
+        row(.second)
     )]
     ConflictingSamples {
-        /// The earlier row.
-        first: Line,
+        /// The earlier row (`None` for a sample not read from text).
+        first: Option<Line>,
         /// The later row.
-        second: Line,
+        second: Option<Line>,
         /// The ray, degrees.
         phi_deg: f64,
         /// The ray's azimuth, degrees.

@@ -710,7 +710,7 @@ pub(crate) mod tests {
             .map(|ray| Sample {
                 ray,
                 pixel: project(ray),
-                line: 0,
+                line: None,
             })
             .collect();
         let samples = Samples::new(rows, Some(crate::ImageSize::new(400, 400))).unwrap();

@@ -196,7 +196,7 @@ mod tests {
         let slip = report
             .samples
             .iter()
-            .find(|s| s.sample.line == line)
+            .find(|s| s.sample.line == Some(line))
             .unwrap();
         assert!(slip.outlier);
         // The others put it 6 px to the left of where it was "measured".

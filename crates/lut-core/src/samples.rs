@@ -47,8 +47,28 @@ pub struct Sample {
     /// top-left pixel).
     pub pixel: Point2<f64>,
     /// The 1-based line of the input it was read from (the first one, if rows were merged);
-    /// 0 for samples that were not read from text.
-    pub line: usize,
+    /// `None` for samples that were not read from text.
+    pub line: Option<usize>,
+}
+
+impl Sample {
+    /// Where the sample came from, as messages name it: "line 12", or "a sample not read from
+    /// text".
+    pub fn origin(&self) -> String {
+        crate::error::row(&self.line.map(Line))
+    }
+
+    /// An error about this sample: at its line if it was read from text, else naming its ray.
+    fn error(&self, message: String) -> Error {
+        match self.line {
+            Some(line) => Error::parse(line, message),
+            None => Error::InvalidParameter(format!(
+                "the sample for phi {} deg, theta {} deg: {message}",
+                self.ray.phi_deg(),
+                self.ray.theta_deg()
+            )),
+        }
+    }
 }
 
 /// Rows for the same ray are merged when their pixels are at most this far apart.
@@ -121,15 +141,12 @@ impl Samples {
     /// Fails if a sample lies beyond it.
     pub fn with_phi_limit(mut self, limit: PhiLimit) -> Result<Self> {
         if let Some(s) = self.samples.iter().find(|s| !limit.admits(s.ray)) {
-            return Err(Error::Parse {
-                line: Line(s.line),
-                message: format!(
-                    "ray (phi {}, theta {}) lies beyond the phi limit at its azimuth, {} deg",
-                    s.ray.phi_deg(),
-                    s.ray.theta_deg(),
-                    limit.at(s.ray.theta_rad).to_degrees()
-                ),
-            });
+            return Err(s.error(format!(
+                "ray (phi {}, theta {}) lies beyond the phi limit at its azimuth, {} deg",
+                s.ray.phi_deg(),
+                s.ray.theta_deg(),
+                limit.at(s.ray.theta_rad).to_degrees()
+            )));
         }
         self.phi_limit = Some(limit);
         Ok(self)
@@ -398,7 +415,7 @@ fn raw_sample([phi_deg, theta_deg, x, y]: [f64; 4], line: usize) -> Result<Sampl
     Ok(Sample {
         ray: ray_in_range(phi_deg, theta_deg, line)?,
         pixel: Point2::new(x, y),
-        line,
+        line: Some(line),
     })
 }
 
@@ -545,17 +562,7 @@ fn parse_pair(text: &str, line: usize) -> Result<((&str, &str), &str)> {
 
 /// Checks one sample's values: finite, `phi` in `[0, 180)`, the pixel inside the image.
 pub(crate) fn check_sample(s: &Sample, image_size: Option<ImageSize>) -> Result<()> {
-    let fail = |message: String| {
-        if s.line > 0 {
-            Error::parse(s.line, message)
-        } else {
-            Error::InvalidParameter(format!(
-                "the sample for phi {} deg, theta {} deg: {message}",
-                s.ray.phi_deg(),
-                s.ray.theta_deg()
-            ))
-        }
-    };
+    let fail = |message: String| s.error(message);
     for (name, v) in [("x", s.pixel.x), ("y", s.pixel.y)] {
         if !v.is_finite() {
             return Err(fail(format!("{name} = {v} is not a finite number")));
@@ -611,8 +618,8 @@ fn merge_duplicates(rows: Vec<Sample>) -> Result<Vec<Sample>> {
                 let distance = (first.pixel - row.pixel).norm();
                 if distance > MERGE_TOLERANCE_PX {
                     return Err(Error::ConflictingSamples {
-                        first: crate::error::Line(first.line),
-                        second: crate::error::Line(row.line),
+                        first: first.line.map(Line),
+                        second: row.line.map(Line),
                         phi_deg: round6(row.ray.phi_deg()),
                         theta_deg: round6(row.ray.theta_deg()),
                         distance_px: distance,
@@ -710,7 +717,7 @@ mod tests {
         let s = Samples::parse(GOOD).unwrap();
         assert_eq!(s.len(), 3);
         assert_eq!(s.image_size(), Some(ImageSize::new(400, 400)));
-        assert_eq!(s.as_slice()[1].line, 4);
+        assert_eq!(s.as_slice()[1].line, Some(4));
         assert_eq!(s.as_slice()[2].pixel, Point2::new(200.0, 180.0));
     }
 
@@ -723,7 +730,7 @@ mod tests {
         // The two phi = 0 rows are one ray.
         assert_eq!(s.len(), 3);
         assert_eq!(s.as_slice()[2].pixel, Point2::new(221.0, 194.0));
-        assert_eq!(s.as_slice()[2].line, 3);
+        assert_eq!(s.as_slice()[2].line, Some(3));
     }
 
     #[test]
@@ -835,7 +842,7 @@ mod tests {
         let rows = vec![Sample {
             ray: Ray::from_degrees(10.0, 20.0),
             pixel: Point2::new(500.0, 1.0),
-            line: 0,
+            line: None,
         }];
         let e = Samples::new(rows, Some(ImageSize::new(400, 400)))
             .unwrap_err()
@@ -850,7 +857,7 @@ mod tests {
                 theta_rad: f64::NAN,
             },
             pixel: Point2::new(5.0, 1.0),
-            line: 4,
+            line: Some(4),
         }];
         let e = Samples::new(rows, None).unwrap_err().to_string();
         assert_eq!(e, "line 4: theta_deg = NaN is not a finite number");

@@ -29,7 +29,7 @@ fn table() -> &'static Table {
             .map(|ray| Sample {
                 ray,
                 pixel: project(ray),
-                line: 0,
+                line: None,
             })
             .filter(|s| image.contains(s.pixel))
             .collect();

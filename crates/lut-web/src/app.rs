@@ -674,10 +674,7 @@ fn outliers_note(lens: &Lens) -> Option<String> {
     if excluded.is_empty() {
         return None;
     }
-    let lines: Vec<String> = excluded
-        .iter()
-        .map(|s| format!("line {}", s.line))
-        .collect();
+    let lines: Vec<String> = excluded.iter().map(lut_core::Sample::origin).collect();
     Some(format!(
         "{}: {} outlier(s) left out of the table ({}); tick 'sample points' to see them in red",
         lens.name,

@@ -372,7 +372,7 @@ fn draw_samples_panel(root: &DrawingArea<BitMapBackend, Shift>, d: &Drawing) -> 
         let at = f.to_panel(s.sample.pixel);
         panel.draw(&Circle::new(at, OUTLIER_RING_PX, OUTLIER.stroke_width(2)))?;
         let error = s.loo_error_px.unwrap_or(f64::NAN);
-        let label = format!("line {}: {error:.1} px", s.sample.line);
+        let label = format!("{}: {error:.1} px", s.sample.origin());
         // Right of the ring, or left of it near the panel's right edge.
         let width = 8 * label.len() as i32;
         let x = if at.0 + OUTLIER_RING_PX + 4 + width < pw as i32 {

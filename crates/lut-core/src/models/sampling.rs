@@ -164,7 +164,7 @@ pub fn model_samples<M: LensModel + ?Sized>(
                 rows.push(Sample {
                     ray,
                     pixel,
-                    line: 0,
+                    line: None,
                 });
             }
         }
@@ -255,7 +255,7 @@ fn edge_sample<M: LensModel + ?Sized>(
     inside(lo).map(|pixel| Sample {
         ray,
         pixel,
-        line: 0,
+        line: None,
     })
 }
 
@@ -577,7 +577,7 @@ pub fn faithful_samples<M: LensModel + ?Sized>(
                 .map(|m| Sample {
                     ray: m.ray,
                     pixel: m.truth,
-                    line: 0,
+                    line: None,
                 }),
         );
         let refined = Samples::new(rows, Some(image))?
@@ -970,7 +970,7 @@ mod tests {
         };
         let mut rows: Vec<Sample> = exact.as_slice().iter().copied().filter(on_grid).collect();
         for (k, r) in rows.iter_mut().enumerate() {
-            r.line = k + 2;
+            r.line = Some(k + 2);
             r.pixel += nalgebra::Vector2::new(noise_px * normal(), noise_px * normal());
         }
         rows
@@ -984,7 +984,7 @@ mod tests {
         }
     }
 
-    fn flagged_lines(rows: Vec<Sample>) -> Vec<usize> {
+    fn flagged_lines(rows: Vec<Sample>) -> Vec<Option<usize>> {
         let samples = Samples::new(rows, None).unwrap();
         let screening = crate::table::screen(&samples);
         let lines = screening.outliers.iter();
@@ -1005,7 +1005,7 @@ mod tests {
             let (_, lens, image, max_phi) = lenses.iter().find(|l| l.0 == name).unwrap();
             let rows = as_measured(lens.as_ref(), *image, *max_phi, grid, 0.0);
             assert!(rows.len() > 400, "{name}");
-            assert_eq!(flagged_lines(rows), Vec::<usize>::new(), "{name}");
+            assert_eq!(flagged_lines(rows), Vec::new(), "{name}");
         }
     }
 
@@ -1028,7 +1028,7 @@ mod tests {
             let n = rows.len();
             let at = [n / 7, 2 * n / 7, 3 * n / 7, 4 * n / 7, 5 * n / 7, 6 * n / 7];
             slip(&mut rows, &at, &[3.0, 4.0, 5.0, 6.0, 8.0, 12.0]);
-            let lines: Vec<usize> = at.iter().map(|&i| rows[i].line).collect();
+            let lines: Vec<_> = at.iter().map(|&i| rows[i].line).collect();
             assert_eq!(flagged_lines(rows), lines, "{name} {grid:?}");
         }
     }
@@ -1054,7 +1054,7 @@ mod tests {
                 let at: Vec<usize> = (1..7).map(|k| k * n / 7).collect();
                 let by = [3.0, 4.0, 5.0, 6.0, 8.0, 12.0];
                 slip(&mut rows, &at, &by);
-                let planted: Vec<usize> = at.iter().map(|&i| rows[i].line).collect();
+                let planted: Vec<_> = at.iter().map(|&i| rows[i].line).collect();
                 let flagged = flagged_lines(rows);
                 eprintln!(
                     "{name} {grid:?}, 0.4 px noise: slips of {by:?} px at {planted:?}, flagged {flagged:?}"

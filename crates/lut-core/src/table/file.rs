@@ -72,7 +72,8 @@ impl Table {
                 p.f64(s.ray.theta_rad);
                 p.f64(s.pixel.x);
                 p.f64(s.pixel.y);
-                p.u32(s.line as u32);
+                // 0 for a sample not read from text (lines count from 1).
+                p.u32(s.line.map_or(0, |l| l as u32));
             }
         }
         let payload = p.0;
@@ -220,7 +221,7 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
         for _ in 0..n {
             let ray = Ray::from_radians(r.f64()?, r.f64()?);
             let pixel = Point2::new(r.f64()?, r.f64()?);
-            let line = r.u32()? as usize;
+            let line = Some(r.u32()? as usize).filter(|&l| l > 0);
             set.push(Sample { ray, pixel, line });
         }
     }

@@ -730,7 +730,7 @@ mod tests {
                 let p = t.pixel(s.ray).expect("a sample is covered");
                 assert!(
                     (p - s.pixel).norm() <= 0.01,
-                    "line {}: {p} vs {}",
+                    "line {:?}: {p} vs {}",
                     s.line,
                     s.pixel
                 );
@@ -922,7 +922,7 @@ mod tests {
                 for v in [s.ray.phi_rad, s.ray.theta_rad, s.pixel.x, s.pixel.y] {
                     p.extend_from_slice(&v.to_le_bytes());
                 }
-                p.extend_from_slice(&(s.line as u32).to_le_bytes());
+                p.extend_from_slice(&s.line.map_or(0u32, |l| l as u32).to_le_bytes());
             }
         }
         framed(1, &p)
