@@ -135,7 +135,7 @@ fn bad_control_files_and_flags_get_clear_messages() {
     };
     assert_contains(
         &flags(&["--fov", "190", "--radius", "100"]).failed().stderr,
-        "error: --fov 190 --radius 100: field of view 190 deg is outside (0, 180)",
+        "error: --fov 190: field of view 190 deg is outside (0, 180)",
     );
     assert_contains(
         &flags(&["--fov", "90", "--radius", "100", "--centre", "201"])

@@ -178,7 +178,7 @@ fn undistort_into_panoramas_and_fisheyes() {
                 "--vfov",
                 "90",
             ],
-            "--fov 400: a panorama's horizontal field of view is in (0, 360]",
+            "--fov 400: horizontal field of view 400 deg is outside (0, 360]",
         ),
         (
             &[

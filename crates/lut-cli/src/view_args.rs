@@ -4,7 +4,8 @@
 
 use anyhow::{Result, anyhow, bail};
 use lut_core::{
-    Cylindrical, Equirectangular, Fisheye, FisheyeProjection, Mask, Orientation, Perspective, View,
+    Cylindrical, Equirectangular, Fisheye, FisheyeProjection, Mask, Orientation, Parameter,
+    Perspective, View,
 };
 
 use crate::cli::{FisheyeArg, MaskArg, ViewArgs, ViewKind};
@@ -37,13 +38,13 @@ pub fn build_view(args: &ViewArgs) -> Result<Box<dyn View>> {
     if panorama && args.mask == MaskArg::Circle {
         bail!("--mask circle applies to --view perspective and fisheye");
     }
-    let turn = |e: lut_core::Error| anyhow!("--yaw/--pitch/--roll: {e}");
+    let flag = |e| flagged(e, args);
     Ok(match v.view {
         ViewKind::Perspective => Box::new(
             perspective(args, size)?
                 .with_mask(mask)
                 .with_orientation(orientation)
-                .map_err(turn)?,
+                .map_err(flag)?,
         ),
         ViewKind::Fisheye => {
             let projection = match v.fisheye.unwrap_or(FisheyeArg::Equidistant) {
@@ -54,37 +55,20 @@ pub fn build_view(args: &ViewArgs) -> Result<Box<dyn View>> {
                 Some((w, h)) => Fisheye::with_canvas(projection, args.radius, args.fov, w, h),
                 None => Fisheye::new(projection, args.radius, args.fov),
             };
-            let flag = if !(args.fov > 0.0 && args.fov <= 360.0) {
-                format!("--fov {}", args.fov)
-            } else {
-                format!("--radius {}", args.radius)
-            };
             Box::new(
-                view.map_err(|e| anyhow!("{flag}: {e}"))?
+                view.map_err(flag)?
                     .with_mask(mask)
                     .with_orientation(orientation)
-                    .map_err(turn)?,
+                    .map_err(flag)?,
             )
         }
         ViewKind::Cylindrical | ViewKind::Equirectangular => {
             let cylindrical = v.view == ViewKind::Cylindrical;
             let hfov = args.fov;
-            if !(hfov > 0.0 && hfov <= 360.0) {
-                bail!("--fov {hfov}: a panorama's horizontal field of view is in (0, 360]");
-            }
             let name = if cylindrical {
                 "cylindrical"
             } else {
                 "equirectangular"
-            };
-            let vflag = |e: lut_core::Error| {
-                anyhow!(
-                    "{}: {e}",
-                    match v.vfov {
-                        Some(d) => format!("--vfov {d}"),
-                        None => format!("--size {}", args.size.as_deref().unwrap_or_default()),
-                    }
-                )
             };
             // With --size and no --vfov, the vertical FOV is what fits the height with square
             // pixels; with --vfov and no --size, the width is 2W and the height follows.
@@ -98,9 +82,9 @@ pub fn build_view(args: &ViewArgs) -> Result<Box<dyn View>> {
                             bail!("--view {name}: give --vfov or --size for the vertical extent")
                         }
                     }
-                    .map_err(vflag)?
+                    .map_err(flag)?
                     .with_orientation(orientation)
-                    .map_err(turn)?
+                    .map_err(flag)?
                 };
             }
             if cylindrical {
@@ -124,18 +108,32 @@ fn panorama_width(args: &ViewArgs) -> Result<u32> {
     Ok(width as u32)
 }
 
+/// A view's error, prefixed with the flag (and its value) of the parameter it names.
+fn flagged(e: lut_core::Error, args: &ViewArgs) -> anyhow::Error {
+    let size = || format!("--size {}", args.size.as_deref().unwrap_or_default());
+    let flag = match &e {
+        lut_core::Error::Parameter { parameter, .. } => match parameter {
+            Parameter::FieldOfView => format!("--fov {}", args.fov),
+            // A panorama's vertical extent comes from --vfov, or else from --size.
+            Parameter::VerticalFieldOfView => match args.vfov {
+                Some(d) => format!("--vfov {d}"),
+                None => size(),
+            },
+            Parameter::Radius => format!("--radius {}", args.radius),
+            Parameter::Canvas => size(),
+            Parameter::Orientation => "--yaw/--pitch/--roll".into(),
+            _ => return e.into(),
+        },
+        _ => return e.into(),
+    };
+    anyhow!("{flag}: {e}")
+}
+
 /// The perspective view of `--fov`, `--radius` and `--size`.
 fn perspective(args: &ViewArgs, size: Option<(u32, u32)>) -> Result<Perspective> {
-    let view = match size {
+    match size {
         Some((w, h)) => Perspective::with_canvas(args.radius, args.fov, w, h),
         None => Perspective::new(args.radius, args.fov),
-    };
-    let flag = if !(args.fov > 0.0 && args.fov < 180.0) {
-        format!("--fov {}", args.fov)
-    } else if size.is_some() && args.radius > 0.0 && args.radius.is_finite() {
-        format!("--size {}", args.size.as_deref().unwrap_or_default())
-    } else {
-        format!("--radius {}", args.radius)
-    };
-    view.map_err(|e| anyhow!("{flag}: {e}"))
+    }
+    .map_err(|e| flagged(e, args))
 }

@@ -57,6 +57,16 @@ pub enum Error {
     /// A view, an option or a size is out of its range.
     #[error("{0}")]
     InvalidParameter(String),
+    /// A parameter that a front end sets (a view's field of view, radius or canvas, a table's
+    /// options) is out of its range: which one, so that the front end can name its own flag or
+    /// control, and what is wrong with it (the value and the range it must be in).
+    #[error("{message}")]
+    Parameter {
+        /// Which parameter.
+        parameter: Parameter,
+        /// The value given and what was expected of it.
+        message: String,
+    },
     /// An image does not match what the table or the map expects.
     #[error("{0}")]
     SizeMismatch(String),
@@ -71,10 +81,34 @@ pub enum Error {
     Gpu(String),
 }
 
+/// A parameter that [`Error::Parameter`] names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Parameter {
+    /// A view's field of view (a panorama's horizontal one), degrees.
+    FieldOfView,
+    /// A panorama's vertical field of view, degrees (given, or following from its canvas).
+    VerticalFieldOfView,
+    /// A view's radius W, pixels, and the canvas it gives when no size is stated.
+    Radius,
+    /// A view's stated canvas size.
+    Canvas,
+    /// A view's orientation (yaw, pitch and roll).
+    Orientation,
+    /// A table's largest `phi` ([`TableOptions::max_phi_deg`](crate::TableOptions::max_phi_deg)).
+    MaxPhi,
+    /// A table's smoothing weight ([`Smoothing::Weight`](crate::Smoothing::Weight)).
+    SmoothingWeight,
+}
+
 /// `Result` with the [`Error`] of this crate.
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
+    pub(crate) fn parameter(parameter: Parameter, message: String) -> Self {
+        Error::Parameter { parameter, message }
+    }
+
     pub(crate) fn parse(line: usize, message: impl Into<String>) -> Self {
         Error::Parse {
             line: Line(line),

@@ -5,7 +5,7 @@
 //! `theta` (counter-clockwise, y up): `rho = f phi` (equidistant) or `rho = 2 f sin(phi / 2)`
 //! (equisolid), with `f` chosen so that `phi = FOV / 2` lands at `rho = W`.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::ray::Ray;
 use crate::shader::{ShaderViewKind, ViewUniforms};
 use crate::view::{Mask, Orientation, View, canvas_centre, check_canvas, check_orientation};
@@ -60,16 +60,20 @@ impl Fisheye {
     /// A view of radius `radius_px` (W) for `fov_deg` (in (0, 360]) on a `2W x 2W` canvas.
     pub fn new(projection: FisheyeProjection, radius_px: f64, fov_deg: f64) -> Result<Self> {
         if !(radius_px > 0.0 && radius_px.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "radius W = {radius_px} px must be positive"
-            )));
+            return Err(Error::parameter(
+                Parameter::Radius,
+                format!("radius W = {radius_px} px must be positive"),
+            ));
         }
         let side = (2.0 * radius_px).round();
         if side < 1.0 || side * side > crate::MAX_CANVAS_PIXELS as f64 {
-            return Err(Error::InvalidParameter(format!(
-                "radius W = {radius_px} px gives a {side}x{side} canvas, outside 1 to {} pixels",
-                crate::MAX_CANVAS_PIXELS
-            )));
+            return Err(Error::parameter(
+                Parameter::Radius,
+                format!(
+                    "radius W = {radius_px} px gives a {side}x{side} canvas, outside 1 to {} pixels",
+                    crate::MAX_CANVAS_PIXELS
+                ),
+            ));
         }
         Self::with_canvas(projection, radius_px, fov_deg, side as u32, side as u32)
     }
@@ -83,14 +87,16 @@ impl Fisheye {
         height: u32,
     ) -> Result<Self> {
         if !(fov_deg > 0.0 && fov_deg <= 360.0) {
-            return Err(Error::InvalidParameter(format!(
-                "field of view {fov_deg} deg is outside (0, 360]"
-            )));
+            return Err(Error::parameter(
+                Parameter::FieldOfView,
+                format!("field of view {fov_deg} deg is outside (0, 360]"),
+            ));
         }
         if !(radius_px > 0.0 && radius_px.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "radius W = {radius_px} px must be positive"
-            )));
+            return Err(Error::parameter(
+                Parameter::Radius,
+                format!("radius W = {radius_px} px must be positive"),
+            ));
         }
         check_canvas(width, height)?;
         Ok(Fisheye {

@@ -85,7 +85,7 @@ pub mod target;
 mod view;
 
 pub use chroma::{ChromaSiting, chroma_size};
-pub use error::{Error, Line, Result};
+pub use error::{Error, Line, Parameter, Result};
 pub use fisheye_view::{Fisheye, FisheyeProjection};
 #[cfg(feature = "gpu")]
 pub use gpu::{GpuCorrector, GpuRemapper};

@@ -9,7 +9,7 @@
 //! `lat = (cy - r) vfov / h` (equirectangular) or `tan lat = (cy - r) / sy` with
 //! `sy = (h / 2) / tan(vfov / 2)` (cylindrical), `(cx, cy) = ((w - 1) / 2, (h - 1) / 2)`.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::ray::Ray;
 use crate::shader::{ShaderViewKind, ViewUniforms};
 use crate::view::{Mask, Orientation, View, canvas_centre, check_canvas, check_orientation};
@@ -40,22 +40,26 @@ struct Panorama {
 impl Panorama {
     fn new(rows: Rows, hfov_deg: f64, vfov_deg: f64, width: u32, height: u32) -> Result<Self> {
         if !(hfov_deg > 0.0 && hfov_deg <= 360.0) {
-            return Err(Error::InvalidParameter(format!(
-                "horizontal field of view {hfov_deg} deg is outside (0, 360]"
-            )));
+            return Err(Error::parameter(
+                Parameter::FieldOfView,
+                format!("horizontal field of view {hfov_deg} deg is outside (0, 360]"),
+            ));
         }
         let vertical_ok = match rows {
             Rows::Linear => vfov_deg > 0.0 && vfov_deg <= 180.0,
             Rows::Tangent => vfov_deg > 0.0 && vfov_deg < 180.0,
         };
         if !vertical_ok {
-            return Err(Error::InvalidParameter(format!(
-                "vertical field of view {vfov_deg} deg is outside {}",
-                match rows {
-                    Rows::Linear => "(0, 180]",
-                    Rows::Tangent => "(0, 180): a cylindrical view cannot show 180 deg or more",
-                }
-            )));
+            return Err(Error::parameter(
+                Parameter::VerticalFieldOfView,
+                format!(
+                    "vertical field of view {vfov_deg} deg is outside {}",
+                    match rows {
+                        Rows::Linear => "(0, 180]",
+                        Rows::Tangent => "(0, 180): a cylindrical view cannot show 180 deg or more",
+                    }
+                ),
+            ));
         }
         check_canvas(width, height)?;
         Ok(Panorama {
@@ -83,9 +87,12 @@ impl Panorama {
         .round()
         .max(1.0);
         if height > f64::from(u32::MAX) {
-            return Err(Error::InvalidParameter(format!(
-                "a {width} px wide view of {vfov_deg} deg vertically would be {height} px high"
-            )));
+            return Err(Error::parameter(
+                Parameter::VerticalFieldOfView,
+                format!(
+                    "a {width} px wide view of {vfov_deg} deg vertically would be {height} px high"
+                ),
+            ));
         }
         Ok(height as u32)
     }

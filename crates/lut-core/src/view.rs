@@ -2,7 +2,7 @@
 //! view of METHOD.md section 2. The panoramas are in `panorama.rs`, the ideal fisheye view in
 //! `fisheye_view.rs`.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::ray::Ray;
 use crate::shader::{ShaderViewKind, ViewUniforms};
 use nalgebra::{Point2, Rotation3, Vector3};
@@ -87,44 +87,55 @@ pub(crate) fn check_orientation(o: &Orientation) -> Result<()> {
         .iter()
         .all(|a| a.abs() <= MAX_TURN_DEG)
     {
-        return Err(Error::InvalidParameter(format!(
-            "orientation yaw {:?} / pitch {:?} / roll {:?} deg: each angle must be within \
+        return Err(Error::parameter(
+            Parameter::Orientation,
+            format!(
+                "orientation yaw {:?} / pitch {:?} / roll {:?} deg: each angle must be within \
              -{MAX_TURN_DEG}..{MAX_TURN_DEG}",
-            o.yaw_deg, o.pitch_deg, o.roll_deg
-        )));
+                o.yaw_deg, o.pitch_deg, o.roll_deg
+            ),
+        ));
     }
     Ok(())
 }
 
 pub(crate) fn check_canvas(width: u32, height: u32) -> Result<()> {
     if width == 0 || height == 0 {
-        return Err(Error::InvalidParameter(format!(
-            "canvas {width}x{height} is empty"
-        )));
+        return Err(Error::parameter(
+            Parameter::Canvas,
+            format!("canvas {width}x{height} is empty"),
+        ));
     }
     if u64::from(width) * u64::from(height) > MAX_CANVAS_PIXELS {
-        return Err(Error::InvalidParameter(format!(
-            "canvas {width}x{height} has more than the {MAX_CANVAS_PIXELS} pixels a view may have"
-        )));
+        return Err(Error::parameter(
+            Parameter::Canvas,
+            format!(
+                "canvas {width}x{height} has more than the {MAX_CANVAS_PIXELS} pixels a view may have"
+            ),
+        ));
     }
     Ok(())
 }
 
 fn check_radius_and_fov(radius_px: f64, fov_deg: f64) -> Result<()> {
     if !(fov_deg > 0.0 && fov_deg < 180.0) {
-        return Err(Error::InvalidParameter(format!(
-            "field of view {fov_deg} deg is outside (0, 180){}",
-            if fov_deg >= 180.0 {
-                ": a perspective view cannot show 180 deg or more"
-            } else {
-                ""
-            }
-        )));
+        return Err(Error::parameter(
+            Parameter::FieldOfView,
+            format!(
+                "field of view {fov_deg} deg is outside (0, 180){}",
+                if fov_deg >= 180.0 {
+                    ": a perspective view cannot show 180 deg or more"
+                } else {
+                    ""
+                }
+            ),
+        ));
     }
     if !(radius_px > 0.0 && radius_px.is_finite()) {
-        return Err(Error::InvalidParameter(format!(
-            "radius W = {radius_px} px must be positive"
-        )));
+        return Err(Error::parameter(
+            Parameter::Radius,
+            format!("radius W = {radius_px} px must be positive"),
+        ));
     }
     Ok(())
 }
@@ -189,15 +200,19 @@ impl Perspective {
         check_radius_and_fov(radius_px, fov_deg)?;
         let side = (2.0 * radius_px).round();
         if side < 1.0 {
-            return Err(Error::InvalidParameter(format!(
-                "radius W = {radius_px} px gives an empty canvas"
-            )));
+            return Err(Error::parameter(
+                Parameter::Radius,
+                format!("radius W = {radius_px} px gives an empty canvas"),
+            ));
         }
         if side * side > MAX_CANVAS_PIXELS as f64 {
-            return Err(Error::InvalidParameter(format!(
-                "radius W = {radius_px} px gives a {side}x{side} canvas, more than the \
+            return Err(Error::parameter(
+                Parameter::Radius,
+                format!(
+                    "radius W = {radius_px} px gives a {side}x{side} canvas, more than the \
                  {MAX_CANVAS_PIXELS} pixels a view may have"
-            )));
+                ),
+            ));
         }
         Self::with_canvas(radius_px, fov_deg, side as u32, side as u32)
     }
@@ -309,6 +324,59 @@ impl Perspective {
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    /// Out-of-range view and table parameters say which parameter they are, so that a front
+    /// end names its own flag or control without repeating the checks.
+    #[test]
+    fn errors_name_their_parameter() {
+        use crate::{Cylindrical, Fisheye, FisheyeProjection, Smoothing, TableOptions};
+        fn which<T: std::fmt::Debug>(r: Result<T>) -> Parameter {
+            match r.unwrap_err() {
+                Error::Parameter { parameter, .. } => parameter,
+                e => panic!("not a parameter error: {e}"),
+            }
+        }
+        assert_eq!(
+            which(Perspective::new(100.0, 190.0)),
+            Parameter::FieldOfView
+        );
+        assert_eq!(which(Perspective::new(-3.0, 90.0)), Parameter::Radius);
+        assert_eq!(which(Perspective::new(1e6, 90.0)), Parameter::Radius);
+        assert_eq!(
+            which(Perspective::with_canvas(100.0, 90.0, 0, 10)),
+            Parameter::Canvas
+        );
+        let turned = Perspective::new(100.0, 90.0)
+            .unwrap()
+            .with_orientation(Orientation {
+                yaw_deg: 1e308,
+                ..Orientation::default()
+            });
+        assert_eq!(which(turned), Parameter::Orientation);
+        let fisheye = Fisheye::new(FisheyeProjection::Equidistant, 100.0, 400.0);
+        assert_eq!(which(fisheye), Parameter::FieldOfView);
+        assert_eq!(
+            which(Cylindrical::new(90.0, 180.0, 100)),
+            Parameter::VerticalFieldOfView
+        );
+        assert_eq!(
+            which(Cylindrical::filling(400.0, 100, 100)),
+            Parameter::FieldOfView
+        );
+        let options = |max_phi_deg, smoothing| TableOptions {
+            max_phi_deg,
+            smoothing,
+            ..TableOptions::default()
+        };
+        assert_eq!(
+            which(options(Some(200.0), Smoothing::Auto).check()),
+            Parameter::MaxPhi
+        );
+        assert_eq!(
+            which(options(None, Smoothing::Weight(-1.0)).check()),
+            Parameter::SmoothingWeight
+        );
+    }
 
     #[test]
     fn half_fov_lands_at_radius_w() {

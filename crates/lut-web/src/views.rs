@@ -130,7 +130,23 @@ impl ViewSettings {
             ViewKind::FisheyeEquidistant => fisheye(FisheyeProjection::Equidistant),
             ViewKind::FisheyeEquisolid => fisheye(FisheyeProjection::Equisolid),
         }
-        .map_err(|e| e.to_string())
+        .map_err(|e| {
+            // The control to change, as the page labels it.
+            let control = match &e {
+                lut_core::Error::Parameter { parameter, .. } => match parameter {
+                    lut_core::Parameter::FieldOfView => "FOV",
+                    // A panorama's vertical extent follows from its canvas on the page.
+                    lut_core::Parameter::VerticalFieldOfView | lut_core::Parameter::Canvas => {
+                        "canvas"
+                    }
+                    lut_core::Parameter::Radius => "radius W",
+                    lut_core::Parameter::Orientation => "yaw/pitch",
+                    _ => return e.to_string(),
+                },
+                _ => return e.to_string(),
+            };
+            format!("{control}: {e}")
+        })
     }
 }
 
@@ -223,14 +239,19 @@ mod tests {
             fov_deg: 200.0,
             ..ViewSettings::default()
         };
-        assert!(s.view().unwrap_err().contains("200"));
-        // 360 degrees across 960x560 would need 210 degrees vertically.
+        let e = s.view().unwrap_err();
+        assert!(e.starts_with("FOV: ") && e.contains("200"), "{e}");
+        // 360 degrees across 960x560 would need 210 degrees vertically: the canvas to change.
         let s = ViewSettings {
             kind: ViewKind::Equirectangular,
             fov_deg: 360.0,
             ..ViewSettings::default()
         };
-        assert!(s.view().unwrap_err().contains("outside (0, 180]"));
+        let e = s.view().unwrap_err();
+        assert!(
+            e.starts_with("canvas: ") && e.contains("outside (0, 180]"),
+            "{e}"
+        );
         let s = ViewSettings {
             kind: ViewKind::FisheyeEquisolid,
             fov_deg: 360.0,

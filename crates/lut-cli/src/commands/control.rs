@@ -26,8 +26,16 @@ pub fn run(args: &CheckArgs, out: &mut dyn Write) -> Result<()> {
     let (Some(fov), Some(radius)) = (args.fov, args.radius) else {
         bail!("--control needs --fov and --radius: the view the points were measured in");
     };
-    let mut view =
-        Perspective::new(radius, fov).map_err(|e| anyhow!("--fov {fov} --radius {radius}: {e}"))?;
+    let mut view = Perspective::new(radius, fov).map_err(|e| {
+        let flag = match &e {
+            lut_core::Error::Parameter {
+                parameter: lut_core::Parameter::FieldOfView,
+                ..
+            } => format!("--fov {fov}"),
+            _ => format!("--radius {radius}"),
+        };
+        anyhow!("{flag}: {e}")
+    })?;
     if let Some(size) = &args.size {
         let (w, h) = parse_size(size, "--size")?;
         view = view

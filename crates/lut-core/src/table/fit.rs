@@ -5,7 +5,7 @@
 use super::base_model::BaseModel;
 use super::natural::{Query, ResidualField};
 use super::smoothing::smooth;
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::samples::Sample;
 use nalgebra::Point2;
 
@@ -43,10 +43,13 @@ impl Fit {
             })
             .collect();
         let smoothed = smooth(&fit.residual, &positions, &residuals, weight).ok_or_else(|| {
-            Error::InvalidParameter(format!(
-                "smoothing weight {weight}: the samples' roughness cannot be measured (two \
+            Error::parameter(
+                Parameter::SmoothingWeight,
+                format!(
+                    "smoothing weight {weight}: the samples' roughness cannot be measured (two \
                  share a position)"
-            ))
+                ),
+            )
         })?;
         let points: Vec<([f64; 2], [f64; 2])> = positions.into_iter().zip(smoothed).collect();
         Ok(Fit {

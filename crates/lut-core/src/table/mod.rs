@@ -16,7 +16,7 @@ pub use smoothing::{
     SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, Smoothing, SmoothingChoice, SmoothingReason,
 };
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::phi_limit::PhiLimit;
 use crate::ray::Ray;
 use crate::samples::{ImageSize, Sample, Samples};
@@ -60,12 +60,14 @@ impl TableOptions {
         if let Some(deg) = self.max_phi_deg
             && !(deg > 0.0 && deg < 180.0)
         {
-            return Err(Error::InvalidParameter(format!(
-                "max phi {deg} deg is outside (0, 180)"
-            )));
+            return Err(Error::parameter(
+                Parameter::MaxPhi,
+                format!("max phi {deg} deg is outside (0, 180)"),
+            ));
         }
         match self.smoothing {
-            Smoothing::Weight(w) if !(w > 0.0 && w.is_finite()) => Err(Error::InvalidParameter(
+            Smoothing::Weight(w) if !(w > 0.0 && w.is_finite()) => Err(Error::parameter(
+                Parameter::SmoothingWeight,
                 format!("smoothing weight {w} must be finite and above 0"),
             )),
             _ => Ok(()),
@@ -179,12 +181,15 @@ impl Table {
             None => (outermost + DEFAULT_EXTRAPOLATION_DEG.to_radians()).min(179f64.to_radians()),
         };
         if max_phi_rad < outermost {
-            return Err(Error::InvalidParameter(format!(
-                "the stated max phi, {} deg, is below the outermost sample (phi {} deg): the \
+            return Err(Error::parameter(
+                Parameter::MaxPhi,
+                format!(
+                    "the stated max phi, {} deg, is below the outermost sample (phi {} deg): the \
                  table must cover the samples it keeps",
-                options.max_phi_deg.unwrap_or(max_phi_rad.to_degrees()),
-                (outermost.to_degrees() * 1e6).round() / 1e6
-            )));
+                    options.max_phi_deg.unwrap_or(max_phi_rad.to_degrees()),
+                    (outermost.to_degrees() * 1e6).round() / 1e6
+                ),
+            ));
         }
         let max_phi_rad = fold_free_limit(&fit.base, outermost, max_phi_rad);
         // The samples' own limit, as far out as it reaches (but never inside a kept sample).

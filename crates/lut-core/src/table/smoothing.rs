@@ -22,7 +22,7 @@
 
 use super::base_model::LeaveOneOutBase;
 use super::natural::ResidualField;
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::parallel::map_range;
 use crate::samples::Sample;
 use nalgebra::{DMatrix, DVector, Matrix3, Point2, Vector2, Vector3};
@@ -126,18 +126,24 @@ pub(crate) fn decide(kept: &[Sample], exact: bool, setting: Smoothing) -> Result
         Smoothing::Auto | Smoothing::Off if exact => Ok(none(SmoothingReason::Exact)),
         Smoothing::Off => Ok(none(SmoothingReason::Stated)),
         Smoothing::Auto if !in_range => Ok(none(SmoothingReason::OutOfRange(n))),
-        Smoothing::Weight(w) if !in_range => Err(Error::InvalidParameter(format!(
-            "smoothing weight {w}: smoothing takes {SMOOTHING_MIN_SAMPLES} to \
+        Smoothing::Weight(w) if !in_range => Err(Error::parameter(
+            Parameter::SmoothingWeight,
+            format!(
+                "smoothing weight {w}: smoothing takes {SMOOTHING_MIN_SAMPLES} to \
              {SMOOTHING_MAX_SAMPLES} samples, and the table keeps {n}"
-        ))),
+            ),
+        )),
         Smoothing::Weight(w) => {
             let best = LeaveOneOut::new(kept)
                 .and_then(|loo| loo.best(std::iter::once(w)))
                 .ok_or_else(|| {
-                    Error::InvalidParameter(format!(
-                        "smoothing weight {w}: the samples' leave-one-out cannot be computed \
+                    Error::parameter(
+                        Parameter::SmoothingWeight,
+                        format!(
+                            "smoothing weight {w}: the samples' leave-one-out cannot be computed \
                          (two samples share a position, or one is needed by the base model)"
-                    ))
+                        ),
+                    )
                 })?;
             Ok(Decided {
                 choice: SmoothingChoice {
