@@ -324,126 +324,19 @@ impl Target {
     }
 
     /// Draws the part `(x0, y0, x1, y1)` of the sheet (arc length, depth) with its top-left
-    /// corner at the page's margin.
+    /// corner at the page's margin: its cut frame, the rings, the lens' height, the columns
+    /// with their crossings, and the seam's note.
     fn sheet_part(&self, region: (f64, f64, f64, f64), items: &mut Vec<TargetItem>) {
-        let o = &self.options;
-        let (x0, y0, x1, y1) = region;
-        let sheet_w = self.sheet_mm().0;
-        let m = o.margin_mm;
-        // Sheet (s, y) -> page (x, y).
-        let at = |s: f64, y: f64| (m + s - x0, m + y - y0);
-        let line =
-            |items: &mut Vec<TargetItem>, a: (f64, f64), b: (f64, f64), w: f64, dashed, role| {
-                items.push(TargetItem::Line {
-                    from: a,
-                    to: b,
-                    width_mm: w,
-                    dashed,
-                    role,
-                })
-            };
-        let text = |items: &mut Vec<TargetItem>, at: (f64, f64), size, centred, t: String| {
-            items.push(TargetItem::Text {
-                at,
-                size_mm: size,
-                centred,
-                text: t,
-            })
+        let mut part = SheetPart {
+            target: self,
+            region,
+            items,
         };
-        // The cut frame: the edge of this part of the sheet.
-        let corners = [at(x0, y0), at(x1, y0), at(x1, y1), at(x0, y1)];
-        for k in 0..4 {
-            line(
-                items,
-                corners[k],
-                corners[(k + 1) % 4],
-                0.1,
-                true,
-                LineRole::Mark,
-            );
-        }
-        let rings = self.rings_deg();
-        let columns = self.columns_deg();
-        let inside_y = |y: f64| y >= y0 - 1e-9 && y <= y1 + 1e-9;
-        let inside_s = |s: f64| s >= x0 - 1e-9 && s <= x1 + 1e-9;
-        let (top_h, bottom_h) = self.height_range_mm();
-        let (grid_top, grid_bottom) = (self.sheet_y_mm(top_h), self.sheet_y_mm(bottom_h));
-        let half_step = 0.5 * self.column_arc_mm(o.theta_step_deg);
-        for &phi in &rings {
-            let y = self.sheet_y_mm(self.ring_height_mm(phi));
-            if inside_y(y) {
-                line(items, at(x0, y), at(x1, y), 0.3, false, LineRole::Ring(phi));
-                let label = format!("phi {}", fmt_deg(phi));
-                // Labels at the part's left edge and a quarter-turn apart.
-                let quarter = (0..4).map(|q| self.column_arc_mm(90.0 * f64::from(q)) + half_step);
-                for s in std::iter::once(x0).chain(quarter) {
-                    if inside_s(s) && (s == x0 || s - x0 > 25.0) && x1 - s > 20.0 {
-                        let (px, py) = at(s, y);
-                        text(items, (px + 1.0, py - 1.0), 3.0, false, label.clone());
-                    }
-                }
-            }
-        }
-        let lens_y = self.sheet_y_mm(0.0);
-        if inside_y(lens_y) {
-            line(
-                items,
-                at(x0, lens_y),
-                at(x1, lens_y),
-                0.3,
-                true,
-                LineRole::Lens,
-            );
-            let (px, py) = at(x0, lens_y);
-            text(
-                items,
-                (px + 1.0, py + 4.0),
-                3.0,
-                false,
-                "lens projection centre height".into(),
-            );
-        }
-        let (gy0, gy1) = (grid_top.max(y0), grid_bottom.min(y1));
-        for &theta in &columns {
-            let s = self.column_arc_mm(theta);
-            if inside_s(s) && gy0 < gy1 {
-                line(
-                    items,
-                    at(s, gy0),
-                    at(s, gy1),
-                    0.3,
-                    false,
-                    LineRole::Column(theta),
-                );
-                for y in [grid_top - 3.0, grid_bottom + 9.0] {
-                    if y >= y0 && y <= y1 {
-                        text(
-                            items,
-                            at(s, y),
-                            3.0,
-                            true,
-                            format!("theta {}", fmt_deg(theta)),
-                        );
-                    }
-                }
-                // The grid crossings, as dots.
-                for &phi in &rings {
-                    let y = self.sheet_y_mm(self.ring_height_mm(phi));
-                    if inside_y(y) {
-                        items.push(TargetItem::Circle {
-                            centre: at(s, y),
-                            radius_mm: 0.8,
-                            filled: true,
-                        });
-                    }
-                }
-            }
-        }
-        // The seam: theta 360 is theta 0, where the sheet's right edge meets its left.
-        if inside_s(sheet_w) && inside_y(grid_top - 3.0) {
-            let (px, py) = at(sheet_w - 30.0, grid_top - 7.0);
-            text(items, (px, py), 3.0, false, "seam: 360 = 0".into());
-        }
+        part.cut_frame();
+        part.rings();
+        part.lens_height();
+        part.columns();
+        part.seam();
     }
 
     /// The page's note, the title and a 50 mm scale bar (to check the print's scale), along
@@ -568,6 +461,176 @@ fn fmt_deg(v: f64) -> String {
         format!("{}", r as i64)
     } else {
         format!("{r}")
+    }
+}
+
+/// One part of the sheet being drawn onto a page (see [`Target::sheet_part`]).
+struct SheetPart<'a> {
+    target: &'a Target,
+    /// `(x0, y0, x1, y1)` of the sheet: arc length and depth, millimetres.
+    region: (f64, f64, f64, f64),
+    items: &'a mut Vec<TargetItem>,
+}
+
+impl SheetPart<'_> {
+    /// Sheet `(s, y)` -> page `(x, y)`: the part's top-left corner at the page's margin.
+    fn at(&self, s: f64, y: f64) -> (f64, f64) {
+        let m = self.target.options.margin_mm;
+        (m + s - self.region.0, m + y - self.region.1)
+    }
+
+    fn inside_s(&self, s: f64) -> bool {
+        s >= self.region.0 - 1e-9 && s <= self.region.2 + 1e-9
+    }
+
+    fn inside_y(&self, y: f64) -> bool {
+        y >= self.region.1 - 1e-9 && y <= self.region.3 + 1e-9
+    }
+
+    fn line(
+        &mut self,
+        from: (f64, f64),
+        to: (f64, f64),
+        width_mm: f64,
+        dashed: bool,
+        role: LineRole,
+    ) {
+        self.items.push(TargetItem::Line {
+            from,
+            to,
+            width_mm,
+            dashed,
+            role,
+        });
+    }
+
+    fn text(&mut self, at: (f64, f64), size_mm: f64, centred: bool, text: String) {
+        self.items.push(TargetItem::Text {
+            at,
+            size_mm,
+            centred,
+            text,
+        });
+    }
+
+    /// The cut frame: the edge of this part of the sheet.
+    fn cut_frame(&mut self) {
+        let (x0, y0, x1, y1) = self.region;
+        let corners = [
+            self.at(x0, y0),
+            self.at(x1, y0),
+            self.at(x1, y1),
+            self.at(x0, y1),
+        ];
+        for k in 0..4 {
+            self.line(corners[k], corners[(k + 1) % 4], 0.1, true, LineRole::Mark);
+        }
+    }
+
+    /// Every ring in the part, labelled at the part's left edge and a quarter-turn apart.
+    fn rings(&mut self) {
+        let t = self.target;
+        let (x0, _, x1, _) = self.region;
+        let half_step = 0.5 * t.column_arc_mm(t.options.theta_step_deg);
+        for phi in t.rings_deg() {
+            let y = t.sheet_y_mm(t.ring_height_mm(phi));
+            if !self.inside_y(y) {
+                continue;
+            }
+            self.line(
+                self.at(x0, y),
+                self.at(x1, y),
+                0.3,
+                false,
+                LineRole::Ring(phi),
+            );
+            let label = format!("phi {}", fmt_deg(phi));
+            let quarter = (0..4).map(|q| t.column_arc_mm(90.0 * f64::from(q)) + half_step);
+            for s in std::iter::once(x0).chain(quarter) {
+                if self.inside_s(s) && (s == x0 || s - x0 > 25.0) && x1 - s > 20.0 {
+                    let (px, py) = self.at(s, y);
+                    self.text((px + 1.0, py - 1.0), 3.0, false, label.clone());
+                }
+            }
+        }
+    }
+
+    /// The height of the lens' projection centre, dashed, if it falls in the part.
+    fn lens_height(&mut self) {
+        let (x0, _, x1, _) = self.region;
+        let lens_y = self.target.sheet_y_mm(0.0);
+        if self.inside_y(lens_y) {
+            self.line(
+                self.at(x0, lens_y),
+                self.at(x1, lens_y),
+                0.3,
+                true,
+                LineRole::Lens,
+            );
+            let (px, py) = self.at(x0, lens_y);
+            self.text(
+                (px + 1.0, py + 4.0),
+                3.0,
+                false,
+                "lens projection centre height".into(),
+            );
+        }
+    }
+
+    /// Every column in the part, over the grid's depth, labelled above and below it, with the
+    /// grid's crossings on it as dots.
+    fn columns(&mut self) {
+        let t = self.target;
+        let (_, y0, _, y1) = self.region;
+        let (top_h, bottom_h) = t.height_range_mm();
+        let (grid_top, grid_bottom) = (t.sheet_y_mm(top_h), t.sheet_y_mm(bottom_h));
+        let (gy0, gy1) = (grid_top.max(y0), grid_bottom.min(y1));
+        let rings = t.rings_deg();
+        for theta in t.columns_deg() {
+            let s = t.column_arc_mm(theta);
+            if !(self.inside_s(s) && gy0 < gy1) {
+                continue;
+            }
+            self.line(
+                self.at(s, gy0),
+                self.at(s, gy1),
+                0.3,
+                false,
+                LineRole::Column(theta),
+            );
+            for y in [grid_top - 3.0, grid_bottom + 9.0] {
+                if y >= y0 && y <= y1 {
+                    self.text(
+                        self.at(s, y),
+                        3.0,
+                        true,
+                        format!("theta {}", fmt_deg(theta)),
+                    );
+                }
+            }
+            for &phi in &rings {
+                let y = t.sheet_y_mm(t.ring_height_mm(phi));
+                if self.inside_y(y) {
+                    let centre = self.at(s, y);
+                    self.items.push(TargetItem::Circle {
+                        centre,
+                        radius_mm: 0.8,
+                        filled: true,
+                    });
+                }
+            }
+        }
+    }
+
+    /// The seam: theta 360 is theta 0, where the sheet's right edge meets its left.
+    fn seam(&mut self) {
+        let t = self.target;
+        let sheet_w = t.sheet_mm().0;
+        let grid_top = t.sheet_y_mm(t.height_range_mm().0);
+        if self.inside_s(sheet_w) && self.inside_y(grid_top - 3.0) {
+            let at = self.at(sheet_w - 30.0, grid_top - 7.0);
+            self.text(at, 3.0, false, "seam: 360 = 0".into());
+        }
     }
 }
 
