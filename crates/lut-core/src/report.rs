@@ -62,7 +62,10 @@ impl CheckReport {
             .filter(|&i| !is_outlier(i))
             .map(|i| all[i])
             .collect();
-        let decided = decide_smoothing(&kept, samples.is_exact(), smoothing)?;
+        let decided = match (smoothing, screening.smoothing) {
+            (Smoothing::Auto, Some(decided)) => decided,
+            _ => decide_smoothing(&kept, samples.is_exact(), smoothing)?,
+        };
         let kept_errors = decided.errors.unwrap_or(screening.kept_errors);
         let baseline_loo = baseline_loo_errors(&kept);
         // Outliers are predicted from all the samples that are kept.

@@ -140,11 +140,18 @@ impl Table {
     /// `options.outliers` says to keep them, and smoothing them as `options.smoothing` says.
     pub fn from_samples(samples: &Samples, options: &TableOptions) -> Result<Self> {
         options.check()?;
-        let outliers = match options.outliers {
-            OutlierPolicy::Exclude => screen(samples).outliers,
-            OutlierPolicy::Keep => Vec::new(),
+        let (outliers, decided) = match options.outliers {
+            OutlierPolicy::Exclude => {
+                let screening = screen(samples);
+                (screening.outliers, screening.smoothing)
+            }
+            OutlierPolicy::Keep => (Vec::new(), None),
         };
-        Self::build(samples, &outliers, options, None)
+        // The screening's last round decided the automatic smoothing of what it keeps.
+        let smoothing = decided
+            .filter(|_| options.smoothing == Smoothing::Auto)
+            .map(|d| d.choice);
+        Self::build(samples, &outliers, options, smoothing)
     }
 
     /// The table of `samples` without those at `excluded_idx`, smoothed as `smoothing` says,

@@ -2,7 +2,7 @@
 
 use super::base_model::LeaveOneOutBase;
 use super::fit::Fit;
-use super::smoothing::{Smoothing, decide};
+use super::smoothing::{Decided, Smoothing, decide};
 use crate::loo::leave_one_out_at;
 use crate::parallel::map_range;
 use crate::samples::{Sample, Samples};
@@ -100,20 +100,9 @@ pub(crate) struct Screening {
     pub(crate) kept_errors: Vec<Option<Vector2<f64>>>,
     /// The threshold of the last round, pixels.
     pub(crate) threshold_px: f64,
-}
-
-/// The leave-one-out errors a screening round judges by: the smoothed table's where the
-/// samples are noisy enough to be smoothed ([`Smoothing::Auto`]; never `exact` ones), else
-/// `interpolant`, the table's through every sample.
-fn judged_errors(
-    samples: &[Sample],
-    exact: bool,
-    interpolant: &[Option<Vector2<f64>>],
-) -> Vec<Option<Vector2<f64>>> {
-    decide(samples, exact, Smoothing::Auto)
-        .ok()
-        .and_then(|d| d.errors)
-        .unwrap_or_else(|| interpolant.to_vec())
+    /// The smoothing [`Smoothing::Auto`] decides for the samples that are not outliers (the
+    /// last round's), so that the table and the report need not decide it again.
+    pub(crate) smoothing: Option<Decided>,
 }
 
 /// The outlier threshold for a set of leave-one-out error lengths, pixels. For errors with
@@ -144,7 +133,13 @@ pub(crate) fn screen(samples: &Samples) -> Screening {
     loop {
         let subset: Vec<Sample> = remaining.iter().map(|&i| samples[i]).collect();
         let interpolant = loo_errors(&subset);
-        let errors = judged_errors(&subset, exact, &interpolant);
+        // Judged by the smoothed table's errors where the samples are noisy enough to be
+        // smoothed (never exact ones), else by the table's through every sample.
+        let smoothing = decide(&subset, exact, Smoothing::Auto).ok();
+        let errors = smoothing
+            .as_ref()
+            .and_then(|d| d.errors.clone())
+            .unwrap_or_else(|| interpolant.clone());
         let lengths: Vec<f64> = errors
             .iter()
             .map(|e| e.map_or(f64::NAN, |e| e.norm()))
@@ -163,6 +158,7 @@ pub(crate) fn screen(samples: &Samples) -> Screening {
                     outliers,
                     kept_errors: interpolant,
                     threshold_px: threshold,
+                    smoothing,
                 };
             }
         }
