@@ -611,6 +611,10 @@ pub struct TargetArgs {
         allow_hyphen_values = true
     )]
     pub margin_mm: f64,
+    /// Draw the report's plain grid (thin lines, a small dot on every crossing) to read by
+    /// hand, instead of the dots `lut measure` finds.
+    #[arg(long)]
+    pub report_grid: bool,
     /// Where to write: NAME.svg or NAME.pdf.
     #[arg(short, long)]
     pub output: PathBuf,

@@ -9,6 +9,15 @@
 //!
 //! [`Target::pages`] gives drawings in millimetres, page by page (x right, y down from the
 //! page's top-left corner), as plain data: the command-line tool writes them as SVG and PDF.
+//! [`Target::sheet_items`] and [`Target::cap_items`] give the same drawing unpaged, in sheet and
+//! cap coordinates, for [`crate::rig`] to photograph.
+//!
+//! The sheet has two layouts ([`Layout`]). The report's plain grid is read by hand. The dot
+//! layout is what [`crate::measure`] finds in a photo: each crossing is a dot that every lens sees
+//! as a small round spot (an angular circle of [`DOT_RADIUS_RAD`] seen from the projection
+//! centre, so a tall ellipse-like outline near the far rings), the lines stop short of the dots so
+//! that each dot stands alone, the dots of the theta = 0 column are larger, and one more dot in
+//! the cell after it (between the first two rings) tells the direction theta grows in.
 
 use crate::error::{Error, Result};
 
@@ -30,7 +39,30 @@ pub struct TargetOptions {
     pub page_mm: (f64, f64),
     /// The unprinted border of each page, millimetres.
     pub margin_mm: f64,
+    /// What the sheet is drawn for.
+    pub layout: Layout,
 }
+
+/// What the sheet is drawn for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Layout {
+    /// For [`crate::measure`]: a dot of angular radius [`DOT_RADIUS_RAD`] on every crossing,
+    /// larger ones ([`MARKED_DOT_SCALE`]) on the theta = 0 column, the direction dot, lines that
+    /// stop short of the dots and an end-cap dot of the same angular size.
+    #[default]
+    Dots,
+    /// The report's plain grid, read by hand: 0.3 mm lines with a 0.8 mm dot on every crossing.
+    Report,
+}
+
+/// The angular radius of the dot layout's dots, radians, seen from the projection centre.
+pub const DOT_RADIUS_RAD: f64 = 0.01;
+/// How much larger (in radius) the dots of the theta = 0 column are.
+pub const MARKED_DOT_SCALE: f64 = 1.6;
+/// How far the lines stop from a dot's centre, in units of the dot's own radius.
+const LINE_GAP: f64 = 2.5;
+/// Vertices of a dot's outline.
+const DOT_VERTICES: usize = 48;
 
 impl Default for TargetOptions {
     fn default() -> Self {
@@ -41,6 +73,7 @@ impl Default for TargetOptions {
             phi_max_deg: 90.0,
             page_mm: (210.0, 297.0),
             margin_mm: 10.0,
+            layout: Layout::Dots,
         }
     }
 }
@@ -70,6 +103,11 @@ pub enum TargetItem {
         radius_mm: f64,
         /// Filled (a dot) or outlined.
         filled: bool,
+    },
+    /// A filled polygon (a dot of the dot layout).
+    Polygon {
+        /// The vertices `(x, y)`, in order.
+        points: Vec<(f64, f64)>,
     },
     /// A label, its baseline starting at `at` (or centred on it).
     Text {
@@ -206,13 +244,14 @@ impl Target {
     }
 
     /// The unrolled sheet's width (`pi D`) and height, mm. It reaches from the first ring
-    /// down to the lens' height or the last ring, whichever is lower, with a 10 mm band
-    /// above and below for labels.
+    /// down to the lens' height or the last ring, whichever is lower, with a band above and
+    /// below for labels (10 mm, more where the dot layout's dots reach further).
     pub fn sheet_mm(&self) -> (f64, f64) {
         let (top, bottom) = self.height_range_mm();
+        let (band_top, band_bottom) = self.bands_mm();
         (
             std::f64::consts::PI * self.options.diameter_mm,
-            top - bottom + 2.0 * SHEET_BAND_MM,
+            top - bottom + band_top + band_bottom,
         )
     }
 
@@ -224,9 +263,88 @@ impl Target {
         (top, last.min(0.0))
     }
 
+    /// The bands above the first ring and below the lowest line, mm: 10 mm, or room for the
+    /// dots (the theta = 0 column's reach furthest) and 8 mm for the labels.
+    fn bands_mm(&self) -> (f64, f64) {
+        if self.options.layout == Layout::Report {
+            return (SHEET_BAND_MM, SHEET_BAND_MM);
+        }
+        let rings = self.rings_deg();
+        let reach = MARKED_DOT_SCALE * DOT_RADIUS_RAD;
+        let first = rings[0].to_radians();
+        let last = rings.last().expect("at least one ring").to_radians();
+        let height = |phi: f64| self.options.diameter_mm / 2.0 / phi.tan();
+        let above = height(first - reach) - height(first);
+        let below = height(last) - height(last + reach);
+        let (_, bottom) = self.height_range_mm();
+        let below = below - (height(last) - bottom);
+        (
+            SHEET_BAND_MM.max(above + 8.0),
+            SHEET_BAND_MM.max(below + 8.0),
+        )
+    }
+
     /// The depth below the sheet's top edge of a height above the projection centre, mm.
     pub fn sheet_y_mm(&self, height_mm: f64) -> f64 {
-        self.height_range_mm().0 + SHEET_BAND_MM - height_mm
+        self.height_range_mm().0 + self.bands_mm().0 - height_mm
+    }
+
+    /// The height above the projection centre of the sheet's top edge, mm: where the end cap
+    /// closes the tube.
+    pub fn cap_height_mm(&self) -> f64 {
+        self.height_range_mm().0 + self.bands_mm().0
+    }
+
+    /// The crossing that marks theta's direction in the dot layout, `(phi, theta)` degrees:
+    /// halfway between the first two rings and between the columns theta = 0 and theta = step.
+    /// `None` in the report's layout or with a single ring.
+    pub fn direction_dot_deg(&self) -> Option<(f64, f64)> {
+        let rings = self.rings_deg();
+        (self.options.layout == Layout::Dots && rings.len() >= 2).then(|| {
+            (
+                (rings[0] + rings[1]) / 2.0,
+                self.options.theta_step_deg / 2.0,
+            )
+        })
+    }
+
+    /// The angular radius, radians, of the dot-layout dot on the column of `theta_deg`.
+    pub fn dot_radius_rad(&self, theta_deg: f64) -> f64 {
+        if theta_deg == 0.0 {
+            MARKED_DOT_SCALE * DOT_RADIUS_RAD
+        } else {
+            DOT_RADIUS_RAD
+        }
+    }
+
+    /// The outline on the sheet `(s, y)` of the dot centred on the ray `(phi, theta)` degrees
+    /// with angular radius `radius_rad`: the wall points whose rays from the projection centre
+    /// are `radius_rad` from the dot's ray. `s` runs past the sheet's edges for a dot on the
+    /// seam.
+    fn dot_outline(&self, phi_deg: f64, theta_deg: f64, radius_rad: f64) -> Vec<(f64, f64)> {
+        let (phi, theta) = (phi_deg.to_radians(), theta_deg.to_radians());
+        let r = self.options.diameter_mm / 2.0;
+        let (sp, cp) = phi.sin_cos();
+        let (st, ct) = theta.sin_cos();
+        // Camera axes (x right, y down, z along the tube): the ray, d/dphi and d/dtheta.
+        let u = [sp * ct, -sp * st, cp];
+        let e_phi = [cp * ct, -cp * st, -sp];
+        let e_theta = [-st, -ct, 0.0];
+        let (sa, ca) = radius_rad.sin_cos();
+        (0..DOT_VERTICES)
+            .map(|k| {
+                let (sk, ck) = (std::f64::consts::TAU * k as f64 / DOT_VERTICES as f64).sin_cos();
+                let v: Vec<f64> = (0..3)
+                    .map(|i| ca * u[i] + sa * (ck * e_phi[i] + sk * e_theta[i]))
+                    .collect();
+                let sideways = v[0].hypot(v[1]);
+                let azimuth = (-v[1]).atan2(v[0]);
+                // Unwrapped next to the dot's own theta.
+                let turn = ((azimuth - theta) / std::f64::consts::TAU).round();
+                let azimuth = azimuth - turn * std::f64::consts::TAU;
+                (azimuth * r, self.sheet_y_mm(r * v[2] / sideways))
+            })
+            .collect()
     }
 
     /// How many pages across and down the sheet takes.
@@ -277,7 +395,7 @@ impl Target {
         let y0 = row as f64 * ah;
         let region = (x0, y0, (x0 + aw).min(sheet_w), (y0 + ah).min(sheet_h));
         let mut items = Vec::new();
-        self.sheet_part(region, &mut items);
+        self.sheet_part(region, (o.margin_mm, o.margin_mm), &mut items);
         self.footer(
             &mut items,
             o.page_mm.1,
@@ -308,8 +426,8 @@ impl Target {
         let width = sheet_w + 3.0 * m + d;
         let height = sheet_h.max(d) + 2.0 * m + FOOTER_MM;
         let mut items = Vec::new();
-        self.sheet_part((0.0, 0.0, sheet_w, sheet_h), &mut items);
-        items.extend(self.cap_items((2.0 * m + sheet_w + d / 2.0, m + d / 2.0)));
+        self.sheet_part((0.0, 0.0, sheet_w, sheet_h), (m, m), &mut items);
+        items.extend(self.cap_items_at((2.0 * m + sheet_w + d / 2.0, m + d / 2.0)));
         self.footer(
             &mut items,
             height,
@@ -323,19 +441,40 @@ impl Target {
         }
     }
 
+    /// The whole sheet unpaged, in sheet coordinates: `(s, y)`, the arc length from the seam
+    /// and the depth below the sheet's top edge, mm (see [`Target::sheet_y_mm`]).
+    pub fn sheet_items(&self) -> Vec<TargetItem> {
+        let (w, h) = self.sheet_mm();
+        let mut items = Vec::new();
+        self.sheet_part((0.0, 0.0, w, h), (0.0, 0.0), &mut items);
+        items
+    }
+
+    /// The end cap's drawing about its centre (the tube's axis), mm.
+    pub fn cap_items(&self) -> Vec<TargetItem> {
+        self.cap_items_at((0.0, 0.0))
+    }
+
     /// Draws the part `(x0, y0, x1, y1)` of the sheet (arc length, depth) with its top-left
-    /// corner at the page's margin: its cut frame, the rings, the lens' height, the columns
+    /// corner at `corner` on the page: its cut frame, the rings, the lens' height, the columns
     /// with their crossings, and the seam's note.
-    fn sheet_part(&self, region: (f64, f64, f64, f64), items: &mut Vec<TargetItem>) {
+    fn sheet_part(
+        &self,
+        region: (f64, f64, f64, f64),
+        corner: (f64, f64),
+        items: &mut Vec<TargetItem>,
+    ) {
         let mut part = SheetPart {
             target: self,
             region,
+            corner,
             items,
         };
         part.cut_frame();
         part.rings();
         part.lens_height();
         part.columns();
+        part.dots();
         part.seam();
     }
 
@@ -392,7 +531,7 @@ impl Target {
         let o = &self.options;
         let (aw, ah) = self.drawable_mm();
         let centre = (o.margin_mm + aw / 2.0, o.margin_mm + ah / 2.0);
-        let mut items = self.cap_items(centre);
+        let mut items = self.cap_items_at(centre);
         if o.diameter_mm > aw.min(ah) {
             items.push(TargetItem::Text {
                 at: (centre.0, centre.1 + 8.0),
@@ -420,8 +559,14 @@ impl Target {
         }
     }
 
-    /// The end cap's circle, dot and label about `centre`.
-    fn cap_items(&self, centre: (f64, f64)) -> Vec<TargetItem> {
+    /// The end cap's circle, dot and label about `centre`. The dot layout's dot has the
+    /// angular radius [`DOT_RADIUS_RAD`] seen from the projection centre with the cap at the
+    /// sheet's top edge.
+    fn cap_items_at(&self, centre: (f64, f64)) -> Vec<TargetItem> {
+        let dot_mm = match self.options.layout {
+            Layout::Dots => self.cap_height_mm() * DOT_RADIUS_RAD.tan(),
+            Layout::Report => 1.5,
+        };
         vec![
             TargetItem::Circle {
                 centre,
@@ -430,11 +575,12 @@ impl Target {
             },
             TargetItem::Circle {
                 centre,
-                radius_mm: 1.5,
+                radius_mm: dot_mm,
                 filled: true,
             },
             TargetItem::Text {
-                at: (centre.0, centre.1 - 6.0),
+                // Above the dot.
+                at: (centre.0, centre.1 - 4.5 - dot_mm.max(1.5)),
                 size_mm: 3.0,
                 centred: true,
                 text: "end cap, phi 0: the lens axis".into(),
@@ -443,11 +589,11 @@ impl Target {
     }
 }
 
-/// Room above the first ring and below the lowest line, for labels, mm.
 /// The most rings, and the most columns, a sheet may have (a tenth of a degree apart round the
 /// tube; the report's sheet has 9 and 24).
 const MAX_LINES: f64 = 3600.0;
 
+/// Room above the first ring and below the lowest line, for labels, mm (at least).
 const SHEET_BAND_MM: f64 = 10.0;
 /// Room at the bottom of each page for the footer, mm.
 const FOOTER_MM: f64 = 16.0;
@@ -469,14 +615,18 @@ struct SheetPart<'a> {
     target: &'a Target,
     /// `(x0, y0, x1, y1)` of the sheet: arc length and depth, millimetres.
     region: (f64, f64, f64, f64),
+    /// Where the region's top-left corner lies on the page, mm.
+    corner: (f64, f64),
     items: &'a mut Vec<TargetItem>,
 }
 
 impl SheetPart<'_> {
-    /// Sheet `(s, y)` -> page `(x, y)`: the part's top-left corner at the page's margin.
+    /// Sheet `(s, y)` -> page `(x, y)`.
     fn at(&self, s: f64, y: f64) -> (f64, f64) {
-        let m = self.target.options.margin_mm;
-        (m + s - self.region.0, m + y - self.region.1)
+        (
+            self.corner.0 + s - self.region.0,
+            self.corner.1 + y - self.region.1,
+        )
     }
 
     fn inside_s(&self, s: f64) -> bool {
@@ -485,6 +635,10 @@ impl SheetPart<'_> {
 
     fn inside_y(&self, y: f64) -> bool {
         y >= self.region.1 - 1e-9 && y <= self.region.3 + 1e-9
+    }
+
+    fn dots_layout(&self) -> bool {
+        self.target.options.layout == Layout::Dots
     }
 
     fn line(
@@ -527,29 +681,58 @@ impl SheetPart<'_> {
         }
     }
 
-    /// Every ring in the part, labelled at the part's left edge and a quarter-turn apart.
+    /// A horizontal line at depth `y` across the part, broken (in the dot layout) where it
+    /// passes the dots of the ring of `phi_deg`.
+    fn ring_line(&mut self, y: f64, phi_deg: f64, dashed: bool, role: LineRole) {
+        let (x0, _, x1, _) = self.region;
+        let mut spans = vec![(x0, x1)];
+        if self.dots_layout() {
+            let t = self.target;
+            let r = t.options.diameter_mm / 2.0;
+            let sin_phi = phi_deg.to_radians().sin();
+            let columns = t.columns_deg();
+            let mut gaps: Vec<(f64, f64)> = columns
+                .iter()
+                .chain(std::iter::once(&360.0))
+                .map(|&theta| {
+                    let half = LINE_GAP * t.dot_radius_rad(theta % 360.0) * r / sin_phi;
+                    let s = t.column_arc_mm(theta);
+                    (s - half, s + half)
+                })
+                .collect();
+            gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
+            spans = between(&gaps, x0, x1);
+        }
+        for (a, b) in spans {
+            self.line(self.at(a, y), self.at(b, y), 0.3, dashed, role);
+        }
+    }
+
+    /// Every ring in the part, labelled at the part's left edge (the report's layout) and a
+    /// quarter-turn apart.
     fn rings(&mut self) {
         let t = self.target;
         let (x0, _, x1, _) = self.region;
         let half_step = 0.5 * t.column_arc_mm(t.options.theta_step_deg);
+        let left_label = !self.dots_layout();
         for phi in t.rings_deg() {
             let y = t.sheet_y_mm(t.ring_height_mm(phi));
             if !self.inside_y(y) {
                 continue;
             }
-            self.line(
-                self.at(x0, y),
-                self.at(x1, y),
-                0.3,
-                false,
-                LineRole::Ring(phi),
-            );
+            self.ring_line(y, phi, false, LineRole::Ring(phi));
             let label = format!("phi {}", fmt_deg(phi));
             let quarter = (0..4).map(|q| t.column_arc_mm(90.0 * f64::from(q)) + half_step);
-            for s in std::iter::once(x0).chain(quarter) {
+            let left = left_label.then_some(x0);
+            for s in left.into_iter().chain(quarter) {
                 if self.inside_s(s) && (s == x0 || s - x0 > 25.0) && x1 - s > 20.0 {
                     let (px, py) = self.at(s, y);
-                    self.text((px + 1.0, py - 1.0), 3.0, false, label.clone());
+                    if left_label {
+                        self.text((px + 1.0, py - 1.0), 3.0, false, label.clone());
+                    } else {
+                        // Centred between two columns' dots.
+                        self.text((px, py + 1.0), 3.0, true, label.clone());
+                    }
                 }
             }
         }
@@ -557,16 +740,10 @@ impl SheetPart<'_> {
 
     /// The height of the lens' projection centre, dashed, if it falls in the part.
     fn lens_height(&mut self) {
-        let (x0, _, x1, _) = self.region;
+        let (x0, _, _, _) = self.region;
         let lens_y = self.target.sheet_y_mm(0.0);
         if self.inside_y(lens_y) {
-            self.line(
-                self.at(x0, lens_y),
-                self.at(x1, lens_y),
-                0.3,
-                true,
-                LineRole::Lens,
-            );
+            self.ring_line(lens_y, 90.0, true, LineRole::Lens);
             let (px, py) = self.at(x0, lens_y);
             self.text(
                 (px + 1.0, py + 4.0),
@@ -577,13 +754,15 @@ impl SheetPart<'_> {
         }
     }
 
-    /// Every column in the part, over the grid's depth, labelled above and below it, with the
-    /// grid's crossings on it as dots.
+    /// Every column in the part, over the grid's depth (broken at the dots in the dot layout),
+    /// labelled above and below it, with the grid's crossings on it as dots in the report's
+    /// layout.
     fn columns(&mut self) {
         let t = self.target;
         let (_, y0, _, y1) = self.region;
         let (top_h, bottom_h) = t.height_range_mm();
         let (grid_top, grid_bottom) = (t.sheet_y_mm(top_h), t.sheet_y_mm(bottom_h));
+        let (band_top, band_bottom) = t.bands_mm();
         let (gy0, gy1) = (grid_top.max(y0), grid_bottom.min(y1));
         let rings = t.rings_deg();
         for theta in t.columns_deg() {
@@ -591,14 +770,33 @@ impl SheetPart<'_> {
             if !(self.inside_s(s) && gy0 < gy1) {
                 continue;
             }
-            self.line(
-                self.at(s, gy0),
-                self.at(s, gy1),
-                0.3,
-                false,
-                LineRole::Column(theta),
-            );
-            for y in [grid_top - 3.0, grid_bottom + 9.0] {
+            let spans = if self.dots_layout() {
+                let gap = LINE_GAP * t.dot_radius_rad(theta);
+                let gaps: Vec<(f64, f64)> = rings
+                    .iter()
+                    .map(|&phi| {
+                        let phi = phi.to_radians();
+                        let y = |p: f64| t.sheet_y_mm(t.ring_height_mm(p.to_degrees()));
+                        (y(phi - gap), y(phi + gap))
+                    })
+                    .collect();
+                between(&gaps, gy0, gy1)
+            } else {
+                vec![(gy0, gy1)]
+            };
+            for (a, b) in spans {
+                self.line(
+                    self.at(s, a),
+                    self.at(s, b),
+                    0.3,
+                    false,
+                    LineRole::Column(theta),
+                );
+            }
+            for y in [
+                grid_top - band_top + 7.0,
+                grid_bottom + band_bottom - 1.0,
+            ] {
                 if y >= y0 && y <= y1 {
                     self.text(
                         self.at(s, y),
@@ -608,15 +806,51 @@ impl SheetPart<'_> {
                     );
                 }
             }
-            for &phi in &rings {
-                let y = t.sheet_y_mm(t.ring_height_mm(phi));
-                if self.inside_y(y) {
-                    let centre = self.at(s, y);
-                    self.items.push(TargetItem::Circle {
-                        centre,
-                        radius_mm: 0.8,
-                        filled: true,
-                    });
+            if !self.dots_layout() {
+                for &phi in &rings {
+                    let y = t.sheet_y_mm(t.ring_height_mm(phi));
+                    if self.inside_y(y) {
+                        let centre = self.at(s, y);
+                        self.items.push(TargetItem::Circle {
+                            centre,
+                            radius_mm: 0.8,
+                            filled: true,
+                        });
+                    }
+                }
+            }
+        }
+    }
+
+    /// The dot layout's dots: one on every crossing and the direction dot, each clipped to the
+    /// part (a dot on the seam is drawn in two halves, one at each edge of the sheet).
+    fn dots(&mut self) {
+        if !self.dots_layout() {
+            return;
+        }
+        let t = self.target;
+        let sheet_w = t.sheet_mm().0;
+        let mut dots: Vec<(f64, f64, f64)> = t
+            .rings_deg()
+            .into_iter()
+            .flat_map(|phi| {
+                t.columns_deg()
+                    .into_iter()
+                    .map(move |theta| (phi, theta, t.dot_radius_rad(theta)))
+            })
+            .collect();
+        dots.extend(
+            t.direction_dot_deg()
+                .map(|(phi, theta)| (phi, theta, DOT_RADIUS_RAD)),
+        );
+        for (phi, theta, radius) in dots {
+            let outline = t.dot_outline(phi, theta, radius);
+            for shift in [-sheet_w, 0.0, sheet_w] {
+                let moved: Vec<(f64, f64)> = outline.iter().map(|&(s, y)| (s + shift, y)).collect();
+                let clipped = clip_to(&moved, self.region);
+                if clipped.len() >= 3 {
+                    let points = clipped.iter().map(|&(s, y)| self.at(s, y)).collect();
+                    self.items.push(TargetItem::Polygon { points });
                 }
             }
         }
@@ -627,11 +861,64 @@ impl SheetPart<'_> {
         let t = self.target;
         let sheet_w = t.sheet_mm().0;
         let grid_top = t.sheet_y_mm(t.height_range_mm().0);
-        if self.inside_s(sheet_w) && self.inside_y(grid_top - 3.0) {
-            let at = self.at(sheet_w - 30.0, grid_top - 7.0);
+        let y = grid_top - t.bands_mm().0 + 3.0;
+        if self.inside_s(sheet_w) && self.inside_y(y) {
+            let at = self.at(sheet_w - 30.0, y);
             self.text(at, 3.0, false, "seam: 360 = 0".into());
         }
     }
+}
+
+/// The spans of `[from, to]` outside the sorted intervals `gaps`.
+fn between(gaps: &[(f64, f64)], from: f64, to: f64) -> Vec<(f64, f64)> {
+    let mut spans = Vec::new();
+    let mut start = from;
+    for &(a, b) in gaps {
+        if a > start {
+            spans.push((start, a.min(to)));
+        }
+        start = start.max(b);
+        if start >= to {
+            break;
+        }
+    }
+    if start < to {
+        spans.push((start, to));
+    }
+    spans.retain(|(a, b)| b - a > 1e-9);
+    spans
+}
+
+/// A polygon clipped to the rectangle `(x0, y0, x1, y1)` (Sutherland-Hodgman).
+fn clip_to(points: &[(f64, f64)], (x0, y0, x1, y1): (f64, f64, f64, f64)) -> Vec<(f64, f64)> {
+    type Edge = (fn((f64, f64)) -> f64, f64, bool);
+    let edges: [Edge; 4] = [
+        (|p| p.0, x0, true),
+        (|p| p.0, x1, false),
+        (|p| p.1, y0, true),
+        (|p| p.1, y1, false),
+    ];
+    let mut poly = points.to_vec();
+    for (coord, limit, lower) in edges {
+        let inside = |p: (f64, f64)| if lower { coord(p) >= limit } else { coord(p) <= limit };
+        let mut out = Vec::with_capacity(poly.len() + 2);
+        for k in 0..poly.len() {
+            let (p, q) = (poly[k], poly[(k + 1) % poly.len()]);
+            let (pin, qin) = (inside(p), inside(q));
+            if pin {
+                out.push(p);
+            }
+            if pin != qin {
+                let t = (limit - coord(p)) / (coord(q) - coord(p));
+                out.push((p.0 + t * (q.0 - p.0), p.1 + t * (q.1 - p.1)));
+            }
+        }
+        poly = out;
+        if poly.is_empty() {
+            break;
+        }
+    }
+    poly
 }
 
 #[cfg(test)]

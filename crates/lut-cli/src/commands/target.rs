@@ -2,7 +2,9 @@
 //! two writers of lut-core's drawings side by side.
 
 use anyhow::{Result, anyhow, bail};
-use lut_core::target::{LineRole, MM_PER_INCH, Target, TargetItem, TargetOptions, TargetPage};
+use lut_core::target::{
+    Layout, LineRole, MM_PER_INCH, Target, TargetItem, TargetOptions, TargetPage,
+};
 use pdf_writer::{Content, Finish, Name, Pdf, Rect, Ref, Str};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -36,6 +38,11 @@ pub fn run(args: &TargetArgs, out: &mut dyn Write) -> Result<()> {
         phi_max_deg: args.phi_max,
         page_mm,
         margin_mm: args.margin_mm,
+        layout: if args.report_grid {
+            Layout::Report
+        } else {
+            Layout::Dots
+        },
     })
     .map_err(|e| anyhow!("{e} (--diameter-mm, --phi-step, --theta-step, --phi-max, --page)"))?;
     let (w, h) = target.sheet_mm();
@@ -188,6 +195,16 @@ fn to_svg(page: &TargetPage) -> String {
                     }
                 );
             }
+            TargetItem::Polygon { points } => {
+                let list: Vec<String> = points
+                    .iter()
+                    .map(|p| format!("{},{}", num(p.0), num(p.1)))
+                    .collect();
+                s += &format!(
+                    "<polygon class=\"dot\" points=\"{}\" fill=\"black\"/>\n",
+                    list.join(" ")
+                );
+            }
             TargetItem::Text {
                 at,
                 size_mm,
@@ -301,6 +318,15 @@ fn draw(c: &mut Content, item: &TargetItem, font: Name) {
                 c.fill_nonzero();
             } else {
                 c.set_line_width(0.3).set_dash_pattern([], 0.0).stroke();
+            }
+        }
+        TargetItem::Polygon { points } => {
+            if let Some((first, rest)) = points.split_first() {
+                c.move_to(pt(first.0), pt(first.1));
+                for p in rest {
+                    c.line_to(pt(p.0), pt(p.1));
+                }
+                c.close_path().fill_nonzero();
             }
         }
         TargetItem::Text {
