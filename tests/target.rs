@@ -71,6 +71,7 @@ fn the_whole_sheet_has_rings_at_r_cot_phi_and_columns_at_r_theta() {
     let run = env
         .lut([
             "target",
+            "--report-grid",
             "--diameter-mm",
             "170",
             "--phi-step",
@@ -131,6 +132,7 @@ fn pages_tile_the_sheet_and_the_pdf_has_them_all() {
     let run = env
         .lut([
             "target",
+            "--report-grid",
             "--diameter-mm",
             "170",
             "--phi-max",
@@ -208,6 +210,7 @@ fn pages_tile_the_sheet_and_the_pdf_has_them_all() {
 
     env.lut([
         "target",
+        "--report-grid",
         "--diameter-mm",
         "170",
         "--phi-max",

@@ -927,7 +927,11 @@ mod tests {
 
     #[test]
     fn the_report_target_by_hand() {
-        let t = Target::new(TargetOptions::default()).unwrap();
+        let t = Target::new(TargetOptions {
+            layout: Layout::Report,
+            ..TargetOptions::default()
+        })
+        .unwrap();
         assert_eq!(
             t.rings_deg(),
             (1..=9).map(|k| f64::from(k) * 10.0).collect::<Vec<_>>()
