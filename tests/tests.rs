@@ -17,6 +17,7 @@ mod export;
 mod faults;
 mod fc_e8;
 mod golden;
+mod measure;
 mod models;
 mod soak;
 mod target;

@@ -77,6 +77,9 @@ pub enum Command {
     Samples(SamplesArgs),
     /// Draw the printable calibration target for a tube (SVG or PDF, true scale).
     Target(TargetArgs),
+    /// Measure a lens from a photo of the target: find the sheet's dots, label each with its
+    /// ray and write them as samples.
+    Measure(MeasureArgs),
 }
 
 #[derive(Debug, Args)]
@@ -570,11 +573,9 @@ pub enum CalibrationFormat {
 }
 
 /// The arguments of `lut target`.
+/// The target's grid of rings and columns, shared by `lut target` and `lut measure`.
 #[derive(Debug, Args)]
-pub struct TargetArgs {
-    /// The tube's inner diameter, millimetres.
-    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
-    pub diameter_mm: f64,
+pub struct GridArgs {
     /// Step between rings, degrees (rings at phi = step, 2 step, ...).
     #[arg(
         long,
@@ -599,6 +600,34 @@ pub struct TargetArgs {
         allow_hyphen_values = true
     )]
     pub phi_max: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct MeasureArgs {
+    /// The photo of the target (the dot layout of `lut target`) taken from inside the tube.
+    pub photo: PathBuf,
+    /// The target's grid, as given to `lut target`.
+    #[command(flatten)]
+    pub grid: GridArgs,
+    /// Where to write the samples (CSV).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Also draw every dot found on the photo, labelled with its (phi, theta), the ones left
+    /// out in red.
+    #[arg(long, value_name = "FILE.png")]
+    pub plot: Option<PathBuf>,
+    /// Refuse photos larger than this, megapixels.
+    #[arg(long, value_name = "MPX", default_value_t = DEFAULT_MAX_MEGAPIXELS)]
+    pub max_megapixels: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct TargetArgs {
+    /// The tube's inner diameter, millimetres.
+    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
+    pub diameter_mm: f64,
+    #[command(flatten)]
+    pub grid: GridArgs,
     /// Page size: a4, a3, letter, or WIDTHxHEIGHT in millimetres. PDF: default a4. SVG: without
     /// it, one SVG of the whole sheet; with it, one SVG per page (NAME-1.svg, ...).
     #[arg(long, value_name = "SIZE")]

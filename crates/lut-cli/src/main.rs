@@ -67,6 +67,9 @@ fn main() -> ExitCode {
             commands::samples::run(args, &mut out).map(|()| ExitCode::SUCCESS)
         }
         Command::Target(args) => commands::target::run(args, &mut out).map(|()| ExitCode::SUCCESS),
+        Command::Measure(args) => {
+            commands::measure::run(args, &mut out).map(|()| ExitCode::SUCCESS)
+        }
     };
     let result = result.and_then(|code| {
         out.flush()?;

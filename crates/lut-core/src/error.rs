@@ -67,6 +67,9 @@ pub enum Error {
         /// The value given and what was expected of it.
         message: String,
     },
+    /// A photo of the target could not be measured.
+    #[error("{0}")]
+    Measure(#[from] crate::measure::MeasureFailure),
     /// An image does not match what the table or the map expects.
     #[error("{0}")]
     SizeMismatch(String),

@@ -20,6 +20,7 @@
 //!   [`OCam`](models::OCam), [`Ideal`](models::Ideal)), and
 //!   [`model_samples`](models::model_samples), samples from a model without a measurement;
 //! - [`target`]: the printable calibration target for a tube;
+//! - [`rig`]: the tube lined with the target, photographed by a lens model (rendered photos);
 //! - [`control`]: control points, rays located in a corrected view, against their ideal place;
 //! - [`degree_grid`]: the report's own 1-degree table files;
 //! - [`shader`]: the table and the views in WGSL, for a GPU of one's own.
@@ -70,6 +71,7 @@ mod gpu;
 mod kernel;
 mod loo;
 mod map;
+pub mod measure;
 pub mod models;
 mod panorama;
 mod parallel;
@@ -77,6 +79,7 @@ mod phi_limit;
 mod ray;
 mod remap;
 mod report;
+pub mod rig;
 mod samples;
 pub mod shader;
 mod stats;

@@ -59,6 +59,8 @@ pub enum Layout {
 pub const DOT_RADIUS_RAD: f64 = 0.01;
 /// How much larger (in radius) the dots of the theta = 0 column are.
 pub const MARKED_DOT_SCALE: f64 = 1.6;
+/// The dot layout's line width, mm: thin beside the dots, so that no bit of line looks like one.
+const DOTS_LINE_MM: f64 = 0.2;
 /// How far the lines stop from a dot's centre, in units of the dot's own radius.
 const LINE_GAP: f64 = 2.5;
 /// Vertices of a dot's outline.
@@ -641,6 +643,15 @@ impl SheetPart<'_> {
         self.target.options.layout == Layout::Dots
     }
 
+    /// The rings' and columns' width, mm.
+    fn line_mm(&self) -> f64 {
+        if self.dots_layout() {
+            DOTS_LINE_MM
+        } else {
+            0.3
+        }
+    }
+
     fn line(
         &mut self,
         from: (f64, f64),
@@ -703,8 +714,9 @@ impl SheetPart<'_> {
             gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
             spans = between(&gaps, x0, x1);
         }
+        let width = self.line_mm();
         for (a, b) in spans {
-            self.line(self.at(a, y), self.at(b, y), 0.3, dashed, role);
+            self.line(self.at(a, y), self.at(b, y), width, dashed, role);
         }
     }
 
@@ -784,19 +796,17 @@ impl SheetPart<'_> {
             } else {
                 vec![(gy0, gy1)]
             };
+            let width = self.line_mm();
             for (a, b) in spans {
                 self.line(
                     self.at(s, a),
                     self.at(s, b),
-                    0.3,
+                    width,
                     false,
                     LineRole::Column(theta),
                 );
             }
-            for y in [
-                grid_top - band_top + 7.0,
-                grid_bottom + band_bottom - 1.0,
-            ] {
+            for y in [grid_top - band_top + 7.0, grid_bottom + band_bottom - 1.0] {
                 if y >= y0 && y <= y1 {
                     self.text(
                         self.at(s, y),
@@ -900,7 +910,13 @@ fn clip_to(points: &[(f64, f64)], (x0, y0, x1, y1): (f64, f64, f64, f64)) -> Vec
     ];
     let mut poly = points.to_vec();
     for (coord, limit, lower) in edges {
-        let inside = |p: (f64, f64)| if lower { coord(p) >= limit } else { coord(p) <= limit };
+        let inside = |p: (f64, f64)| {
+            if lower {
+                coord(p) >= limit
+            } else {
+                coord(p) <= limit
+            }
+        };
         let mut out = Vec::with_capacity(poly.len() + 2);
         for k in 0..poly.len() {
             let (p, q) = (poly[k], poly[(k + 1) % poly.len()]);

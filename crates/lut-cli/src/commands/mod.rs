@@ -6,6 +6,7 @@ pub mod control;
 pub mod export;
 pub mod grid;
 pub mod lookup;
+pub mod measure;
 pub mod plot;
 pub mod samples;
 pub mod target;

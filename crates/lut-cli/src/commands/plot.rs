@@ -56,7 +56,7 @@ const PHI_STEP_DEG: f64 = 0.5;
 /// so that no system font is looked up at run time.
 static FONT: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
 
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The font is a fixed, known-good file; a failure here is a build defect.
@@ -277,7 +277,7 @@ struct Drawing<'a> {
 
 type DrawResult<T> = std::result::Result<T, Box<dyn std::error::Error + Send + Sync>>;
 
-fn font(size: u32) -> TextStyle<'static> {
+pub(crate) fn font(size: u32) -> TextStyle<'static> {
     ("sans-serif", size).into_font().color(&BLACK)
 }
 

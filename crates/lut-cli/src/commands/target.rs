@@ -33,9 +33,9 @@ pub fn run(args: &TargetArgs, out: &mut dyn Write) -> Result<()> {
     };
     let target = Target::new(TargetOptions {
         diameter_mm: args.diameter_mm,
-        phi_step_deg: args.phi_step,
-        theta_step_deg: args.theta_step,
-        phi_max_deg: args.phi_max,
+        phi_step_deg: args.grid.phi_step,
+        theta_step_deg: args.grid.theta_step,
+        phi_max_deg: args.grid.phi_max,
         page_mm,
         margin_mm: args.margin_mm,
         layout: if args.report_grid {

@@ -1,0 +1,140 @@
+//! `lut measure`: the samples of a lens from one photo of the target, and (--plot) the photo
+//! with every dot found drawn on it.
+
+use anyhow::{Context, Result, anyhow, bail};
+use image::RgbImage;
+use lut_core::measure::{DotLabel, Measurement, measure};
+use lut_core::target::{Target, TargetOptions};
+use plotters::prelude::*;
+use std::io::Write;
+use std::path::Path;
+
+use crate::cli::MeasureArgs;
+use crate::commands::plot::{font, register_font};
+use crate::files::check_output;
+use crate::outputs::write_atomically;
+use crate::photo;
+
+/// The labelled dots' colour in the overlay.
+const LABELLED: RGBColor = RGBColor(0, 170, 60);
+/// The dots left out.
+const LEFT_OUT: RGBColor = RGBColor(230, 20, 20);
+/// The cap dot and the direction dot.
+const MARK: RGBColor = RGBColor(20, 90, 230);
+
+pub fn run(args: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
+    if args.max_megapixels.is_nan() || args.max_megapixels <= 0.0 {
+        bail!("--max-megapixels {}: must be positive", args.max_megapixels);
+    }
+    let target = Target::new(TargetOptions {
+        phi_step_deg: args.grid.phi_step,
+        theta_step_deg: args.grid.theta_step,
+        phi_max_deg: args.grid.phi_max,
+        ..TargetOptions::default()
+    })
+    .map_err(|e| anyhow!("{e} (--phi-step, --theta-step, --phi-max)"))?;
+    check_output(&args.output, &[&args.photo])?;
+    if let Some(plot) = &args.plot {
+        check_output(plot, &[&args.photo, &args.output])?;
+    }
+    let image = photo::read(&args.photo, (args.max_megapixels * 1e6) as u64)
+        .with_context(|| args.photo.display().to_string())?;
+    let m = measure(&image.to_luma32f(), &target)
+        .map_err(|e| anyhow!("{}: {e}", args.photo.display()))?;
+
+    let crossings = m.samples.len() - 1;
+    let csv = format!(
+        "# measured by lut measure from {}: {crossings} crossings and the end-cap dot; {} dots \
+         left out; {} crossings on the paper without a dot\n{}",
+        args.photo.display(),
+        m.unlabelled(),
+        m.missing,
+        m.samples.to_csv()
+    );
+    if let Some(plot) = &args.plot {
+        let overlay = draw_overlay(&image.to_rgb8(), &m)?;
+        write_atomically(plot, |f| {
+            overlay
+                .write_to(f, image::ImageFormat::Png)
+                .context("cannot encode the PNG")
+        })?;
+    }
+    write_atomically(&args.output, |f| Ok(f.write_all(csv.as_bytes())?))?;
+    writeln!(out, "{}", summary(&m, &args.photo))?;
+    writeln!(out, "wrote {}", args.output.display())?;
+    if let Some(plot) = &args.plot {
+        writeln!(out, "wrote {}", plot.display())?;
+    }
+    Ok(())
+}
+
+/// What was measured, in a few lines.
+fn summary(m: &Measurement, photo: &Path) -> String {
+    let crossings = m.samples.len() - 1;
+    let mut text = format!(
+        "{}: {crossings} crossings and the end-cap dot labelled; {} dots left out, {} \
+         crossings on the paper without a dot",
+        photo.display(),
+        m.unlabelled(),
+        m.missing
+    );
+    text += &format!(
+        "\ntheta = 0 column at {:.1} deg from the photo's +x axis{}",
+        m.roll_deg,
+        if m.roll_deg.abs() > 5.0 {
+            " (turn the camera or the tube to put it at the right of the photo: the table's \
+             theta is the rig's)"
+        } else {
+            ""
+        }
+    );
+    text += match m.mirrored {
+        Some(false) => "\nsheet seen from its printed side",
+        Some(true) => {
+            "\nsheet seen from its back (mirrored): the samples' theta is the camera's, \
+             counter-clockwise in the photo"
+        }
+        None => "\ndirection dot not found",
+    };
+    text
+}
+
+/// The photo with a circle round every dot found (green: labelled, with its `phi,theta`;
+/// blue: the cap and direction dots; red: left out).
+fn draw_overlay(photo: &RgbImage, m: &Measurement) -> Result<RgbImage> {
+    register_font();
+    let (w, h) = photo.dimensions();
+    let mut buffer = photo.as_raw().clone();
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
+        let size = (f64::from(w.max(h)) / 120.0).clamp(9.0, 30.0) as u32;
+        let style = font(size);
+        for dot in &m.dots {
+            let (colour, text) = match dot.label {
+                DotLabel::Crossing(ray) => (
+                    LABELLED,
+                    Some(format!("{:.0},{:.0}", ray.phi_deg(), ray.theta_deg())),
+                ),
+                DotLabel::Cap => (MARK, Some("phi 0".to_string())),
+                DotLabel::Direction => (MARK, None),
+                _ => (LEFT_OUT, None),
+            };
+            let at = (dot.centre.x.round() as i32, dot.centre.y.round() as i32);
+            let r = (dot.radius_px * 1.6).ceil().max(4.0) as i32;
+            root.draw(&Circle::new(at, r, colour.stroke_width(2)))
+                .map_err(|e| anyhow!("drawing the overlay: {e}"))?;
+            if let Some(text) = text {
+                root.draw(&Text::new(
+                    text,
+                    (at.0 + r + 1, at.1 - size as i32 / 2),
+                    style.clone().color(&colour),
+                ))
+                .map_err(|e| anyhow!("drawing the overlay: {e}"))?;
+            }
+        }
+        root.present()
+            .map_err(|e| anyhow!("drawing the overlay: {e}"))?;
+    }
+    RgbImage::from_raw(w, h, buffer)
+        .ok_or_else(|| anyhow!("the overlay's buffer has the wrong size"))
+}

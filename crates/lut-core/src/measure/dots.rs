@@ -1,0 +1,302 @@
+//! Finding the sheet's dots in a photo: dark, compact, isolated spots on bright paper, each
+//! located to a fraction of a pixel by the centroid of its ink.
+//!
+//! The paper's brightness varies over the photo (vignetting, uneven light), so the ink of a
+//! pixel is measured against the local white: the brightest paper nearby, the maximum over
+//! blocks larger than any dot. Pixels whose white is too dark (outside the lens' image circle)
+//! are not looked at.
+
+use super::MeasureFailure;
+use image::{ImageBuffer, Luma};
+
+/// A photo in linear or gamma-encoded light, 0 black to 1 white.
+pub type Photo = ImageBuffer<Luma<f32>, Vec<f32>>;
+
+/// A dark spot found in the photo.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Blob {
+    /// The centroid of its ink, pixels.
+    pub centre: (f64, f64),
+    /// The radius of the disc of the same area as its thresholded pixels, pixels.
+    pub radius_px: f64,
+    /// Its darkest ink, 0 to 1.
+    pub peak_ink: f64,
+    /// Its ink summed over its pixels and skirt, pixels.
+    pub mass: f64,
+}
+
+/// Ink at least this dark (a fraction of the local white) belongs to a spot.
+const INK_THRESHOLD: f32 = 0.4;
+/// Local white below this fraction of the photo's white is outside the picture.
+const VALID_WHITE: f32 = 0.25;
+/// The photo's white (its 99th percentile of local white) must reach this.
+const MIN_WHITE: f32 = 0.08;
+/// The most a dot's outline may be elongated (the square root of its moments' ratio): a
+/// round dot seen at the rim of a fisheye photo is squeezed by up to about 2.5.
+const MAX_ELONGATION: f64 = 4.0;
+/// A filled ellipse fills exactly the ellipse of its moments; a line segment, a letter or a
+/// cluster of spots does not.
+const FILL_RANGE: (f64, f64) = (0.75, 1.25);
+/// The smallest spot taken for a dot, pixels of area.
+const MIN_AREA_PX: usize = 5;
+/// Spots of less ink than this fraction of the median spot's are not dots.
+const MIN_RELATIVE_MASS: f64 = 0.35;
+/// Pixels round a spot whose ink counts towards its centroid (the blurred skirt).
+const SKIRT_PX: usize = 2;
+
+/// The ink map and the dots of a photo.
+pub(crate) struct Dots {
+    pub blobs: Vec<Blob>,
+    /// Where the photo shows paper (inside the lens' image circle), row-major.
+    pub valid: Vec<bool>,
+    pub width: usize,
+    pub height: usize,
+}
+
+impl Dots {
+    /// Whether the pixel nearest `p` shows paper.
+    pub fn is_valid(&self, p: (f64, f64)) -> bool {
+        let (x, y) = (p.0.round(), p.1.round());
+        x >= 0.0
+            && y >= 0.0
+            && (x as usize) < self.width
+            && (y as usize) < self.height
+            && self.valid[y as usize * self.width + x as usize]
+    }
+}
+
+/// Finds the dots of `photo`.
+pub(crate) fn find(photo: &Photo) -> Result<Dots, MeasureFailure> {
+    let (width, height) = (photo.width() as usize, photo.height() as usize);
+    let values = photo.as_raw();
+    let white = local_white(values, width, height);
+    let mut sorted: Vec<f32> = white.iter().copied().filter(|w| w.is_finite()).collect();
+    sorted.sort_by(f32::total_cmp);
+    let photo_white = sorted
+        .get(sorted.len().saturating_sub(1 + sorted.len() / 100))
+        .copied()
+        .unwrap_or(0.0);
+    if photo_white < MIN_WHITE {
+        return Err(MeasureFailure::TooDark {
+            white: f64::from(photo_white),
+        });
+    }
+    let valid: Vec<bool> = white
+        .iter()
+        .map(|&w| w >= VALID_WHITE * photo_white)
+        .collect();
+    let ink: Vec<f32> = values
+        .iter()
+        .zip(&white)
+        .zip(&valid)
+        .map(|((&v, &w), &ok)| {
+            if ok {
+                (1.0 - v / w).clamp(0.0, 1.0)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let smooth = box3(&ink, width, height);
+    let mask: Vec<bool> = smooth.iter().map(|&i| i >= INK_THRESHOLD).collect();
+    let mut blobs: Vec<Blob> = components(&mask, &valid, width, height)
+        .into_iter()
+        .filter_map(|pixels| blob(&pixels, &ink, &mask, width, height))
+        .collect();
+    // The sheet's dots have about the same size everywhere in the photo (their angular size is
+    // the same); spots of much less ink are specks and bits of line.
+    let mut masses: Vec<f64> = blobs.iter().map(|b| b.mass).collect();
+    masses.sort_by(f64::total_cmp);
+    if let Some(&median) = masses.get(masses.len() / 2) {
+        blobs.retain(|b| b.mass >= MIN_RELATIVE_MASS * median);
+    }
+    Ok(Dots {
+        blobs,
+        valid,
+        width,
+        height,
+    })
+}
+
+/// The local white: the brightest pixel of each block (larger than any dot), the maximum over
+/// the 3 x 3 blocks round each, interpolated bilinearly between block centres.
+fn local_white(values: &[f32], width: usize, height: usize) -> Vec<f32> {
+    let block = (width.max(height) / 80).max(8);
+    let (bw, bh) = (width.div_ceil(block), height.div_ceil(block));
+    let mut maxima = vec![0.0f32; bw * bh];
+    for y in 0..height {
+        for x in 0..width {
+            let m = &mut maxima[(y / block) * bw + x / block];
+            *m = m.max(values[y * width + x]);
+        }
+    }
+    let mut spread = vec![0.0f32; bw * bh];
+    for by in 0..bh {
+        for bx in 0..bw {
+            let mut m = 0.0f32;
+            for ny in by.saturating_sub(1)..(by + 2).min(bh) {
+                for nx in bx.saturating_sub(1)..(bx + 2).min(bw) {
+                    m = m.max(maxima[ny * bw + nx]);
+                }
+            }
+            spread[by * bw + bx] = m;
+        }
+    }
+    // The minimum of the bilinear blend and the block's own 3 x 3 maximum keeps the white from
+    // reaching past the picture's edge into the black around it.
+    let mut white = vec![0.0f32; width * height];
+    let b = block as f32;
+    for y in 0..height {
+        let fy = ((y as f32 + 0.5) / b - 0.5).clamp(0.0, (bh - 1) as f32);
+        let (y0, ty) = (fy.floor() as usize, fy.fract());
+        let y1 = (y0 + 1).min(bh - 1);
+        for x in 0..width {
+            let fx = ((x as f32 + 0.5) / b - 0.5).clamp(0.0, (bw - 1) as f32);
+            let (x0, tx) = (fx.floor() as usize, fx.fract());
+            let x1 = (x0 + 1).min(bw - 1);
+            let s = |yy: usize, xx: usize| spread[yy * bw + xx];
+            let top = s(y0, x0) * (1.0 - tx) + s(y0, x1) * tx;
+            let bottom = s(y1, x0) * (1.0 - tx) + s(y1, x1) * tx;
+            let blend = top * (1.0 - ty) + bottom * ty;
+            white[y * width + x] = blend.min(spread[(y / block) * bw + x / block]);
+        }
+    }
+    white
+}
+
+/// A 3 x 3 box filter (edges clamped), to keep single noisy pixels out of the mask.
+fn box3(values: &[f32], width: usize, height: usize) -> Vec<f32> {
+    let mut out = vec![0.0f32; values.len()];
+    for y in 0..height {
+        for x in 0..width {
+            let mut sum = 0.0;
+            let mut n = 0.0;
+            for ny in y.saturating_sub(1)..(y + 2).min(height) {
+                for nx in x.saturating_sub(1)..(x + 2).min(width) {
+                    sum += values[ny * width + nx];
+                    n += 1.0;
+                }
+            }
+            out[y * width + x] = sum / n;
+        }
+    }
+    out
+}
+
+/// The 8-connected components of `mask` that touch no pixel outside the picture, as lists of
+/// pixel indices.
+fn components(mask: &[bool], valid: &[bool], width: usize, height: usize) -> Vec<Vec<usize>> {
+    let mut seen = vec![false; mask.len()];
+    let mut out = Vec::new();
+    let mut stack = Vec::new();
+    for start in 0..mask.len() {
+        if !mask[start] || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        let mut pixels = Vec::new();
+        let mut inside = true;
+        while let Some(i) = stack.pop() {
+            pixels.push(i);
+            let (x, y) = (i % width, i / width);
+            if x == 0 || y == 0 || x + 1 == width || y + 1 == height {
+                inside = false;
+            }
+            for ny in y.saturating_sub(1)..(y + 2).min(height) {
+                for nx in x.saturating_sub(1)..(x + 2).min(width) {
+                    let j = ny * width + nx;
+                    if !valid[j] {
+                        inside = false;
+                    }
+                    if mask[j] && !seen[j] {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        if inside {
+            out.push(pixels);
+        }
+    }
+    out
+}
+
+/// The spot of a component, if it is shaped like a dot: its ink's centroid over the component
+/// and a skirt of [`SKIRT_PX`] round it (pixels of other spots excluded).
+fn blob(pixels: &[usize], ink: &[f32], mask: &[bool], width: usize, height: usize) -> Option<Blob> {
+    if pixels.len() < MIN_AREA_PX {
+        return None;
+    }
+    let n = pixels.len() as f64;
+    let (mut mx, mut my) = (0.0, 0.0);
+    for &i in pixels {
+        mx += (i % width) as f64;
+        my += (i / width) as f64;
+    }
+    let (mx, my) = (mx / n, my / n);
+    let (mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0);
+    for &i in pixels {
+        let (dx, dy) = ((i % width) as f64 - mx, (i / width) as f64 - my);
+        sxx += dx * dx;
+        syy += dy * dy;
+        sxy += dx * dy;
+    }
+    // A pixel is a unit square: its own moment is 1/12 each way.
+    let (sxx, syy, sxy) = (sxx / n + 1.0 / 12.0, syy / n + 1.0 / 12.0, sxy / n);
+    let mean = (sxx + syy) / 2.0;
+    let spread = (((sxx - syy) / 2.0).powi(2) + sxy * sxy).sqrt();
+    let (l1, l2) = (mean + spread, mean - spread);
+    if l2 <= 0.0 || (l1 / l2).sqrt() > MAX_ELONGATION {
+        return None;
+    }
+    let fill = n / (4.0 * std::f64::consts::PI * (l1 * l2).sqrt());
+    if !(FILL_RANGE.0..=FILL_RANGE.1).contains(&fill) {
+        return None;
+    }
+
+    // The skirt: the component's bounding box grown by the skirt, pixels within the skirt's
+    // distance (chessboard) of the component and not in another spot.
+    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+    for &i in pixels {
+        let (x, y) = (i % width, i / width);
+        (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+    }
+    let (bx0, by0) = (x0.saturating_sub(SKIRT_PX), y0.saturating_sub(SKIRT_PX));
+    let (bx1, by1) = (
+        (x1 + SKIRT_PX).min(width - 1),
+        (y1 + SKIRT_PX).min(height - 1),
+    );
+    let bw = bx1 - bx0 + 1;
+    let mut near = vec![false; bw * (by1 - by0 + 1)];
+    for &i in pixels {
+        let (x, y) = (i % width, i / width);
+        for ny in y.saturating_sub(SKIRT_PX).max(by0)..=(y + SKIRT_PX).min(by1) {
+            for nx in x.saturating_sub(SKIRT_PX).max(bx0)..=(x + SKIRT_PX).min(bx1) {
+                near[(ny - by0) * bw + nx - bx0] = true;
+            }
+        }
+    }
+    let own: std::collections::HashSet<usize> = pixels.iter().copied().collect();
+    let (mut sum, mut sx, mut sy, mut peak) = (0.0, 0.0, 0.0, 0.0f64);
+    for y in by0..=by1 {
+        for x in bx0..=bx1 {
+            let i = y * width + x;
+            if !near[(y - by0) * bw + x - bx0] || (mask[i] && !own.contains(&i)) {
+                continue;
+            }
+            let w = f64::from(ink[i]);
+            sum += w;
+            sx += w * x as f64;
+            sy += w * y as f64;
+            peak = peak.max(w);
+        }
+    }
+    (sum > 0.0).then(|| Blob {
+        centre: (sx / sum, sy / sum),
+        radius_px: (n / std::f64::consts::PI).sqrt(),
+        peak_ink: peak,
+        mass: sum,
+    })
+}

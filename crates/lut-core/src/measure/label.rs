@@ -1,0 +1,363 @@
+//! Labelling the dots: which crossing `(phi, theta)` of the sheet each one is.
+//!
+//! The end-cap dot (phi = 0) is the one dot ringed by as many dots as the sheet has columns,
+//! all at about the same distance: the first ring. Round that ring, the larger dot is the
+//! theta = 0 column, and theta grows counter-clockwise in the photo (the camera's convention,
+//! whichever way the sheet was rolled). From there the grid grows outwards one crossing at a
+//! time: each unlabelled crossing next to labelled ones is predicted from them (extrapolated
+//! along its column, or from its ring neighbours), and takes the dot nearest the prediction
+//! only if that dot is well within the grid's spacing there and no other dot is close. A
+//! crossing without such a dot stays unlabelled; nothing is guessed.
+
+use super::MeasureFailure;
+use super::dots::{Blob, Dots};
+
+/// A dot is taken for a predicted crossing within this fraction of the grid's local spacing.
+const ACCEPT: f64 = 0.3;
+/// ... and only if no other dot is within this fraction.
+const RIVAL: f64 = 0.5;
+/// The first ring: its dots' distances from the cap dot agree within this ratio ...
+const RING_SPREAD: f64 = 1.35;
+/// ... and the next dot out is at least this much further than the ring's farthest.
+const RING_CLEAR: f64 = 1.1;
+/// The theta = 0 dot's area is at least this many times the ring's median.
+const MARK_AREA: f64 = 1.7;
+
+/// The labelled grid.
+pub(crate) struct Grid {
+    /// The cap dot's blob.
+    pub cap: usize,
+    /// `nodes[ring][column]`: the blob of each crossing, rings from the first (phi = step).
+    pub nodes: Vec<Vec<Option<usize>>>,
+    /// The direction dot's blob and whether it says the sheet's theta runs clockwise in the
+    /// photo (seen mirrored, from its back).
+    pub direction: Option<(usize, bool)>,
+    /// Crossings whose predicted place is on the paper in the photo but that got no dot.
+    pub missing: usize,
+    /// The theta = 0 column's angle in the photo, counter-clockwise from +x, degrees.
+    pub roll_deg: f64,
+}
+
+/// Labels the blobs for a sheet of `rings` rings and `columns` columns.
+pub(crate) fn label(dots: &Dots, rings: usize, columns: usize) -> Result<Grid, MeasureFailure> {
+    let blobs = &dots.blobs;
+    if blobs.len() < columns + 1 {
+        return Err(MeasureFailure::TooFewDots {
+            found: blobs.len(),
+            needed: columns + 1,
+        });
+    }
+    let (cap, ring) = find_cap(blobs, columns).ok_or_else(|| MeasureFailure::NoCapDot {
+        columns,
+        ring_sizes: ring_sizes(blobs),
+    })?;
+    let c = blobs[cap].centre;
+    let angle = |p: (f64, f64)| (-(p.1 - c.1)).atan2(p.0 - c.0);
+    let mut first: Vec<usize> = ring;
+    first.sort_by(|&a, &b| angle(blobs[a].centre).total_cmp(&angle(blobs[b].centre)));
+    let mut areas: Vec<f64> = first.iter().map(|&b| blobs[b].radius_px.powi(2)).collect();
+    let largest = (0..first.len())
+        .max_by(|&a, &b| areas[a].total_cmp(&areas[b]))
+        .expect("a full ring");
+    let largest_area = areas[largest];
+    areas.sort_by(f64::total_cmp);
+    let median = areas[areas.len() / 2];
+    let runner_up = areas[areas.len() - 2];
+    if largest_area < MARK_AREA * median || runner_up > 0.5 * (largest_area + median) {
+        return Err(MeasureFailure::NoThetaMark {
+            ratio: largest_area / median,
+        });
+    }
+    let mut nodes = vec![vec![None; columns]; rings];
+    for (k, &b) in first.iter().enumerate() {
+        nodes[0][(k + columns - largest) % columns] = Some(b);
+    }
+    let zero = blobs[first[largest]].centre;
+    let roll_deg = angle(zero).to_degrees();
+
+    let mut used = vec![false; blobs.len()];
+    used[cap] = true;
+    for &b in &first {
+        used[b] = true;
+    }
+    let index = Buckets::new(blobs);
+    grow(&mut nodes, &mut used, blobs, c, &index, dots);
+    let direction = find_direction(&nodes, &used, blobs, &index);
+    let missing = count_missing(&nodes, blobs, c, dots);
+    Ok(Grid {
+        cap,
+        nodes,
+        direction,
+        missing,
+        roll_deg,
+    })
+}
+
+/// The cap dot and its first ring: the blob whose `columns` nearest blobs are at nearly the same
+/// distance, spread all round it, and clear of the blobs further out.
+fn find_cap(blobs: &[Blob], columns: usize) -> Option<(usize, Vec<usize>)> {
+    let mut best: Option<(f64, usize, Vec<usize>)> = None;
+    for (i, b) in blobs.iter().enumerate() {
+        let mut near: Vec<(f64, usize)> = blobs
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| j != i)
+            .map(|(j, o)| (distance(b.centre, o.centre), j))
+            .collect();
+        if near.len() < columns {
+            continue;
+        }
+        near.select_nth_unstable_by(columns - 1, |a, b| a.0.total_cmp(&b.0));
+        let (ring, rest) = near.split_at(columns);
+        let inner = ring.iter().map(|r| r.0).fold(f64::INFINITY, f64::min);
+        let outer = ring.iter().map(|r| r.0).fold(0.0, f64::max);
+        let next = rest.iter().map(|r| r.0).fold(f64::INFINITY, f64::min);
+        if outer > RING_SPREAD * inner || next < RING_CLEAR * outer {
+            continue;
+        }
+        let mut angles: Vec<f64> = ring
+            .iter()
+            .map(|&(_, j)| {
+                let p = blobs[j].centre;
+                (p.1 - b.centre.1).atan2(p.0 - b.centre.0)
+            })
+            .collect();
+        angles.sort_by(f64::total_cmp);
+        let gap = angles
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .chain(std::iter::once(
+                angles[0] + std::f64::consts::TAU - angles[columns - 1],
+            ))
+            .fold(0.0, f64::max);
+        let even = std::f64::consts::TAU / columns as f64;
+        if gap > 1.6 * even {
+            continue;
+        }
+        let score = outer / inner;
+        if best.as_ref().is_none_or(|(s, _, _)| score < *s) {
+            best = Some((score, i, ring.iter().map(|r| r.1).collect()));
+        }
+    }
+    best.map(|(_, i, ring)| (i, ring))
+}
+
+/// For the error: how many evenly spread dots ring each of the likeliest cap dots (the
+/// counts for which some dot passes the first-ring test), to say what the photo shows.
+fn ring_sizes(blobs: &[Blob]) -> Vec<usize> {
+    (6..=120)
+        .filter(|&k| blobs.len() > k && find_cap(blobs, k).is_some())
+        .collect()
+}
+
+fn distance(a: (f64, f64), b: (f64, f64)) -> f64 {
+    (a.0 - b.0).hypot(a.1 - b.1)
+}
+
+/// Blob centres bucketed on a square grid, for nearest-neighbour queries.
+struct Buckets {
+    cell: f64,
+    map: std::collections::HashMap<(i64, i64), Vec<usize>>,
+}
+
+impl Buckets {
+    fn new(blobs: &[Blob]) -> Self {
+        let cell = 16.0;
+        let mut map: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
+        for (i, b) in blobs.iter().enumerate() {
+            map.entry(Self::key(cell, b.centre)).or_default().push(i);
+        }
+        Buckets { cell, map }
+    }
+
+    fn key(cell: f64, p: (f64, f64)) -> (i64, i64) {
+        ((p.0 / cell).floor() as i64, (p.1 / cell).floor() as i64)
+    }
+
+    /// The blobs within `radius` of `p` that `keep` accepts, nearest first.
+    fn within(
+        &self,
+        blobs: &[Blob],
+        p: (f64, f64),
+        radius: f64,
+        keep: impl Fn(usize) -> bool,
+    ) -> Vec<(f64, usize)> {
+        let (kx0, ky0) = Self::key(self.cell, (p.0 - radius, p.1 - radius));
+        let (kx1, ky1) = Self::key(self.cell, (p.0 + radius, p.1 + radius));
+        let mut out = Vec::new();
+        for ky in ky0..=ky1 {
+            for kx in kx0..=kx1 {
+                for &i in self.map.get(&(kx, ky)).into_iter().flatten() {
+                    let d = distance(p, blobs[i].centre);
+                    if d <= radius && keep(i) {
+                        out.push((d, i));
+                    }
+                }
+            }
+        }
+        out.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out
+    }
+}
+
+/// Where the crossing `(ring, column)` should be, from its labelled neighbours, and the grid's
+/// spacing there; `None` if too few neighbours are labelled. `ring` 0 is the first ring; the
+/// cap dot `c` stands in for every column's ring -1.
+fn predict(
+    nodes: &[Vec<Option<usize>>],
+    blobs: &[Blob],
+    c: (f64, f64),
+    ring: usize,
+    column: usize,
+) -> Option<((f64, f64), f64)> {
+    let columns = nodes[0].len();
+    let at = |r: isize, k: usize| -> Option<(f64, f64)> {
+        if r < 0 {
+            return Some(c);
+        }
+        let r = r as usize;
+        (r < nodes.len())
+            .then(|| nodes[r][k % columns])
+            .flatten()
+            .map(|b| blobs[b].centre)
+    };
+    let r = ring as isize;
+    let (left, right) = ((column + columns - 1) % columns, (column + 1) % columns);
+    let lerp =
+        |a: (f64, f64), b: (f64, f64), t: f64| (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+    // Along the column: quadratic from three rings inside, linear from two.
+    let along = match (at(r - 1, column), at(r - 2, column), at(r - 3, column)) {
+        (Some(a), Some(b), Some(d)) if r >= 2 => Some((
+            (3.0 * a.0 - 3.0 * b.0 + d.0, 3.0 * a.1 - 3.0 * b.1 + d.1),
+            distance(a, b),
+        )),
+        (Some(a), Some(b), _) => Some((lerp(b, a, 2.0), distance(a, b))),
+        _ => None,
+    };
+    // Across: the parallelogram on a ring neighbour and the crossings inside both.
+    let across = || {
+        for side in [left, right] {
+            if let (true, Some(n), Some(a), Some(an)) =
+                (r >= 1, at(r, side), at(r - 1, column), at(r - 1, side))
+            {
+                let p = (n.0 + a.0 - an.0, n.1 + a.1 - an.1);
+                return Some((p, distance(n, p).min(distance(a, p))));
+            }
+        }
+        None
+    };
+    // Between two ring neighbours (a crossing missed inside the grid): their midpoint pushed
+    // out from the cap to their mean distance.
+    let between = || match (at(r, left), at(r, right)) {
+        (Some(a), Some(b)) => {
+            let m = lerp(a, b, 0.5);
+            let want = 0.5 * (distance(a, c) + distance(b, c));
+            let have = distance(m, c);
+            (have > 0.0).then(|| (lerp(c, m, want / have), 0.5 * distance(a, b)))
+        }
+        _ => None,
+    };
+    along.or_else(across).or_else(between).map(|(p, spacing)| {
+        // The spacing round the crossing is the smaller of its column's and its ring's.
+        let ring_spacing = [at(r, left), at(r, right)]
+            .into_iter()
+            .flatten()
+            .map(|n| distance(n, p))
+            .fold(f64::INFINITY, f64::min);
+        (p, spacing.min(ring_spacing))
+    })
+}
+
+/// Labels crossing after crossing until no prediction finds its dot.
+fn grow(
+    nodes: &mut [Vec<Option<usize>>],
+    used: &mut [bool],
+    blobs: &[Blob],
+    c: (f64, f64),
+    index: &Buckets,
+    dots: &Dots,
+) {
+    loop {
+        let mut progress = false;
+        for ring in 0..nodes.len() {
+            for column in 0..nodes[0].len() {
+                if nodes[ring][column].is_some() {
+                    continue;
+                }
+                let Some((p, spacing)) = predict(nodes, blobs, c, ring, column) else {
+                    continue;
+                };
+                if !dots.is_valid(p) {
+                    continue;
+                }
+                let near = index.within(blobs, p, RIVAL * spacing, |i| !used[i]);
+                if let [(d, b)] = near[..]
+                    && d <= ACCEPT * spacing
+                {
+                    nodes[ring][column] = Some(b);
+                    used[b] = true;
+                    progress = true;
+                }
+            }
+        }
+        if !progress {
+            return;
+        }
+    }
+}
+
+/// The direction dot: an unused dot in the middle of the cell between the first two rings
+/// and the columns 0 and 1 (theta grows counter-clockwise in the photo, as the camera's) or
+/// 0 and the last (the sheet is seen from its back).
+fn find_direction(
+    nodes: &[Vec<Option<usize>>],
+    used: &[bool],
+    blobs: &[Blob],
+    index: &Buckets,
+) -> Option<(usize, bool)> {
+    if nodes.len() < 2 {
+        return None;
+    }
+    let columns = nodes[0].len();
+    let mut found = Vec::new();
+    for (side, mirrored) in [(1, false), (columns - 1, true)] {
+        let corners: Option<Vec<(f64, f64)>> = [(0, 0), (0, side), (1, 0), (1, side)]
+            .iter()
+            .map(|&(r, k)| nodes[r][k].map(|b| blobs[b].centre))
+            .collect();
+        let Some(corners) = corners else { continue };
+        let mid = (
+            corners.iter().map(|p| p.0).sum::<f64>() / 4.0,
+            corners.iter().map(|p| p.1).sum::<f64>() / 4.0,
+        );
+        let spacing = distance(corners[0], corners[1]).min(distance(corners[0], corners[2]));
+        let near = index.within(blobs, mid, ACCEPT * spacing, |i| !used[i]);
+        if let [(_, b)] = near[..] {
+            found.push((b, mirrored));
+        }
+    }
+    match found[..] {
+        [one] => Some(one),
+        _ => None,
+    }
+}
+
+/// Crossings still unlabelled whose predicted place is on the paper.
+fn count_missing(
+    nodes: &[Vec<Option<usize>>],
+    blobs: &[Blob],
+    c: (f64, f64),
+    dots: &Dots,
+) -> usize {
+    let mut missing = 0;
+    for ring in 0..nodes.len() {
+        for column in 0..nodes[0].len() {
+            if nodes[ring][column].is_none()
+                && predict(nodes, blobs, c, ring, column).is_some_and(|(p, _)| dots.is_valid(p))
+            {
+                missing += 1;
+            }
+        }
+    }
+    missing
+}

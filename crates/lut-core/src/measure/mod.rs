@@ -1,0 +1,219 @@
+//! Measuring a lens from one photo of the target: finding the dots of the sheet's dot layout
+//! ([`crate::target::Layout::Dots`]) to a fraction of a pixel and labelling each with the ray
+//! `(phi, theta)` it stands for, which gives the samples a table is built from.
+//!
+//! [`measure`] takes the photo as grey levels and the target's geometry. The dots are found by
+//! [`dots`] (dark, round, isolated spots against the local white of the paper), labelled by
+//! [`label`] (the cap dot, the first ring round it, the marked theta = 0 column, then the grid
+//! outwards). Crossings that cannot be labelled with certainty are left out and counted.
+
+mod dots;
+mod label;
+
+pub use dots::Photo;
+
+use crate::error::Result;
+use crate::ray::Ray;
+use crate::samples::{ImageSize, Sample, Samples};
+use crate::target::{Layout, Target};
+use nalgebra::Point2;
+
+/// What a found dot was taken for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum DotLabel {
+    /// The end cap's dot, phi = 0.
+    Cap,
+    /// The crossing of this ray.
+    Crossing(Ray),
+    /// The dot that marks theta's direction.
+    Direction,
+    /// A dark round spot that is no crossing the labelling could be certain of.
+    Unlabelled,
+}
+
+/// A dot found in the photo.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FoundDot {
+    /// The centroid of its ink, pixels (METHOD.md's pixel coordinates).
+    pub centre: Point2<f64>,
+    /// The radius of a disc of its area, pixels.
+    pub radius_px: f64,
+    /// What it was taken for.
+    pub label: DotLabel,
+}
+
+/// The samples measured from a photo, and what was found on the way.
+#[derive(Debug, Clone)]
+pub struct Measurement {
+    /// The cap dot and every labelled crossing, with the photo's size.
+    pub samples: Samples,
+    /// Every dot found, labelled or not.
+    pub dots: Vec<FoundDot>,
+    /// Crossings whose place in the photo shows paper but where no dot could be labelled.
+    pub missing: usize,
+    /// The angle of the theta = 0 column in the photo, counter-clockwise from the photo's +x
+    /// axis, degrees: the rig's roll, which becomes the table's (the theta = 0 column should be
+    /// set to the right of the photo, at 0).
+    pub roll_deg: f64,
+    /// Whether the direction dot says the sheet is seen from its back (its printed theta runs
+    /// clockwise in the photo); `None` if the direction dot was not found. The samples' theta
+    /// is the camera's either way: it grows counter-clockwise in the photo.
+    pub mirrored: Option<bool>,
+}
+
+impl Measurement {
+    /// The dots not labelled as the cap, a crossing or the direction dot.
+    pub fn unlabelled(&self) -> usize {
+        self.dots
+            .iter()
+            .filter(|d| d.label == DotLabel::Unlabelled)
+            .count()
+    }
+}
+
+/// Why a photo could not be measured: what failed, with the figure that failed it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum MeasureFailure {
+    /// The paper is too dark to tell ink from it.
+    #[error(
+        "the photo is too dark: its paper reaches {:.0} % of full scale (at least {:.0} % \
+         needed); expose longer or light the tube",
+        100.0 * white,
+        100.0 * 0.08
+    )]
+    TooDark {
+        /// The paper's brightness, 0 to 1.
+        white: f64,
+    },
+    /// Too few dots were found at all.
+    #[error(
+        "only {found} dark round dots found (at least {needed} needed): the photo may be out \
+         of focus, too blurred or too noisy for the dots to stand out, or not of the dot \
+         layout (`lut target` without --report-grid)"
+    )]
+    TooFewDots {
+        /// Dots found.
+        found: usize,
+        /// Dots needed: the first ring and the cap dot.
+        needed: usize,
+    },
+    /// The dots are too faint: out of focus, or washed out.
+    #[error(
+        "the dots are too faint: the median dot reaches {:.0} % ink (at least 50 % needed); \
+         focus on the sheet or reduce glare",
+        100.0 * peak
+    )]
+    Faint {
+        /// The median dot's darkest ink, 0 to 1.
+        peak: f64,
+    },
+    /// No dot is ringed by the first ring.
+    #[error(
+        "the end cap's dot (phi 0) was not found: no dot is ringed by {columns} evenly spread dots \
+         (the target's first ring){}",
+        sizes(ring_sizes)
+    )]
+    NoCapDot {
+        /// The target's columns.
+        columns: usize,
+        /// Ring sizes round some dot that the photo does show.
+        ring_sizes: Vec<usize>,
+    },
+    /// The first ring has no dot clearly larger than the others.
+    #[error(
+        "the theta = 0 mark was not found: the first ring's largest dot has {ratio:.2} times \
+         the median dot's area (the mark's dots have {:.2}); is the theta = 0 column in view?",
+        crate::target::MARKED_DOT_SCALE.powi(2)
+    )]
+    NoThetaMark {
+        /// The largest area over the median.
+        ratio: f64,
+    },
+    /// The target is not of the dot layout.
+    #[error("only the dot layout can be measured: the report's grid is read by hand")]
+    ReportLayout,
+}
+
+fn sizes(ring_sizes: &[usize]) -> String {
+    match ring_sizes {
+        [] => String::new(),
+        _ => format!(
+            "; the photo shows rings of {} dots: does the geometry (--theta-step) match the \
+             sheet photographed?",
+            ring_sizes
+                .iter()
+                .map(|k| k.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// The dots of a photo of `target`'s sheet (dot layout) in its tube, labelled, and the samples
+/// they make.
+pub fn measure(photo: &Photo, target: &Target) -> Result<Measurement> {
+    if target.options().layout != Layout::Dots {
+        return Err(MeasureFailure::ReportLayout.into());
+    }
+    let found = dots::find(photo)?;
+    let rings = target.rings_deg();
+    let columns = target.columns_deg();
+    if found.blobs.len() > columns.len() {
+        let mut peaks: Vec<f64> = found.blobs.iter().map(|b| b.peak_ink).collect();
+        peaks.sort_by(f64::total_cmp);
+        let peak = peaks[peaks.len() / 2];
+        if peak < 0.5 {
+            return Err(MeasureFailure::Faint { peak }.into());
+        }
+    }
+    let grid = label::label(&found, rings.len(), columns.len())?;
+
+    let mut labels = vec![DotLabel::Unlabelled; found.blobs.len()];
+    labels[grid.cap] = DotLabel::Cap;
+    let mut rows = vec![Sample {
+        ray: Ray::from_degrees(0.0, 0.0),
+        pixel: point(found.blobs[grid.cap].centre),
+        line: None,
+    }];
+    for (ring, row) in grid.nodes.iter().enumerate() {
+        for (column, node) in row.iter().enumerate() {
+            if let Some(b) = *node {
+                let ray = Ray::from_degrees(rings[ring], columns[column]);
+                labels[b] = DotLabel::Crossing(ray);
+                rows.push(Sample {
+                    ray,
+                    pixel: point(found.blobs[b].centre),
+                    line: None,
+                });
+            }
+        }
+    }
+    if let Some((b, _)) = grid.direction {
+        labels[b] = DotLabel::Direction;
+    }
+    let size = ImageSize::new(photo.width(), photo.height());
+    let samples = Samples::new(rows, Some(size))?;
+    let dots = found
+        .blobs
+        .iter()
+        .zip(labels)
+        .map(|(b, label)| FoundDot {
+            centre: point(b.centre),
+            radius_px: b.radius_px,
+            label,
+        })
+        .collect();
+    Ok(Measurement {
+        samples,
+        dots,
+        missing: grid.missing,
+        roll_deg: grid.roll_deg,
+        mirrored: grid.direction.map(|(_, m)| m),
+    })
+}
+
+fn point(p: (f64, f64)) -> Point2<f64> {
+    Point2::new(p.0, p.1)
+}

@@ -1,0 +1,309 @@
+//! `lut measure` on photos the suite renders itself: the sheet as `lut target` draws it, on the
+//! tube's inner wall, photographed through known lenses (`lut_core::rig`), then blurred,
+//! unevenly lit, vignetted, noisy and JPEG-compressed as a real photo is. The targets (issue
+//! 13): crossings within 0.1 px RMS (0.3 px max) of where the lens puts them, at least 98 % of
+//! the visible crossings labelled, none wrongly, and a table built from them within 0.15 px
+//! RMS of the lens over its field.
+
+use crate::util::{TestEnv, assert_contains, rms_max};
+use image::{ImageBuffer, Luma};
+use lut_core::measure::Photo;
+use lut_core::models::{
+    Capped, Ideal, IdealProjection, Intrinsics, KannalaBrandt, LensModel, Unified,
+};
+use lut_core::rig::Rig;
+use lut_core::target::{DOT_RADIUS_RAD, MARKED_DOT_SCALE, Target, TargetOptions};
+use lut_core::{Ray, Samples, Table, TableOptions};
+use nalgebra::Point2;
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+
+/// How a rendered photo is spoiled.
+#[derive(Clone, Copy)]
+struct Spoil {
+    /// Gaussian blur, pixels.
+    blur_px: f32,
+    /// Light falling off to this fraction at the frame's corners.
+    vignetting: f32,
+    /// Light rising by this fraction from the left edge to the right.
+    gradient: f32,
+    /// Gaussian noise, in units of full scale, before the gamma.
+    noise: f32,
+    /// JPEG quality, or PNG.
+    jpeg: Option<u8>,
+}
+
+struct Case {
+    name: &'static str,
+    lens: Box<dyn LensModel>,
+    size: (u32, u32),
+    spoil: Spoil,
+    /// The sheet's last ring, degrees.
+    phi_max: f64,
+}
+
+/// An ideal equidistant lens of `2 half_fov` degrees filling the frame's height.
+fn equidistant(width: u32, height: u32, half_fov: f64) -> Box<dyn LensModel> {
+    let f = 0.5 * f64::from(height) / half_fov.to_radians();
+    let centre = Point2::new(f64::from(width - 1) / 2.0, f64::from(height - 1) / 2.0);
+    let lens = Box::new(Ideal::new(IdealProjection::Equidistant, f, centre).unwrap());
+    Box::new(Capped::new(lens, half_fov.to_radians()).unwrap())
+}
+
+/// A Kannala-Brandt lens whose image circle of 190 degrees just fits the frame's height.
+fn kannala_brandt(width: u32, height: u32) -> Box<dyn LensModel> {
+    let f = 0.47 * f64::from(height) / 1.75;
+    let c = (f64::from(width) / 2.0 - 3.3, f64::from(height) / 2.0 + 2.1);
+    let k = [0.02, -0.003, 0.0004, -0.00003];
+    capped(Box::new(
+        KannalaBrandt::new(Intrinsics::new(f, f, c.0, c.1), k).unwrap(),
+    ))
+}
+
+/// An asymmetric unified (Mei) lens with tangential terms, fx != fy and an off-centre
+/// principal point.
+fn unified(width: u32, height: u32) -> Box<dyn LensModel> {
+    let s = f64::from(height) / 400.0;
+    let i = Intrinsics::new(
+        180.0 * s,
+        176.0 * s,
+        f64::from(width) / 2.0 + 3.2 * s,
+        f64::from(height) / 2.0 - 3.3 * s,
+    );
+    capped(Box::new(
+        Unified::new(i, 0.9, [-0.05, 0.01], [0.002, -0.0015]).unwrap(),
+    ))
+}
+
+/// The lens cut off at 95 degrees from its axis: a 190-degree fisheye.
+fn capped(lens: Box<dyn LensModel>) -> Box<dyn LensModel> {
+    Box::new(Capped::new(lens, 95f64.to_radians()).unwrap())
+}
+
+/// The photo, spoiled, as the bytes of its file.
+fn spoiled(photo: &Photo, spoil: Spoil, seed: u64) -> (Vec<u8>, &'static str) {
+    let (w, h) = photo.dimensions();
+    let blurred: Photo = if spoil.blur_px > 0.0 {
+        image::imageops::blur(photo, spoil.blur_px)
+    } else {
+        photo.clone()
+    };
+    let mut rng = StdRng::seed_from_u64(seed);
+    let (cx, cy) = (w as f32 / 2.0, h as f32 / 2.0);
+    let corner = cx.hypot(cy);
+    let grey: ImageBuffer<Luma<u8>, Vec<u8>> = ImageBuffer::from_fn(w, h, |x, y| {
+        let r = (x as f32 - cx).hypot(y as f32 - cy) / corner;
+        let light = (1.0 - (1.0 - spoil.vignetting) * r * r)
+            * (1.0 - spoil.gradient / 2.0 + spoil.gradient * x as f32 / w as f32);
+        // Box-Muller.
+        let (u1, u2): (f32, f32) = (rng.random::<f32>().max(1e-9), rng.random());
+        let n = (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos();
+        let v = (0.85 * light * blurred.get_pixel(x, y)[0] + spoil.noise * n).clamp(0.0, 1.0);
+        Luma([(255.0 * v.powf(1.0 / 2.2)).round() as u8])
+    });
+    let mut bytes = Vec::new();
+    match spoil.jpeg {
+        Some(q) => {
+            let encoder = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, q);
+            grey.write_with_encoder(encoder).unwrap();
+            (bytes, "jpg")
+        }
+        None => {
+            grey.write_to(
+                &mut std::io::Cursor::new(&mut bytes),
+                image::ImageFormat::Png,
+            )
+            .unwrap();
+            (bytes, "png")
+        }
+    }
+}
+
+/// Whether the whole of the crossing's dot (and its halo) is inside the frame and the lens'
+/// field: a crossing the photo shows.
+fn visible(lens: &dyn LensModel, size: (u32, u32), phi_deg: f64, theta_deg: f64) -> bool {
+    let reach = 2.0 * MARKED_DOT_SCALE * DOT_RADIUS_RAD;
+    if phi_deg.to_radians() + reach > lens.max_phi_rad() {
+        return false;
+    }
+    (0..16).all(|k| {
+        let (s, c) = (std::f64::consts::TAU * f64::from(k) / 16.0).sin_cos();
+        let ray = Ray::from_radians(
+            phi_deg.to_radians() + reach * c,
+            theta_deg.to_radians() + reach * s / phi_deg.to_radians().sin().max(1e-3),
+        );
+        lens.project(ray).is_some_and(|p| {
+            p.x >= 1.0
+                && p.y >= 1.0
+                && p.x <= f64::from(size.0) - 2.0
+                && p.y <= f64::from(size.1) - 2.0
+        })
+    })
+}
+
+/// Renders, spoils and measures one case with `lut measure`; checks the crossings and the
+/// table built from them.
+fn check(case: &Case, env: &TestEnv) {
+    let target = Target::new(TargetOptions {
+        phi_max_deg: case.phi_max,
+        ..TargetOptions::default()
+    })
+    .unwrap();
+    let rig = Rig::new(target.clone());
+    let (w, h) = case.size;
+    let photo = rig.render(case.lens.as_ref(), w, h, 3).unwrap();
+    let (bytes, ext) = spoiled(&photo, case.spoil, 7);
+    let name = format!("{}.{ext}", case.name);
+    env.write(&name, bytes);
+    let csv = format!("{}.csv", case.name);
+    let overlay = format!("{}-overlay.png", case.name);
+    let run = env
+        .lut([
+            "measure",
+            &name,
+            "--phi-max",
+            &case.phi_max.to_string(),
+            "-o",
+            &csv,
+            "--plot",
+            &overlay,
+        ])
+        .ok();
+    assert_contains(&run.stdout, "labelled");
+    let drawn = image::open(env.path(&overlay)).unwrap();
+    assert_eq!((drawn.width(), drawn.height()), (w, h));
+    if let Ok(dir) = std::env::var("LUT_MEASURE_KEEP") {
+        for f in [&name, &overlay] {
+            std::fs::copy(env.path(f), std::path::Path::new(&dir).join(f)).unwrap();
+        }
+    }
+    let text = std::fs::read_to_string(env.path(&csv)).unwrap();
+    assert_contains(&text, &format!("# image: {w}x{h}"));
+    assert_contains(&text, &format!("from {name}"));
+    let samples = Samples::parse(&text).unwrap();
+
+    let errors: Vec<f64> = samples
+        .as_slice()
+        .iter()
+        .map(|s| {
+            let truth = case.lens.project(s.ray).unwrap();
+            (s.pixel - truth).norm()
+        })
+        .collect();
+    let wrong = errors.iter().filter(|&&e| e > 2.0).count();
+    let (rms, max) = rms_max(&errors);
+    let shown = target
+        .rings_deg()
+        .iter()
+        .flat_map(|&phi| {
+            target
+                .columns_deg()
+                .into_iter()
+                .map(move |theta| (phi, theta))
+        })
+        .filter(|&(phi, theta)| visible(case.lens.as_ref(), case.size, phi, theta))
+        .collect::<Vec<_>>();
+    let labelled = shown
+        .iter()
+        .filter(|&&(phi, theta)| {
+            samples.as_slice().iter().any(|s| {
+                (s.ray.phi_deg() - phi).abs() < 1e-6 && (s.ray.theta_deg() - theta).abs() < 1e-6
+            })
+        })
+        .count();
+
+    let table = Table::from_samples(&samples, &TableOptions::default()).unwrap();
+    let mut rng = StdRng::seed_from_u64(11);
+    let mut table_errors = Vec::new();
+    while table_errors.len() < 2000 {
+        let phi = 88f64.to_radians() * rng.random::<f64>().sqrt();
+        let ray = Ray::from_radians(phi, std::f64::consts::TAU * rng.random::<f64>());
+        let inside =
+            |t: Point2<f64>| t.x > 0.0 && t.y > 0.0 && t.x < f64::from(w) && t.y < f64::from(h);
+        if let (Some(p), Some(truth)) = (table.pixel(ray), case.lens.project(ray))
+            && inside(truth)
+        {
+            table_errors.push((p - truth).norm());
+        }
+    }
+    let (table_rms, table_max) = rms_max(&table_errors);
+    eprintln!(
+        "{}: {} samples, crossings {rms:.3} px RMS / {max:.3} max, {labelled} of {} visible \
+         labelled, {wrong} wrong; table {table_rms:.3} px RMS / {table_max:.3} max",
+        case.name,
+        samples.len(),
+        shown.len()
+    );
+    assert_eq!(wrong, 0, "{}: wrongly labelled crossings", case.name);
+    assert!(
+        rms <= 0.1 && max <= 0.3,
+        "{}: crossings {rms} px RMS, {max} max",
+        case.name
+    );
+    assert!(
+        labelled as f64 >= 0.98 * shown.len() as f64,
+        "{}: {labelled} of {} visible crossings labelled",
+        case.name,
+        shown.len()
+    );
+    assert!(table_rms <= 0.15, "{}: table {table_rms} px RMS", case.name);
+}
+
+#[test]
+fn crossings_measured_from_rendered_photos() {
+    let env = TestEnv::new();
+    let sharp = Spoil {
+        blur_px: 0.0,
+        vignetting: 1.0,
+        gradient: 0.0,
+        noise: 0.0,
+        jpeg: None,
+    };
+    let real = Spoil {
+        blur_px: 0.8,
+        vignetting: 0.6,
+        gradient: 0.3,
+        noise: 0.01,
+        jpeg: Some(90),
+    };
+    let rough = Spoil {
+        blur_px: 2.0,
+        vignetting: 0.4,
+        gradient: 0.5,
+        noise: 0.02,
+        jpeg: Some(75),
+    };
+    let cases = [
+        Case {
+            name: "equidistant-210-1000",
+            lens: equidistant(1000, 1000, 105.0),
+            size: (1000, 1000),
+            spoil: sharp,
+            phi_max: 100.0,
+        },
+        Case {
+            name: "kb-1600",
+            lens: kannala_brandt(1600, 1200),
+            size: (1600, 1200),
+            spoil: real,
+            phi_max: 90.0,
+        },
+        Case {
+            name: "unified-2000",
+            lens: unified(2000, 1500),
+            size: (2000, 1500),
+            spoil: real,
+            phi_max: 90.0,
+        },
+        Case {
+            name: "kb-4000-rough",
+            lens: kannala_brandt(4000, 3000),
+            size: (4000, 3000),
+            spoil: rough,
+            phi_max: 90.0,
+        },
+    ];
+    for case in &cases {
+        check(case, &env);
+    }
+}
