@@ -307,3 +307,195 @@ fn crossings_measured_from_rendered_photos() {
         check(case, &env);
     }
 }
+
+/// A plain photo: no blur, light or noise, PNG.
+const PLAIN: Spoil = Spoil {
+    blur_px: 0.0,
+    vignetting: 1.0,
+    gradient: 0.0,
+    noise: 0.0,
+    jpeg: None,
+};
+
+#[test]
+fn a_photo_of_a_sheet_seen_from_its_back_is_measured_in_the_cameras_theta() {
+    // The photo flipped left to right is what a lens sees of a sheet rolled the wrong way
+    // round (printed side out, seen through a clear tube) in a mirrored lens.
+    let env = TestEnv::new();
+    let target = Target::new(TargetOptions::default()).unwrap();
+    let lens = equidistant(900, 900, 95.0);
+    let photo = Rig::new(target).render(lens.as_ref(), 900, 900, 2).unwrap();
+    let flipped = image::imageops::flip_horizontal(&photo);
+    let (bytes, _) = spoiled(&flipped, PLAIN, 1);
+    env.write("flipped.png", bytes);
+    let run = env.lut(["measure", "flipped.png", "-o", "s.csv"]).ok();
+    assert_contains(&run.stdout, "sheet seen from its back (mirrored)");
+    assert_contains(&run.stdout, "theta = 0 column at 180.0 deg");
+    let samples = Samples::parse(&std::fs::read_to_string(env.path("s.csv")).unwrap()).unwrap();
+    assert_eq!(samples.len(), 217);
+    // Theta grows counter-clockwise in the photo from the theta = 0 column, now on the left:
+    // the crossing labelled (phi, theta) is the flipped lens' ray (phi, 180 - theta) seen
+    // from the theta = 0 column at 180 degrees, that is the sheet's column -theta.
+    for s in samples.as_slice() {
+        let original = Ray::from_radians(s.ray.phi_rad, -s.ray.theta_rad);
+        let truth = lens.project(original).unwrap();
+        let mirrored = Point2::new(899.0 - truth.x, truth.y);
+        assert!(
+            (s.pixel - mirrored).norm() < 0.3,
+            "{:?}: {} vs {}",
+            s.ray,
+            s.pixel,
+            mirrored
+        );
+    }
+}
+
+#[test]
+fn photos_that_cannot_be_measured_say_why() {
+    let env = TestEnv::new();
+    let target = Target::new(TargetOptions::default()).unwrap();
+    let lens = equidistant(800, 800, 95.0);
+    let photo = Rig::new(target).render(lens.as_ref(), 800, 800, 2).unwrap();
+    let write = |name: &str, photo: &Photo, spoil: Spoil| {
+        env.write(name, spoiled(photo, spoil, 3).0);
+    };
+
+    let mut dark = photo.clone();
+    dark.pixels_mut().for_each(|p| p[0] *= 0.002);
+    write("dark.png", &dark, PLAIN);
+    let run = env.lut(["measure", "dark.png", "-o", "s.csv"]).failed();
+    assert_contains(&run.stderr, "dark.png: the photo is too dark");
+
+    write(
+        "blurred.png",
+        &photo,
+        Spoil {
+            blur_px: 6.0,
+            ..PLAIN
+        },
+    );
+    let run = env.lut(["measure", "blurred.png", "-o", "s.csv"]).failed();
+    assert_contains(&run.stderr, "out of focus");
+
+    write("sharp.png", &photo, PLAIN);
+    let run = env
+        .lut(["measure", "sharp.png", "--theta-step", "20", "-o", "s.csv"])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "no dot is ringed by 18 evenly spread dots (the target's first ring); the photo shows \
+         rings of 24 dots",
+    );
+
+    let report = Target::new(TargetOptions {
+        layout: lut_core::target::Layout::Report,
+        ..TargetOptions::default()
+    })
+    .unwrap();
+    let hand = Rig::new(report).render(lens.as_ref(), 800, 800, 2).unwrap();
+    write("report.png", &hand, PLAIN);
+    let run = env.lut(["measure", "report.png", "-o", "s.csv"]).failed();
+    assert_contains(&run.stderr, "the sheet of the dot layout");
+
+    // Nothing is written when the photo cannot be measured; an existing output is kept.
+    assert!(!env.path("s.csv").exists());
+    env.write("kept.csv", "phi_deg,theta_deg,x,y\n");
+    env.lut(["measure", "dark.png", "-o", "kept.csv"]).failed();
+    assert_eq!(
+        std::fs::read_to_string(env.path("kept.csv")).unwrap(),
+        "phi_deg,theta_deg,x,y\n"
+    );
+    let run = env
+        .lut(["measure", "sharp.png", "-o", "sharp.png"])
+        .failed();
+    assert_contains(&run.stderr, "would replace the input sharp.png");
+    let run = env.lut(["measure", "missing.jpg", "-o", "s.csv"]).failed();
+    assert_contains(&run.stderr, "missing.jpg");
+}
+
+/// The rig's own error: the table built from a photo taken with the lens' projection centre
+/// 1 mm off the tube's axis, or 1 mm along it, against the true lens (README, "Measuring a
+/// lens"). Run with `cargo test --release -p lut-cli --test workspace measure_rig_offset --
+/// --ignored --nocapture`.
+#[test]
+#[ignore = "a measurement: prints the table error per millimetre of rig offset"]
+fn measure_rig_offset() {
+    let target = Target::new(TargetOptions::default()).unwrap();
+    let (w, h) = (1600, 1200);
+    let lens = kannala_brandt(w, h);
+    for (what, offset) in [
+        ("on the axis", nalgebra::Vector3::zeros()),
+        (
+            "1 mm across the axis",
+            nalgebra::Vector3::new(1.0, 0.0, 0.0),
+        ),
+        (
+            "1 mm along the axis (towards the cap)",
+            nalgebra::Vector3::new(0.0, 0.0, 1.0),
+        ),
+        (
+            "0.2 mm across the axis",
+            nalgebra::Vector3::new(0.2, 0.0, 0.0),
+        ),
+        (
+            "0.2 mm along the axis",
+            nalgebra::Vector3::new(0.0, 0.0, 0.2),
+        ),
+    ] {
+        let rig = Rig::new(target.clone()).with_lens_offset_mm(offset);
+        let photo = rig.render(lens.as_ref(), w, h, 3).unwrap();
+        let m = lut_core::measure::measure(&photo, &target).unwrap();
+        let table = Table::from_samples(&m.samples, &TableOptions::default()).unwrap();
+        let mut rng = StdRng::seed_from_u64(5);
+        let (mut errors, mut inner) = (Vec::new(), Vec::new());
+        while errors.len() < 4000 {
+            let phi = 90f64.to_radians() * rng.random::<f64>().sqrt();
+            let ray = Ray::from_radians(phi, std::f64::consts::TAU * rng.random::<f64>());
+            if let (Some(p), Some(truth)) = (table.pixel(ray), lens.project(ray)) {
+                let e = (p - truth).norm();
+                errors.push(e);
+                if phi <= 60f64.to_radians() {
+                    inner.push(e);
+                }
+            }
+        }
+        let (rms, max) = rms_max(&errors);
+        let (inner_rms, inner_max) = rms_max(&inner);
+        eprintln!(
+            "{what}: {} samples; table {rms:.2} px RMS / {max:.2} max to phi 90, \
+             {inner_rms:.2} / {inner_max:.2} to phi 60",
+            m.samples.len()
+        );
+    }
+}
+
+/// Writes the README's example: a rendered photo of the target through the Kannala-Brandt
+/// lens, spoiled as a real one, and `lut measure`'s overlay of it. Run with `cargo test
+/// --release -p lut-cli --test workspace write_readme_example -- --ignored`.
+#[test]
+#[ignore = "writes docs/measure-photo.jpg and docs/measure-overlay.jpg"]
+fn write_readme_example() {
+    let env = TestEnv::new();
+    let target = Target::new(TargetOptions::default()).unwrap();
+    let (w, h) = (1200, 900);
+    let lens = kannala_brandt(w, h);
+    let photo = Rig::new(target).render(lens.as_ref(), w, h, 3).unwrap();
+    let spoil = Spoil {
+        blur_px: 0.8,
+        vignetting: 0.6,
+        gradient: 0.3,
+        noise: 0.01,
+        jpeg: Some(85),
+    };
+    let docs = crate::util::repo_root().join("docs");
+    std::fs::write(docs.join("measure-photo.jpg"), spoiled(&photo, spoil, 7).0).unwrap();
+    let photo_path = docs.join("measure-photo.jpg");
+    let photo_arg = photo_path.to_str().unwrap();
+    env.lut(["measure", photo_arg, "-o", "s.csv", "--plot", "overlay.png"])
+        .ok();
+    let overlay = image::open(env.path("overlay.png")).unwrap().to_rgb8();
+    let mut bytes = Vec::new();
+    let encoder = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, 85);
+    overlay.write_with_encoder(encoder).unwrap();
+    std::fs::write(docs.join("measure-overlay.jpg"), bytes).unwrap();
+}

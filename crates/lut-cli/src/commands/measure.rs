@@ -35,6 +35,15 @@ pub fn run(args: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     .map_err(|e| anyhow!("{e} (--phi-step, --theta-step, --phi-max)"))?;
     check_output(&args.output, &[&args.photo])?;
     if let Some(plot) = &args.plot {
+        let png = plot
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+        if !png {
+            bail!(
+                "--plot {}: the overlay is a PNG; name it .png",
+                plot.display()
+            );
+        }
         check_output(plot, &[&args.photo, &args.output])?;
     }
     let image = photo::read(&args.photo, (args.max_megapixels * 1e6) as u64)
@@ -78,9 +87,14 @@ fn summary(m: &Measurement, photo: &Path) -> String {
         m.unlabelled(),
         m.missing
     );
+    // No "-0.0".
+    let roll = if m.roll_deg.abs() < 0.05 {
+        0.0
+    } else {
+        m.roll_deg
+    };
     text += &format!(
-        "\ntheta = 0 column at {:.1} deg from the photo's +x axis{}",
-        m.roll_deg,
+        "\ntheta = 0 column at {roll:.1} deg from the photo's +x axis{}",
         if m.roll_deg.abs() > 5.0 {
             " (turn the camera or the tube to put it at the right of the photo: the table's \
              theta is the rig's)"

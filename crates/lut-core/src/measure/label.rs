@@ -73,7 +73,13 @@ pub(crate) fn label(dots: &Dots, rings: usize, columns: usize) -> Result<Grid, M
         nodes[0][(k + columns - largest) % columns] = Some(b);
     }
     let zero = blobs[first[largest]].centre;
+    // In (-180, 180].
     let roll_deg = angle(zero).to_degrees();
+    let roll_deg = if roll_deg <= -180.0 {
+        roll_deg + 360.0
+    } else {
+        roll_deg
+    };
 
     let mut used = vec![false; blobs.len()];
     used[cap] = true;

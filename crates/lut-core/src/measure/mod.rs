@@ -138,7 +138,9 @@ pub enum MeasureFailure {
 
 fn sizes(ring_sizes: &[usize]) -> String {
     match ring_sizes {
-        [] => String::new(),
+        [] => "; is the end cap on and in view, and the sheet of the dot layout (`lut target` \
+               without --report-grid)?"
+            .into(),
         _ => format!(
             "; the photo shows rings of {} dots: does the geometry (--theta-step) match the \
              sheet photographed?",
