@@ -6,6 +6,8 @@ use crate::views::{ViewKind, ViewSettings};
 use crate::{assets, export, gpu, overlay};
 use eframe::egui::{self, Color32, Rect, Sense, Stroke, Vec2};
 use eframe::egui_wgpu::RenderState;
+use lut_core::measure::{DotLabel, FoundDot};
+use lut_core::target::{Target, TargetOptions};
 use lut_core::{Interpolation, Samples, Table, TableOptions};
 use std::sync::{Arc, Mutex};
 use web_time::Instant;
@@ -74,6 +76,11 @@ pub struct LutApp {
     /// The view's settings; tests and the page's controls change them.
     pub settings: ViewSettings,
     show_samples: bool,
+    /// Photos opened alone are photos of the target (the dot layout of `lut target`'s
+    /// defaults), measured into the table that corrects them.
+    pub measure_photos: bool,
+    /// The dots found in the photo shown, when it was measured.
+    measured: Option<Vec<FoundDot>>,
     error: Option<String>,
     notice: Option<String>,
     jobs: Vec<Job>,
@@ -101,6 +108,8 @@ impl LutApp {
             demo: None,
             settings: ViewSettings::default(),
             show_samples: false,
+            measure_photos: false,
+            measured: None,
             error: None,
             notice: None,
             jobs: Vec::new(),
@@ -114,6 +123,11 @@ impl LutApp {
         };
         app.load_demo(&cc.egui_ctx, Demo::Street);
         app
+    }
+
+    /// The notice the page shows (outliers left out, a measurement), if any.
+    pub fn notice(&self) -> Option<&str> {
+        self.notice.as_deref()
     }
 
     /// The error the page shows, if any.
@@ -168,8 +182,22 @@ impl LutApp {
                 Err(e) => errors.push(e),
             }
         }
+        let mut measured = None;
+        if let (true, None, Some((name, p))) = (self.measure_photos, &lens, &photo) {
+            match self.measure(name, p) {
+                Ok((l, dots, note)) => {
+                    lens = Some(l);
+                    measured = Some((dots, note));
+                }
+                Err(e) => {
+                    errors.push(e);
+                    photo = None;
+                }
+            }
+        }
         if photo.is_some() || lens.is_some() {
             self.demo = None;
+            self.measured = None;
         }
         if let Some((name, p)) = photo {
             self.set_photo(ctx, name, p);
@@ -178,10 +206,41 @@ impl LutApp {
             self.lens = Some(l);
         }
         self.notice = self.lens.as_ref().and_then(outliers_note);
+        if let Some((dots, note)) = measured {
+            self.measured = Some(dots);
+            self.show_samples = true;
+            self.notice = Some(note);
+        }
         self.prepare();
         if !errors.is_empty() {
             self.error = Some(errors.join("\n"));
         }
+    }
+
+    /// Measures a photo of the target (the page's target: `lut target`'s defaults) into the
+    /// table that corrects it, the dots found and a note of what was measured.
+    fn measure(
+        &mut self,
+        name: &str,
+        photo: &image::RgbImage,
+    ) -> Result<(Lens, Vec<FoundDot>, String), String> {
+        let target = Target::new(TargetOptions::default()).map_err(|e| e.to_string())?;
+        let grey = image::DynamicImage::ImageRgb8(photo.clone()).to_luma32f();
+        let m = lut_core::measure::measure(&grey, &target).map_err(|e| format!("{name}: {e}"))?;
+        let label = format!("{name} (measured)");
+        let table = self.build_table(&label, &m.samples, None)?;
+        let note = format!(
+            "measured {} crossings and the end-cap dot in {name}: {} dots left out, {} crossings              without a dot; the theta = 0 column at {:.1}° in the photo",
+            m.samples.len() - 1,
+            m.unlabelled(),
+            m.missing,
+            if m.roll_deg.abs() < 0.05 {
+                0.0
+            } else {
+                m.roll_deg
+            }
+        );
+        Ok((Lens { name: label, table }, m.dots, note))
     }
 
     fn build_table(
@@ -475,6 +534,11 @@ impl LutApp {
                 }
             });
         ui.checkbox(&mut self.show_samples, "sample points");
+        ui.checkbox(&mut self.measure_photos, "measure target photos")
+            .on_hover_text(
+                "a photo opened alone is a photo of the target (lut target's defaults): its \
+                 dots are measured into the table that corrects it",
+            );
     }
 
     fn describe(&self) -> String {
@@ -615,6 +679,17 @@ impl LutApp {
                 line.into_iter().map(to_screen).collect(),
                 Stroke::new(2.0, Color32::YELLOW),
             ));
+        }
+        if let (true, Some(dots)) = (self.show_samples, &self.measured) {
+            // The dots left out of the measurement, the cap and direction dots.
+            for d in dots {
+                let colour = match d.label {
+                    DotLabel::Crossing(_) => continue,
+                    DotLabel::Unlabelled => Color32::RED,
+                    _ => Color32::LIGHT_BLUE,
+                };
+                painter.circle_stroke(to_screen(d.centre), 5.0, Stroke::new(2.0, colour));
+            }
         }
         if let (true, Some(lens)) = (self.show_samples, &self.lens) {
             let scale = overlay::sample_scale(&lens.table, pw, ph);

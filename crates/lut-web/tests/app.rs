@@ -254,3 +254,64 @@ fn area_sampling_draws_like_the_cpu_path() {
         "bilinear {from_bilinear:.2}, area {d:.2}"
     );
 }
+
+/// A photo of the target through a Kannala-Brandt lens, rendered by lut-core's rig, as PNG.
+fn target_photo(width: u32, height: u32) -> Vec<u8> {
+    use lut_core::models::{Intrinsics, KannalaBrandt};
+    let lens = KannalaBrandt::new(
+        Intrinsics::new(
+            0.27 * f64::from(height),
+            0.27 * f64::from(height),
+            f64::from(width) / 2.0,
+            f64::from(height) / 2.0,
+        ),
+        [0.02, -0.003, 0.0004, -0.00003],
+    )
+    .unwrap();
+    let target = lut_core::target::Target::new(Default::default()).unwrap();
+    let photo = lut_core::rig::Rig::new(target)
+        .render(&lens, width, height, 2)
+        .unwrap();
+    let grey = image::GrayImage::from_fn(width, height, |x, y| {
+        image::Luma([(255.0 * photo.get_pixel(x, y)[0].powf(1.0 / 2.2)).round() as u8])
+    });
+    let mut png = Vec::new();
+    grey.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    png
+}
+
+#[test]
+fn a_target_photo_is_measured_into_the_table_that_corrects_it() {
+    let mut harness = harness();
+    harness.get_by_label("measure target photos").click();
+    harness.run_ok();
+    assert!(harness.state().measure_photos);
+    drop_file(&mut harness, "target.png", target_photo(960, 720));
+    assert_eq!(harness.state().error(), None);
+    assert!(harness.state().is_ready());
+    let notice = harness.state().notice().expect("a notice").to_owned();
+    assert!(
+        notice.starts_with("measured 216 crossings and the end-cap dot in target.png"),
+        "{notice}"
+    );
+    harness.get_by_label_contains("target.png (measured): 217 samples");
+    let spread = luminance_spread(&view_pixels(&mut harness));
+    assert!(
+        spread > 20.0,
+        "the corrected target looks blank ({spread:.1})"
+    );
+
+    // A photo that is not of the target says why, and the measured view stays.
+    let mut png = Vec::new();
+    image::RgbImage::from_pixel(960, 720, image::Rgb([200, 200, 200]))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    drop_file(&mut harness, "grey.png", png);
+    let error = harness.state().error().expect("an error").to_owned();
+    assert!(
+        error.starts_with("grey.png: only 0 dark round dots found"),
+        "{error}"
+    );
+    assert!(harness.state().is_ready());
+}
