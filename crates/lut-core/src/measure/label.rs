@@ -240,13 +240,14 @@ fn predict(
         (Some(a), Some(b), _) => Some((lerp(b, a, 2.0), distance(a, b))),
         _ => None,
     };
-    // Across: the parallelogram on a ring neighbour and the crossings inside both.
+    // Across: a ring neighbour turned and scaled about the cap dot as the crossing inside it
+    // is to the neighbour's (exact for a lens symmetric about the cap dot).
     let across = || {
         for side in [left, right] {
             if let (true, Some(n), Some(a), Some(an)) =
                 (r >= 1, at(r, side), at(r - 1, column), at(r - 1, side))
             {
-                let p = (n.0 + a.0 - an.0, n.1 + a.1 - an.1);
+                let p = about(c, n, a, an)?;
                 return Some((p, distance(n, p).min(distance(a, p))));
             }
         }
@@ -264,14 +265,35 @@ fn predict(
         _ => None,
     };
     along.or_else(across).or_else(between).map(|(p, spacing)| {
-        // The spacing round the crossing is the smaller of its column's and its ring's.
-        let ring_spacing = [at(r, left), at(r, right)]
-            .into_iter()
-            .flatten()
-            .map(|n| distance(n, p))
-            .fold(f64::INFINITY, f64::min);
-        (p, spacing.min(ring_spacing))
+        // The grid's spacing round the crossing: the shortest step between labelled
+        // neighbours, along rings and along columns, among the crossings round it.
+        let mut local = spacing;
+        for dr in -1..=1 {
+            for k in [left, column, right] {
+                let here = at(r + dr, k);
+                let steps = [at(r + dr - 1, k), at(r + dr, (k + 1) % columns)];
+                for (a, b) in steps.into_iter().filter_map(|o| here.zip(o)) {
+                    local = local.min(distance(a, b));
+                }
+            }
+        }
+        (p, local)
     })
+}
+
+/// `n` moved by the similarity about `c` that takes `from` to `to` (as complex numbers:
+/// `c + (n - c) (to - c) / (from - c)`); `None` if `from` is `c`.
+fn about(c: (f64, f64), n: (f64, f64), to: (f64, f64), from: (f64, f64)) -> Option<(f64, f64)> {
+    let (nx, ny) = (n.0 - c.0, n.1 - c.1);
+    let (tx, ty) = (to.0 - c.0, to.1 - c.1);
+    let (fx, fy) = (from.0 - c.0, from.1 - c.1);
+    let d = fx * fx + fy * fy;
+    if d == 0.0 {
+        return None;
+    }
+    // (to - c) / (from - c)
+    let (qx, qy) = ((tx * fx + ty * fy) / d, (ty * fx - tx * fy) / d);
+    Some((c.0 + nx * qx - ny * qy, c.1 + nx * qy + ny * qx))
 }
 
 /// Labels crossing after crossing until no prediction finds its dot.
@@ -366,4 +388,125 @@ fn count_missing(
         }
     }
     missing
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const COLUMNS: usize = 24;
+    const RINGS: usize = 9;
+
+    /// Where an equidistant lens (300 px a radian, centred at (500, 500)) puts `(phi, theta)`.
+    fn at(phi_deg: f64, theta_deg: f64) -> (f64, f64) {
+        let r = 300.0 * phi_deg.to_radians();
+        let (s, c) = theta_deg.to_radians().sin_cos();
+        (500.0 + r * c, 500.0 - r * s)
+    }
+
+    fn blob(centre: (f64, f64), radius_px: f64) -> Blob {
+        Blob {
+            centre,
+            radius_px,
+            peak_ink: 1.0,
+            mass: radius_px * radius_px * std::f64::consts::PI,
+        }
+    }
+
+    /// The dots of the default sheet: the cap, every crossing (`skip` left out), the direction
+    /// dot, and `extra`.
+    fn sheet(skip: &[(usize, usize)], extra: &[(f64, f64)], marked: f64) -> Dots {
+        let mut blobs = vec![blob(at(0.0, 0.0), 3.0)];
+        for ring in 0..RINGS {
+            for column in 0..COLUMNS {
+                if !skip.contains(&(ring, column)) {
+                    let p = at(10.0 * (ring + 1) as f64, 15.0 * column as f64);
+                    blobs.push(blob(p, if column == 0 { marked } else { 3.0 }));
+                }
+            }
+        }
+        blobs.push(blob(at(15.0, 7.5), 3.0));
+        blobs.extend(extra.iter().map(|&p| blob(p, 3.0)));
+        Dots {
+            blobs,
+            valid: vec![true; 1000 * 1000],
+            width: 1000,
+            height: 1000,
+        }
+    }
+
+    /// Every labelled crossing's blob is the one at its `(phi, theta)`.
+    fn check_labels(dots: &Dots, grid: &Grid) -> usize {
+        let mut labelled = 0;
+        for (ring, row) in grid.nodes.iter().enumerate() {
+            for (column, node) in row.iter().enumerate() {
+                if let Some(b) = node {
+                    let want = at(10.0 * (ring + 1) as f64, 15.0 * column as f64);
+                    assert!(
+                        distance(dots.blobs[*b].centre, want) < 1e-9,
+                        "{ring} {column}"
+                    );
+                    labelled += 1;
+                }
+            }
+        }
+        labelled
+    }
+
+    #[test]
+    fn the_whole_grid_is_labelled() {
+        let dots = sheet(&[], &[], 4.8);
+        let grid = label(&dots, RINGS, COLUMNS).unwrap();
+        assert_eq!(check_labels(&dots, &grid), RINGS * COLUMNS);
+        assert_eq!(grid.cap, 0);
+        assert_eq!(grid.missing, 0);
+        assert_eq!(grid.direction.map(|d| d.1), Some(false));
+        assert!(grid.roll_deg.abs() < 1e-9);
+    }
+
+    #[test]
+    fn gaps_and_strays_are_left_out_never_guessed() {
+        let skip = [(1, 3), (4, 10), (5, 10), (8, 20), (6, 0)];
+        let strays = [at(55.0, 37.5), at(85.0, 200.0), at(25.0, 97.5)];
+        let dots = sheet(&skip, &strays, 4.8);
+        let grid = label(&dots, RINGS, COLUMNS).unwrap();
+        assert_eq!(check_labels(&dots, &grid), RINGS * COLUMNS - skip.len());
+        assert_eq!(grid.missing, skip.len());
+        // A stray 20 px from where a crossing is missing (0.39 of the grid's 52 px there) is
+        // not taken for it; beside a crossing that is there, it makes that crossing ambiguous:
+        // left out.
+        let near = at(50.0, 150.0);
+        let stray = [(near.0, near.1 + 20.0)];
+        let dots = sheet(&[(4, 10)], &stray, 4.8);
+        let grid = label(&dots, RINGS, COLUMNS).unwrap();
+        assert_eq!(grid.nodes[4][10], None);
+        check_labels(&dots, &grid);
+        let dots = sheet(&[], &stray, 4.8);
+        let grid = label(&dots, RINGS, COLUMNS).unwrap();
+        assert_eq!(grid.nodes[4][10], None);
+        assert_eq!(check_labels(&dots, &grid), RINGS * COLUMNS - 1);
+    }
+
+    #[test]
+    fn no_mark_or_no_cap_is_an_error() {
+        let dots = sheet(&[], &[], 3.0);
+        assert!(matches!(
+            label(&dots, RINGS, COLUMNS),
+            Err(MeasureFailure::NoThetaMark { .. })
+        ));
+        let mut dots = sheet(&[], &[], 4.8);
+        dots.blobs.remove(0);
+        match label(&dots, RINGS, COLUMNS) {
+            Err(MeasureFailure::NoCapDot { columns, .. }) => assert_eq!(columns, COLUMNS),
+            other => panic!("{:?}", other.map(|g| g.cap)),
+        }
+        // A sheet of another column count: the photo's ring size is named.
+        let dots = sheet(&[], &[], 4.8);
+        match label(&dots, RINGS, 18) {
+            Err(MeasureFailure::NoCapDot { ring_sizes, .. }) => {
+                assert!(ring_sizes.contains(&24), "{ring_sizes:?}")
+            }
+            other => panic!("{:?}", other.map(|g| g.cap)),
+        }
+    }
 }
