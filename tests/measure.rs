@@ -60,6 +60,17 @@ fn kannala_brandt(width: u32, height: u32) -> Box<dyn LensModel> {
     ))
 }
 
+/// A Kannala-Brandt lens whose image circle is larger than the frame (a full-frame fisheye):
+/// the frame's edges cut the outer rings.
+fn full_frame(width: u32, height: u32) -> Box<dyn LensModel> {
+    let f = 0.5 * f64::from(width) / 1.3;
+    let c = (f64::from(width) / 2.0 + 1.7, f64::from(height) / 2.0 - 2.4);
+    let k = [0.02, -0.003, 0.0004, -0.00003];
+    capped(Box::new(
+        KannalaBrandt::new(Intrinsics::new(f, f, c.0, c.1), k).unwrap(),
+    ))
+}
+
 /// An asymmetric unified (Mei) lens with tangential terms, fx != fy and an off-centre
 /// principal point.
 fn unified(width: u32, height: u32) -> Box<dyn LensModel> {
@@ -292,6 +303,13 @@ fn crossings_measured_from_rendered_photos() {
             name: "unified-2000",
             lens: unified(2000, 1500),
             size: (2000, 1500),
+            spoil: real,
+            phi_max: 90.0,
+        },
+        Case {
+            name: "kb-full-frame-1600",
+            lens: full_frame(1600, 1200),
+            size: (1600, 1200),
             spoil: real,
             phi_max: 90.0,
         },
