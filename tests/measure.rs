@@ -427,6 +427,14 @@ fn photos_that_cannot_be_measured_say_why() {
         .lut(["measure", "sharp.png", "-o", "sharp.png"])
         .failed();
     assert_contains(&run.stderr, "would replace the input sharp.png");
+    let run = env
+        .lut(["measure", "sharp.png", "--phi-step", "0", "-o", "s.csv"])
+        .failed();
+    assert_contains(&run.stderr, "--phi-step 0: phi step 0 deg must be positive");
+    let run = env
+        .lut(["measure", "sharp.png", "-o", "s.csv", "--plot", "o.jpg"])
+        .failed();
+    assert_contains(&run.stderr, "--plot o.jpg: the overlay is a PNG");
     let run = env.lut(["measure", "missing.jpg", "-o", "s.csv"]).failed();
     assert_contains(&run.stderr, "missing.jpg");
 }

@@ -245,7 +245,25 @@ fn pages_tile_the_sheet_and_the_pdf_has_them_all() {
     let run = env
         .lut(["target", "--diameter-mm", "0", "-o", "x.pdf"])
         .failed();
-    assert_contains(&run.stderr, "tube diameter 0 mm must be positive");
+    assert_contains(
+        &run.stderr,
+        "--diameter-mm 0: tube diameter 0 mm must be positive",
+    );
+    let run = env
+        .lut([
+            "target",
+            "--diameter-mm",
+            "170",
+            "--phi-max",
+            "180",
+            "-o",
+            "x.pdf",
+        ])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "--phi-max 180: phi max 180 deg is outside (0, 180)",
+    );
     let run = env
         .lut(["target", "--diameter-mm", "170", "-o", "x.png"])
         .failed();

@@ -102,6 +102,18 @@ pub enum Parameter {
     MaxPhi,
     /// A table's smoothing weight ([`Smoothing::Weight`](crate::Smoothing::Weight)).
     SmoothingWeight,
+    /// A target's tube diameter, mm.
+    TubeDiameter,
+    /// A target's step between rings, degrees.
+    PhiStep,
+    /// A target's step between columns, degrees.
+    ThetaStep,
+    /// A target's last ring, degrees.
+    LastRing,
+    /// A target's page size and margin, mm.
+    Page,
+    /// A rendered photo's rays per pixel side ([`Rig::render`](crate::rig::Rig::render)).
+    Supersampling,
 }
 
 /// `Result` with the [`Error`] of this crate.

@@ -11,7 +11,7 @@
 //! the wall point of azimuth `theta = s / (D / 2)` (counter-clockwise from +x with y up) and
 //! height `z` with `y = target.sheet_y_mm(z)`.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::models::LensModel;
 use crate::parallel::for_each_row;
 use crate::ray::Ray;
@@ -171,16 +171,20 @@ impl Rig {
     ) -> Result<ImageBuffer<Luma<f32>, Vec<f32>>> {
         for (what, value) in [("width", width), ("height", height)] {
             if value == 0 || value > MAX_SIDE_PX {
-                return Err(Error::InvalidParameter(format!(
-                    "a rendered photo's {what} of {value} px is outside 1..={MAX_SIDE_PX}"
-                )));
+                return Err(Error::parameter(
+                    Parameter::Canvas,
+                    format!("a rendered photo's {what} of {value} px is outside 1..={MAX_SIDE_PX}"),
+                ));
             }
         }
         if supersampling == 0 || supersampling > MAX_SUPERSAMPLING {
-            return Err(Error::InvalidParameter(format!(
-                "a supersampling of {supersampling} rays per pixel side is outside \
-                 1..={MAX_SUPERSAMPLING}"
-            )));
+            return Err(Error::parameter(
+                Parameter::Supersampling,
+                format!(
+                    "a supersampling of {supersampling} rays per pixel side is outside \
+                     1..={MAX_SUPERSAMPLING}"
+                ),
+            ));
         }
         let inverter = Inverter::new(lens)?;
         let corners = Corners::new(&inverter, width as usize, height as usize);

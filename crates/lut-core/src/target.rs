@@ -19,7 +19,7 @@
 //! that each dot stands alone, the dots of the theta = 0 column are larger, and one more dot in
 //! the cell after it (between the first two rings) tells the direction theta grows in.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 
 /// Millimetres per inch, for formats that count in points.
 pub const MM_PER_INCH: f64 = 25.4;
@@ -165,53 +165,73 @@ impl Target {
     /// 50 mm of drawing each way) and no more than 10,000 pages.
     pub fn new(options: TargetOptions) -> Result<Self> {
         let o = options;
-        let bad = |m: String| Err(Error::InvalidParameter(m));
+        let bad = |parameter, m: String| Err(Error::parameter(parameter, m));
         if !(o.diameter_mm > 0.0 && o.diameter_mm.is_finite()) {
-            return bad(format!(
-                "tube diameter {} mm must be positive",
-                o.diameter_mm
-            ));
+            return bad(
+                Parameter::TubeDiameter,
+                format!("tube diameter {} mm must be positive", o.diameter_mm),
+            );
         }
         if !(o.phi_max_deg > 0.0 && o.phi_max_deg < 180.0) {
-            return bad(format!("phi max {} deg is outside (0, 180)", o.phi_max_deg));
+            return bad(
+                Parameter::LastRing,
+                format!("phi max {} deg is outside (0, 180)", o.phi_max_deg),
+            );
         }
         if !(o.phi_step_deg > 0.0 && o.phi_step_deg <= o.phi_max_deg) {
-            return bad(format!(
-                "phi step {} deg must be positive and at most phi max {} deg",
-                o.phi_step_deg, o.phi_max_deg
-            ));
+            return bad(
+                Parameter::PhiStep,
+                format!(
+                    "phi step {} deg must be positive and at most phi max {} deg",
+                    o.phi_step_deg, o.phi_max_deg
+                ),
+            );
         }
         if !(o.theta_step_deg > 0.0 && o.theta_step_deg <= 180.0) {
-            return bad(format!(
-                "theta step {} deg is outside (0, 180]",
-                o.theta_step_deg
-            ));
+            return bad(
+                Parameter::ThetaStep,
+                format!("theta step {} deg is outside (0, 180]", o.theta_step_deg),
+            );
         }
         let rings = o.phi_max_deg / o.phi_step_deg;
         let columns = 360.0 / o.theta_step_deg;
         if rings > MAX_LINES || columns > MAX_LINES {
-            return bad(format!(
-                "a phi step of {} deg and a theta step of {} deg make {rings:.0} rings and \
+            let step = if rings > MAX_LINES {
+                Parameter::PhiStep
+            } else {
+                Parameter::ThetaStep
+            };
+            return bad(
+                step,
+                format!(
+                    "a phi step of {} deg and a theta step of {} deg make {rings:.0} rings and \
                  {columns:.0} columns: at most {MAX_LINES} of each",
-                o.phi_step_deg, o.theta_step_deg
-            ));
+                    o.phi_step_deg, o.theta_step_deg
+                ),
+            );
         }
         let (w, h) = o.page_mm;
         let drawable =
             o.margin_mm >= 0.0 && w - 2.0 * o.margin_mm >= 50.0 && h - 2.0 * o.margin_mm >= 50.0;
         if !(drawable && w.is_finite() && h.is_finite()) {
-            return bad(format!(
-                "page {w} x {h} mm with margin {} mm leaves less than 50 x 50 mm to draw on",
-                o.margin_mm
-            ));
+            return bad(
+                Parameter::Page,
+                format!(
+                    "page {w} x {h} mm with margin {} mm leaves less than 50 x 50 mm to draw on",
+                    o.margin_mm
+                ),
+            );
         }
         let target = Target { options };
         let (cols, rows) = target.tiles();
         if cols.saturating_mul(rows) > 10_000 {
-            return bad(format!(
-                "the sheet needs {} pages of {w} x {h} mm: more than 10000",
-                cols * rows
-            ));
+            return bad(
+                Parameter::Page,
+                format!(
+                    "the sheet needs {} pages of {w} x {h} mm: more than 10000",
+                    cols * rows
+                ),
+            );
         }
         Ok(target)
     }
@@ -966,6 +986,67 @@ mod tests {
             "{w} {h}"
         );
         assert_eq!(t.pages().len(), 7);
+    }
+
+    #[test]
+    fn the_dot_layout() {
+        let t = Target::new(TargetOptions::default()).unwrap();
+        let items = t.sheet_items();
+        let polygons: Vec<&Vec<(f64, f64)>> = items
+            .iter()
+            .filter_map(|i| match i {
+                TargetItem::Polygon { points } => Some(points),
+                _ => None,
+            })
+            .collect();
+        // 9 x 24 crossings, the direction dot, and the theta = 0 column's dots in two halves.
+        assert_eq!(polygons.len(), 9 * 24 + 1 + 9);
+        let r = t.options().diameter_mm / 2.0;
+        // Sheet (s, y) -> the ray from the projection centre.
+        let ray = |(s, y): (f64, f64)| {
+            let h = t.sheet_y_mm(0.0) - y;
+            crate::ray::Ray::from_radians(r.atan2(h), s / r).direction()
+        };
+        let angle = |a: nalgebra::Vector3<f64>, b: nalgebra::Vector3<f64>| a.angle(&b);
+        // Each whole dot's outline is its angular radius from the crossing's ray.
+        let dot = |phi: f64, theta: f64| crate::ray::Ray::from_degrees(phi, theta).direction();
+        let (s40, y40) = (t.column_arc_mm(30.0), t.sheet_y_mm(t.ring_height_mm(40.0)));
+        let found = polygons
+            .iter()
+            .find(|p| {
+                let (cx, cy) = (
+                    p.iter().map(|q| q.0).sum::<f64>() / p.len() as f64,
+                    p.iter().map(|q| q.1).sum::<f64>() / p.len() as f64,
+                );
+                (cx - s40).abs() < 2.0 && (cy - y40).abs() < 5.0
+            })
+            .expect("the dot of (40, 30)");
+        for &q in found.iter() {
+            assert!((angle(ray(q), dot(40.0, 30.0)) - DOT_RADIUS_RAD).abs() < 1e-9);
+        }
+        // No line comes nearer a crossing than the gap, in angle.
+        for item in &items {
+            let TargetItem::Line { from, to, role, .. } = item else {
+                continue;
+            };
+            if !matches!(
+                role,
+                LineRole::Ring(_) | LineRole::Column(_) | LineRole::Lens
+            ) {
+                continue;
+            }
+            for k in 0..=50 {
+                let f = f64::from(k) / 50.0;
+                let p = (from.0 + f * (to.0 - from.0), from.1 + f * (to.1 - from.1));
+                for phi in t.rings_deg() {
+                    for theta in t.columns_deg() {
+                        let gap = LINE_GAP * t.dot_radius_rad(theta);
+                        assert!(angle(ray(p), dot(phi, theta)) > 0.99 * gap, "{item:?}");
+                    }
+                }
+            }
+        }
+        assert_eq!(t.direction_dot_deg(), Some((15.0, 7.5)));
     }
 
     #[test]

@@ -11,6 +11,7 @@ use std::path::Path;
 
 use crate::cli::MeasureArgs;
 use crate::commands::plot::{font, register_font};
+use crate::commands::target::flagged;
 use crate::files::check_output;
 use crate::outputs::write_atomically;
 use crate::photo;
@@ -32,7 +33,7 @@ pub fn run(args: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
         phi_max_deg: args.grid.phi_max,
         ..TargetOptions::default()
     })
-    .map_err(|e| anyhow!("{e} (--phi-step, --theta-step, --phi-max)"))?;
+    .map_err(|e| flagged(e, &args.grid, None))?;
     check_output(&args.output, &[&args.photo])?;
     if let Some(plot) = &args.plot {
         let png = plot

@@ -2,6 +2,7 @@
 //! two writers of lut-core's drawings side by side.
 
 use anyhow::{Result, anyhow, bail};
+use lut_core::Parameter;
 use lut_core::target::{
     Layout, LineRole, MM_PER_INCH, Target, TargetItem, TargetOptions, TargetPage,
 };
@@ -9,7 +10,7 @@ use pdf_writer::{Content, Finish, Name, Pdf, Rect, Ref, Str};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::cli::TargetArgs;
+use crate::cli::{GridArgs, TargetArgs};
 use crate::files::check_output;
 use crate::outputs::{Partial, commit, write_atomically};
 
@@ -44,7 +45,7 @@ pub fn run(args: &TargetArgs, out: &mut dyn Write) -> Result<()> {
             Layout::Dots
         },
     })
-    .map_err(|e| anyhow!("{e} (--diameter-mm, --phi-step, --theta-step, --phi-max, --page)"))?;
+    .map_err(|e| flagged(e, &args.grid, Some(args.diameter_mm)))?;
     let (w, h) = target.sheet_mm();
     if pdf {
         check_output(&args.output, &[])?;
@@ -96,6 +97,25 @@ pub fn run(args: &TargetArgs, out: &mut dyn Write) -> Result<()> {
         )?;
     }
     Ok(())
+}
+
+/// A target's error prefixed with the flag it is about (`--diameter-mm 0: tube diameter ...`).
+pub fn flagged(e: lut_core::Error, grid: &GridArgs, diameter_mm: Option<f64>) -> anyhow::Error {
+    let flag = match &e {
+        lut_core::Error::Parameter { parameter, .. } => match parameter {
+            Parameter::TubeDiameter => match diameter_mm {
+                Some(d) => format!("--diameter-mm {d}"),
+                None => return e.into(),
+            },
+            Parameter::PhiStep => format!("--phi-step {}", grid.phi_step),
+            Parameter::ThetaStep => format!("--theta-step {}", grid.theta_step),
+            Parameter::LastRing => format!("--phi-max {}", grid.phi_max),
+            Parameter::Page => "--page/--margin-mm".into(),
+            _ => return e.into(),
+        },
+        _ => return e.into(),
+    };
+    anyhow!("{flag}: {e}")
 }
 
 /// `NAME.svg` -> `NAME-k.svg`.
