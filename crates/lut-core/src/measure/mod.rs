@@ -3,8 +3,8 @@
 //! `(phi, theta)` it stands for, which gives the samples a table is built from.
 //!
 //! [`measure`] takes the photo as grey levels and the target's geometry. The dots are found by
-//! [`dots`] (dark, round, isolated spots against the local white of the paper), labelled by
-//! [`label`] (the cap dot, the first ring round it, the marked theta = 0 column, then the grid
+//! `dots.rs` (dark, round, isolated spots against the local white of the paper), labelled by
+//! `label.rs` (the cap dot, the first ring round it, the marked theta = 0 column, then the grid
 //! outwards). Crossings that cannot be labelled with certainty are left out and counted.
 
 mod dots;
