@@ -393,6 +393,7 @@ fn photos_that_cannot_be_measured_say_why() {
         },
     );
     let run = env.lut(["measure", "blurred.png", "-o", "s.csv"]).failed();
+    assert_contains(&run.stderr, "blurred.png: only");
     assert_contains(&run.stderr, "out of focus");
 
     write("sharp.png", &photo, PLAIN);

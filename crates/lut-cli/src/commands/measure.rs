@@ -13,7 +13,7 @@ use crate::cli::MeasureArgs;
 use crate::commands::plot::{font, register_font};
 use crate::commands::target::flagged;
 use crate::files::check_output;
-use crate::outputs::write_atomically;
+use crate::outputs::{Partial, commit};
 use crate::photo;
 
 /// The labelled dots' colour in the overlay.
@@ -61,15 +61,21 @@ pub fn run(args: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
         m.missing,
         m.samples.to_csv()
     );
+    // The samples and the overlay appear together or not at all.
+    let mut parts = vec![Partial::written(&args.output, |f| {
+        Ok(f.write_all(csv.as_bytes())?)
+    })?];
     if let Some(plot) = &args.plot {
         let overlay = draw_overlay(&image.to_rgb8(), &m)?;
-        write_atomically(plot, |f| {
+        parts.push(Partial::written(plot, |f| {
+            let mut png = Vec::new();
             overlay
-                .write_to(f, image::ImageFormat::Png)
-                .context("cannot encode the PNG")
-        })?;
+                .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+                .context("cannot encode the PNG")?;
+            Ok(f.write_all(&png)?)
+        })?);
     }
-    write_atomically(&args.output, |f| Ok(f.write_all(csv.as_bytes())?))?;
+    commit(parts)?;
     writeln!(out, "{}", summary(&m, &args.photo))?;
     writeln!(out, "wrote {}", args.output.display())?;
     if let Some(plot) = &args.plot {

@@ -26,11 +26,13 @@ pub(crate) struct Blob {
 }
 
 /// Ink at least this dark (a fraction of the local white) belongs to a spot.
-const INK_THRESHOLD: f32 = 0.4;
+pub(crate) const INK_THRESHOLD: f32 = 0.4;
+/// Spots of at least this ink count towards [`Dots::darkest_ink`].
+const FAINT_INK: f32 = 0.1;
 /// Local white below this fraction of the photo's white is outside the picture.
 const VALID_WHITE: f32 = 0.25;
 /// The photo's white (its 99th percentile of local white) must reach this.
-const MIN_WHITE: f32 = 0.08;
+pub(crate) const MIN_WHITE: f32 = 0.08;
 /// The most a dot's outline may be elongated (the square root of its moments' ratio): a
 /// round dot seen at the rim of a fisheye photo is squeezed by up to about 2.5.
 const MAX_ELONGATION: f64 = 4.0;
@@ -51,6 +53,9 @@ pub(crate) struct Dots {
     pub valid: Vec<bool>,
     pub width: usize,
     pub height: usize,
+    /// The darkest ink (3 x 3 mean) of any spot on the paper, dot or not, touching neither the
+    /// frame nor the black round the picture: how far anything stands out from the paper.
+    pub darkest_ink: f64,
 }
 
 impl Dots {
@@ -69,7 +74,8 @@ impl Dots {
 pub(crate) fn find(photo: &Photo) -> Result<Dots, MeasureFailure> {
     let (width, height) = (photo.width() as usize, photo.height() as usize);
     let values = photo.as_raw();
-    let white = local_white(values, width, height);
+    let block = (width.max(height) / 80).max(8);
+    let white = local_white(values, width, height, block);
     let mut sorted: Vec<f32> = white.iter().copied().filter(|w| w.is_finite()).collect();
     sorted.sort_by(f32::total_cmp);
     let photo_white = sorted
@@ -99,6 +105,13 @@ pub(crate) fn find(photo: &Photo) -> Result<Dots, MeasureFailure> {
         .collect();
     let smooth = box3(&ink, width, height);
     let mask: Vec<bool> = smooth.iter().map(|&i| i >= INK_THRESHOLD).collect();
+    // Spots of faint ink too, that touch neither the frame nor the black round the picture.
+    let faint: Vec<bool> = smooth.iter().map(|&i| i >= FAINT_INK).collect();
+    let darkest_ink = components(&faint, &valid, width, height)
+        .iter()
+        .flatten()
+        .map(|&i| f64::from(smooth[i]))
+        .fold(0.0, f64::max);
     let mut blobs: Vec<Blob> = components(&mask, &valid, width, height)
         .into_iter()
         .filter_map(|pixels| blob(&pixels, &ink, &mask, width, height))
@@ -115,13 +128,13 @@ pub(crate) fn find(photo: &Photo) -> Result<Dots, MeasureFailure> {
         valid,
         width,
         height,
+        darkest_ink,
     })
 }
 
 /// The local white: the brightest pixel of each block (larger than any dot), the maximum over
 /// the 3 x 3 blocks round each, interpolated bilinearly between block centres.
-fn local_white(values: &[f32], width: usize, height: usize) -> Vec<f32> {
-    let block = (width.max(height) / 80).max(8);
+fn local_white(values: &[f32], width: usize, height: usize, block: usize) -> Vec<f32> {
     let (bw, bh) = (width.div_ceil(block), height.div_ceil(block));
     let mut maxima = vec![0.0f32; bw * bh];
     for y in 0..height {

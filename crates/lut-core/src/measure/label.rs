@@ -45,11 +45,15 @@ pub(crate) fn label(dots: &Dots, rings: usize, columns: usize) -> Result<Grid, M
         return Err(MeasureFailure::TooFewDots {
             found: blobs.len(),
             needed: columns + 1,
+            darkest_ink: dots.darkest_ink,
         });
     }
-    let (cap, ring) = find_cap(blobs, columns).ok_or_else(|| MeasureFailure::NoCapDot {
+    let near = nearest(blobs, MAX_RING + 1);
+    let (cap, ring) = find_cap(blobs, &near, columns).ok_or_else(|| MeasureFailure::NoCapDot {
         columns,
-        ring_sizes: ring_sizes(blobs),
+        ring_sizes: (MIN_RING..=MAX_RING)
+            .filter(|&k| find_cap(blobs, &near, k).is_some())
+            .collect(),
     })?;
     let c = blobs[cap].centre;
     let angle = |p: (f64, f64)| (-(p.1 - c.1)).atan2(p.0 - c.0);
@@ -99,25 +103,50 @@ pub(crate) fn label(dots: &Dots, rings: usize, columns: usize) -> Result<Grid, M
     })
 }
 
-/// The cap dot and its first ring: the blob whose `columns` nearest blobs are at nearly the same
-/// distance, spread all round it, and clear of the blobs further out.
-fn find_cap(blobs: &[Blob], columns: usize) -> Option<(usize, Vec<usize>)> {
+/// The ring sizes (dots round the cap) an error looks for when the target's is not found.
+const MIN_RING: usize = 6;
+const MAX_RING: usize = 120;
+
+/// Each blob's `k` nearest other blobs, nearest first, with their distances.
+fn nearest(blobs: &[Blob], k: usize) -> Vec<Vec<(f64, usize)>> {
+    blobs
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            let mut near: Vec<(f64, usize)> = blobs
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(j, o)| (distance(b.centre, o.centre), j))
+                .collect();
+            if near.len() > k {
+                near.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0));
+                near.truncate(k);
+            }
+            near.sort_by(|a, b| a.0.total_cmp(&b.0));
+            near
+        })
+        .collect()
+}
+
+/// The cap dot and its first ring: the blob whose `columns` nearest blobs (`near`, from
+/// [`nearest`]) are at nearly the same distance, spread all round it, and clear of the blobs
+/// further out.
+fn find_cap(
+    blobs: &[Blob],
+    near: &[Vec<(f64, usize)>],
+    columns: usize,
+) -> Option<(usize, Vec<usize>)> {
     let mut best: Option<(f64, usize, Vec<usize>)> = None;
     for (i, b) in blobs.iter().enumerate() {
-        let mut near: Vec<(f64, usize)> = blobs
-            .iter()
-            .enumerate()
-            .filter(|&(j, _)| j != i)
-            .map(|(j, o)| (distance(b.centre, o.centre), j))
-            .collect();
+        let near = &near[i];
         if near.len() < columns {
             continue;
         }
-        near.select_nth_unstable_by(columns - 1, |a, b| a.0.total_cmp(&b.0));
         let (ring, rest) = near.split_at(columns);
-        let inner = ring.iter().map(|r| r.0).fold(f64::INFINITY, f64::min);
-        let outer = ring.iter().map(|r| r.0).fold(0.0, f64::max);
-        let next = rest.iter().map(|r| r.0).fold(f64::INFINITY, f64::min);
+        let inner = ring[0].0;
+        let outer = ring[columns - 1].0;
+        let next = rest.first().map_or(f64::INFINITY, |r| r.0);
         if outer > RING_SPREAD * inner || next < RING_CLEAR * outer {
             continue;
         }
@@ -146,14 +175,6 @@ fn find_cap(blobs: &[Blob], columns: usize) -> Option<(usize, Vec<usize>)> {
         }
     }
     best.map(|(_, i, ring)| (i, ring))
-}
-
-/// For the error: how many evenly spread dots ring each of the likeliest cap dots (the
-/// counts for which some dot passes the first-ring test), to say what the photo shows.
-fn ring_sizes(blobs: &[Blob]) -> Vec<usize> {
-    (6..=120)
-        .filter(|&k| blobs.len() > k && find_cap(blobs, k).is_some())
-        .collect()
 }
 
 fn distance(a: (f64, f64), b: (f64, f64)) -> f64 {
@@ -432,6 +453,7 @@ mod tests {
             valid: vec![true; 1000 * 1000],
             width: 1000,
             height: 1000,
+            darkest_ink: 1.0,
         }
     }
 

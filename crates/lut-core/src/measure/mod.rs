@@ -81,7 +81,7 @@ pub enum MeasureFailure {
         "the photo is too dark: its paper reaches {:.0} % of full scale (at least {:.0} % \
          needed); expose longer or light the tube",
         100.0 * white,
-        100.0 * 0.08
+        100.0 * dots::MIN_WHITE
     )]
     TooDark {
         /// The paper's brightness, 0 to 1.
@@ -89,25 +89,25 @@ pub enum MeasureFailure {
     },
     /// Too few dots were found at all.
     #[error(
-        "only {found} dark round dots found (at least {needed} needed): the photo may be out \
-         of focus, too blurred or too noisy for the dots to stand out, or not of the dot \
-         layout (`lut target` without --report-grid)"
+        "only {found} dark round dots found (at least {needed} needed); the photo's darkest \
+         ink is {:.0} % below the paper's white (a dot needs {:.0} %): {}",
+        100.0 * darkest_ink,
+        100.0 * dots::INK_THRESHOLD,
+        if *darkest_ink < f64::from(dots::INK_THRESHOLD) {
+            "out of focus, blurred or washed out by glare; focus on the sheet and light it evenly"
+        } else {
+            "the dark spots are not round dots standing alone: is the sheet the dot layout \
+             (`lut target` without --report-grid), sharp and in view?"
+        }
     )]
     TooFewDots {
         /// Dots found.
         found: usize,
         /// Dots needed: the first ring and the cap dot.
         needed: usize,
-    },
-    /// The dots are too faint: out of focus, or washed out.
-    #[error(
-        "the dots are too faint: the median dot reaches {:.0} % ink (at least 50 % needed); \
-         focus on the sheet or reduce glare",
-        100.0 * peak
-    )]
-    Faint {
-        /// The median dot's darkest ink, 0 to 1.
-        peak: f64,
+        /// The photo's darkest ink (a fraction of the paper's white): how far anything stands
+        /// out from the paper.
+        darkest_ink: f64,
     },
     /// No dot is ringed by the first ring.
     #[error(
@@ -162,14 +162,6 @@ pub fn measure(photo: &Photo, target: &Target) -> Result<Measurement> {
     let found = dots::find(photo)?;
     let rings = target.rings_deg();
     let columns = target.columns_deg();
-    if found.blobs.len() > columns.len() {
-        let mut peaks: Vec<f64> = found.blobs.iter().map(|b| b.peak_ink).collect();
-        peaks.sort_by(f64::total_cmp);
-        let peak = peaks[peaks.len() / 2];
-        if peak < 0.5 {
-            return Err(MeasureFailure::Faint { peak }.into());
-        }
-    }
     let grid = label::label(&found, rings.len(), columns.len())?;
 
     let mut labels = vec![DotLabel::Unlabelled; found.blobs.len()];
