@@ -19,8 +19,6 @@ pub(crate) struct Blob {
     pub centre: (f64, f64),
     /// The radius of the disc of the same area as its thresholded pixels, pixels.
     pub radius_px: f64,
-    /// Its darkest ink, 0 to 1.
-    pub peak_ink: f64,
     /// Its ink summed over its pixels and skirt, pixels.
     pub mass: f64,
 }
@@ -292,7 +290,7 @@ fn blob(pixels: &[usize], ink: &[f32], mask: &[bool], width: usize, height: usiz
         }
     }
     let own: std::collections::HashSet<usize> = pixels.iter().copied().collect();
-    let (mut sum, mut sx, mut sy, mut peak) = (0.0, 0.0, 0.0, 0.0f64);
+    let (mut sum, mut sx, mut sy) = (0.0, 0.0, 0.0);
     for y in by0..=by1 {
         for x in bx0..=bx1 {
             let i = y * width + x;
@@ -303,13 +301,11 @@ fn blob(pixels: &[usize], ink: &[f32], mask: &[bool], width: usize, height: usiz
             sum += w;
             sx += w * x as f64;
             sy += w * y as f64;
-            peak = peak.max(w);
         }
     }
     (sum > 0.0).then(|| Blob {
         centre: (sx / sum, sy / sum),
         radius_px: (n / std::f64::consts::PI).sqrt(),
-        peak_ink: peak,
         mass: sum,
     })
 }

@@ -429,7 +429,6 @@ mod tests {
         Blob {
             centre,
             radius_px,
-            peak_ink: 1.0,
             mass: radius_px * radius_px * std::f64::consts::PI,
         }
     }
