@@ -181,6 +181,7 @@ fn check(case: &Case, env: &TestEnv) {
         ])
         .ok();
     assert_contains(&run.stdout, "labelled");
+    assert!(!run.stdout.contains("warning"), "{}", run.stdout);
     let drawn = image::open(env.path(&overlay)).unwrap();
     assert_eq!((drawn.width(), drawn.height()), (w, h));
     if let Ok(dir) = std::env::var("LUT_MEASURE_KEEP") {
@@ -405,6 +406,17 @@ fn photos_that_cannot_be_measured_say_why() {
         "no dot is ringed by 18 evenly spread dots (the target's first ring); the photo shows \
          rings of 24 dots",
     );
+
+    // A geometry of another ring step is measured, but the dots' size gives it away.
+    let run = env
+        .lut(["measure", "sharp.png", "--phi-step", "15", "-o", "s.csv"])
+        .ok();
+    assert_contains(
+        &run.stdout,
+        "warning: the first ring's dots look like phi 10.",
+    );
+    assert_contains(&run.stdout, "not the 15 deg of --phi-step");
+    std::fs::remove_file(env.path("s.csv")).unwrap();
 
     let report = Target::new(TargetOptions {
         layout: lut_core::target::Layout::Report,

@@ -61,6 +61,9 @@ pub const DOT_RADIUS_RAD: f64 = 0.01;
 pub const MARKED_DOT_SCALE: f64 = 1.6;
 /// The dot layout's line width, mm: thin beside the dots, so that no bit of line looks like one.
 const DOTS_LINE_MM: f64 = 0.2;
+/// The least angle between neighbouring dots of the dot layout, radians: a marked dot, a plain
+/// one and room between them for blur.
+pub const MIN_DOT_SPACING_RAD: f64 = 4.0 * DOT_RADIUS_RAD;
 /// How far the lines stop from a dot's centre, in units of the dot's own radius.
 const LINE_GAP: f64 = 2.5;
 /// Vertices of a dot's outline.
@@ -210,6 +213,9 @@ impl Target {
                 ),
             );
         }
+        if o.layout == Layout::Dots {
+            Self::check_dots(&o)?;
+        }
         let (w, h) = o.page_mm;
         let drawable =
             o.margin_mm >= 0.0 && w - 2.0 * o.margin_mm >= 50.0 && h - 2.0 * o.margin_mm >= 50.0;
@@ -234,6 +240,49 @@ impl Target {
             );
         }
         Ok(target)
+    }
+
+    /// The dot layout's own limits: columns that divide the circle evenly (at least three), and
+    /// dots far enough apart to stand alone in a photo ([`MIN_DOT_SPACING_RAD`]) along the first
+    /// ring and between rings.
+    fn check_dots(o: &TargetOptions) -> Result<()> {
+        let columns = 360.0 / o.theta_step_deg;
+        if (columns - columns.round()).abs() > 1e-9 * columns || columns.round() < 3.0 {
+            return Err(Error::parameter(
+                Parameter::ThetaStep,
+                format!(
+                    "theta step {} deg does not divide 360 into 3 or more equal parts: the dot \
+                     layout needs evenly spaced columns (the report's grid takes any step)",
+                    o.theta_step_deg
+                ),
+            ));
+        }
+        let around = o.phi_step_deg.to_radians().sin() * o.theta_step_deg.to_radians();
+        if around < MIN_DOT_SPACING_RAD {
+            return Err(Error::parameter(
+                Parameter::ThetaStep,
+                format!(
+                    "the first ring's dots would be {:.2} deg apart (phi {} deg, theta step {} \
+                     deg), closer than the {:.2} deg the dot layout needs: use a larger theta \
+                     step or phi step",
+                    around.to_degrees(),
+                    o.phi_step_deg,
+                    o.theta_step_deg,
+                    MIN_DOT_SPACING_RAD.to_degrees()
+                ),
+            ));
+        }
+        if o.phi_step_deg.to_radians() < MIN_DOT_SPACING_RAD {
+            return Err(Error::parameter(
+                Parameter::PhiStep,
+                format!(
+                    "phi step {} deg: the dot layout's rings need to be at least {:.2} deg apart",
+                    o.phi_step_deg,
+                    MIN_DOT_SPACING_RAD.to_degrees()
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The options.
@@ -1063,5 +1112,18 @@ mod tests {
         // Before the lines are counted (a theta step of 1e-9 degrees asked for 2.9 TB).
         assert!(with(|o| o.phi_step_deg = 0.001).contains("90000 rings"));
         assert!(with(|o| o.theta_step_deg = 1e-9).contains("at most 3600 of each"));
+        // The dot layout's own limits; the report's grid takes them.
+        assert!(with(|o| o.theta_step_deg = 25.0).contains("does not divide 360"));
+        assert!(with(|o| o.theta_step_deg = 180.0).contains("does not divide 360 into 3"));
+        assert!(with(|o| o.theta_step_deg = 10.0).contains("1.74 deg apart"));
+        assert!(with(|o| o.phi_step_deg = 2.0).contains("closer than"));
+        let report = |theta_step_deg| {
+            Target::new(TargetOptions {
+                theta_step_deg,
+                layout: Layout::Report,
+                ..TargetOptions::default()
+            })
+        };
+        assert!(report(25.0).is_ok() && report(10.0).is_ok());
     }
 }

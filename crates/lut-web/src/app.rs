@@ -230,7 +230,7 @@ impl LutApp {
         let label = format!("{name} (measured)");
         let table = self.build_table(&label, &m.samples, None)?;
         let note = format!(
-            "measured {} crossings and the end-cap dot in {name}: {} dots left out, {} crossings              without a dot; the theta = 0 column at {:.1}° in the photo",
+            "measured {} crossings and the end-cap dot in {name}: {} dots left out, {} crossings without a dot; the theta = 0 column at {:.1}° in the photo",
             m.samples.len() - 1,
             m.unlabelled(),
             m.missing,
@@ -240,6 +240,16 @@ impl LutApp {
                 m.roll_deg
             }
         );
+        let step = target.options().phi_step_deg;
+        let note = if m.ring_step_doubt(step) {
+            format!(
+                "{note}; the first ring's dots look like phi {:.1}° from their size, not the \
+                 page's {step}°: is this a photo of lut target's default sheet?",
+                m.first_ring_deg
+            )
+        } else {
+            note
+        };
         Ok((Lens { name: label, table }, m.dots, note))
     }
 

@@ -77,6 +77,14 @@ pub fn run(args: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     }
     commit(parts)?;
     writeln!(out, "{}", summary(&m, &args.photo))?;
+    if m.ring_step_doubt(args.grid.phi_step) {
+        writeln!(
+            out,
+            "warning: the first ring's dots look like phi {:.1} deg from their size, not the \
+             {} deg of --phi-step: does the geometry match the sheet photographed?",
+            m.first_ring_deg, args.grid.phi_step
+        )?;
+    }
     writeln!(out, "wrote {}", args.output.display())?;
     if let Some(plot) = &args.plot {
         writeln!(out, "wrote {}", plot.display())?;

@@ -105,12 +105,15 @@ pub(crate) fn find(photo: &Photo) -> Result<Dots, MeasureFailure> {
     let mask: Vec<bool> = smooth.iter().map(|&i| i >= INK_THRESHOLD).collect();
     // Spots of faint ink too, that touch neither the frame nor the black round the picture.
     let faint: Vec<bool> = smooth.iter().map(|&i| i >= FAINT_INK).collect();
-    let darkest_ink = components(&faint, &valid, width, height)
+    // The largest dot: the theta = 0 column's, on a lens of a focal length as long as the
+    // photo is wide, with room to spare.
+    let max_area = (width.max(height) / 16).pow(2).max(64);
+    let darkest_ink = components(&faint, &valid, width, height, max_area)
         .iter()
         .flatten()
         .map(|&i| f64::from(smooth[i]))
         .fold(0.0, f64::max);
-    let mut blobs: Vec<Blob> = components(&mask, &valid, width, height)
+    let mut blobs: Vec<Blob> = components(&mask, &valid, width, height, max_area)
         .into_iter()
         .filter_map(|pixels| blob(&pixels, &ink, &mask, width, height))
         .collect();
@@ -194,9 +197,16 @@ fn box3(values: &[f32], width: usize, height: usize) -> Vec<f32> {
     out
 }
 
-/// The 8-connected components of `mask` that touch no pixel outside the picture, as lists of
-/// pixel indices.
-fn components(mask: &[bool], valid: &[bool], width: usize, height: usize) -> Vec<Vec<usize>> {
+/// The 8-connected components of `mask` that touch no pixel outside the picture and have at
+/// most `max_area` pixels (no dot is larger; the black round a fisheye's picture is), as
+/// lists of pixel indices.
+fn components(
+    mask: &[bool],
+    valid: &[bool],
+    width: usize,
+    height: usize,
+    max_area: usize,
+) -> Vec<Vec<usize>> {
     let mut seen = vec![false; mask.len()];
     let mut out = Vec::new();
     let mut stack = Vec::new();
@@ -209,7 +219,12 @@ fn components(mask: &[bool], valid: &[bool], width: usize, height: usize) -> Vec
         let mut pixels = Vec::new();
         let mut inside = true;
         while let Some(i) = stack.pop() {
-            pixels.push(i);
+            // A component too large to be a dot is still walked (to mark it seen), not kept.
+            if pixels.len() < max_area {
+                pixels.push(i);
+            } else {
+                inside = false;
+            }
             let (x, y) = (i % width, i / width);
             if x == 0 || y == 0 || x + 1 == width || y + 1 == height {
                 inside = false;

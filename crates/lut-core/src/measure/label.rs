@@ -48,7 +48,13 @@ pub(crate) fn label(dots: &Dots, rings: usize, columns: usize) -> Result<Grid, M
             darkest_ink: dots.darkest_ink,
         });
     }
-    let near = nearest(blobs, MAX_RING + 1);
+    if blobs.len() > MAX_SPOTS {
+        return Err(MeasureFailure::TooManySpots {
+            found: blobs.len(),
+            most: MAX_SPOTS,
+        });
+    }
+    let near = nearest(blobs, columns.max(MAX_RING) + 1);
     let (cap, ring) = find_cap(blobs, &near, columns).ok_or_else(|| MeasureFailure::NoCapDot {
         columns,
         ring_sizes: (MIN_RING..=MAX_RING)
@@ -106,23 +112,29 @@ pub(crate) fn label(dots: &Dots, rings: usize, columns: usize) -> Result<Grid, M
 /// The ring sizes (dots round the cap) an error looks for when the target's is not found.
 const MIN_RING: usize = 6;
 const MAX_RING: usize = 120;
+/// The most round spots a photo of the target may show (the densest sheet worth printing has
+/// a few thousand crossings); more is a photo of something else.
+const MAX_SPOTS: usize = 20_000;
 
 /// Each blob's `k` nearest other blobs, nearest first, with their distances.
 fn nearest(blobs: &[Blob], k: usize) -> Vec<Vec<(f64, usize)>> {
+    let mut all = Vec::with_capacity(blobs.len());
     blobs
         .iter()
         .enumerate()
         .map(|(i, b)| {
-            let mut near: Vec<(f64, usize)> = blobs
-                .iter()
-                .enumerate()
-                .filter(|&(j, _)| j != i)
-                .map(|(j, o)| (distance(b.centre, o.centre), j))
-                .collect();
-            if near.len() > k {
-                near.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0));
-                near.truncate(k);
+            all.clear();
+            all.extend(
+                blobs
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, _)| j != i)
+                    .map(|(j, o)| (distance(b.centre, o.centre), j)),
+            );
+            if all.len() > k {
+                all.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0));
             }
+            let mut near = all[..k.min(all.len())].to_vec();
             near.sort_by(|a, b| a.0.total_cmp(&b.0));
             near
         })
@@ -231,22 +243,18 @@ impl Buckets {
 /// spacing there; `None` if too few neighbours are labelled. `ring` 0 is the first ring; the
 /// cap dot `c` stands in for every column's ring -1.
 fn predict(
-    nodes: &[Vec<Option<usize>>],
-    blobs: &[Blob],
+    places: &[Vec<Option<(f64, f64)>>],
     c: (f64, f64),
     ring: usize,
     column: usize,
 ) -> Option<((f64, f64), f64)> {
-    let columns = nodes[0].len();
+    let columns = places[0].len();
     let at = |r: isize, k: usize| -> Option<(f64, f64)> {
         if r < 0 {
             return Some(c);
         }
         let r = r as usize;
-        (r < nodes.len())
-            .then(|| nodes[r][k % columns])
-            .flatten()
-            .map(|b| blobs[b].centre)
+        (r < places.len()).then(|| places[r][k % columns]).flatten()
     };
     let r = ring as isize;
     let (left, right) = ((column + columns - 1) % columns, (column + 1) % columns);
@@ -285,21 +293,39 @@ fn predict(
         }
         _ => None,
     };
-    along.or_else(across).or_else(between).map(|(p, spacing)| {
-        // The grid's spacing round the crossing: the shortest step between labelled
-        // neighbours, along rings and along columns, among the crossings round it.
-        let mut local = spacing;
-        for dr in -1..=1 {
-            for k in [left, column, right] {
-                let here = at(r + dr, k);
-                let steps = [at(r + dr - 1, k), at(r + dr, (k + 1) % columns)];
-                for (a, b) in steps.into_iter().filter_map(|o| here.zip(o)) {
-                    local = local.min(distance(a, b));
-                }
+    // Beside: the next step round the ring from two ring neighbours on one side, turned about
+    // the cap dot (past a gap in the rings inside).
+    let beside = || {
+        for (near, far) in [
+            (left, (column + columns - 2) % columns),
+            (right, (column + 2) % columns),
+        ] {
+            if let (Some(n), Some(f)) = (at(r, near), at(r, far)) {
+                let p = about(c, n, n, f)?;
+                return Some((p, distance(n, p)));
             }
         }
-        (p, local)
-    })
+        None
+    };
+    along
+        .or_else(across)
+        .or_else(between)
+        .or_else(beside)
+        .map(|(p, spacing)| {
+            // The grid's spacing round the crossing: the shortest step between labelled
+            // neighbours, along rings and along columns, among the crossings round it.
+            let mut local = spacing;
+            for dr in -1..=1 {
+                for k in [left, column, right] {
+                    let here = at(r + dr, k);
+                    let steps = [at(r + dr - 1, k), at(r + dr, (k + 1) % columns)];
+                    for (a, b) in steps.into_iter().filter_map(|o| here.zip(o)) {
+                        local = local.min(distance(a, b));
+                    }
+                }
+            }
+            (p, local)
+        })
 }
 
 /// `n` moved by the similarity about `c` that takes `from` to `to` (as complex numbers:
@@ -317,6 +343,14 @@ fn about(c: (f64, f64), n: (f64, f64), to: (f64, f64), from: (f64, f64)) -> Opti
     Some((c.0 + nx * qx - ny * qy, c.1 + nx * qy + ny * qx))
 }
 
+/// Where the labelled crossings are.
+fn places(nodes: &[Vec<Option<usize>>], blobs: &[Blob]) -> Vec<Vec<Option<(f64, f64)>>> {
+    nodes
+        .iter()
+        .map(|row| row.iter().map(|n| n.map(|b| blobs[b].centre)).collect())
+        .collect()
+}
+
 /// Labels crossing after crossing until no prediction finds its dot.
 fn grow(
     nodes: &mut [Vec<Option<usize>>],
@@ -326,6 +360,7 @@ fn grow(
     index: &Buckets,
     dots: &Dots,
 ) {
+    let mut at = places(nodes, blobs);
     loop {
         let mut progress = false;
         for ring in 0..nodes.len() {
@@ -333,7 +368,7 @@ fn grow(
                 if nodes[ring][column].is_some() {
                     continue;
                 }
-                let Some((p, spacing)) = predict(nodes, blobs, c, ring, column) else {
+                let Some((p, spacing)) = predict(&at, c, ring, column) else {
                     continue;
                 };
                 if !dots.is_valid(p) {
@@ -344,6 +379,7 @@ fn grow(
                     && d <= ACCEPT * spacing
                 {
                     nodes[ring][column] = Some(b);
+                    at[ring][column] = Some(blobs[b].centre);
                     used[b] = true;
                     progress = true;
                 }
@@ -391,24 +427,35 @@ fn find_direction(
     }
 }
 
-/// Crossings still unlabelled whose predicted place is on the paper.
+/// Crossings still unlabelled whose predicted place (from labelled crossings, and from the
+/// places predicted before) is on the paper.
 fn count_missing(
     nodes: &[Vec<Option<usize>>],
     blobs: &[Blob],
     c: (f64, f64),
     dots: &Dots,
 ) -> usize {
+    // Predicted places stand in for the dots not found, so that the inside of a patch with no
+    // dot is reached and counted too.
+    let mut at = places(nodes, blobs);
     let mut missing = 0;
-    for ring in 0..nodes.len() {
-        for column in 0..nodes[0].len() {
-            if nodes[ring][column].is_none()
-                && predict(nodes, blobs, c, ring, column).is_some_and(|(p, _)| dots.is_valid(p))
-            {
-                missing += 1;
+    loop {
+        let before = missing;
+        for ring in 0..at.len() {
+            for column in 0..at[0].len() {
+                if at[ring][column].is_none()
+                    && let Some((p, _)) = predict(&at, c, ring, column)
+                    && dots.is_valid(p)
+                {
+                    at[ring][column] = Some(p);
+                    missing += 1;
+                }
             }
         }
+        if missing == before {
+            return missing;
+        }
     }
-    missing
 }
 
 #[cfg(test)]
@@ -493,6 +540,13 @@ mod tests {
         let grid = label(&dots, RINGS, COLUMNS).unwrap();
         assert_eq!(check_labels(&dots, &grid), RINGS * COLUMNS - skip.len());
         assert_eq!(grid.missing, skip.len());
+        // A patch of 3 x 3 crossings whited out: the grid grows round it, and every crossing
+        // of it is counted missing.
+        let patch: Vec<(usize, usize)> = (3..6).flat_map(|r| (5..8).map(move |k| (r, k))).collect();
+        let dots = sheet(&patch, &[], 4.8);
+        let grid = label(&dots, RINGS, COLUMNS).unwrap();
+        assert_eq!(check_labels(&dots, &grid), RINGS * COLUMNS - patch.len());
+        assert_eq!(grid.missing, patch.len());
         // A stray 20 px from where a crossing is missing (0.39 of the grid's 52 px there) is
         // not taken for it; beside a crossing that is there, it makes that crossing ambiguous:
         // left out.

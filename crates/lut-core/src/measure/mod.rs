@@ -15,7 +15,7 @@ pub use dots::Photo;
 use crate::error::Result;
 use crate::ray::Ray;
 use crate::samples::{ImageSize, Sample, Samples};
-use crate::target::{Layout, Target};
+use crate::target::{DOT_RADIUS_RAD, Layout, Target};
 use nalgebra::Point2;
 
 /// What a found dot was taken for.
@@ -60,9 +60,22 @@ pub struct Measurement {
     /// clockwise in the photo); `None` if the direction dot was not found. The samples' theta
     /// is the camera's either way: it grows counter-clockwise in the photo.
     pub mirrored: Option<bool>,
+    /// The first ring's phi as its dots' size says, degrees: a check of the geometry given
+    /// (rendered photos read 4-28 % above the truth, more the more the photo is blurred), not a
+    /// measurement. See [`Measurement::ring_step_doubt`].
+    pub first_ring_deg: f64,
 }
 
 impl Measurement {
+    /// Whether the first ring's dots look too small or too large for `phi_step_deg`: the
+    /// estimate [`Measurement::first_ring_deg`] outside 0.88 to 1.45 times it, which no
+    /// rendered photo of the right geometry gave and a sheet of 1.5 times the step, or two
+    /// thirds of it, does.
+    pub fn ring_step_doubt(&self, phi_step_deg: f64) -> bool {
+        let ratio = self.first_ring_deg / phi_step_deg;
+        !(0.88..=1.45).contains(&ratio)
+    }
+
     /// The dots not labelled as the cap, a crossing or the direction dot.
     pub fn unlabelled(&self) -> usize {
         self.dots
@@ -131,6 +144,17 @@ pub enum MeasureFailure {
         /// The largest area over the median.
         ratio: f64,
     },
+    /// Far more round spots than any sheet has.
+    #[error(
+        "{found} round spots found, more than the {most} a photo of the target can show: is \
+         this a photo of the target?"
+    )]
+    TooManySpots {
+        /// Spots found.
+        found: usize,
+        /// The most taken.
+        most: usize,
+    },
     /// The target is not of the dot layout.
     #[error("only the dot layout can be measured: the report's grid is read by hand")]
     ReportLayout,
@@ -163,7 +187,7 @@ pub fn measure(photo: &Photo, target: &Target) -> Result<Measurement> {
     let rings = target.rings_deg();
     let columns = target.columns_deg();
     let grid = label::label(&found, rings.len(), columns.len())?;
-
+    let first_ring_deg = first_ring_deg(&found.blobs, &grid);
     let mut labels = vec![DotLabel::Unlabelled; found.blobs.len()];
     labels[grid.cap] = DotLabel::Cap;
     let mut rows = vec![Sample {
@@ -205,7 +229,33 @@ pub fn measure(photo: &Photo, target: &Target) -> Result<Measurement> {
         missing: grid.missing,
         roll_deg: grid.roll_deg,
         mirrored: grid.direction.map(|(_, m)| m),
+        first_ring_deg,
     })
+}
+
+/// How far the first ring is from the axis by its dots' size: the dots are
+/// [`DOT_RADIUS_RAD`] in radius and the ring is `phi_1` from the cap dot, and near the axis a
+/// fisheye scales both alike, so `phi_1 ~ DOT_RADIUS_RAD * ring radius / dot radius` (the dot's
+/// radius from its ink, which blur spreads; the theta = 0 dot left out).
+fn first_ring_deg(blobs: &[dots::Blob], grid: &label::Grid) -> f64 {
+    let c = blobs[grid.cap].centre;
+    let ring: Vec<&dots::Blob> = grid.nodes[0][1..]
+        .iter()
+        .flatten()
+        .map(|&b| &blobs[b])
+        .collect();
+    let n = ring.len().max(1) as f64;
+    let radius = ring
+        .iter()
+        .map(|b| (b.centre.0 - c.0).hypot(b.centre.1 - c.1))
+        .sum::<f64>()
+        / n;
+    let dot = ring
+        .iter()
+        .map(|b| (b.mass / std::f64::consts::PI).sqrt())
+        .sum::<f64>()
+        / n;
+    (DOT_RADIUS_RAD * radius / dot).to_degrees()
 }
 
 fn point(p: (f64, f64)) -> Point2<f64> {
