@@ -294,6 +294,13 @@ fn crossings_measured_from_rendered_photos() {
             phi_max: 100.0,
         },
         Case {
+            name: "equidistant-190-1200",
+            lens: equidistant(1200, 1200, 95.0),
+            size: (1200, 1200),
+            spoil: real,
+            phi_max: 90.0,
+        },
+        Case {
             name: "kb-1600",
             lens: kannala_brandt(1600, 1200),
             size: (1600, 1200),
