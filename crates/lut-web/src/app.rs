@@ -31,6 +31,29 @@ impl Demo {
     }
 }
 
+/// The grid of the target a photo shows: rings every `phi_step_deg` to `phi_max_deg`, columns
+/// every `theta_step_deg` (`lut target`'s defaults: 10, 90, 15).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetGrid {
+    /// Step between rings, degrees.
+    pub phi_step_deg: f64,
+    /// The last ring, degrees.
+    pub phi_max_deg: f64,
+    /// Step between columns, degrees.
+    pub theta_step_deg: f64,
+}
+
+impl Default for TargetGrid {
+    fn default() -> Self {
+        let o = TargetOptions::default();
+        TargetGrid {
+            phi_step_deg: o.phi_step_deg,
+            phi_max_deg: o.phi_max_deg,
+            theta_step_deg: o.theta_step_deg,
+        }
+    }
+}
+
 struct Photo {
     name: String,
     full: image::RgbImage,
@@ -76,9 +99,11 @@ pub struct LutApp {
     /// The view's settings; tests and the page's controls change them.
     pub settings: ViewSettings,
     show_samples: bool,
-    /// Photos opened alone are photos of the target (the dot layout of `lut target`'s
-    /// defaults), measured into the table that corrects them.
+    /// Photos opened alone are photos of the target (its dot layout), measured into the table
+    /// that corrects them.
     pub measure_photos: bool,
+    /// The measured target's grid, as `lut target --phi-step --phi-max --theta-step` gave it.
+    pub target_grid: TargetGrid,
     /// The dots found in the photo shown, when it was measured.
     measured: Option<Vec<FoundDot>>,
     error: Option<String>,
@@ -109,6 +134,7 @@ impl LutApp {
             settings: ViewSettings::default(),
             show_samples: false,
             measure_photos: false,
+            target_grid: TargetGrid::default(),
             measured: None,
             error: None,
             notice: None,
@@ -217,14 +243,21 @@ impl LutApp {
         }
     }
 
-    /// Measures a photo of the target (the page's target: `lut target`'s defaults) into the
-    /// table that corrects it, the dots found and a note of what was measured.
+    /// Measures a photo of the target (of [`LutApp::target_grid`]) into the table that corrects
+    /// it, the dots found and a note of what was measured.
     fn measure(
         &mut self,
         name: &str,
         photo: &image::RgbImage,
     ) -> Result<(Lens, Vec<FoundDot>, String), String> {
-        let target = Target::new(TargetOptions::default()).map_err(|e| e.to_string())?;
+        let g = self.target_grid;
+        let target = Target::new(TargetOptions {
+            phi_step_deg: g.phi_step_deg,
+            phi_max_deg: g.phi_max_deg,
+            theta_step_deg: g.theta_step_deg,
+            ..TargetOptions::default()
+        })
+        .map_err(|e| format!("the target's grid: {e}"))?;
         let grey = image::DynamicImage::ImageRgb8(photo.clone()).to_luma32f();
         let m = lut_core::measure::measure(&grey, &target).map_err(|e| format!("{name}: {e}"))?;
         let label = format!("{name} (measured)");
@@ -244,7 +277,7 @@ impl LutApp {
         let note = if m.ring_step_doubt(step) {
             format!(
                 "{note}; the first ring's dots look like phi {:.1}° from their size, not the \
-                 page's {step}°: is this a photo of lut target's default sheet?",
+                 {step}° of the rings: does the grid match the sheet photographed?",
                 m.first_ring_deg
             )
         } else {
@@ -546,9 +579,30 @@ impl LutApp {
         ui.checkbox(&mut self.show_samples, "sample points");
         ui.checkbox(&mut self.measure_photos, "measure target photos")
             .on_hover_text(
-                "a photo opened alone is a photo of the target (lut target's defaults): its \
+                "a photo opened alone is a photo of the target (lut target's dot layout): its \
                  dots are measured into the table that corrects it",
             );
+        if self.measure_photos {
+            let g = &mut self.target_grid;
+            ui.label("rings every");
+            ui.add(
+                egui::DragValue::new(&mut g.phi_step_deg)
+                    .range(1.0..=90.0)
+                    .suffix("°"),
+            );
+            ui.label("to");
+            ui.add(
+                egui::DragValue::new(&mut g.phi_max_deg)
+                    .range(1.0..=179.0)
+                    .suffix("°"),
+            );
+            ui.label("columns every");
+            ui.add(
+                egui::DragValue::new(&mut g.theta_step_deg)
+                    .range(1.0..=120.0)
+                    .suffix("°"),
+            );
+        }
     }
 
     fn describe(&self) -> String {

@@ -13,5 +13,5 @@ pub mod gpu;
 pub mod overlay;
 pub mod views;
 
-pub use app::{Demo, LutApp};
+pub use app::{Demo, LutApp, TargetGrid};
 pub use views::{PageView, ViewKind, ViewSettings};

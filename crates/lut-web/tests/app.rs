@@ -302,6 +302,28 @@ fn a_target_photo_is_measured_into_the_table_that_corrects_it() {
         "the corrected target looks blank ({spread:.1})"
     );
 
+    // The grid of another sheet: the page says what the photo shows instead.
+    harness.state_mut().target_grid.theta_step_deg = 20.0;
+    drop_file(&mut harness, "target.png", target_photo(960, 720));
+    let error = harness.state().error().expect("an error").to_owned();
+    assert!(
+        error.contains("no dot is ringed by 18 evenly spread dots"),
+        "{error}"
+    );
+    assert!(
+        error.contains("the photo shows rings of 24 dots"),
+        "{error}"
+    );
+    harness.state_mut().target_grid.theta_step_deg = 25.0;
+    drop_file(&mut harness, "target.png", target_photo(960, 720));
+    let error = harness.state().error().expect("an error").to_owned();
+    assert!(
+        error.starts_with("the target's grid: theta step 25 deg"),
+        "{error}"
+    );
+    harness.state_mut().target_grid = lut_web::TargetGrid::default();
+    assert!(harness.state().is_ready());
+
     // A photo that is not of the target says why, and the measured view stays.
     let mut png = Vec::new();
     image::RgbImage::from_pixel(960, 720, image::Rgb([200, 200, 200]))
