@@ -3,8 +3,8 @@
 
 use crate::util::*;
 use lut_core::{
-    Cylindrical, Equirectangular, Fisheye, FisheyeProjection, Map, Orientation, Table,
-    TableOptions, View,
+    Cylindrical, Equirectangular, Fisheye, IdealProjection, Map, Orientation, Table, TableOptions,
+    View,
 };
 use nalgebra::Point2;
 
@@ -40,11 +40,11 @@ fn every_view_shows_the_lens_pixel_of_its_rays_and_nothing_beyond_coverage() {
         ),
         (
             "equidistant fisheye 200",
-            Box::new(Fisheye::new(FisheyeProjection::Equidistant, 120.0, 200.0).unwrap()),
+            Box::new(Fisheye::new(IdealProjection::Equidistant, 120.0, 200.0).unwrap()),
         ),
         (
             "equisolid fisheye 180",
-            Box::new(Fisheye::new(FisheyeProjection::Equisolid, 120.0, 180.0).unwrap()),
+            Box::new(Fisheye::new(IdealProjection::Equisolid, 120.0, 180.0).unwrap()),
         ),
     ];
     for (name, view) in &views {
@@ -132,6 +132,19 @@ fn undistort_into_panoramas_and_fisheyes() {
             ],
             (160, 160),
         ),
+        (
+            &[
+                "--view",
+                "fisheye",
+                "--fisheye",
+                "stereographic",
+                "--fov",
+                "170",
+                "--radius",
+                "70",
+            ],
+            (140, 140),
+        ),
     ];
     for (args, size) in cases {
         let mut all = vec![
@@ -161,11 +174,11 @@ fn undistort_into_panoramas_and_fisheyes() {
     let errors: &[(&[&str], &str)] = &[
         (
             &["--fov", "90", "--radius", "50", "--vfov", "40"],
-            "--vfov applies to --view cylindrical and equirectangular",
+            "--vfov 40: a vertical field of view applies to the cylindrical and equirectangular views",
         ),
         (
             &["--view", "cylindrical", "--fov", "90", "--radius", "50"],
-            "--view cylindrical: give --vfov or --size",
+            "--vfov or --size: a panorama needs its vertical field of view or its canvas size",
         ),
         (
             &[
@@ -219,7 +232,7 @@ fn undistort_into_panoramas_and_fisheyes() {
                 "--mask",
                 "circle",
             ],
-            "--mask circle applies to --view perspective and fisheye",
+            "--mask circle: a circle mask applies to the perspective and fisheye views",
         ),
         (
             &["--fov", "90", "--radius", "50", "--fisheye", "equisolid"],
@@ -228,6 +241,19 @@ fn undistort_into_panoramas_and_fisheyes() {
         (
             &["--view", "fisheye", "--fov", "370", "--radius", "50"],
             "--fov 370: field of view 370 deg is outside (0, 360]",
+        ),
+        (
+            &[
+                "--view",
+                "fisheye",
+                "--fisheye",
+                "orthographic",
+                "--fov",
+                "190",
+                "--radius",
+                "50",
+            ],
+            "--fov 190: field of view 190 deg is outside (0, 180]",
         ),
     ];
     for (args, message) in errors {

@@ -8,7 +8,7 @@
 #![allow(clippy::print_stdout)]
 
 use lut_core::{
-    Cylindrical, Equirectangular, Fisheye, FisheyeProjection, Map, Perspective, Samples, Table,
+    Cylindrical, Equirectangular, Fisheye, IdealProjection, Map, Perspective, Samples, Table,
     TableOptions, View,
 };
 use std::time::Instant;
@@ -51,7 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
         (
             "equidistant fisheye 733x733",
-            Box::new(Fisheye::new(FisheyeProjection::Equidistant, 366.5, 180.0)?),
+            Box::new(Fisheye::new(IdealProjection::Equidistant, 366.5, 180.0)?),
         ),
     ];
     for (name, view) in &views {

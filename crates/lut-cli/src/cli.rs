@@ -417,6 +417,10 @@ pub enum FisheyeArg {
     Equidistant,
     /// r = 2 f sin(phi / 2).
     Equisolid,
+    /// r = 2 f tan(phi / 2).
+    Stereographic,
+    /// r = f sin(phi), up to 180 degrees across.
+    Orthographic,
 }
 
 /// The lens models of `--model`.

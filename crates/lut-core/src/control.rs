@@ -5,7 +5,7 @@ use crate::error::{Error, Result, excerpt};
 use crate::ray::Ray;
 use crate::samples::{csv_fields, data_lines, parse_number, ray_in_range};
 use crate::stats::ErrorSummary;
-use crate::view::Perspective;
+use crate::views::Perspective;
 use nalgebra::Point2;
 
 /// The columns a control-point file must have (in any order, among others).

@@ -98,6 +98,8 @@ pub enum Parameter {
     Canvas,
     /// A view's orientation (yaw, pitch and roll).
     Orientation,
+    /// A view's mask.
+    Mask,
     /// A table's largest `phi` ([`TableOptions::max_phi_deg`](crate::TableOptions::max_phi_deg)).
     MaxPhi,
     /// A table's smoothing weight ([`Smoothing::Weight`](crate::Smoothing::Weight)).

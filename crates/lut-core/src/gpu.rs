@@ -12,7 +12,7 @@ use crate::map::Map;
 use crate::remap::{Image, Interpolation, RemapOptions};
 use crate::shader::{AREA_WGSL, TABLE_WGSL};
 use crate::table::Table;
-use crate::view::View;
+use crate::views::View;
 use image::Pixel;
 use wgpu::util::DeviceExt;
 

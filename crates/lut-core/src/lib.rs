@@ -65,7 +65,6 @@ mod chroma;
 pub mod control;
 pub mod degree_grid;
 mod error;
-mod fisheye_view;
 #[cfg(feature = "gpu")]
 mod gpu;
 mod kernel;
@@ -73,7 +72,6 @@ mod loo;
 mod map;
 pub mod measure;
 pub mod models;
-mod panorama;
 mod parallel;
 mod phi_limit;
 mod ray;
@@ -85,15 +83,14 @@ pub mod shader;
 mod stats;
 mod table;
 pub mod target;
-mod view;
+pub mod views;
 
 pub use chroma::{ChromaSiting, chroma_size};
 pub use error::{Error, Line, Parameter, Result};
-pub use fisheye_view::{Fisheye, FisheyeProjection};
 #[cfg(feature = "gpu")]
 pub use gpu::{GpuCorrector, GpuRemapper};
 pub use map::Map;
-pub use panorama::{Cylindrical, Equirectangular};
+pub use models::IdealProjection;
 pub use phi_limit::PhiLimit;
 pub use ray::Ray;
 pub use remap::{Channel, Image, Interpolation, RemapOptions, area_pyramid, remap, remap_into};
@@ -104,4 +101,7 @@ pub use table::{
     MAGIC, OutlierPolicy, SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, Smoothing, SmoothingChoice,
     SmoothingReason, Table, TableOptions,
 };
-pub use view::{MAX_CANVAS_PIXELS, Mask, Orientation, Perspective, View};
+pub use views::{
+    AnyView, Cylindrical, Equirectangular, Fisheye, MAX_CANVAS_PIXELS, Mask, Orientation,
+    Perspective, View, ViewKind, ViewSettings,
+};

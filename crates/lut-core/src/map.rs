@@ -5,7 +5,7 @@ use crate::kernel::catmull_rom;
 use crate::parallel::for_each_row;
 use crate::samples::ImageSize;
 use crate::table::Table;
-use crate::view::View;
+use crate::views::View;
 use nalgebra::Point2;
 
 /// Source coordinates for every output pixel of a view, for one table and one source size.
@@ -56,7 +56,7 @@ impl Map {
         width: u32,
         height: u32,
     ) -> Result<Self> {
-        crate::view::check_canvas(width, height)?;
+        crate::views::check_canvas(width, height)?;
         let table = scaled_to(table, width, height)?;
         Ok(Map::build(
             (width, height),
@@ -692,7 +692,7 @@ fn scaled_to(table: &Table, width: u32, height: u32) -> Result<std::borrow::Cow<
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::{Perspective, Ray, Sample, Samples, TableOptions, view::Mask};
+    use crate::{Mask, Perspective, Ray, Sample, Samples, TableOptions};
 
     /// An ideal equidistant lens, 100 px per radian, axis at (199.5, 199.5) of a 400x400 image.
     pub(crate) fn equidistant() -> Table {
@@ -864,7 +864,7 @@ pub(crate) mod tests {
     /// measured lenses. Prints the share of pixels evaluated exactly.
     #[test]
     fn maps_are_within_a_64th_of_a_pixel_of_the_table() {
-        use crate::{Cylindrical, Equirectangular, Fisheye, FisheyeProjection, Orientation};
+        use crate::{Cylindrical, Equirectangular, Fisheye, IdealProjection, Orientation};
         let turned = Orientation {
             yaw_deg: 25.0,
             pitch_deg: -10.0,
@@ -905,16 +905,24 @@ pub(crate) mod tests {
             ),
             (
                 "equidistant fisheye 185 deg",
-                Box::new(Fisheye::new(FisheyeProjection::Equidistant, 250.0, 185.0).unwrap()),
+                Box::new(Fisheye::new(IdealProjection::Equidistant, 250.0, 185.0).unwrap()),
             ),
             (
                 "turned equisolid fisheye 160 deg",
                 Box::new(
-                    Fisheye::new(FisheyeProjection::Equisolid, 200.0, 160.0)
+                    Fisheye::new(IdealProjection::Equisolid, 200.0, 160.0)
                         .unwrap()
                         .with_orientation(turned)
                         .unwrap(),
                 ),
+            ),
+            (
+                "stereographic fisheye 180 deg",
+                Box::new(Fisheye::new(IdealProjection::Stereographic, 200.0, 180.0).unwrap()),
+            ),
+            (
+                "orthographic fisheye 180 deg",
+                Box::new(Fisheye::new(IdealProjection::Orthographic, 200.0, 180.0).unwrap()),
             ),
         ];
         let fc_e8 = Samples::parse(include_str!("../../../assets/fc-e8-samples.csv")).unwrap();
@@ -988,7 +996,7 @@ pub(crate) mod tests {
 #[cfg(test)]
 mod calibration {
     use super::*;
-    use crate::{Cylindrical, Fisheye, FisheyeProjection, Perspective, Samples, TableOptions};
+    use crate::{Cylindrical, Fisheye, IdealProjection, Perspective, Samples, TableOptions};
 
     /// For every cell of several views over the shipped tables whose 16 nodes are covered: the
     /// actual largest error of splining its positions, against the bound the nodes give and
@@ -1022,7 +1030,7 @@ mod calibration {
             ),
             (
                 "fisheye 185",
-                Box::new(Fisheye::new(FisheyeProjection::Equidistant, 250.0, 185.0).unwrap()),
+                Box::new(Fisheye::new(IdealProjection::Equidistant, 250.0, 185.0).unwrap()),
             ),
         ];
         let weights: [[f64; 4]; NODE_SPACING] =

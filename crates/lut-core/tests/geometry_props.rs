@@ -2,7 +2,7 @@
 //! pixel -> ray -> table -> pixel on a synthetic lens.
 
 use lut_core::{
-    Cylindrical, Equirectangular, Fisheye, FisheyeProjection, ImageSize, Orientation, Perspective,
+    Cylindrical, Equirectangular, Fisheye, IdealProjection, ImageSize, Orientation, Perspective,
     Ray, Sample, Samples, Table, TableOptions, View,
 };
 use nalgebra::Point2;
@@ -93,8 +93,19 @@ proptest! {
             let back = view.pixel(view.ray(p).unwrap()).unwrap();
             prop_assert!((back - p).norm() < 1e-6 * f64::from(w), "{p} -> {back}");
         }
-        for projection in [FisheyeProjection::Equidistant, FisheyeProjection::Equisolid] {
-            let view = Fisheye::new(projection, radius, fisheye_fov)
+        for projection in [
+            IdealProjection::Equidistant,
+            IdealProjection::Equisolid,
+            IdealProjection::Stereographic,
+            IdealProjection::Orthographic,
+        ] {
+            // The orthographic projection images to 90 degrees off its axis.
+            let fov = if projection == IdealProjection::Orthographic {
+                fisheye_fov.min(180.0)
+            } else {
+                fisheye_fov
+            };
+            let view = Fisheye::new(projection, radius, fov)
                 .unwrap()
                 .with_orientation(o)
                 .unwrap();

@@ -171,7 +171,7 @@ fn a_photo_of_another_size_is_refused() {
 /// `Map::new` on the CPU, and its corrected picture against `remap` through that map.
 #[test]
 fn the_gpu_maps_and_corrects_every_view_like_the_cpu() {
-    use lut_core::{Cylindrical, Equirectangular, Fisheye, FisheyeProjection, Mask, View};
+    use lut_core::{Cylindrical, Equirectangular, Fisheye, IdealProjection, Mask, View};
     let Some(gpu) = gpu() else { return };
     let turned = Orientation {
         yaw_deg: 25.0,
@@ -208,11 +208,24 @@ fn the_gpu_maps_and_corrects_every_view_like_the_cpu() {
         ),
         (
             "equidistant fisheye",
-            Box::new(Fisheye::new(FisheyeProjection::Equidistant, 250.0, 185.0).unwrap()),
+            Box::new(Fisheye::new(IdealProjection::Equidistant, 250.0, 185.0).unwrap()),
         ),
         (
             "equisolid fisheye",
-            Box::new(Fisheye::new(FisheyeProjection::Equisolid, 200.0, 160.0).unwrap()),
+            Box::new(Fisheye::new(IdealProjection::Equisolid, 200.0, 160.0).unwrap()),
+        ),
+        (
+            "stereographic fisheye",
+            Box::new(Fisheye::new(IdealProjection::Stereographic, 200.0, 190.0).unwrap()),
+        ),
+        (
+            "turned orthographic fisheye",
+            Box::new(
+                Fisheye::new(IdealProjection::Orthographic, 200.0, 180.0)
+                    .unwrap()
+                    .with_orientation(turned)
+                    .unwrap(),
+            ),
         ),
     ];
     let fc_e8 = include_str!("../../../assets/fc-e8-samples.csv");

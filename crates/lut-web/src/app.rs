@@ -2,13 +2,14 @@
 //! right, the photo with the outline of what the view shows; the controls above.
 
 use crate::files::{self, Opened};
-use crate::views::{ViewKind, ViewSettings};
+use crate::views;
 use crate::{assets, export, gpu, overlay};
 use eframe::egui::{self, Color32, Rect, Sense, Stroke, Vec2};
 use eframe::egui_wgpu::RenderState;
 use lut_core::measure::{DotLabel, FoundDot};
 use lut_core::target::{Target, TargetOptions};
 use lut_core::{Interpolation, Samples, Table, TableOptions};
+use lut_core::{Mask, ViewKind, ViewSettings};
 use std::sync::{Arc, Mutex};
 use web_time::Instant;
 
@@ -98,6 +99,8 @@ pub struct LutApp {
     demo: Option<Demo>,
     /// The view's settings; tests and the page's controls change them.
     pub settings: ViewSettings,
+    /// How the photo is sampled; tests and the page's controls change it.
+    pub interpolation: Interpolation,
     show_samples: bool,
     /// Photos opened alone are photos of the target (its dot layout), measured into the table
     /// that corrects them.
@@ -131,7 +134,8 @@ impl LutApp {
             lens: None,
             ready: None,
             demo: None,
-            settings: ViewSettings::default(),
+            settings: views::default_settings(),
+            interpolation: Interpolation::Bilinear,
             show_samples: false,
             measure_photos: false,
             target_grid: TargetGrid::default(),
@@ -176,13 +180,8 @@ impl LutApp {
         let (Some(ready), Some(photo)) = (&self.ready, &self.photo) else {
             return Err("no photo with a table that fits it is loaded".to_owned());
         };
-        let view = self.settings.view()?;
-        export::corrected_png(
-            &ready.table,
-            view.as_view(),
-            &photo.full,
-            self.settings.interpolation,
-        )
+        let view = views::page_view(&self.settings)?;
+        export::corrected_png(&ready.table, &view, &photo.full, self.interpolation)
     }
 
     /// Opens files as if they were dropped on the page (the photo first, then the table).
@@ -338,15 +337,11 @@ impl LutApp {
                         kind: ViewKind::Perspective,
                         fov_deg: 120.0,
                         radius_px: 200.0,
-                        width: 600,
-                        height: 400,
+                        size: Some((600, 400)),
                         ..self.settings
                     };
                 } else {
-                    self.settings = ViewSettings {
-                        interpolation: self.settings.interpolation,
-                        ..ViewSettings::default()
-                    };
+                    self.settings = views::default_settings();
                 }
                 self.notice = self.lens.as_ref().and_then(outliers_note);
                 self.prepare();
@@ -486,7 +481,7 @@ impl LutApp {
                     }
                 }
             });
-        let (w, h) = (self.settings.width, self.settings.height);
+        let (w, h) = views::canvas(&self.settings);
         let download = ui.add_enabled(
             self.ready.is_some(),
             egui::Button::new(format!("Download PNG ({w}x{h})")),
@@ -505,75 +500,70 @@ impl LutApp {
     fn view_row(&mut self, ui: &mut egui::Ui) {
         let s = &mut self.settings;
         egui::ComboBox::from_label("view")
-            .selected_text(s.kind.label())
+            .selected_text(views::label(s.kind))
             .show_ui(ui, |ui| {
                 for kind in ViewKind::ALL {
-                    ui.selectable_value(&mut s.kind, kind, kind.label());
+                    ui.selectable_value(&mut s.kind, kind, views::label(kind));
                 }
             });
-        s.fov_deg = s.fov_deg.min(s.kind.max_fov_deg());
-        let fov_name = if s.kind.has_radius() {
+        let max_fov = views::max_fov_deg(s.kind);
+        s.fov_deg = s.fov_deg.min(max_fov);
+        let fov_name = if !s.kind.is_panorama() {
             "FOV (deg)"
         } else {
             "horizontal FOV (deg)"
         };
         let fov = ui.add(
-            egui::Slider::new(&mut s.fov_deg, 1.0..=s.kind.max_fov_deg())
+            egui::Slider::new(&mut s.fov_deg, 1.0..=max_fov)
                 .text(fov_name)
                 .fixed_decimals(1),
         );
         self.fov_slider_rect = Some(fov.rect);
         ui.add_enabled(
-            s.kind.has_radius(),
+            !s.kind.is_panorama(),
             egui::Slider::new(&mut s.radius_px, 10.0..=2000.0)
                 .logarithmic(true)
                 .text("radius W (px)")
                 .fixed_decimals(0),
         );
         ui.label("canvas");
-        ui.add(
-            egui::DragValue::new(&mut s.width)
-                .range(16..=8192)
-                .suffix(" px"),
-        );
+        let (width, height) = s.size.get_or_insert(views::CANVAS);
+        ui.add(egui::DragValue::new(width).range(16..=8192).suffix(" px"));
         ui.label("x");
-        ui.add(
-            egui::DragValue::new(&mut s.height)
-                .range(16..=8192)
-                .suffix(" px"),
-        );
+        ui.add(egui::DragValue::new(height).range(16..=8192).suffix(" px"));
     }
 
     /// Where the view looks, its mask, the sampling and the sample points.
     fn orientation_row(&mut self, ui: &mut egui::Ui) {
         let s = &mut self.settings;
         ui.add(
-            egui::DragValue::new(&mut s.yaw_deg)
+            egui::DragValue::new(&mut s.orientation.yaw_deg)
                 .range(-180.0..=180.0)
                 .speed(0.5)
                 .prefix("yaw ")
                 .suffix("°"),
         );
         ui.add(
-            egui::DragValue::new(&mut s.pitch_deg)
+            egui::DragValue::new(&mut s.orientation.pitch_deg)
                 .range(-90.0..=90.0)
                 .speed(0.5)
                 .prefix("pitch ")
                 .suffix("°"),
         );
         if ui.button("look ahead").clicked() {
-            s.yaw_deg = 0.0;
-            s.pitch_deg = 0.0;
+            s.orientation = lut_core::Orientation::default();
         }
+        let mut circle = s.mask == Mask::Circle;
         ui.add_enabled(
-            s.kind.has_radius(),
-            egui::Checkbox::new(&mut s.circle_mask, "circle mask"),
+            !s.kind.is_panorama(),
+            egui::Checkbox::new(&mut circle, "circle mask"),
         );
+        s.mask = if circle { Mask::Circle } else { Mask::Full };
         egui::ComboBox::from_label("sampling")
-            .selected_text(interpolation_name(s.interpolation))
+            .selected_text(interpolation_name(self.interpolation))
             .show_ui(ui, |ui| {
                 for i in Interpolation::ALL {
-                    ui.selectable_value(&mut s.interpolation, i, interpolation_name(i));
+                    ui.selectable_value(&mut self.interpolation, i, interpolation_name(i));
                 }
             });
         ui.checkbox(&mut self.show_samples, "sample points");
@@ -644,35 +634,30 @@ impl LutApp {
     }
 
     fn corrected_view(&mut self, ui: &mut egui::Ui) {
-        let (w, h) = (
-            f64::from(self.settings.width),
-            f64::from(self.settings.height),
-        );
+        let (w, h) = views::canvas(&self.settings);
+        let (w, h) = (f64::from(w), f64::from(h));
         let rect = fit(ui.available_rect_before_wrap(), w / h);
         let response = ui.allocate_rect(rect, Sense::click_and_drag());
         self.view_rect = Some(rect);
         if response.dragged() {
             // Dragging moves the picture with the pointer: the camera turns the other way.
-            let deg_per_pixel = self.settings.view().map_or(0.0, |v| v.deg_per_pixel());
+            let deg_per_pixel =
+                views::page_view(&self.settings).map_or(0.0, |v| views::deg_per_pixel(&v));
             let deg_per_point = deg_per_pixel * w / f64::from(rect.width());
             let d = response.drag_delta();
-            let s = &mut self.settings;
-            s.yaw_deg = wrap_180(s.yaw_deg - f64::from(d.x) * deg_per_point);
-            s.pitch_deg = (s.pitch_deg + f64::from(d.y) * deg_per_point).clamp(-90.0, 90.0);
+            let o = &mut self.settings.orientation;
+            o.yaw_deg = wrap_180(o.yaw_deg - f64::from(d.x) * deg_per_point);
+            o.pitch_deg = (o.pitch_deg + f64::from(d.y) * deg_per_point).clamp(-90.0, 90.0);
         }
         if response.double_clicked() {
-            self.settings.yaw_deg = 0.0;
-            self.settings.pitch_deg = 0.0;
+            self.settings.orientation = lut_core::Orientation::default();
         }
         let painter = ui.painter_at(rect);
         painter.rect_filled(rect, 0.0, Color32::BLACK);
-        match (&self.ready, &self.photo, self.settings.view()) {
+        match (&self.ready, &self.photo, views::page_view(&self.settings)) {
             (Some(_), Some(photo), Ok(view)) if self.gpu.is_some() => {
-                let params = gpu::ViewParams::new(
-                    &view,
-                    photo.full.dimensions(),
-                    self.settings.interpolation,
-                );
+                let params =
+                    gpu::ViewParams::new(&view, photo.full.dimensions(), self.interpolation);
                 painter.add(eframe::egui_wgpu::Callback::new_paint_callback(
                     rect,
                     gpu::ViewCallback(params),
@@ -728,7 +713,7 @@ impl LutApp {
                     ((p.y + 0.5) / f64::from(ph)) as f32 * rect.height(),
                 )
         };
-        let (Some(ready), Ok(view)) = (&self.ready, self.settings.view()) else {
+        let (Some(ready), Ok(view)) = (&self.ready, views::page_view(&self.settings)) else {
             return;
         };
         let outlines = overlay::Outlines::new(&ready.table, &view);

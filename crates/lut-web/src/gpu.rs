@@ -3,7 +3,6 @@
 //! [`ViewUniforms`]), drawn by lut-core's `TABLE_WGSL` and `view.wgsl` inside egui through an
 //! `egui_wgpu` paint callback.
 
-use crate::views::PageView;
 use eframe::egui_wgpu::{self, RenderState, wgpu};
 use lut_core::{
     Interpolation, Table,
@@ -25,7 +24,11 @@ pub struct ViewParams {
 impl ViewParams {
     /// The uniforms for `view` of a `width x height` photo: the view as lut-core's shader
     /// formula has it, and the sampling.
-    pub fn new(view: &PageView, (width, height): (u32, u32), interpolation: Interpolation) -> Self {
+    pub fn new(
+        view: &lut_core::AnyView,
+        (width, height): (u32, u32),
+        interpolation: Interpolation,
+    ) -> Self {
         ViewParams {
             view: view
                 .as_view()

@@ -14,4 +14,3 @@ pub mod overlay;
 pub mod views;
 
 pub use app::{Demo, LutApp, TargetGrid};
-pub use views::{PageView, ViewKind, ViewSettings};

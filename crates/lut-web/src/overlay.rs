@@ -1,6 +1,5 @@
 //! What the photo side draws over the photo: where the view's edges land, through the table.
 
-use crate::views::PageView;
 use lut_core::{Table, View};
 use nalgebra::Point2;
 
@@ -16,8 +15,8 @@ pub struct Outlines {
 
 impl Outlines {
     /// The outlines of `view` on the photo that `table` is scaled to.
-    pub fn new(table: &Table, view: &PageView) -> Self {
-        let unmasked = view.unmasked();
+    pub fn new(table: &Table, view: &lut_core::AnyView) -> Self {
+        let unmasked = view.with_mask(lut_core::Mask::Full);
         let view = unmasked.as_view();
         let (cw, ch) = view.size();
         let c = Point2::new((f64::from(cw) - 1.0) / 2.0, (f64::from(ch) - 1.0) / 2.0);

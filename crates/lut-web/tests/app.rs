@@ -5,7 +5,8 @@
 use eframe::egui;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use lut_web::{Demo, LutApp, ViewKind};
+use lut_core::{IdealProjection, ViewKind};
+use lut_web::{Demo, LutApp};
 use std::path::{Path, PathBuf};
 
 fn harness() -> Harness<'static, LutApp> {
@@ -195,15 +196,19 @@ fn the_view_menu_draws_every_view_like_the_cpu_path() {
     // Through the menu, as a user picks it.
     harness.get_by_label("view").click();
     harness.run_ok();
-    harness.get_by_label(ViewKind::Cylindrical.label()).click();
+    harness
+        .get_by_label(lut_web::views::label(ViewKind::Cylindrical))
+        .click();
     harness.run_ok();
     assert_eq!(harness.state().settings.kind, ViewKind::Cylindrical);
     // Then each kind at a FOV only it can show (the Samyang sees about 180 degrees).
     for (kind, fov) in [
         (ViewKind::Cylindrical, 200.0),
         (ViewKind::Equirectangular, 190.0),
-        (ViewKind::FisheyeEquidistant, 185.0),
-        (ViewKind::FisheyeEquisolid, 185.0),
+        (ViewKind::Fisheye(IdealProjection::Equidistant), 185.0),
+        (ViewKind::Fisheye(IdealProjection::Equisolid), 185.0),
+        (ViewKind::Fisheye(IdealProjection::Stereographic), 185.0),
+        (ViewKind::Fisheye(IdealProjection::Orthographic), 180.0),
     ] {
         let settings = &mut harness.state_mut().settings;
         settings.kind = kind;
@@ -231,9 +236,9 @@ fn the_view_menu_draws_every_view_like_the_cpu_path() {
 fn area_sampling_draws_like_the_cpu_path() {
     let mut harness = harness();
     // A view drawn small: the photo is shrunk and area sampling filters it.
-    let settings = &mut harness.state_mut().settings;
-    settings.interpolation = lut_core::Interpolation::Area;
-    settings.radius_px = 60.0;
+    let app = harness.state_mut();
+    app.interpolation = lut_core::Interpolation::Area;
+    app.settings.radius_px = 60.0;
     harness.run_ok();
     assert_eq!(harness.state().error(), None);
     let gpu = view_pixels(&mut harness);
@@ -245,7 +250,7 @@ fn area_sampling_draws_like_the_cpu_path() {
     );
     assert!(luminance_spread(&gpu) > 20.0, "the area view looks blank");
     // Bilinear draws the same view with its moire: further from the CPU's area picture.
-    harness.state_mut().settings.interpolation = lut_core::Interpolation::Bilinear;
+    harness.state_mut().interpolation = lut_core::Interpolation::Bilinear;
     harness.run_ok();
     let bilinear = view_pixels(&mut harness);
     let from_bilinear = mean_difference(&bilinear, &cpu);

@@ -3,7 +3,9 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use image::{DynamicImage, Luma, LumaA, Pixel, Rgb, Rgba};
-use lut_core::{GpuCorrector, GpuRemapper, Image, Interpolation, Map, RemapOptions, Table, View};
+use lut_core::{
+    AnyView, GpuCorrector, GpuRemapper, Image, Interpolation, Map, RemapOptions, Table,
+};
 use std::collections::{HashMap, HashSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -30,7 +32,7 @@ const DEFAULT_JPEG_QUALITY: u8 = 90;
 /// The validated settings of one run.
 struct Settings {
     table: Table,
-    view: Box<dyn View>,
+    view: AnyView,
     interpolation: Interpolation,
     fill: [u8; 4],
     format: FormatArg,
@@ -542,7 +544,7 @@ fn correct_clip(
     video::correct(
         &video::Correction {
             table: &settings.table,
-            view: settings.view.as_ref(),
+            view: &settings.view,
             interpolation: settings.interpolation,
             fill: [r, g, b],
             max_pixels: settings.max_pixels,

@@ -10,7 +10,9 @@ pub mod path;
 
 use anyhow::{Context, Result, anyhow, bail};
 use image::Luma;
-use lut_core::{GpuRemapper, Image, Interpolation, Map, RemapOptions, Table, View, remap_into};
+use lut_core::{
+    AnyView, GpuRemapper, Image, Interpolation, Map, RemapOptions, Table, View, remap_into,
+};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -137,7 +139,7 @@ impl Clips {
 }
 
 /// The view of the flags turned (and zoomed) as `key` says.
-fn key_view(args: &ViewArgs, key: &path::Key) -> Result<Box<dyn View>> {
+fn key_view(args: &ViewArgs, key: &path::Key) -> Result<AnyView> {
     let mut args = args.clone();
     args.yaw = key.yaw;
     args.pitch = key.pitch;
@@ -242,7 +244,7 @@ pub fn correct(c: &Correction, input: &Path, output: &Path, reporter: &Reporter)
             (None, Some(path)) => {
                 let key = path.at(index as f64 * probe.frame_time());
                 let view = key_view(&c.clips.view, &key)?;
-                &*moving.insert(maps_of(view.as_ref())?)
+                &*moving.insert(maps_of(&view)?)
             }
             (None, None) => unreachable!("a view without a path is fixed"),
         };

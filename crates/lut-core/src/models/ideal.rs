@@ -32,6 +32,19 @@ impl IdealProjection {
         }
     }
 
+    /// The angle from the axis, radians, at `r / f = rho_over_f` (the inverse of
+    /// [`radius`](Self::radius)); `None` beyond what the projection images.
+    pub fn angle(self, rho_over_f: f64) -> Option<f64> {
+        let phi = match self {
+            IdealProjection::Equidistant => rho_over_f,
+            IdealProjection::Equisolid if rho_over_f <= 2.0 => 2.0 * (rho_over_f / 2.0).asin(),
+            IdealProjection::Stereographic => 2.0 * (rho_over_f / 2.0).atan(),
+            IdealProjection::Orthographic if rho_over_f <= 1.0 => rho_over_f.asin(),
+            IdealProjection::Equisolid | IdealProjection::Orthographic => return None,
+        };
+        (phi <= self.max_phi_rad()).then_some(phi)
+    }
+
     /// The largest phi the projection images, radians.
     pub fn max_phi_rad(self) -> f64 {
         match self {

@@ -7,7 +7,7 @@
 
 use crate::phi_limit::PHI_LIMIT_AZIMUTHS;
 use crate::table::Table;
-use crate::view::Mask;
+use crate::views::Mask;
 use nalgebra::Rotation3;
 
 /// WGSL declaring `Table`, `View`, `view_plane(view, pixel)` and `table_position(plane)`. The
@@ -112,6 +112,8 @@ pub(crate) enum ShaderViewKind {
     Equirectangular = 2,
     Equidistant = 3,
     Equisolid = 4,
+    Stereographic = 5,
+    Orthographic = 6,
 }
 
 impl ViewUniforms {

@@ -28,7 +28,8 @@ struct View {
                             // (longitude, latitude per pixel)
     radius: f32,            // W, pixels
     kind: u32,              // 0 perspective, 1 cylindrical, 2 equirectangular,
-                            // 3 equidistant fisheye, 4 equisolid fisheye
+                            // 3 equidistant, 4 equisolid, 5 stereographic and
+                            // 6 orthographic fisheye
     circle_mask: u32,       // 1: only the disc of radius W
     _pad0: u32,
     _pad1: u32,
@@ -70,6 +71,14 @@ fn view_direction(view: View, offset: vec2<f32>) -> vec4<f32> {
                 // 2 asin(r / 2), through atan2: some drivers' asin is good to 1e-4 only.
                 let s = 0.5 * r;
                 phi = 2.0 * atan2(s, sqrt(max(1.0 - s * s, 0.0)));
+            } else if view.kind == 5u {
+                phi = 2.0 * atan(0.5 * r);
+            } else if view.kind == 6u {
+                if r > 1.0 {
+                    return none;
+                }
+                // asin(r), through atan2 as above.
+                phi = atan2(r, sqrt(max(1.0 - r * r, 0.0)));
             }
             if phi > TABLE_PI {
                 return none;

@@ -9,11 +9,11 @@
 //! `lat = (cy - r) vfov / h` (equirectangular) or `tan lat = (cy - r) / sy` with
 //! `sy = (h / 2) / tan(vfov / 2)` (cylindrical), `(cx, cy) = ((w - 1) / 2, (h - 1) / 2)`.
 
+use super::{Frame, View, framed_view};
 use crate::error::{Error, Parameter, Result};
 use crate::ray::Ray;
 use crate::shader::{ShaderViewKind, ViewUniforms};
-use crate::view::{Mask, Orientation, View, canvas_centre, check_canvas, check_orientation};
-use nalgebra::{Point2, Rotation3, Vector3};
+use nalgebra::{Point2, Vector3};
 use std::f64::consts::FRAC_PI_2;
 
 /// How rows map to latitude.
@@ -25,16 +25,13 @@ enum Rows {
     Tangent,
 }
 
-/// What the two panoramas share: canvas, fields of view, orientation.
+/// What the two panoramas share: fields of view and the frame (never masked).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Panorama {
     rows: Rows,
     hfov_deg: f64,
     vfov_deg: f64,
-    width: u32,
-    height: u32,
-    orientation: Orientation,
-    rotation: Rotation3<f64>,
+    frame: Frame,
 }
 
 impl Panorama {
@@ -61,15 +58,11 @@ impl Panorama {
                 ),
             ));
         }
-        check_canvas(width, height)?;
         Ok(Panorama {
             rows,
             hfov_deg,
             vfov_deg,
-            width,
-            height,
-            orientation: Orientation::default(),
-            rotation: Rotation3::identity(),
+            frame: Frame::new(width, height)?,
         })
     }
 
@@ -108,17 +101,10 @@ impl Panorama {
         })
     }
 
-    fn with_orientation(mut self, orientation: Orientation) -> Result<Self> {
-        check_orientation(&orientation)?;
-        self.orientation = orientation;
-        self.rotation = orientation.rotation();
-        Ok(self)
-    }
-
     /// Vertical scale: radians of latitude per pixel (linear) or pixels per unit of
     /// `tan(latitude)` (tangent).
     fn vertical_scale(&self) -> f64 {
-        let h = f64::from(self.height);
+        let h = f64::from(self.frame.size().1);
         let half = self.vfov_deg.to_radians() / 2.0;
         match self.rows {
             Rows::Linear => self.vfov_deg.to_radians() / h,
@@ -129,24 +115,19 @@ impl Panorama {
     /// `View.scale` in the shader: longitude per pixel across, and latitude per pixel
     /// (equirectangular) or pixels per unit of `tan(latitude)` (cylindrical) down.
     fn shader_view(&self) -> ViewUniforms {
-        let across = self.hfov_deg.to_radians() / f64::from(self.width);
+        let across = self.hfov_deg.to_radians() / f64::from(self.frame.size().0);
         let kind = match self.rows {
             Rows::Linear => ShaderViewKind::Equirectangular,
             Rows::Tangent => ShaderViewKind::Cylindrical,
         };
-        ViewUniforms::new(
-            kind,
-            [across, self.vertical_scale()],
-            (self.width, self.height),
-            0.0,
-            Mask::Full,
-            &self.rotation,
-        )
+        self.frame
+            .uniforms(kind, [across, self.vertical_scale()], 0.0)
     }
 
     fn ray(&self, pixel: Point2<f64>) -> Option<Ray> {
-        let centre = canvas_centre(self.width, self.height);
-        let lon = (pixel.x - centre.x) * self.hfov_deg.to_radians() / f64::from(self.width);
+        let centre = self.frame.centre();
+        let width = f64::from(self.frame.size().0);
+        let lon = (pixel.x - centre.x) * self.hfov_deg.to_radians() / width;
         let lat = match self.rows {
             Rows::Linear => (centre.y - pixel.y) * self.vertical_scale(),
             Rows::Tangent => ((centre.y - pixel.y) / self.vertical_scale()).atan(),
@@ -156,14 +137,14 @@ impl Panorama {
         }
         let (sl, cl) = lat.sin_cos();
         let (so, co) = lon.sin_cos();
-        Ray::from_direction(&(self.rotation * Vector3::new(cl * so, -sl, cl * co)))
+        self.frame.lens_ray(&Vector3::new(cl * so, -sl, cl * co))
     }
 
     fn pixel(&self, ray: Ray) -> Option<Point2<f64>> {
-        let d = self.rotation.inverse() * ray.direction();
+        let d = self.frame.view_direction(ray);
         let lon = d.x.atan2(d.z);
         let lat = (-d.y).atan2(d.x.hypot(d.z));
-        let centre = canvas_centre(self.width, self.height);
+        let centre = self.frame.centre();
         let row = match self.rows {
             Rows::Linear => centre.y - lat / self.vertical_scale(),
             Rows::Tangent => {
@@ -174,7 +155,7 @@ impl Panorama {
             }
         };
         Some(Point2::new(
-            centre.x + lon * f64::from(self.width) / self.hfov_deg.to_radians(),
+            centre.x + lon * f64::from(self.frame.size().0) / self.hfov_deg.to_radians(),
             row,
         ))
     }
@@ -205,11 +186,6 @@ macro_rules! panorama_view {
                 Self::with_canvas(hfov_deg, vfov_deg, width, height)
             }
 
-            /// The same view, turned (yaw, pitch, roll as for [`Perspective`](crate::Perspective)).
-            pub fn with_orientation(self, orientation: Orientation) -> Result<Self> {
-                Ok($name(self.0.with_orientation(orientation)?))
-            }
-
             /// Horizontal field of view, degrees.
             pub fn hfov_deg(&self) -> f64 {
                 self.0.hfov_deg
@@ -219,16 +195,11 @@ macro_rules! panorama_view {
             pub fn vfov_deg(&self) -> f64 {
                 self.0.vfov_deg
             }
-
-            /// The orientation.
-            pub fn orientation(&self) -> Orientation {
-                self.0.orientation
-            }
         }
 
         impl View for $name {
             fn size(&self) -> (u32, u32) {
-                (self.0.width, self.0.height)
+                self.0.frame.size()
             }
             fn ray(&self, pixel: Point2<f64>) -> Option<Ray> {
                 self.0.ray(pixel)
@@ -256,10 +227,17 @@ pub struct Equirectangular(Panorama);
 
 panorama_view!(Cylindrical, Rows::Tangent, "cylindrical", "(0, 180)");
 panorama_view!(Equirectangular, Rows::Linear, "equirectangular", "(0, 180]");
+framed_view!(Cylindrical { 0.frame });
+framed_view!(Equirectangular { 0.frame });
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Orientation;
+
+    fn canvas_centre(w: u32, h: u32) -> Point2<f64> {
+        Frame::new(w, h).unwrap().centre()
+    }
 
     #[test]
     fn equirectangular_columns_and_rows_are_even_in_angle() {
