@@ -325,7 +325,7 @@ fn samples_flags_are_checked_with_the_flag_named() {
                 "--size",
                 "100x100",
             ],
-            "--circle 90 --fov 200: field of view 200 deg is outside (0, 180]",
+            "--fov 200: field of view 200 deg is outside (0, 180] for the Orthographic projection",
         ),
         (
             &["--size", "100x100"],

@@ -1,7 +1,7 @@
 //! Control points: rays that are not samples, located in a corrected view, and how far each
 //! lies from where a distortion-free view puts it (the report's appendix 3).
 
-use crate::error::{Error, Result, excerpt};
+use crate::error::{Error, Parameter, Result, excerpt};
 use crate::ray::Ray;
 use crate::samples::{csv_fields, data_lines, parse_number, ray_in_range};
 use crate::stats::ErrorSummary;
@@ -216,9 +216,10 @@ impl ControlReport {
                 .centre
                 .is_none_or(|c| c.x.is_finite() && c.y.is_finite()))
         {
-            return Err(Error::InvalidParameter(format!(
-                "control-point frame {frame:?} is not finite"
-            )));
+            return Err(Error::parameter(
+                Parameter::ControlFrame,
+                format!("control-point frame {frame:?} is not finite"),
+            ));
         }
         let origin = nalgebra::Vector2::new(frame.origin_px, frame.origin_px);
         let centre = frame.centre.unwrap_or(view.centre() + origin);

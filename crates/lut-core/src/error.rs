@@ -54,9 +54,19 @@ pub enum Error {
     /// The samples cannot support a table (too few, or all on one line).
     #[error("{0}")]
     InsufficientSamples(String),
-    /// A view, an option or a size is out of its range.
-    #[error("{0}")]
-    InvalidParameter(String),
+    /// A sample made in code (not read from text, so with no line to name) is unusable.
+    #[error("the sample for phi {phi_deg} deg, theta {theta_deg} deg: {message}")]
+    Sample {
+        /// Its ray, degrees.
+        phi_deg: f64,
+        /// Its ray's azimuth, degrees.
+        theta_deg: f64,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A leave-one-out report was given with samples other than the ones it was made of.
+    #[error("the report is of other samples than the ones given")]
+    ReportMismatch,
     /// A parameter that a front end sets (a view's field of view, radius or canvas, a table's
     /// options) is out of its range: which one, so that the front end can name its own flag or
     /// control, and what is wrong with it (the value and the range it must be in).
@@ -116,6 +126,32 @@ pub enum Parameter {
     Page,
     /// A rendered photo's rays per pixel side ([`Rig::render`](crate::rig::Rig::render)).
     Supersampling,
+    /// A lens model's focal length, pixels.
+    FocalLength,
+    /// A lens model's principal point (or centre) and skew.
+    PrincipalPoint,
+    /// A lens model's distortion coefficients (their values or their number).
+    Distortion,
+    /// A unified or double-sphere model's `xi`.
+    Xi,
+    /// A double-sphere or extended unified model's `alpha`.
+    Alpha,
+    /// An extended unified model's `beta`.
+    Beta,
+    /// The largest `phi` a lens model is taken to image, or the limit by azimuth
+    /// ([`PhiLimit`](crate::PhiLimit)).
+    ModelLimit,
+    /// An ideal lens' image circle diameter, pixels.
+    ImageCircle,
+    /// A samples file's image size.
+    ImageSize,
+    /// The steps of a grid of sample rays, degrees.
+    GridStep,
+    /// The accuracy samples from a model are refined to
+    /// ([`Fidelity`](crate::models::Fidelity)).
+    Fidelity,
+    /// A control-point file's pixel frame ([`ControlFrame`](crate::control::ControlFrame)).
+    ControlFrame,
 }
 
 /// `Result` with the [`Error`] of this crate.

@@ -3,7 +3,7 @@
 //! A model's samples carry it ([`crate::model_samples`]), and the table built from them covers
 //! no ray beyond it.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::ray::Ray;
 
 /// How far beyond its [`PhiLimit`] a sample may lie, radians.
@@ -32,10 +32,13 @@ impl PhiLimit {
         for (k, v) in rad.iter_mut().enumerate() {
             *v = phi_rad((k as f64).to_radians());
             if !(*v > 0.0 && *v < std::f64::consts::PI) {
-                return Err(Error::InvalidParameter(format!(
-                    "the phi limit at theta {k} deg, {} deg, is outside (0, 180)",
-                    v.to_degrees()
-                )));
+                return Err(Error::parameter(
+                    Parameter::ModelLimit,
+                    format!(
+                        "the phi limit at theta {k} deg, {} deg, is outside (0, 180)",
+                        v.to_degrees()
+                    ),
+                ));
             }
         }
         Ok(PhiLimit { rad })
@@ -47,10 +50,13 @@ impl PhiLimit {
         match deg.len() {
             1 => Self::from_fn(|_| deg[0].to_radians()),
             PHI_LIMIT_AZIMUTHS => Self::from_fn(|theta| deg[azimuth_index(theta)].to_radians()),
-            n => Err(Error::InvalidParameter(format!(
-                "a phi limit has 1 value or {PHI_LIMIT_AZIMUTHS} (one a degree of azimuth), not \
-                 {n}"
-            ))),
+            n => Err(Error::parameter(
+                Parameter::ModelLimit,
+                format!(
+                    "a phi limit has 1 value or {PHI_LIMIT_AZIMUTHS} (one a degree of azimuth), \
+                     not {n}"
+                ),
+            )),
         }
     }
 

@@ -139,9 +139,7 @@ impl Table {
                 .zip(samples.as_slice())
                 .all(|(check, sample)| check.sample == *sample);
         if !same {
-            return Err(Error::InvalidParameter(
-                "the report is of other samples than the ones given".into(),
-            ));
+            return Err(Error::ReportMismatch);
         }
         let outliers: Vec<usize> = match options.outliers {
             OutlierPolicy::Exclude => (0..samples.len())

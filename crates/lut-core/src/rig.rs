@@ -583,9 +583,10 @@ impl<'a> Inverter<'a> {
             },
         };
         let px = inverter.project(Vector2::zeros()).ok_or_else(|| {
-            Error::InvalidParameter(format!(
-                "the lens model {lens:?} images no pixel for the ray on its axis"
-            ))
+            Error::parameter(
+                Parameter::ModelLimit,
+                format!("the lens model {lens:?} images no pixel for the ray on its axis"),
+            )
         })?;
         inverter.axis.px = px;
         if let Some(m) = inverter.inverse_jacobian(&inverter.axis) {

@@ -1,7 +1,7 @@
 //! Measured samples: rays with the pixel where each lands, and their file formats
 //! (METHOD.md section 3).
 
-use crate::error::{Error, Line, Result, excerpt};
+use crate::error::{Error, Line, Parameter, Result, excerpt};
 use crate::phi_limit::PhiLimit;
 use crate::ray::Ray;
 use nalgebra::Point2;
@@ -62,11 +62,11 @@ impl Sample {
     fn error(&self, message: String) -> Error {
         match self.line {
             Some(line) => Error::parse(line, message),
-            None => Error::InvalidParameter(format!(
-                "the sample for phi {} deg, theta {} deg: {message}",
-                self.ray.phi_deg(),
-                self.ray.theta_deg()
-            )),
+            None => Error::Sample {
+                phi_deg: self.ray.phi_deg(),
+                theta_deg: self.ray.theta_deg(),
+                message,
+            },
         }
     }
 }
@@ -104,9 +104,10 @@ impl Samples {
                 && size.width.is_finite()
                 && size.height.is_finite())
         {
-            return Err(Error::InvalidParameter(format!(
-                "image size {size} must be positive"
-            )));
+            return Err(Error::parameter(
+                Parameter::ImageSize,
+                format!("image size {size} must be positive"),
+            ));
         }
         for s in &rows {
             check_sample(s, image_size)?;

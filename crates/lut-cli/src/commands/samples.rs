@@ -3,7 +3,7 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use lut_core::{
-    ImageSize, Table, TableOptions,
+    ImageSize, Parameter, Table, TableOptions,
     models::{
         ExtendedUnified, Fidelity, Ideal, IdealProjection, Intrinsics, LensModel, OCam,
         OpenCvPinhole, SampleGrid, faithful_samples, model_agreement, model_samples,
@@ -68,17 +68,12 @@ pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
                 );
             };
             (
-                model_from_flags(kind, args, size)?,
+                model_from_flags(kind, args, size).map_err(|e| flagged(e, args))?,
                 size,
                 format!("--model {}", kind.name()),
             )
         }
     };
-    if let Some(m) = args.max_phi
-        && !(m > 0.0 && m <= 180.0)
-    {
-        bail!("--max-phi {m}: expected degrees in (0, 180]");
-    }
     let image = ImageSize::new(size.0, size.1);
     let model = model.as_ref();
     let fidelity = Fidelity::default();
@@ -88,7 +83,9 @@ pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
                 max_phi_deg: args.max_phi,
                 ..grid
             };
-            let samples = model_samples(model, image, &grid).with_context(|| source.clone())?;
+            let samples = model_samples(model, image, &grid)
+                .map_err(|e| flagged(e.into(), args))
+                .with_context(|| source.clone())?;
             let table = Table::from_samples(&samples, &TableOptions::default())
                 .with_context(|| source.clone())?;
             let agreement = model_agreement(model, image, args.max_phi, &table);
@@ -100,6 +97,7 @@ pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
         }
         None => {
             let (samples, agreement) = faithful_samples(model, image, args.max_phi, &fidelity)
+                .map_err(|e| flagged(e.into(), args))
                 .with_context(|| source.clone())?;
             (
                 samples,
@@ -156,6 +154,31 @@ pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
+/// An error of the model or of its samples, prefixed with the flag (and its value) of the
+/// parameter it names, when a flag gave that parameter.
+fn flagged(e: anyhow::Error, args: &SamplesArgs) -> anyhow::Error {
+    let Some(lut_core::Error::Parameter { parameter, .. }) = e.downcast_ref() else {
+        return e;
+    };
+    let number = |v: Option<f64>| v.map(|v| v.to_string());
+    let (flag, value) = match parameter {
+        Parameter::FocalLength => ("--focal", args.focal.clone()),
+        Parameter::PrincipalPoint => ("--centre", args.centre.clone()),
+        Parameter::Xi => ("--xi", number(args.xi)),
+        Parameter::Alpha => ("--alpha", number(args.alpha)),
+        Parameter::Beta => ("--beta", number(args.beta)),
+        Parameter::ImageCircle => ("--circle", number(args.circle)),
+        Parameter::FieldOfView => ("--fov", number(args.fov)),
+        Parameter::GridStep => ("--step", args.step.clone()),
+        Parameter::MaxPhi => ("--max-phi", number(args.max_phi)),
+        _ => return e,
+    };
+    match value {
+        Some(value) => anyhow!("{flag} {value}: {e}"),
+        None => e,
+    }
+}
+
 /// A distance in pixels to a ten-thousandth.
 fn px(distance: f64) -> String {
     format!("{distance:.4}")
@@ -167,12 +190,12 @@ fn parse_step(text: &str) -> Result<SampleGrid> {
         .split_once(['x', 'X'])
         .and_then(|(p, t)| Some((p.trim().parse::<f64>().ok()?, t.trim().parse::<f64>().ok()?)));
     match parsed {
-        Some((p, t)) if p > 0.0 && t > 0.0 && p.is_finite() && t.is_finite() => Ok(SampleGrid {
+        Some((p, t)) if p.is_finite() && t.is_finite() => Ok(SampleGrid {
             phi_step_deg: p,
             theta_step_deg: t,
             max_phi_deg: None,
         }),
-        _ => bail!("--step {text}: expected PHI_DEGxTHETA_DEG with positive steps, e.g. 5x10"),
+        _ => bail!("--step {text}: expected PHI_DEGxTHETA_DEG, e.g. 5x10"),
     }
 }
 
@@ -356,10 +379,12 @@ impl<'a> Parameters<'a> {
                 }
                 Ok(Box::new(Ideal::new(projection, fx, self.centre)?))
             }
-            (None, Some(d), Some(fov)) => Ok(Box::new(
-                Ideal::from_image_circle(projection, d, fov, self.centre)
-                    .map_err(|e| anyhow!("--circle {d} --fov {fov}: {e}"))?,
-            )),
+            (None, Some(d), Some(fov)) => Ok(Box::new(Ideal::from_image_circle(
+                projection,
+                d,
+                fov,
+                self.centre,
+            )?)),
             _ => bail!("--model {} needs --focal, or --circle and --fov", self.name),
         }
     }

@@ -9,7 +9,7 @@
 //! ```
 
 use super::{Intrinsics, LensModel, direction};
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::ray::Ray;
 use nalgebra::Point2;
 
@@ -25,10 +25,17 @@ impl DoubleSphere {
     /// The model with `intrinsics`, `xi` (finite) and `alpha` in [0, 1].
     pub fn new(intrinsics: Intrinsics, xi: f64, alpha: f64) -> Result<Self> {
         intrinsics.check()?;
-        if !xi.is_finite() || !(0.0..=1.0).contains(&alpha) {
-            return Err(Error::InvalidParameter(format!(
-                "double sphere xi = {xi} must be finite and alpha = {alpha} in [0, 1]"
-            )));
+        if !xi.is_finite() {
+            return Err(Error::parameter(
+                Parameter::Xi,
+                format!("double sphere xi = {xi} must be finite"),
+            ));
+        }
+        if !(0.0..=1.0).contains(&alpha) {
+            return Err(Error::parameter(
+                Parameter::Alpha,
+                format!("double sphere alpha = {alpha} must be in [0, 1]"),
+            ));
         }
         Ok(DoubleSphere {
             intrinsics,

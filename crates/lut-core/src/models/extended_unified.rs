@@ -12,7 +12,7 @@
 //! walk and refined by bisection on the derivative's sign), or the denominator reaches 0.
 
 use super::{Intrinsics, LensModel, direction};
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::ray::Ray;
 use nalgebra::Point2;
 use std::f64::consts::PI;
@@ -30,10 +30,17 @@ impl ExtendedUnified {
     /// The model with `intrinsics`, `alpha` in [0, 1] and `beta > 0`.
     pub fn new(intrinsics: Intrinsics, alpha: f64, beta: f64) -> Result<Self> {
         intrinsics.check()?;
-        if !((0.0..=1.0).contains(&alpha) && beta > 0.0 && beta.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "EUCM alpha = {alpha} must be in [0, 1] and beta = {beta} positive"
-            )));
+        if !(0.0..=1.0).contains(&alpha) {
+            return Err(Error::parameter(
+                Parameter::Alpha,
+                format!("EUCM alpha = {alpha} must be in [0, 1]"),
+            ));
+        }
+        if !(beta > 0.0 && beta.is_finite()) {
+            return Err(Error::parameter(
+                Parameter::Beta,
+                format!("EUCM beta = {beta} must be positive"),
+            ));
         }
         let mut model = ExtendedUnified {
             intrinsics,

@@ -2,7 +2,7 @@
 //! centre depends only on `phi`, in the direction `theta` (counter-clockwise, y up).
 
 use super::LensModel;
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::ray::Ray;
 use nalgebra::Point2;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -69,15 +69,16 @@ impl Ideal {
     /// A lens of focal length `focal_px` with its axis at `centre`.
     pub fn new(projection: IdealProjection, focal_px: f64, centre: Point2<f64>) -> Result<Self> {
         if !(focal_px > 0.0 && focal_px.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "focal length {focal_px} px must be positive"
-            )));
+            return Err(Error::parameter(
+                Parameter::FocalLength,
+                format!("focal length {focal_px} px must be positive"),
+            ));
         }
         if !(centre.x.is_finite() && centre.y.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "centre ({}, {}) must be finite",
-                centre.x, centre.y
-            )));
+            return Err(Error::parameter(
+                Parameter::PrincipalPoint,
+                format!("centre ({}, {}) must be finite", centre.x, centre.y),
+            ));
         }
         Ok(Ideal {
             projection,
@@ -98,15 +99,20 @@ impl Ideal {
     ) -> Result<Self> {
         let half = fov_deg.to_radians() / 2.0;
         if !(half > 0.0 && half <= projection.max_phi_rad() + 1e-12) {
-            return Err(Error::InvalidParameter(format!(
-                "field of view {fov_deg} deg is outside (0, {}] for the {projection:?} projection",
-                (2.0 * projection.max_phi_rad()).to_degrees().round()
-            )));
+            return Err(Error::parameter(
+                Parameter::FieldOfView,
+                format!(
+                    "field of view {fov_deg} deg is outside (0, {}] for the {projection:?} \
+                     projection",
+                    (2.0 * projection.max_phi_rad()).to_degrees().round()
+                ),
+            ));
         }
         if !(diameter_px > 0.0 && diameter_px.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "image circle diameter {diameter_px} px must be positive"
-            )));
+            return Err(Error::parameter(
+                Parameter::ImageCircle,
+                format!("image circle diameter {diameter_px} px must be positive"),
+            ));
         }
         let half = half.min(projection.max_phi_rad());
         let lens = Self::new(

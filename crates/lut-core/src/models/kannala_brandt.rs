@@ -7,7 +7,7 @@
 //! model intends (as Kalibr and Basalt do).
 
 use super::{Intrinsics, LensModel, check_finite, direction, unit_in_plane};
-use crate::error::Result;
+use crate::error::{Parameter, Result};
 use crate::ray::Ray;
 use nalgebra::Point2;
 use std::f64::consts::PI;
@@ -24,7 +24,11 @@ impl KannalaBrandt {
     /// (its skew, as a fraction of fx) is `intrinsics.skew / fx`.
     pub fn new(intrinsics: Intrinsics, k: [f64; 4]) -> Result<Self> {
         intrinsics.check()?;
-        check_finite("Kannala-Brandt coefficients k1..k4", &k)?;
+        check_finite(
+            Parameter::Distortion,
+            "Kannala-Brandt coefficients k1..k4",
+            &k,
+        )?;
         Ok(KannalaBrandt { intrinsics, k })
     }
 }

@@ -26,7 +26,7 @@ pub use sampling::{
 };
 pub use unified::Unified;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::ray::Ray;
 use nalgebra::Point2;
 
@@ -55,10 +55,13 @@ impl Capped {
     /// `model` up to `max_phi_rad`, which must be in (0, pi].
     pub fn new(model: Box<dyn LensModel>, max_phi_rad: f64) -> Result<Self> {
         if !(max_phi_rad > 0.0 && max_phi_rad <= std::f64::consts::PI) {
-            return Err(Error::InvalidParameter(format!(
-                "a model's limit of {} deg is outside (0, 180]",
-                max_phi_rad.to_degrees()
-            )));
+            return Err(Error::parameter(
+                Parameter::ModelLimit,
+                format!(
+                    "a model's limit of {} deg is outside (0, 180]",
+                    max_phi_rad.to_degrees()
+                ),
+            ));
         }
         Ok(Capped { model, max_phi_rad })
     }
@@ -107,16 +110,22 @@ impl Intrinsics {
     /// Fails unless the focal lengths are positive and everything is finite.
     pub fn check(&self) -> Result<()> {
         if !(self.fx > 0.0 && self.fy > 0.0 && self.fx.is_finite() && self.fy.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "focal lengths fx = {}, fy = {} px must be positive",
-                self.fx, self.fy
-            )));
+            return Err(Error::parameter(
+                Parameter::FocalLength,
+                format!(
+                    "focal lengths fx = {}, fy = {} px must be positive",
+                    self.fx, self.fy
+                ),
+            ));
         }
         if ![self.cx, self.cy, self.skew].iter().all(|v| v.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "principal point ({}, {}) and skew {} must be finite",
-                self.cx, self.cy, self.skew
-            )));
+            return Err(Error::parameter(
+                Parameter::PrincipalPoint,
+                format!(
+                    "principal point ({}, {}) and skew {} must be finite",
+                    self.cx, self.cy, self.skew
+                ),
+            ));
         }
         Ok(())
     }
@@ -127,14 +136,15 @@ impl Intrinsics {
     }
 }
 
-/// Fails unless every value is finite; `what` names them.
-pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<()> {
+/// Fails unless every value is finite; `what` names them, `parameter` says what they are.
+pub(crate) fn check_finite(parameter: Parameter, what: &str, values: &[f64]) -> Result<()> {
     if values.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
-        Err(Error::InvalidParameter(format!(
-            "{what} {values:?} must be finite"
-        )))
+        Err(Error::parameter(
+            parameter,
+            format!("{what} {values:?} must be finite"),
+        ))
     }
 }
 
@@ -148,4 +158,71 @@ pub(crate) fn direction(ray: Ray) -> (f64, f64, f64) {
 pub(crate) fn unit_in_plane(x: f64, y: f64) -> (f64, f64) {
     let r = x.hypot(y);
     if r == 0.0 { (0.0, 0.0) } else { (x / r, y / r) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ImageSize;
+
+    /// A model's bad parameters say which parameter they are, so that a front end names its own
+    /// flag without repeating the checks.
+    #[test]
+    fn errors_name_their_parameter() {
+        fn which<T>(r: Result<T>) -> Parameter {
+            match r.map(|_| ()).unwrap_err() {
+                Error::Parameter { parameter, .. } => parameter,
+                e => panic!("not a parameter error: {e}"),
+            }
+        }
+        let good = Intrinsics::new(300.0, 300.0, 50.0, 50.0);
+        let bad_focal = Intrinsics::new(0.0, 300.0, 50.0, 50.0);
+        let bad_centre = Intrinsics::new(300.0, 300.0, f64::NAN, 50.0);
+        assert_eq!(
+            which(Unified::new(bad_focal, 1.0, [0.0; 2], [0.0; 2])),
+            Parameter::FocalLength
+        );
+        assert_eq!(
+            which(DoubleSphere::new(bad_centre, 0.0, 0.5)),
+            Parameter::PrincipalPoint
+        );
+        assert_eq!(
+            which(Unified::new(good, -1.0, [0.0; 2], [0.0; 2])),
+            Parameter::Xi
+        );
+        assert_eq!(which(DoubleSphere::new(good, f64::NAN, 0.5)), Parameter::Xi);
+        assert_eq!(which(DoubleSphere::new(good, 0.0, 1.5)), Parameter::Alpha);
+        assert_eq!(which(ExtendedUnified::new(good, 0.5, 0.0)), Parameter::Beta);
+        assert_eq!(
+            which(KannalaBrandt::new(good, [f64::INFINITY, 0.0, 0.0, 0.0])),
+            Parameter::Distortion
+        );
+        let centre = nalgebra::Point2::new(50.0, 50.0);
+        let circle = |d, fov| Ideal::from_image_circle(IdealProjection::Equisolid, d, fov, centre);
+        assert_eq!(which(circle(-1.0, 180.0)), Parameter::ImageCircle);
+        assert_eq!(which(circle(100.0, 400.0)), Parameter::FieldOfView);
+        let lens = Ideal::new(IdealProjection::Equidistant, 30.0, centre).unwrap();
+        assert_eq!(
+            which(Capped::new(Box::new(lens), 4.0)),
+            Parameter::ModelLimit
+        );
+        let grid = |phi_step_deg, max_phi_deg| SampleGrid {
+            phi_step_deg,
+            theta_step_deg: 10.0,
+            max_phi_deg,
+        };
+        let image = ImageSize::new(100, 100);
+        assert_eq!(
+            which(model_samples(&lens, image, &grid(0.0, None))),
+            Parameter::GridStep
+        );
+        assert_eq!(
+            which(model_samples(&lens, image, &grid(5.0, Some(200.0)))),
+            Parameter::MaxPhi
+        );
+        assert_eq!(
+            which(crate::PhiLimit::from_degrees(&[1.0, 2.0])),
+            Parameter::ModelLimit
+        );
+    }
 }

@@ -18,7 +18,7 @@
 //! convention"); the MATLAB toolbox's own `ocam_model.xc, yc` count from 1.
 
 use super::{LensModel, check_finite, direction};
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::ray::Ray;
 use nalgebra::Point2;
 use std::f64::consts::PI;
@@ -37,13 +37,22 @@ impl OCam {
     /// for none).
     pub fn new(invpol: Vec<f64>, centre: Point2<f64>, affine: [f64; 3]) -> Result<Self> {
         if invpol.is_empty() {
-            return Err(Error::InvalidParameter(
+            return Err(Error::parameter(
+                Parameter::Distortion,
                 "the OCamCalib polynomial needs at least one coefficient".into(),
             ));
         }
-        check_finite("OCamCalib polynomial", &invpol)?;
-        check_finite("OCamCalib centre", &[centre.x, centre.y])?;
-        check_finite("OCamCalib affine parameters c, d, e", &affine)?;
+        check_finite(Parameter::Distortion, "OCamCalib polynomial", &invpol)?;
+        check_finite(
+            Parameter::PrincipalPoint,
+            "OCamCalib centre",
+            &[centre.x, centre.y],
+        )?;
+        check_finite(
+            Parameter::Distortion,
+            "OCamCalib affine parameters c, d, e",
+            &affine,
+        )?;
         Ok(OCam {
             invpol,
             centre,

@@ -12,7 +12,7 @@
 //! A pinhole camera sees only rays in front of it (phi < 90 degrees).
 
 use super::{Intrinsics, LensModel, check_finite, direction};
-use crate::error::Result;
+use crate::error::{Parameter, Result};
 use crate::ray::Ray;
 use nalgebra::Point2;
 use std::f64::consts::FRAC_PI_2;
@@ -33,9 +33,9 @@ impl OpenCvPinhole {
     /// are 0.
     pub fn new(intrinsics: Intrinsics, k: [f64; 6], p: [f64; 2], s: [f64; 4]) -> Result<Self> {
         intrinsics.check()?;
-        check_finite("radial coefficients k1..k6", &k)?;
-        check_finite("tangential coefficients p1, p2", &p)?;
-        check_finite("thin-prism coefficients s1..s4", &s)?;
+        check_finite(Parameter::Distortion, "radial coefficients k1..k6", &k)?;
+        check_finite(Parameter::Distortion, "tangential coefficients p1, p2", &p)?;
+        check_finite(Parameter::Distortion, "thin-prism coefficients s1..s4", &s)?;
         Ok(OpenCvPinhole {
             intrinsics,
             k,
@@ -48,10 +48,13 @@ impl OpenCvPinhole {
     /// with a tilted sensor is not supported).
     pub fn from_opencv(intrinsics: Intrinsics, d: &[f64]) -> Result<Self> {
         if ![4, 5, 8, 12].contains(&d.len()) {
-            return Err(crate::Error::InvalidParameter(format!(
-                "OpenCV's pinhole model takes 4, 5, 8 or 12 distortion coefficients, not {}",
-                d.len()
-            )));
+            return Err(crate::Error::parameter(
+                Parameter::Distortion,
+                format!(
+                    "OpenCV's pinhole model takes 4, 5, 8 or 12 distortion coefficients, not {}",
+                    d.len()
+                ),
+            ));
         }
         let at = |i: usize| d.get(i).copied().unwrap_or(0.0);
         Self::new(

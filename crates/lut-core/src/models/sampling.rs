@@ -3,7 +3,7 @@
 //! the model to a stated accuracy ([`faithful_samples`], checked by [`model_agreement`]).
 
 use super::LensModel;
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::parallel::map_range;
 use crate::phi_limit::PhiLimit;
 use crate::ray::Ray;
@@ -125,25 +125,30 @@ pub fn model_samples<M: LensModel + ?Sized>(
         max_phi_deg,
     } = *grid;
     if !(phi_step_deg > 0.0 && theta_step_deg > 0.0 && phi_step_deg.is_finite()) {
-        return Err(Error::InvalidParameter(format!(
-            "grid steps phi {phi_step_deg} x theta {theta_step_deg} deg must be positive"
-        )));
+        return Err(Error::parameter(
+            Parameter::GridStep,
+            format!("grid steps phi {phi_step_deg} x theta {theta_step_deg} deg must be positive"),
+        ));
     }
     if let Some(m) = max_phi_deg
         && !(m > 0.0 && m <= 180.0)
     {
-        return Err(Error::InvalidParameter(format!(
-            "largest phi {m} deg is outside (0, 180]"
-        )));
+        return Err(Error::parameter(
+            Parameter::MaxPhi,
+            format!("largest phi {m} deg is outside (0, 180]"),
+        ));
     }
     let limit_rad = sampling_limit_rad(model, max_phi_deg);
     let rings = (limit_rad.to_degrees() / phi_step_deg).floor() as usize + 1;
     let columns = (360.0 / theta_step_deg).ceil() as usize;
     if rings.saturating_mul(columns) > 1_000_000 {
-        return Err(Error::InvalidParameter(format!(
-            "grid steps phi {phi_step_deg} x theta {theta_step_deg} deg give more than a million \
-             rays"
-        )));
+        return Err(Error::parameter(
+            Parameter::GridStep,
+            format!(
+                "grid steps phi {phi_step_deg} x theta {theta_step_deg} deg give more than a \
+                 million rays"
+            ),
+        ));
     }
     let mut rows = Vec::new();
     for j in 0..columns {
@@ -528,10 +533,13 @@ pub fn faithful_samples<M: LensModel + ?Sized>(
     fidelity: &Fidelity,
 ) -> Result<(Samples, ModelAgreement)> {
     if !(fidelity.rms_px > 0.0 && fidelity.max_px > 0.0) {
-        return Err(Error::InvalidParameter(format!(
-            "the accuracy {} px RMS, {} px max must be positive",
-            fidelity.rms_px, fidelity.max_px
-        )));
+        return Err(Error::parameter(
+            Parameter::Fidelity,
+            format!(
+                "the accuracy {} px RMS, {} px max must be positive",
+                fidelity.rms_px, fidelity.max_px
+            ),
+        ));
     }
     let grid = SampleGrid {
         max_phi_deg,

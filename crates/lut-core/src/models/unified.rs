@@ -8,7 +8,7 @@
 
 use super::opencv::tangential;
 use super::{Intrinsics, LensModel, check_finite, direction};
-use crate::error::{Error, Result};
+use crate::error::{Error, Parameter, Result};
 use crate::ray::Ray;
 use nalgebra::Point2;
 
@@ -27,12 +27,13 @@ impl Unified {
     pub fn new(intrinsics: Intrinsics, xi: f64, k: [f64; 2], p: [f64; 2]) -> Result<Self> {
         intrinsics.check()?;
         if !(xi >= 0.0 && xi.is_finite()) {
-            return Err(Error::InvalidParameter(format!(
-                "xi = {xi} must be at least 0"
-            )));
+            return Err(Error::parameter(
+                Parameter::Xi,
+                format!("xi = {xi} must be at least 0"),
+            ));
         }
-        check_finite("radial coefficients k1, k2", &k)?;
-        check_finite("tangential coefficients p1, p2", &p)?;
+        check_finite(Parameter::Distortion, "radial coefficients k1, k2", &k)?;
+        check_finite(Parameter::Distortion, "tangential coefficients p1, p2", &p)?;
         Ok(Unified {
             intrinsics,
             xi,

@@ -113,7 +113,7 @@ impl ResidualField {
         // Validated samples are finite and within (-pi, pi), and positions are snapped away from
         // spade's underflow limit, so this refusal is for samples that skipped validation.
         let mut triangulation = Delaunay::bulk_load_stable(nodes).map_err(|e| {
-            Error::InvalidParameter(format!("the samples cannot be triangulated: {e:?}"))
+            Error::InsufficientSamples(format!("the samples cannot be triangulated: {e:?}"))
         })?;
         let gradients: Vec<[[f64; 2]; 2]> = {
             let nn = triangulation.natural_neighbor();
