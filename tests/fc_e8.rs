@@ -1,7 +1,8 @@
 //! The report's own data: the Nikon FC-E8 samples of appendix 1.
 
 use crate::util::asset_text;
-use lut_core::{CheckReport, Samples, Smoothing, SmoothingReason, Table, TableOptions};
+use lut_core::check::CheckReport;
+use lut_core::{Samples, Smoothing, SmoothingReason, Table, TableOptions};
 
 fn report_with(smoothing: Smoothing) -> CheckReport {
     let samples = Samples::parse(&asset_text("fc-e8-samples.csv")).unwrap();

@@ -6,7 +6,7 @@
 use libfuzzer_sys::fuzz_target;
 use lut_core::{
     Perspective,
-    control::{ControlFrame, ControlReport, parse_control_points},
+    check::control::{ControlFrame, ControlReport, parse_control_points},
 };
 
 fuzz_target!(|text: &str| {

@@ -218,7 +218,7 @@ fn fuzz_rays_and_control_points() {
         if let Ok(rays) = lut_core::parse_rays(&text) {
             assert!(rays.iter().all(|r| r.ray.phi_rad.is_finite()));
         }
-        let _ = lut_core::control::parse_control_points(&text);
+        let _ = lut_core::check::control::parse_control_points(&text);
     });
 }
 

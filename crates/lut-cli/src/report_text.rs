@@ -2,10 +2,8 @@
 //! error summaries, and numbers as short as the files' own.
 
 use anyhow::Result;
-use lut_core::{
-    CheckReport, ErrorSummary, SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, SampleCheck,
-    SmoothingChoice, SmoothingReason,
-};
+use lut_core::check::{CheckReport, ErrorSummary, SampleCheck};
+use lut_core::{SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, SmoothingChoice, SmoothingReason};
 use serde_json::{Value, json};
 use std::io::Write;
 

@@ -150,7 +150,7 @@ pub enum Parameter {
     /// The accuracy samples from a model are refined to
     /// ([`Fidelity`](crate::models::Fidelity)).
     Fidelity,
-    /// A control-point file's pixel frame ([`ControlFrame`](crate::control::ControlFrame)).
+    /// A control-point file's pixel frame ([`ControlFrame`](crate::check::control::ControlFrame)).
     ControlFrame,
 }
 

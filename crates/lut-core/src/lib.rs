@@ -21,7 +21,9 @@
 //!   [`model_samples`](models::model_samples), samples from a model without a measurement;
 //! - [`target`]: the printable calibration target for a tube;
 //! - [`rig`]: the tube lined with the target, photographed by a lens model (rendered photos);
-//! - [`control`]: control points, rays located in a corrected view, against their ideal place;
+//! - [`check`]: how good a table is: the accuracy report ([`CheckReport`](check::CheckReport)),
+//!   and [`control`](check::control) points, rays located in a corrected view, against their
+//!   ideal place;
 //! - [`degree_grid`]: the report's own 1-degree table files;
 //! - [`shader`]: the table and the views in WGSL, for a GPU of one's own.
 //!
@@ -60,15 +62,13 @@
 //!   the GPU from the table, for any view with a [`View::shader_view`]), through wgpu. The WGSL
 //!   they share with the web page, [`shader::TABLE_WGSL`], and its uniforms need no feature.
 
-mod baseline;
+pub mod check;
 mod chroma;
-pub mod control;
 pub mod degree_grid;
 mod error;
 #[cfg(feature = "gpu")]
 mod gpu;
 mod kernel;
-mod loo;
 mod map;
 pub mod measure;
 pub mod models;
@@ -76,11 +76,9 @@ mod parallel;
 mod phi_limit;
 mod ray;
 mod remap;
-mod report;
 pub mod rig;
 mod samples;
 pub mod shader;
-mod stats;
 mod table;
 pub mod target;
 pub mod views;
@@ -94,9 +92,7 @@ pub use models::IdealProjection;
 pub use phi_limit::PhiLimit;
 pub use ray::Ray;
 pub use remap::{Channel, Image, Interpolation, RemapOptions, area_pyramid, remap, remap_into};
-pub use report::{CheckReport, SampleCheck};
 pub use samples::{ImageSize, RayRow, Sample, Samples, parse_rays};
-pub use stats::ErrorSummary;
 pub use table::{
     MAGIC, OutlierPolicy, SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, Smoothing, SmoothingChoice,
     SmoothingReason, Table, TableOptions,

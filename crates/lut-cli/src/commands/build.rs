@@ -1,7 +1,7 @@
 //! `lut build`: samples -> `.lut` table.
 
 use anyhow::{Context, Result};
-use lut_core::{CheckReport, Table};
+use lut_core::{Table, check::CheckReport};
 use std::io::Write;
 use std::path::Path;
 

@@ -1,7 +1,8 @@
 //! `lut check`: the leave-one-out report.
 
 use anyhow::{Context, Result};
-use lut_core::{CheckReport, SampleCheck, Table, TableOptions};
+use lut_core::check::{CheckReport, SampleCheck};
+use lut_core::{Table, TableOptions};
 use serde_json::json;
 use std::io::Write;
 

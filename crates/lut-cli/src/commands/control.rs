@@ -4,7 +4,7 @@
 use anyhow::{Context, Result, anyhow, bail};
 use lut_core::{
     Perspective,
-    control::{ControlFrame, ControlReport, parse_control_points},
+    check::control::{ControlFrame, ControlReport, parse_control_points},
 };
 use nalgebra::Point2;
 use serde_json::{Value, json};

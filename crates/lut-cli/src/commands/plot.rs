@@ -15,7 +15,7 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use image::RgbImage;
-use lut_core::{CheckReport, ImageSize, Ray, Samples, Table};
+use lut_core::{ImageSize, Ray, Samples, Table, check::CheckReport};
 use nalgebra::{Point2, Vector2};
 use plotters::coord::Shift;
 use plotters::prelude::*;

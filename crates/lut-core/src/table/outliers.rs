@@ -3,10 +3,10 @@
 use super::base_model::LeaveOneOutBase;
 use super::fit::Fit;
 use super::smoothing::{Decided, Smoothing, decide};
-use crate::loo::leave_one_out_at;
+use crate::check::loo::leave_one_out_at;
+use crate::check::stats::median;
 use crate::parallel::map_range;
 use crate::samples::{Sample, Samples};
-use crate::stats::median;
 use nalgebra::{Point2, Vector2};
 
 /// Leave-one-out errors of the table's fit (base model plus residual interpolation): each

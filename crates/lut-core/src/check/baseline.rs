@@ -75,7 +75,7 @@ impl RadialPolynomial {
     pub(crate) fn leave_one_out(samples: &[Sample]) -> Vec<Option<Vector2<f64>>> {
         let n = samples.len();
         let refit = || {
-            crate::loo::leave_one_out(samples, |others, s| {
+            crate::check::loo::leave_one_out(samples, |others, s| {
                 RadialPolynomial::fit(others).map(|b| b.pixel(&s.ray))
             })
         };
@@ -133,13 +133,13 @@ mod tests {
     #[test]
     fn leave_one_out_from_one_fit_is_the_refit() {
         for text in [
-            include_str!("../../../assets/fc-e8-samples.csv"),
-            include_str!("../../../assets/samyang-12mm/samples.csv"),
+            include_str!("../../../../assets/fc-e8-samples.csv"),
+            include_str!("../../../../assets/samyang-12mm/samples.csv"),
         ] {
             let samples = Samples::parse(text).unwrap();
             let samples = samples.as_slice();
             let fast = RadialPolynomial::leave_one_out(samples);
-            let refit = crate::loo::leave_one_out(samples, |others, s| {
+            let refit = crate::check::loo::leave_one_out(samples, |others, s| {
                 RadialPolynomial::fit(others).map(|b| b.pixel(&s.ray))
             });
             for (a, b) in fast.iter().zip(&refit) {

@@ -1,10 +1,10 @@
 //! The accuracy report: leave-one-out errors of the table and of the radial-polynomial
 //! baseline, and the outliers.
 
-use crate::baseline::RadialPolynomial;
+use crate::check::baseline::RadialPolynomial;
+use crate::check::stats::ErrorSummary;
 use crate::error::{Error, Result};
 use crate::samples::{Sample, Samples};
-use crate::stats::ErrorSummary;
 use crate::table::{
     Fit, OutlierPolicy, Smoothing, SmoothingChoice, Table, TableOptions, decide_smoothing,
 };

@@ -1,10 +1,10 @@
 //! Control points: rays that are not samples, located in a corrected view, and how far each
 //! lies from where a distortion-free view puts it (the report's appendix 3).
 
+use crate::check::stats::ErrorSummary;
 use crate::error::{Error, Parameter, Result, excerpt};
 use crate::ray::Ray;
 use crate::samples::{csv_fields, data_lines, parse_number, ray_in_range};
-use crate::stats::ErrorSummary;
 use crate::views::Perspective;
 use nalgebra::Point2;
 
