@@ -1,6 +1,7 @@
 //! [`LutApp`]: the report's two-picture window. Left, the corrected view (drawn on the GPU);
 //! right, the photo with the outline of what the view shows; the controls above.
 
+use crate::error::PageError;
 use crate::files::{self, Opened};
 use crate::views;
 use crate::{assets, export, gpu, overlay};
@@ -176,9 +177,9 @@ impl LutApp {
     }
 
     /// The corrected image the download gives, as PNG bytes.
-    pub fn corrected_png(&self) -> Result<Vec<u8>, String> {
+    pub fn corrected_png(&self) -> Result<Vec<u8>, PageError> {
         let (Some(ready), Some(photo)) = (&self.ready, &self.photo) else {
-            return Err("no photo with a table that fits it is loaded".to_owned());
+            return Err(PageError::NothingToCorrect);
         };
         let view = views::page_view(&self.settings)?;
         export::corrected_png(&ready.table, &view, &photo.full, self.interpolation)
@@ -195,7 +196,10 @@ impl LutApp {
         let mut errors = Vec::new();
         for (name, bytes) in files {
             let opened = bytes
-                .map_err(|e| format!("cannot read {name}: {e}"))
+                .map_err(|message| PageError::Read {
+                    name: name.clone(),
+                    message,
+                })
                 .and_then(|b| files::open(&name, &b));
             match opened {
                 Ok(Opened::Photo(p)) => photo = Some((name, p)),
@@ -238,7 +242,8 @@ impl LutApp {
         }
         self.prepare();
         if !errors.is_empty() {
-            self.error = Some(errors.join("\n"));
+            let lines: Vec<String> = errors.iter().map(ToString::to_string).collect();
+            self.error = Some(lines.join("\n"));
         }
     }
 
@@ -248,7 +253,7 @@ impl LutApp {
         &mut self,
         name: &str,
         photo: &image::RgbImage,
-    ) -> Result<(Lens, Vec<FoundDot>, String), String> {
+    ) -> Result<(Lens, Vec<FoundDot>, String), PageError> {
         let g = self.target_grid;
         let target = Target::new(TargetOptions {
             phi_step_deg: g.phi_step_deg,
@@ -256,9 +261,15 @@ impl LutApp {
             theta_step_deg: g.theta_step_deg,
             ..TargetOptions::default()
         })
-        .map_err(|e| format!("the target's grid: {e}"))?;
+        .map_err(|source| PageError::Control {
+            control: "the target's grid",
+            source,
+        })?;
         let grey = image::DynamicImage::ImageRgb8(photo.clone()).to_luma32f();
-        let m = lut_core::measure::measure(&grey, &target).map_err(|e| format!("{name}: {e}"))?;
+        let m = lut_core::measure::measure(&grey, &target).map_err(|source| PageError::File {
+            name: name.to_owned(),
+            source,
+        })?;
         let label = format!("{name} (measured)");
         let table = self.build_table(&label, &m.samples, None)?;
         let note = format!(
@@ -290,14 +301,16 @@ impl LutApp {
         name: &str,
         samples: &Samples,
         max_phi_deg: Option<f64>,
-    ) -> Result<Table, String> {
+    ) -> Result<Table, PageError> {
         let start = Instant::now();
         let options = TableOptions {
             max_phi_deg,
             ..TableOptions::default()
         };
-        let table = Table::from_samples(samples, &options)
-            .map_err(|e| format!("cannot build a table from {name}: {e}"))?;
+        let table = Table::from_samples(samples, &options).map_err(|source| PageError::Table {
+            name: name.to_owned(),
+            source,
+        })?;
         self.timings.table = Some(start.elapsed().as_secs_f64());
         Ok(table)
     }
@@ -312,12 +325,18 @@ impl LutApp {
             ),
         };
         let table = Samples::parse(text)
-            .map_err(|e| format!("{name}: {e}"))
+            .map_err(|source| PageError::File {
+                name: name.to_owned(),
+                source,
+            })
             .and_then(|s| self.build_table(name, &s, max_phi));
         let photo = match demo {
             Demo::Street => image::load_from_memory(assets::STREET_PHOTO)
                 .map(|p| p.to_rgb8())
-                .map_err(|e| format!("street.jpg: {e}")),
+                .map_err(|source| PageError::Decode {
+                    name: "street.jpg".into(),
+                    source,
+                }),
             Demo::FcE8 => Ok(assets::test_pattern(400, 400, 10)),
         };
         match (table, photo) {
@@ -346,7 +365,7 @@ impl LutApp {
                 self.notice = self.lens.as_ref().and_then(outliers_note);
                 self.prepare();
             }
-            (Err(e), _) | (_, Err(e)) => self.error = Some(e),
+            (Err(e), _) | (_, Err(e)) => self.error = Some(e.to_string()),
         }
     }
 
@@ -389,8 +408,13 @@ impl LutApp {
         let table = if lens.table.image_size().is_some() {
             match lens.table.for_image_size(w, h) {
                 Ok(t) => t,
-                Err(e) => {
-                    self.error = Some(format!("{} does not fit {}: {e}", lens.name, photo.name));
+                Err(source) => {
+                    let e = PageError::Fit {
+                        table: lens.name.clone(),
+                        photo: photo.name.clone(),
+                        source,
+                    };
+                    self.error = Some(e.to_string());
                     return;
                 }
             }
@@ -421,7 +445,7 @@ impl LutApp {
                 match result {
                     Ok(Some(saved)) => self.notice = Some(format!("saved {saved}")),
                     Ok(None) => {}
-                    Err(e) => self.error = Some(e),
+                    Err(e) => self.error = Some(e.to_string()),
                 }
             }
         }

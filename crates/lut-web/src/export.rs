@@ -1,5 +1,6 @@
 //! The downloaded picture: the CPU path of `lut-core` at the view's full canvas size.
 
+use crate::error::PageError;
 use lut_core::{Interpolation, Map, RemapOptions, Table, View};
 
 /// Corrects `photo` through `table` (scaled to the photo) into `view` with `lut-core`'s
@@ -9,24 +10,24 @@ pub fn corrected_png(
     view: &dyn View,
     photo: &image::RgbImage,
     interpolation: Interpolation,
-) -> Result<Vec<u8>, String> {
-    let map = Map::new(table, view, photo.width(), photo.height()).map_err(|e| e.to_string())?;
+) -> Result<Vec<u8>, PageError> {
+    let map = Map::new(table, view, photo.width(), photo.height())?;
     let options = RemapOptions {
         interpolation,
         fill: image::Rgb([0, 0, 0]),
     };
-    let corrected = lut_core::remap(photo, &map, &options).map_err(|e| e.to_string())?;
+    let corrected = lut_core::remap(photo, &map, &options)?;
     let mut png = Vec::new();
     corrected
         .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .map_err(|e| format!("cannot encode the PNG: {e}"))?;
+        .map_err(PageError::Encode)?;
     Ok(png)
 }
 
 /// Offers `bytes` to the user as a download named `name`: a save dialog natively, a
 /// Blob behind a clicked link in the browser.
 #[cfg(not(target_arch = "wasm32"))]
-pub fn save(name: &str, bytes: &[u8]) -> Result<Option<String>, String> {
+pub fn save(name: &str, bytes: &[u8]) -> Result<Option<String>, PageError> {
     let Some(path) = rfd::FileDialog::new().set_file_name(name).save_file() else {
         return Ok(None);
     };
@@ -34,16 +35,19 @@ pub fn save(name: &str, bytes: &[u8]) -> Result<Option<String>, String> {
     let partial = path.with_extension("png.partial");
     std::fs::write(&partial, bytes)
         .and_then(|()| std::fs::rename(&partial, &path))
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        .map_err(|source| PageError::Write {
+            path: path.display().to_string(),
+            source,
+        })?;
     Ok(Some(path.display().to_string()))
 }
 
 /// Offers `bytes` to the user as a download named `name`: a save dialog natively, a
 /// Blob behind a clicked link in the browser.
 #[cfg(target_arch = "wasm32")]
-pub fn save(name: &str, bytes: &[u8]) -> Result<Option<String>, String> {
+pub fn save(name: &str, bytes: &[u8]) -> Result<Option<String>, PageError> {
     use wasm_bindgen::JsCast;
-    let fail = |what: &str| format!("cannot offer the download: {what}");
+    let fail = PageError::Download;
     let array = js_sys::Uint8Array::from(bytes);
     let parts = js_sys::Array::of1(&array);
     let options = web_sys::BlobPropertyBag::new();

@@ -1,6 +1,7 @@
 //! Opening files in the page: photos, samples CSV and `.lut` tables, told apart by their
 //! contents. Errors read like the CLI's: the file's name, then what is wrong with it.
 
+use crate::error::PageError;
 use lut_core::{Samples, Table};
 
 /// The most pixels a photo opened in the page may have (a 24 MP photo, 96 MB as RGBA).
@@ -18,49 +19,52 @@ pub enum Opened {
 
 /// Reads a file the user opened or dropped: a `.lut` table (by its signature or name), a
 /// photo (PNG, JPEG, by its signature) or a samples CSV (anything else that is text).
-pub fn open(name: &str, bytes: &[u8]) -> Result<Opened, String> {
+pub fn open(name: &str, bytes: &[u8]) -> Result<Opened, PageError> {
+    let in_file = |source| PageError::File {
+        name: name.to_owned(),
+        source,
+    };
     let lower = name.to_ascii_lowercase();
     if bytes.starts_with(lut_core::MAGIC) || lower.ends_with(".lut") {
-        return Table::from_bytes(bytes)
-            .map(Opened::Table)
-            .map_err(|e| format!("{name}: {e}"));
+        return Table::from_bytes(bytes).map(Opened::Table).map_err(in_file);
     }
     if let Ok(format) = image::guess_format(bytes) {
         return decode_photo(name, bytes, format).map(Opened::Photo);
     }
-    let text = std::str::from_utf8(bytes).map_err(|_| {
-        format!("{name} is neither a photo (PNG, JPEG), a samples CSV nor a .lut table")
+    let text = std::str::from_utf8(bytes).map_err(|_| PageError::Unknown {
+        name: name.to_owned(),
     })?;
-    Samples::parse(text)
-        .map(Opened::Samples)
-        .map_err(|e| format!("{name}: {e}"))
+    Samples::parse(text).map(Opened::Samples).map_err(in_file)
 }
 
 fn decode_photo(
     name: &str,
     bytes: &[u8],
     format: image::ImageFormat,
-) -> Result<image::RgbImage, String> {
+) -> Result<image::RgbImage, PageError> {
+    let decoding = |source| PageError::Decode {
+        name: name.to_owned(),
+        source,
+    };
     let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
     reader.set_format(format);
     let mut limits = image::Limits::default();
     limits.max_alloc = Some(MAX_PHOTO_PIXELS * 8);
     reader.limits(limits);
-    let (width, height) = reader
-        .into_dimensions()
-        .map_err(|e| format!("{name}: cannot decode the image: {e}"))?;
+    let (width, height) = reader.into_dimensions().map_err(decoding)?;
     if u64::from(width) * u64::from(height) > MAX_PHOTO_PIXELS {
-        return Err(format!(
-            "{name}: the photo is {width}x{height}, more than the {} million pixels the page opens",
-            MAX_PHOTO_PIXELS / 1_000_000
-        ));
+        return Err(PageError::TooLarge {
+            name: name.to_owned(),
+            width,
+            height,
+        });
     }
     let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
     reader.set_format(format);
     reader
         .decode()
         .map(|photo| photo.to_rgb8())
-        .map_err(|e| format!("{name}: cannot decode the image: {e}"))
+        .map_err(decoding)
 }
 
 #[cfg(test)]
@@ -90,16 +94,21 @@ mod tests {
             b"phi_deg,theta_deg,x,y\n10,20,30,40\n10,abc,1,2\n",
         )
         .err()
-        .unwrap();
+        .unwrap()
+        .to_string();
         assert!(err.starts_with("bad.csv: line 3"), "{err}");
         assert!(err.contains("'abc'"), "{err}");
-        let err = open("t.lut", b"FISHLUT\x1a\x01").err().unwrap();
+        let err = open("t.lut", b"FISHLUT\x1a\x01").err().unwrap().to_string();
         assert!(err.starts_with("t.lut: "), "{err}");
-        let err = open("x.bin", &[0xff, 0xfe, 0x00, 0x80]).err().unwrap();
+        let err = open("x.bin", &[0xff, 0xfe, 0x00, 0x80])
+            .err()
+            .unwrap()
+            .to_string();
         assert!(err.contains("neither a photo"), "{err}");
         let err = open("cut.jpg", &crate::assets::STREET_PHOTO[..2000])
             .err()
-            .unwrap();
+            .unwrap()
+            .to_string();
         assert!(err.starts_with("cut.jpg: cannot decode the image"), "{err}");
     }
 }

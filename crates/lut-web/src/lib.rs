@@ -7,6 +7,7 @@
 
 mod app;
 pub mod assets;
+pub mod error;
 pub mod export;
 pub mod files;
 pub mod gpu;

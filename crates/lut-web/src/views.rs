@@ -2,6 +2,7 @@
 //! and ranges its controls show, and the view its settings make (with errors naming the
 //! control to change).
 
+use crate::error::PageError;
 use lut_core::{AnyView, IdealProjection, Mask, Parameter, View, ViewKind, ViewSettings};
 
 /// The canvas the page corrects into unless set, pixels.
@@ -45,7 +46,7 @@ pub fn max_fov_deg(kind: ViewKind) -> f64 {
 
 /// The view the settings make, or why they make none, starting with the control to change.
 /// The page's circle mask applies to the views that have a radius W; a panorama ignores it.
-pub fn page_view(settings: &ViewSettings) -> Result<AnyView, String> {
+pub fn page_view(settings: &ViewSettings) -> Result<AnyView, PageError> {
     let settings = ViewSettings {
         mask: if settings.kind.is_panorama() {
             Mask::Full
@@ -54,19 +55,19 @@ pub fn page_view(settings: &ViewSettings) -> Result<AnyView, String> {
         },
         ..*settings
     };
-    settings.build().map_err(|e| {
-        let control = match &e {
+    settings.build().map_err(|source| {
+        let control = match &source {
             lut_core::Error::Parameter { parameter, .. } => match parameter {
                 Parameter::FieldOfView => "FOV",
                 // A panorama's vertical extent follows from its canvas on the page.
                 Parameter::VerticalFieldOfView | Parameter::Canvas => "canvas",
                 Parameter::Radius => "radius W",
                 Parameter::Orientation => "yaw/pitch",
-                _ => return e.to_string(),
+                _ => return PageError::Core(source),
             },
-            _ => return e.to_string(),
+            _ => return PageError::Core(source),
         };
-        format!("{control}: {e}")
+        PageError::Control { control, source }
     })
 }
 
@@ -110,7 +111,7 @@ mod tests {
             fov_deg: 200.0,
             ..default_settings()
         };
-        let e = page_view(&s).unwrap_err();
+        let e = page_view(&s).unwrap_err().to_string();
         assert!(e.starts_with("FOV: ") && e.contains("200"), "{e}");
         // 360 degrees across 960x560 would need 210 degrees vertically: the canvas to change.
         let s = ViewSettings {
@@ -118,7 +119,7 @@ mod tests {
             fov_deg: 360.0,
             ..default_settings()
         };
-        let e = page_view(&s).unwrap_err();
+        let e = page_view(&s).unwrap_err().to_string();
         assert!(
             e.starts_with("canvas: ") && e.contains("outside (0, 180]"),
             "{e}"
