@@ -18,24 +18,9 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Build a table from a samples file and save it as a .lut file.
-    Build {
-        /// Samples: CSV `phi_deg,theta_deg,x,y` or the report's appendix form.
-        samples: PathBuf,
-        /// Where to write the table.
-        #[arg(short, long)]
-        output: PathBuf,
-        #[command(flatten)]
-        table: TableArgs,
-    },
+    Build(BuildArgs),
     /// Print where rays land: reads `phi_deg,theta_deg` CSV, writes `phi_deg,theta_deg,x,y`.
-    Lookup {
-        /// A .lut table, or a samples CSV (built on the fly).
-        table: PathBuf,
-        /// CSV with the header `phi_deg,theta_deg` (`-` for standard input).
-        rays: PathBuf,
-        #[command(flatten)]
-        table_args: TableArgs,
-    },
+    Lookup(LookupArgs),
     /// Correct photos into perspective views (or panoramas, ideal fisheyes: see --view), one
     /// output per input: files, folders and glob patterns, in parallel, skipping outputs that
     /// exist.
@@ -48,31 +33,9 @@ pub enum Command {
     /// corrected view.
     Check(CheckArgs),
     /// Write a table as the report's `datax.txt` and `datay.txt` (1-degree grid).
-    ExportGrid {
-        /// A .lut table, or a samples CSV.
-        table: PathBuf,
-        /// Folder for datax.txt and datay.txt.
-        #[arg(short, long)]
-        output: PathBuf,
-        #[command(flatten)]
-        table_args: TableArgs,
-    },
+    ExportGrid(ExportGridArgs),
     /// Build a table from the report's `datax.txt` and `datay.txt`.
-    ImportGrid {
-        /// The x table.
-        datax: PathBuf,
-        /// The y table.
-        datay: PathBuf,
-        /// The size of the image the grid's pixels refer to, WIDTHxHEIGHT.
-        #[arg(long, value_name = "WxH")]
-        image: Option<String>,
-        /// Where to write the table.
-        #[arg(short, long)]
-        output: PathBuf,
-        /// The largest phi the lens sees (half its field of view), degrees.
-        #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
-        max_phi: Option<f64>,
-    },
+    ImportGrid(ImportGridArgs),
     /// Write the samples a lens model predicts (from parameters or a calibration file).
     Samples(SamplesArgs),
     /// Draw the printable calibration target for a tube (SVG or PDF, true scale).
@@ -80,6 +43,55 @@ pub enum Command {
     /// Measure a lens from a photo of the target: find the sheet's dots, label each with its
     /// ray and write them as samples.
     Measure(MeasureArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BuildArgs {
+    /// Samples: CSV `phi_deg,theta_deg,x,y` or the report's appendix form.
+    pub samples: PathBuf,
+    /// Where to write the table.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub table: TableArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct LookupArgs {
+    /// A .lut table, or a samples CSV (built on the fly).
+    pub table: PathBuf,
+    /// CSV with the header `phi_deg,theta_deg` (`-` for standard input).
+    pub rays: PathBuf,
+    #[command(flatten)]
+    pub table_args: TableArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct ExportGridArgs {
+    /// A .lut table, or a samples CSV.
+    pub table: PathBuf,
+    /// Folder for datax.txt and datay.txt.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub table_args: TableArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct ImportGridArgs {
+    /// The x table.
+    pub datax: PathBuf,
+    /// The y table.
+    pub datay: PathBuf,
+    /// The size of the image the grid's pixels refer to, WIDTHxHEIGHT.
+    #[arg(long, value_name = "WxH")]
+    pub image: Option<String>,
+    /// Where to write the table.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// The largest phi the lens sees (half its field of view), degrees.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub max_phi: Option<f64>,
 }
 
 #[derive(Debug, Args)]

@@ -34,42 +34,18 @@ fn main() -> ExitCode {
     }
     .install();
     let mut out = Stdout(std::io::stdout().lock());
+    let out = &mut out;
     let result = match &cli.command {
-        Command::Build {
-            samples,
-            output,
-            table,
-        } => commands::build::run(samples, output, table, &mut out).map(|()| ExitCode::SUCCESS),
-        Command::Lookup {
-            table,
-            rays,
-            table_args,
-        } => commands::lookup::run(table, rays, table_args, &mut out).map(|()| ExitCode::SUCCESS),
+        Command::Build(args) => commands::build::run(args, out).map(success),
+        Command::Lookup(args) => commands::lookup::run(args, out).map(success),
         Command::Undistort(args) => commands::undistort::run(args),
-        Command::Export(args) => commands::export::run(args, &mut out).map(|()| ExitCode::SUCCESS),
-        Command::Check(args) => commands::check::run(args, &mut out).map(|()| ExitCode::SUCCESS),
-        Command::ExportGrid {
-            table,
-            output,
-            table_args,
-        } => {
-            commands::grid::export(table, output, table_args, &mut out).map(|()| ExitCode::SUCCESS)
-        }
-        Command::ImportGrid {
-            datax,
-            datay,
-            image,
-            output,
-            max_phi,
-        } => commands::grid::import(datax, datay, image.as_deref(), *max_phi, output, &mut out)
-            .map(|()| ExitCode::SUCCESS),
-        Command::Samples(args) => {
-            commands::samples::run(args, &mut out).map(|()| ExitCode::SUCCESS)
-        }
-        Command::Target(args) => commands::target::run(args, &mut out).map(|()| ExitCode::SUCCESS),
-        Command::Measure(args) => {
-            commands::measure::run(args, &mut out).map(|()| ExitCode::SUCCESS)
-        }
+        Command::Export(args) => commands::export::run(args, out).map(success),
+        Command::Check(args) => commands::check::run(args, out).map(success),
+        Command::ExportGrid(args) => commands::grid::export(args, out).map(success),
+        Command::ImportGrid(args) => commands::grid::import(args, out).map(success),
+        Command::Samples(args) => commands::samples::run(args, out).map(success),
+        Command::Target(args) => commands::target::run(args, out).map(success),
+        Command::Measure(args) => commands::measure::run(args, out).map(success),
     };
     let result = result.and_then(|code| {
         out.flush()?;
@@ -87,6 +63,11 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// A command that ran to its end exits with success.
+fn success((): ()) -> ExitCode {
+    ExitCode::SUCCESS
 }
 
 /// How long a batch has after Ctrl-C (or SIGTERM) to finish its steps in progress and report;

@@ -3,19 +3,15 @@
 use anyhow::{Context, Result};
 use lut_core::{Table, check::CheckReport};
 use std::io::Write;
-use std::path::Path;
 
-use crate::cli::TableArgs;
+use crate::cli::BuildArgs;
 use crate::files::{check_output, note_slow_screening, read_samples};
 use crate::outputs::write_atomically;
 use crate::report_text::{smoothing_line, write_summary};
 
-pub fn run(
-    samples_path: &Path,
-    output: &Path,
-    args: &TableArgs,
-    out: &mut dyn Write,
-) -> Result<()> {
+pub fn run(args: &BuildArgs, out: &mut dyn Write) -> Result<()> {
+    let (samples_path, output) = (args.samples.as_path(), args.output.as_path());
+    let args = &args.table;
     let options = args.options()?;
     check_output(output, &[samples_path])?;
     let samples = args.smoothing.samples(read_samples(samples_path)?);

@@ -3,13 +3,14 @@
 use anyhow::{Context, Result};
 use lut_core::{ImageSize, Table, degree_grid::DegreeGrid};
 use std::io::Write;
-use std::path::Path;
 
-use crate::cli::TableArgs;
+use crate::cli::{ExportGridArgs, ImportGridArgs};
 use crate::files::{check_output, load_table, parse_size, read_text, table_options};
 use crate::outputs::{Partial, commit, write_atomically};
 
-pub fn export(table_path: &Path, dir: &Path, args: &TableArgs, out: &mut dyn Write) -> Result<()> {
+pub fn export(args: &ExportGridArgs, out: &mut dyn Write) -> Result<()> {
+    let (table_path, dir) = (args.table.as_path(), args.output.as_path());
+    let args = &args.table_args;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let paths = [dir.join("datax.txt"), dir.join("datay.txt")];
     for path in &paths {
@@ -32,14 +33,9 @@ pub fn export(table_path: &Path, dir: &Path, args: &TableArgs, out: &mut dyn Wri
     Ok(())
 }
 
-pub fn import(
-    datax: &Path,
-    datay: &Path,
-    image: Option<&str>,
-    max_phi: Option<f64>,
-    output: &Path,
-    out: &mut dyn Write,
-) -> Result<()> {
+pub fn import(args: &ImportGridArgs, out: &mut dyn Write) -> Result<()> {
+    let (datax, datay, output) = (&args.datax, &args.datay, &args.output);
+    let (image, max_phi) = (args.image.as_deref(), args.max_phi);
     // The grid is already an interpolated table: no sample of it is a measurement to screen.
     let options = table_options(max_phi, true, lut_core::Smoothing::Off)?;
     check_output(output, &[datax, datay])?;

@@ -4,15 +4,12 @@ use anyhow::{Context, Result};
 use std::io::{BufWriter, Read, Write};
 use std::path::Path;
 
-use crate::cli::TableArgs;
+use crate::cli::LookupArgs;
 use crate::files::{load_table, read_text};
 
-pub fn run(
-    table_path: &Path,
-    rays_path: &Path,
-    args: &TableArgs,
-    out: &mut dyn Write,
-) -> Result<()> {
+pub fn run(args: &LookupArgs, out: &mut dyn Write) -> Result<()> {
+    let (table_path, rays_path) = (args.table.as_path(), args.rays.as_path());
+    let args = &args.table_args;
     let table = load_table(table_path, args, &mut std::io::stderr().lock())?;
     // `-` is standard input, as for `--files-from`.
     let (text, name) = if rays_path == Path::new("-") {
