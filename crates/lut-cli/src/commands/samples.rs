@@ -18,94 +18,14 @@ use crate::files::{check_output, parse_size, read_text};
 use crate::outputs::write_atomically;
 
 pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
-    let grid = args.step.as_deref().map(parse_step).transpose()?;
-    let size = args
-        .size
-        .as_deref()
-        .map(|s| parse_size(s, "--size"))
-        .transpose()?;
-    let (model, size, source): (Box<dyn LensModel>, (u32, u32), String) = match &args.from {
-        Some(path) => {
-            refuse_parameters(args, "--from")?;
-            check_output(&args.output, &[path])?;
-            let text = read_text(path)?;
-            let cal =
-                calibration::read(path, &text, args.model, args.camera.as_deref(), args.format)
-                    .with_context(|| format!("{}", path.display()))?;
-            let size = match (cal.image_size, size) {
-                (Some(file), Some(flag)) if file != flag => bail!(
-                    "--size {}: {} is a calibration of {}x{} images; a calibration applies to \
-                     its own image size",
-                    args.size.as_deref().unwrap_or_default(),
-                    path.display(),
-                    file.0,
-                    file.1
-                ),
-                (Some(s), _) | (None, Some(s)) => s,
-                (None, None) => bail!(
-                    "{} gives no image size: add --size WIDTHxHEIGHT",
-                    path.display()
-                ),
-            };
-            (
-                cal.model,
-                size,
-                format!("{} ({})", path.display(), cal.description),
-            )
-        }
-        None => {
-            let Some(kind) = args.model else {
-                bail!("give --model with its parameters, or --from a calibration file");
-            };
-            if args.camera.is_some() {
-                bail!("--camera applies to --from a Kalibr camchain or a Basalt calibration");
-            }
-            check_output(&args.output, &[])?;
-            let Some(size) = size else {
-                bail!(
-                    "--model {}: add --size WIDTHxHEIGHT, the image size",
-                    kind.name()
-                );
-            };
-            (
-                model_from_flags(kind, args, size).map_err(|e| flagged(e, args))?,
-                size,
-                format!("--model {}", kind.name()),
-            )
-        }
-    };
-    let image = ImageSize::new(size.0, size.1);
-    let model = model.as_ref();
+    let Lens {
+        model,
+        size,
+        source,
+    } = lens(args)?;
     let fidelity = Fidelity::default();
-    let (samples, agreement, how) = match grid {
-        Some(grid) => {
-            let grid = SampleGrid {
-                max_phi_deg: args.max_phi,
-                ..grid
-            };
-            let samples = model_samples(model, image, &grid)
-                .map_err(|e| flagged(e.into(), args))
-                .with_context(|| source.clone())?;
-            let table = Table::from_samples(&samples, &TableOptions::default())
-                .with_context(|| source.clone())?;
-            let agreement = model_agreement(model, image, args.max_phi, &table);
-            let how = format!(
-                "phi step {} deg, theta step {} deg, and the frame's edge",
-                grid.phi_step_deg, grid.theta_step_deg
-            );
-            (samples, agreement, how)
-        }
-        None => {
-            let (samples, agreement) = faithful_samples(model, image, args.max_phi, &fidelity)
-                .map_err(|e| flagged(e.into(), args))
-                .with_context(|| source.clone())?;
-            (
-                samples,
-                agreement,
-                "refined until the table is the model".into(),
-            )
-        }
-    };
+    let image = ImageSize::new(size.0, size.1);
+    let (samples, agreement, how) = sample(model.as_ref(), image, args, &source, &fidelity)?;
     let csv = format!(
         "# samples of the lens model {source}, {how}; the table they make is within {} px RMS, \
          {} px max of the model\n{}",
@@ -152,6 +72,116 @@ pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
         )?;
     }
     Ok(())
+}
+
+/// The lens model the flags describe, for images of one size.
+struct Lens {
+    model: Box<dyn LensModel>,
+    /// The image size, pixels.
+    size: (u32, u32),
+    /// How the samples file names the model.
+    source: String,
+}
+
+/// The lens `--from` a calibration file, or `--model` and its parameters, describe.
+fn lens(args: &SamplesArgs) -> Result<Lens> {
+    let size = args
+        .size
+        .as_deref()
+        .map(|s| parse_size(s, "--size"))
+        .transpose()?;
+    Ok(match &args.from {
+        Some(path) => {
+            refuse_parameters(args, "--from")?;
+            check_output(&args.output, &[path])?;
+            let text = read_text(path)?;
+            let cal =
+                calibration::read(path, &text, args.model, args.camera.as_deref(), args.format)
+                    .with_context(|| format!("{}", path.display()))?;
+            let size = match (cal.image_size, size) {
+                (Some(file), Some(flag)) if file != flag => bail!(
+                    "--size {}: {} is a calibration of {}x{} images; a calibration applies to \
+                     its own image size",
+                    args.size.as_deref().unwrap_or_default(),
+                    path.display(),
+                    file.0,
+                    file.1
+                ),
+                (Some(s), _) | (None, Some(s)) => s,
+                (None, None) => bail!(
+                    "{} gives no image size: add --size WIDTHxHEIGHT",
+                    path.display()
+                ),
+            };
+            Lens {
+                model: cal.model,
+                size,
+                source: format!("{} ({})", path.display(), cal.description),
+            }
+        }
+        None => {
+            let Some(kind) = args.model else {
+                bail!("give --model with its parameters, or --from a calibration file");
+            };
+            if args.camera.is_some() {
+                bail!("--camera applies to --from a Kalibr camchain or a Basalt calibration");
+            }
+            check_output(&args.output, &[])?;
+            let Some(size) = size else {
+                bail!(
+                    "--model {}: add --size WIDTHxHEIGHT, the image size",
+                    kind.name()
+                );
+            };
+            Lens {
+                model: model_from_flags(kind, args, size).map_err(|e| flagged(e, args))?,
+                size,
+                source: format!("--model {}", kind.name()),
+            }
+        }
+    })
+}
+
+/// The samples of `model` in an `image`: on the `--step` grid, or refined until the table is
+/// the model within `fidelity`; how the table of them agrees with the model, and how they were
+/// chosen.
+fn sample(
+    model: &dyn LensModel,
+    image: ImageSize,
+    args: &SamplesArgs,
+    source: &str,
+    fidelity: &Fidelity,
+) -> Result<(lut_core::Samples, lut_core::models::ModelAgreement, String)> {
+    let grid = args.step.as_deref().map(parse_step).transpose()?;
+    Ok(match grid {
+        Some(grid) => {
+            let grid = SampleGrid {
+                max_phi_deg: args.max_phi,
+                ..grid
+            };
+            let samples = model_samples(model, image, &grid)
+                .map_err(|e| flagged(e.into(), args))
+                .with_context(|| source.to_owned())?;
+            let table = Table::from_samples(&samples, &TableOptions::default())
+                .with_context(|| source.to_owned())?;
+            let agreement = model_agreement(model, image, args.max_phi, &table);
+            let how = format!(
+                "phi step {} deg, theta step {} deg, and the frame's edge",
+                grid.phi_step_deg, grid.theta_step_deg
+            );
+            (samples, agreement, how)
+        }
+        None => {
+            let (samples, agreement) = faithful_samples(model, image, args.max_phi, fidelity)
+                .map_err(|e| flagged(e.into(), args))
+                .with_context(|| source.to_owned())?;
+            (
+                samples,
+                agreement,
+                "refined until the table is the model".into(),
+            )
+        }
+    })
 }
 
 /// An error of the model or of its samples, prefixed with the flag (and its value) of the
