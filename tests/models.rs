@@ -24,6 +24,15 @@ fn samples_refused(env: &TestEnv, args: &[&str], message: &str) {
     assert_contains(&run.stderr, message);
 }
 
+/// Writes `text` as `name`, then runs `lut samples --from name ARGS -o x.csv`, which must fail
+/// with `message` in its errors.
+#[track_caller]
+fn file_refused(env: &TestEnv, name: &str, text: impl AsRef<[u8]>, args: &[&str], message: &str) {
+    env.write(name, text);
+    let from = ["--from", name];
+    samples_refused(env, &[&from[..], args].concat(), message);
+}
+
 /// The largest distance between the samples' pixels and the model's projection of their rays,
 /// and the number of samples.
 fn worst_against(samples: &Samples, model: &dyn LensModel) -> (f64, usize) {
@@ -400,16 +409,18 @@ fn a_gyroflow_profile_is_opencv_fisheye_at_its_calibration_size() {
         &["--from", "profile.json", "--focal", "3"],
         "--focal: with --from the parameters come from the file",
     );
-    env.write("bad.json", GYROFLOW.replace("1186.5", "\"wide\""));
-    samples_refused(
+    file_refused(
         &env,
-        &["--from", "bad.json"],
+        "bad.json",
+        GYROFLOW.replace("1186.5", "\"wide\""),
+        &[],
         "bad.json: fisheye_params.camera_matrix: '\"wide\"' is not a number",
     );
-    env.write("broken.json", "{\n  \"calib_dimension\": {\n  oops\n}");
-    samples_refused(
+    file_refused(
         &env,
-        &["--from", "broken.json"],
+        "broken.json",
+        "{\n  \"calib_dimension\": {\n  oops\n}",
+        &[],
         "broken.json: line 3, column 3: not valid JSON",
     );
 }
@@ -547,31 +558,25 @@ fn a_kalibr_camchain_gives_each_camera_its_model() {
         &["--from", "camchain.yaml", "--camera", "cam7"],
         "no camera 'cam7' (the camchain has cam0, cam1, cam2, cam3, cam4)",
     );
-    env.write(
+    file_refused(
+        &env,
         "short.yaml",
         CAMCHAIN.replace("[0.6, 1.1, 330.0", "[1.1, 330.0"),
-    );
-    samples_refused(
-        &env,
-        &["--from", "short.yaml", "--camera", "cam3"],
+        &["--camera", "cam3"],
         "cam3.intrinsics: the eucm model has 6 intrinsics (alpha, beta, fu, fv, pu, pv), found 5",
     );
-    env.write(
+    file_refused(
+        &env,
         "fov.yaml",
         CAMCHAIN.replace("distortion_model: equidistant", "distortion_model: fov"),
-    );
-    samples_refused(
-        &env,
-        &["--from", "fov.yaml", "--camera", "cam4"],
+        &["--camera", "cam4"],
         "camera_model 'pinhole' with distortion_model 'fov' is not supported",
     );
-    env.write(
+    file_refused(
+        &env,
         "broken.yaml",
         "cam0:\n  camera_model: [ds\n  intrinsics: 3\n",
-    );
-    samples_refused(
-        &env,
-        &["--from", "broken.yaml"],
+        &[],
         "broken.yaml: line 3: not valid YAML",
     );
 }
@@ -630,10 +635,11 @@ fn opencv_yaml_and_xml_calibrations() {
     assert!(worst < 1e-9 && n > 50, "{worst} {n}");
 
     // Four coefficients: the fisheye or the pinhole model, so --model must say which.
-    env.write("cal.xml", OPENCV_XML);
-    samples_refused(
+    file_refused(
         &env,
-        &["--from", "cal.xml"],
+        "cal.xml",
+        OPENCV_XML,
+        &[],
         "cal.xml: D: 4 coefficients are either OpenCV's fisheye model",
     );
     let run = env
@@ -670,28 +676,28 @@ fn opencv_yaml_and_xml_calibrations() {
     assert!(worst < 1e-9);
 
     // Bad values are named.
-    env.write("bad.xml", OPENCV_XML.replace("4.12e+02", "4.12e+0x"));
-    samples_refused(
+    file_refused(
         &env,
-        &["--from", "bad.xml", "--model", "opencv"],
+        "bad.xml",
+        OPENCV_XML.replace("4.12e+02", "4.12e+0x"),
+        &["--model", "opencv"],
         "bad.xml: line 10: K: '4.12e+0x' is not a number",
     );
-    env.write(
+    file_refused(
+        &env,
         "nine.yml",
         OPENCV_YAML.replace(
             "cols: 3\n   dt: d\n   data: [ 9.1e+02, 0.,",
             "cols: 3\n   dt: d\n   data: [ 9.1e+02,",
         ),
-    );
-    samples_refused(
-        &env,
-        &["--from", "nine.yml"],
+        &[],
         "nine.yml: camera_matrix: 3x3 matrix with 8 values in data",
     );
-    env.write("cal.ini", "K: 1");
-    samples_refused(
+    file_refused(
         &env,
-        &["--from", "cal.ini"],
+        "cal.ini",
+        "K: 1",
+        &[],
         "cannot tell the format from the name",
     );
 }
@@ -731,16 +737,14 @@ fn an_ocamcalib_results_file() {
     .unwrap();
     let (worst, n) = worst_against(&samples, &model);
     assert!(worst < 1e-9 && n > 100, "{worst} {n}");
-    env.write(
+    file_refused(
+        &env,
         "short.txt",
         text.replace(
             &format!("{} {}", invpol.len(), invpol.join(" ")),
             &format!("7 {}", invpol.join(" ")),
         ),
-    );
-    samples_refused(
-        &env,
-        &["--from", "short.txt"],
+        &[],
         "short.txt: line 7: the inverse polynomial starts with its length 7, but 4 coefficients follow",
     );
 }
@@ -905,19 +909,18 @@ fn camodocal_camera_files_of_every_model_type() {
     ])
     .ok();
     // Bad values name their key.
-    env.write("bad.yaml", kb.replace("mu: 230.4", "mu: wide"));
-    samples_refused(
+    file_refused(
         &env,
-        &["--from", "bad.yaml"],
+        "bad.yaml",
+        kb.replace("mu: 230.4", "mu: wide"),
+        &[],
         "projection_parameters.mu: 'wide' is not a number",
     );
-    env.write(
+    file_refused(
+        &env,
         "scaramuzza.yaml",
         kb.replace("KANNALA_BRANDT", "SCARAMUZZA"),
-    );
-    samples_refused(
-        &env,
-        &["--from", "scaramuzza.yaml"],
+        &[],
         "model_type 'SCARAMUZZA'",
     );
 }
