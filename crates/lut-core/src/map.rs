@@ -412,73 +412,74 @@ impl Bounds {
 /// 4 windows each way, exactly as computed from its 16 nodes.
 struct Windows {
     columns: usize,
-    third_across: Vec<f64>,
-    third_down: Vec<f64>,
-    steps_across: Vec<f64>,
-    steps_down: Vec<f64>,
+    /// Per node: the squared third difference of the window along its row and down its
+    /// column, and the largest squared step of the 3-step window each way (0 for windows that
+    /// run off the grid: they belong to no cell).
+    windows: Vec<[f64; 4]>,
 }
+
+/// Where [`Windows::windows`] keeps each value.
+const THIRD_ACROSS: usize = 0;
+const THIRD_DOWN: usize = 1;
+const STEPS_ACROSS: usize = 2;
+const STEPS_DOWN: usize = 3;
 
 impl Windows {
     fn new(values: &[[f64; 2]], columns: usize) -> Self {
         let rows = values.len() / columns;
         let at = |i: usize, j: usize| values[j * columns + i];
-        let each = |f: &dyn Fn(usize, usize) -> f64| -> Vec<f64> {
-            (0..rows)
-                .flat_map(|j| (0..columns).map(move |i| (i, j)))
-                .map(|(i, j)| f(i, j))
-                .collect()
-        };
-        // Windows that run off the grid belong to no cell.
-        let (fits_across, fits_down) = (|i: usize, n| i + n < columns, |j: usize, n| j + n < rows);
-        Windows {
+        let mut windows = vec![[0.0; 4]; values.len()];
+        for_each_row(
+            &mut windows,
             columns,
-            third_across: each(&|i, j| {
-                if fits_across(i, 3) {
-                    third(at(i, j), at(i + 1, j), at(i + 2, j), at(i + 3, j))
-                } else {
-                    0.0
+            || (),
+            |(), j, row| {
+                for (i, out) in row.iter_mut().enumerate() {
+                    let steps = |n: usize, step: &dyn Fn(usize) -> f64| {
+                        (0..3).filter(|&k| k < n).map(step).fold(0.0, f64::max)
+                    };
+                    let (left, below) = (columns - 1 - i, rows - 1 - j);
+                    *out = [
+                        if left >= 3 {
+                            third(at(i, j), at(i + 1, j), at(i + 2, j), at(i + 3, j))
+                        } else {
+                            0.0
+                        },
+                        if below >= 3 {
+                            third(at(i, j), at(i, j + 1), at(i, j + 2), at(i, j + 3))
+                        } else {
+                            0.0
+                        },
+                        steps(left, &|k| squared(at(i + k, j), at(i + k + 1, j))),
+                        steps(below, &|k| squared(at(i, j + k), at(i, j + k + 1))),
+                    ];
                 }
-            }),
-            third_down: each(&|i, j| {
-                if fits_down(j, 3) {
-                    third(at(i, j), at(i, j + 1), at(i, j + 2), at(i, j + 3))
-                } else {
-                    0.0
-                }
-            }),
-            steps_across: each(&|i, j| {
-                (0..3)
-                    .filter(|&k| fits_across(i + k, 1))
-                    .map(|k| squared(at(i + k, j), at(i + k + 1, j)))
-                    .fold(0.0, f64::max)
-            }),
-            steps_down: each(&|i, j| {
-                (0..3)
-                    .filter(|&k| fits_down(j + k, 1))
-                    .map(|k| squared(at(i, j + k), at(i, j + k + 1)))
-                    .fold(0.0, f64::max)
-            }),
-        }
+            },
+        );
+        Windows { columns, windows }
     }
 
-    /// The largest of the four windows of `across` along the rows of cell `(i, j)`, and of
-    /// `down` down its columns.
-    fn largest(&self, across: &[f64], down: &[f64], i: usize, j: usize) -> (f64, f64) {
+    /// The largest of the four windows of value `across` along the rows of cell `(i, j)`, and
+    /// of value `down` down its columns.
+    fn largest(&self, across: usize, down: usize, i: usize, j: usize) -> (f64, f64) {
         let c = self.columns;
         (0..4).fold((0f64, 0f64), |(a, d), k| {
-            (a.max(across[(j + k) * c + i]), d.max(down[j * c + i + k]))
+            (
+                a.max(self.windows[(j + k) * c + i][across]),
+                d.max(self.windows[j * c + i + k][down]),
+            )
         })
     }
 
     /// [`spline_error_bound`] of cell `(i, j)`.
     fn spline_error_bound(&self, i: usize, j: usize) -> f64 {
-        let (rows, columns) = self.largest(&self.third_across, &self.third_down, i, j);
+        let (rows, columns) = self.largest(THIRD_ACROSS, THIRD_DOWN, i, j);
         (rows.sqrt() + columns.sqrt()) / 62.0
     }
 
     /// [`largest_step`] of cell `(i, j)`.
     fn largest_step(&self, i: usize, j: usize) -> f64 {
-        let (across, down) = self.largest(&self.steps_across, &self.steps_down, i, j);
+        let (across, down) = self.largest(STEPS_ACROSS, STEPS_DOWN, i, j);
         across.max(down).sqrt()
     }
 }
@@ -491,8 +492,7 @@ struct Forward<'a, V: ?Sized> {
 
 impl<V: View + ?Sized> Source for Forward<'_, V> {
     fn node(&self, p: Point2<f64>) -> Option<(Point2<f64>, [f64; 2])> {
-        let ray = self.view.ray(p)?;
-        Some((self.table.pixel(ray)?, ray.azimuthal()))
+        self.table.pixel_and_plane(self.view.ray(p)?)
     }
 
     fn at_ray(&self, ray: [f64; 2]) -> Option<Point2<f64>> {

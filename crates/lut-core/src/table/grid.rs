@@ -118,7 +118,9 @@ impl ResidualGrid {
         let last = (self.nodes - 3) as f64;
         let locate = |c: f64| {
             let x = ((c + self.half_extent_rad) * scale).clamp(1.0, last);
-            let i = x.floor() as usize;
+            // `x` is at least 1 (or NaN, which casts to 0 as its floor does): truncation is
+            // its floor, without a call to `floor` (a library call on baseline x86-64).
+            let i = x as usize;
             (i - 1, bspline_weights(x - i as f64))
         };
         let (i, wu) = locate(p[0]);
@@ -228,7 +230,8 @@ impl Roughness {
     pub(crate) fn max_over(&self, lo: [f64; 2], hi: [f64; 2]) -> f32 {
         let cells = self.levels[0].0;
         let cell = |c: f64| {
-            let x = ((c + self.half_extent_rad) * self.scale).floor();
+            // Truncation is the floor here: negative and NaN values are no cell.
+            let x = (c + self.half_extent_rad) * self.scale;
             if x >= 0.0 && x < cells as f64 {
                 Some(x as usize)
             } else {

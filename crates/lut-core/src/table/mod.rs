@@ -316,6 +316,11 @@ impl Table {
     /// Where `ray` lands in the photo; `None` if the table does not cover it (beyond
     /// [`Table::max_phi_deg`], or outside the image).
     pub fn pixel(&self, ray: Ray) -> Option<Point2<f64>> {
+        self.pixel_and_plane(ray).map(|(pixel, _)| pixel)
+    }
+
+    /// [`Table::pixel`], and the ray's azimuthal-plane point ([`Ray::azimuthal`]) with it.
+    pub(crate) fn pixel_and_plane(&self, ray: Ray) -> Option<(Point2<f64>, [f64; 2])> {
         // NaN and negative angles are no rays (a negative phi would reflect to the opposite
         // azimuth).
         if !(0.0..=self.model.max_phi_rad).contains(&ray.phi_rad) || !ray.theta_rad.is_finite() {
@@ -325,7 +330,7 @@ impl Table {
         if self.model.phi_limit.as_ref().is_some_and(|l| !l.covers(p)) {
             return None;
         }
-        self.pixel_at(p)
+        Some((self.pixel_at(p)?, p))
     }
 
     /// Where `ray` lands if the table covers its `phi`, on the image or off it.
