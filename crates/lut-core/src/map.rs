@@ -378,7 +378,7 @@ trait Source: Sync {
 
     /// How a cell whose 16 nodes all have positions is filled, by its `bounds` and the rays
     /// of its nodes.
-    fn cell(&self, bounds: &Bounds, rays: &[[[f64; 2]; 4]; 4]) -> Cell;
+    fn cell(&self, bounds: &Bounds) -> Cell;
 }
 
 /// What a cell's filling is decided by, from its 4x4 nodes.
@@ -390,6 +390,8 @@ struct Bounds {
     rays: f64,
     /// [`largest_step`] of the rays.
     ray_step: f64,
+    /// The smallest box that holds the rays, corners `(lo, hi)`.
+    ray_box: ([f64; 2], [f64; 2]),
 }
 
 impl Bounds {
@@ -397,10 +399,18 @@ impl Bounds {
     /// faster for a whole grid).
     #[cfg(test)]
     fn of(positions: &[[[f64; 2]; 4]; 4], rays: &[[[f64; 2]; 4]; 4]) -> Self {
+        let flat = rays.iter().flatten();
+        let lo = flat
+            .clone()
+            .fold([f64::INFINITY; 2], |m, r| [m[0].min(r[0]), m[1].min(r[1])]);
+        let hi = flat.fold([f64::NEG_INFINITY; 2], |m, r| {
+            [m[0].max(r[0]), m[1].max(r[1])]
+        });
         Bounds {
             positions: spline_error_bound(positions),
             rays: spline_error_bound(rays),
             ray_step: largest_step(rays),
+            ray_box: (lo, hi),
         }
     }
 }
@@ -416,6 +426,41 @@ struct Windows {
     /// column, and the largest squared step of the 3-step window each way (0 for windows that
     /// run off the grid: they belong to no cell).
     windows: Vec<[f64; 4]>,
+    /// Per node, over the 4-node window along its row: the box of its values and how many
+    /// have none (NaN).
+    spans: Vec<Span>,
+}
+
+/// The values of a window of nodes: their box (NaN ignored) and how many are missing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Span {
+    lo: [f64; 2],
+    hi: [f64; 2],
+    missing: usize,
+}
+
+impl Span {
+    const EMPTY: Span = Span {
+        lo: [f64::INFINITY; 2],
+        hi: [f64::NEG_INFINITY; 2],
+        missing: 0,
+    };
+
+    fn with(self, v: [f64; 2]) -> Span {
+        Span {
+            lo: [self.lo[0].min(v[0]), self.lo[1].min(v[1])],
+            hi: [self.hi[0].max(v[0]), self.hi[1].max(v[1])],
+            missing: self.missing + usize::from(v[0].is_nan()),
+        }
+    }
+
+    fn and(self, other: Span) -> Span {
+        Span {
+            lo: [self.lo[0].min(other.lo[0]), self.lo[1].min(other.lo[1])],
+            hi: [self.hi[0].max(other.hi[0]), self.hi[1].max(other.hi[1])],
+            missing: self.missing + other.missing,
+        }
+    }
 }
 
 /// Where [`Windows::windows`] keeps each value.
@@ -456,7 +501,29 @@ impl Windows {
                 }
             },
         );
-        Windows { columns, windows }
+        let mut spans = vec![Span::EMPTY; values.len()];
+        for_each_row(
+            &mut spans,
+            columns,
+            || (),
+            |(), j, row| {
+                for (i, out) in row.iter_mut().enumerate() {
+                    *out = (i..(i + 4).min(columns)).fold(Span::EMPTY, |s, k| s.with(at(k, j)));
+                }
+            },
+        );
+        Windows {
+            columns,
+            windows,
+            spans,
+        }
+    }
+
+    /// The [`Span`] of the 4x4 nodes of cell `(i, j)`.
+    fn span(&self, i: usize, j: usize) -> Span {
+        (0..4).fold(Span::EMPTY, |s, k| {
+            s.and(self.spans[(j + k) * self.columns + i])
+        })
     }
 
     /// The largest of the four windows of value `across` along the rows of cell `(i, j)`, and
@@ -502,8 +569,8 @@ impl<V: View + ?Sized> Source for Forward<'_, V> {
     /// A spline of positions where the nodes bound its error, the table's bends finer than the
     /// nodes included; else the table's pixel at splined rays where the nodes bound the rays'
     /// error (times the table's largest pixels per radian); else exact.
-    fn cell(&self, bounds: &Bounds, rays: &[[[f64; 2]; 4]; 4]) -> Cell {
-        let finer = ROUGHNESS_PER_SPACING_SQUARED * self.detail(rays, bounds.ray_step);
+    fn cell(&self, bounds: &Bounds) -> Cell {
+        let finer = ROUGHNESS_PER_SPACING_SQUARED * self.detail(bounds.ray_box, bounds.ray_step);
         if bounds.positions + finer <= INTERPOLATION_TOLERANCE_PX {
             Cell::Spline
         } else if bounds.rays * self.table.px_per_rad() <= INTERPOLATION_TOLERANCE_PX {
@@ -517,14 +584,7 @@ impl<V: View + ?Sized> Source for Forward<'_, V> {
 impl<V: ?Sized> Forward<'_, V> {
     /// How much detail the table has between nodes at these rays: its roughness over their
     /// box times the square of their largest step (`step`) in grid spacings, pixels.
-    fn detail(&self, rays: &[[[f64; 2]; 4]; 4], step: f64) -> f64 {
-        let flat = rays.iter().flatten();
-        let lo = flat
-            .clone()
-            .fold([f64::INFINITY; 2], |m, r| [m[0].min(r[0]), m[1].min(r[1])]);
-        let hi = flat.fold([f64::NEG_INFINITY; 2], |m, r| {
-            [m[0].max(r[0]), m[1].max(r[1])]
-        });
+    fn detail(&self, (lo, hi): ([f64; 2], [f64; 2]), step: f64) -> f64 {
         let (roughness, spacing) = self.table.roughness(lo, hi);
         roughness * (step / spacing).powi(2)
     }
@@ -547,7 +607,7 @@ impl<V: View + ?Sized> Source for Reverse<'_, V> {
         None
     }
 
-    fn cell(&self, bounds: &Bounds, _: &[[[f64; 2]; 4]; 4]) -> Cell {
+    fn cell(&self, bounds: &Bounds) -> Cell {
         if bounds.positions <= INTERPOLATION_TOLERANCE_PX {
             Cell::Spline
         } else {
@@ -629,19 +689,27 @@ impl Nodes {
             || (),
             |(), j, cells| {
                 for (i, cell) in cells.iter_mut().enumerate() {
-                    let nodes = self.around(&self.positions, i, j);
-                    let known = nodes.iter().flatten().filter(|v| !v[0].is_nan()).count();
-                    let bounds = || Bounds {
-                        positions: positions.spline_error_bound(i, j),
-                        rays: rays.spline_error_bound(i, j),
-                        ray_step: rays.largest_step(i, j),
-                    };
-                    *cell = match known {
-                        16 => match source.cell(&bounds(), &self.around(&self.rays, i, j)) {
-                            Cell::Spline if inside(&nodes, photo) => Cell::SplineInside,
-                            cell => cell,
-                        },
-                        0 => Cell::Empty,
+                    *cell = match positions.span(i, j).missing {
+                        0 => {
+                            let bounds = Bounds {
+                                positions: positions.spline_error_bound(i, j),
+                                rays: rays.spline_error_bound(i, j),
+                                ray_step: rays.largest_step(i, j),
+                                ray_box: {
+                                    let span = rays.span(i, j);
+                                    (span.lo, span.hi)
+                                },
+                            };
+                            match source.cell(&bounds) {
+                                Cell::Spline
+                                    if inside(&self.around(&self.positions, i, j), photo) =>
+                                {
+                                    Cell::SplineInside
+                                }
+                                cell => cell,
+                            }
+                        }
+                        16 => Cell::Empty,
                         _ => Cell::Exact,
                     };
                 }
@@ -744,12 +812,15 @@ pub(crate) mod tests {
                     continue;
                 }
                 full += 1;
+                let span = rays.span(i, j);
                 let windows = Bounds {
                     positions: positions.spline_error_bound(i, j),
                     rays: rays.spline_error_bound(i, j),
                     ray_step: rays.largest_step(i, j),
+                    ray_box: (span.lo, span.hi),
                 };
                 assert_eq!(windows, Bounds::of(&p, &r), "cell ({i}, {j})");
+                assert_eq!(positions.span(i, j).missing, 0);
             }
         }
         assert!(full > 500, "{full}");
@@ -1062,7 +1133,8 @@ mod calibration {
                             }
                             let around = nodes.around(&nodes.rays, i, j);
                             all += 1;
-                            match src.cell(&Bounds::of(&positions, &around), &around) {
+                            let bounds = Bounds::of(&positions, &around);
+                            match src.cell(&bounds) {
                                 Cell::Spline | Cell::SplineInside => splined += 1,
                                 Cell::Rays => rays += 1,
                                 _ => {}
@@ -1082,7 +1154,7 @@ mod calibration {
                                 }
                             }
                             let excess = error - spline_error_bound(&positions);
-                            let detail = src.detail(&around, largest_step(&around));
+                            let detail = src.detail(bounds.ray_box, largest_step(&around));
                             if excess > 0.0 && error > 1e-3 && detail > 0.0 {
                                 needed = needed.max(excess / detail);
                             }
