@@ -69,15 +69,8 @@ impl Map {
     }
 
     /// The map of `size` whose position for output pixel `p` is `source.exact(p)`, kept only
-    /// where it lies on a `photo`-sized image.
-    ///
-    /// Positions are exact on a grid of nodes every [`NODE_SPACING`] pixels. Each grid cell is
-    /// then filled by the cheapest way that the nodes around it show to be within
-    /// [`INTERPOLATION_TOLERANCE_PX`] of exact (see [`Cell`]): Catmull-Rom splines of the
-    /// positions through its 16 nodes; or, where the table is finer than the nodes, the
-    /// table's own pixel at rays interpolated through the nodes; or exact evaluation, pixel by
-    /// pixel, at the edge of the coverage, the mask or the view, so the map's edges are exact
-    /// and nothing is extrapolated past them.
+    /// where it lies on a `photo`-sized image: exact nodes every [`NODE_SPACING`] pixels, each
+    /// cell between them filled as its [`Cell`] says (ARCHITECTURE.md, "Map").
     fn build((width, height): (u32, u32), photo: (u32, u32), source: &impl Source) -> Self {
         let (w, h) = (width as usize, height as usize);
         // Zeroed memory comes from the system untouched; every pixel is written below.
