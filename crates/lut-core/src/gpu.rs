@@ -161,11 +161,11 @@ impl GpuRemapper {
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("cannot open {}: {e}", adapter.get_info().name)))?;
-        let remap_wgsl = include_str!("remap.wgsl");
+        let remap_wgsl = include_str!("shader/remap.wgsl");
         let remap = Pipeline::new(
             &device,
             "lut-core remap",
-            &[remap_wgsl, AREA_WGSL, include_str!("map_input.wgsl")].concat(),
+            &[remap_wgsl, AREA_WGSL, include_str!("shader/map_input.wgsl")].concat(),
             "main",
             &[
                 Binding::Uniform(0),
@@ -179,7 +179,7 @@ impl GpuRemapper {
             remap_wgsl,
             AREA_WGSL,
             TABLE_WGSL,
-            include_str!("view_input.wgsl"),
+            include_str!("shader/view_input.wgsl"),
         ]
         .concat();
         let correct = Pipeline::new(

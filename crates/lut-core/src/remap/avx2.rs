@@ -1,7 +1,7 @@
 //! AVX2 kernels for 8-bit remapping, eight output pixels at a time, chosen at run time on
 //! x86-64 CPUs that have AVX2.
 //!
-//! They compute exactly what the scalar code in `remap.rs` computes (the same rounding, the
+//! They compute exactly what the scalar code in `remap/mod.rs` computes (the same rounding, the
 //! same fixed-point sums), so the output does not depend on the CPU; a group of eight pixels
 //! that is not wholly inside the photo (the photo's edge, the map's NaN) goes to the scalar
 //! code. This is the crate's only `unsafe` code: the loads and gathers below read memory
