@@ -11,7 +11,9 @@
 //! from +x with y up; pixel `(0, 0)` is the centre of the top-left pixel, y down.
 //!
 //! Besides the perspective view, [`Map::new`] takes any [`View`]: the panoramas
-//! [`Cylindrical`] and [`Equirectangular`] and the ideal [`Fisheye`].
+//! [`Cylindrical`] and [`Equirectangular`] and the ideal [`Fisheye`] (module [`views`]).
+//! [`ViewSettings`] describes any of them by its kind and numbers, as a front end's controls
+//! set them, and builds it.
 //!
 //! The rest is in modules:
 //! - [`models`]: published lens models ([`KannalaBrandt`](models::KannalaBrandt),
@@ -20,6 +22,7 @@
 //!   [`OCam`](models::OCam), [`Ideal`](models::Ideal)), and
 //!   [`model_samples`](models::model_samples), samples from a model without a measurement;
 //! - [`target`]: the printable calibration target for a tube;
+//! - [`measure`]: a photo of that target, taken inside the tube, measured into samples;
 //! - [`rig`]: the tube lined with the target, photographed by a lens model (rendered photos);
 //! - [`check`]: how good a table is: the accuracy report ([`CheckReport`](check::CheckReport)),
 //!   and [`control`](check::control) points, rays located in a corrected view, against their
