@@ -79,7 +79,7 @@ pub enum Error {
     },
     /// A photo of the target could not be measured.
     #[error("{0}")]
-    Measure(#[from] crate::measure::MeasureFailure),
+    Measure(#[from] crate::measure::failure::MeasureFailure),
     /// An image does not match what the table or the map expects.
     #[error("{0}")]
     SizeMismatch(String),

@@ -30,8 +30,8 @@ pub enum PageError {
     },
     /// A photo has more pixels than the page opens.
     #[error(
-        "{name}: the photo is {width}x{height}, more than the {} million pixels the page opens",
-        crate::files::MAX_PHOTO_PIXELS / 1_000_000
+        "{name}: the photo is {width}x{height}, more than the {megapixels} million pixels the \
+         page opens"
     )]
     TooLarge {
         /// The file's name.
@@ -40,6 +40,8 @@ pub enum PageError {
         width: u32,
         /// Its height, pixels.
         height: u32,
+        /// The most the page opens, millions of pixels.
+        megapixels: u64,
     },
     /// A file that is none of the kinds the page opens.
     #[error("{name} is neither a photo (PNG, JPEG), a samples CSV nor a .lut table")]

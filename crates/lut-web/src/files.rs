@@ -57,6 +57,7 @@ fn decode_photo(
             name: name.to_owned(),
             width,
             height,
+            megapixels: MAX_PHOTO_PIXELS / 1_000_000,
         });
     }
     let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));

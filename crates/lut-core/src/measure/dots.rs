@@ -83,6 +83,7 @@ pub(crate) fn find(photo: &Photo) -> Result<Dots, MeasureFailure> {
     if photo_white < MIN_WHITE {
         return Err(MeasureFailure::TooDark {
             white: f64::from(photo_white),
+            needed: f64::from(MIN_WHITE),
         });
     }
     let valid: Vec<bool> = white

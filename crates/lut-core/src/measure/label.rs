@@ -46,6 +46,7 @@ pub(crate) fn label(dots: &Dots, rings: usize, columns: usize) -> Result<Grid, M
             found: blobs.len(),
             needed: columns + 1,
             darkest_ink: dots.darkest_ink,
+            ink_needed: f64::from(super::dots::INK_THRESHOLD),
         });
     }
     if blobs.len() > MAX_SPOTS {
@@ -76,6 +77,7 @@ pub(crate) fn label(dots: &Dots, rings: usize, columns: usize) -> Result<Grid, M
     if largest_area < MARK_AREA * median || runner_up > 0.5 * (largest_area + median) {
         return Err(MeasureFailure::NoThetaMark {
             ratio: largest_area / median,
+            mark: crate::target::MARKED_DOT_SCALE.powi(2),
         });
     }
     let mut nodes = vec![vec![None; columns]; rings];

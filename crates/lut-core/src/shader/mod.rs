@@ -7,7 +7,6 @@
 
 use crate::phi_limit::PHI_LIMIT_AZIMUTHS;
 use crate::table::Table;
-use crate::views::Mask;
 use nalgebra::Rotation3;
 
 /// WGSL declaring `Table`, `View`, `view_plane(view, pixel)` and `table_position(plane)`. The
@@ -124,7 +123,7 @@ impl ViewUniforms {
         scale: [f64; 2],
         (width, height): (u32, u32),
         radius_px: f64,
-        mask: Mask,
+        circle_mask: bool,
         rotation: &Rotation3<f64>,
     ) -> Self {
         let col = |i: usize| {
@@ -141,7 +140,7 @@ impl ViewUniforms {
             scale: scale.map(|s| s as f32),
             radius: radius_px as f32,
             kind: kind as u32,
-            circle_mask: u32::from(mask == Mask::Circle),
+            circle_mask: u32::from(circle_mask),
             _pad: [0; 3],
         }
     }

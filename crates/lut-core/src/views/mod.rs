@@ -227,7 +227,7 @@ impl Frame {
             scale,
             self.size(),
             radius_px,
-            self.mask,
+            self.mask == Mask::Circle,
             &self.rotation,
         )
     }
