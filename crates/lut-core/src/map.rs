@@ -415,13 +415,24 @@ impl Bounds {
 /// 4 windows each way, exactly as computed from its 16 nodes.
 struct Windows {
     columns: usize,
-    /// Per node: the squared third difference of the window along its row and down its
-    /// column, and the largest squared step of the 3-step window each way (0 for windows that
-    /// run off the grid: they belong to no cell).
-    windows: Vec<[f64; 4]>,
-    /// Per node, over the 4-node window along its row: the box of its values and how many
-    /// have none (NaN).
-    spans: Vec<Span>,
+    /// Per node, the windows that start at it.
+    nodes: Vec<NodeWindows>,
+}
+
+/// The windows that start at one node (0 for a third difference or step whose window runs off
+/// the grid: it belongs to no cell).
+#[derive(Debug, Clone, Copy)]
+struct NodeWindows {
+    /// The squared third difference of the 4-node window along the node's row.
+    third_across: f64,
+    /// The same down its column.
+    third_down: f64,
+    /// The largest squared step of the 3-step window along its row.
+    steps_across: f64,
+    /// The same down its column.
+    steps_down: f64,
+    /// The values of the 4-node window along its row.
+    span: Span,
 }
 
 /// The values of a window of nodes: their box (NaN ignored) and how many are missing.
@@ -439,11 +450,12 @@ impl Span {
         missing: 0,
     };
 
-    fn with(self, v: [f64; 2]) -> Span {
+    /// The span of one value.
+    fn of(v: [f64; 2]) -> Span {
         Span {
-            lo: [self.lo[0].min(v[0]), self.lo[1].min(v[1])],
-            hi: [self.hi[0].max(v[0]), self.hi[1].max(v[1])],
-            missing: self.missing + usize::from(v[0].is_nan()),
+            lo: v,
+            hi: v,
+            missing: usize::from(v[0].is_nan()),
         }
     }
 
@@ -456,90 +468,84 @@ impl Span {
     }
 }
 
-/// Where [`Windows::windows`] keeps each value.
-const THIRD_ACROSS: usize = 0;
-const THIRD_DOWN: usize = 1;
-const STEPS_ACROSS: usize = 2;
-const STEPS_DOWN: usize = 3;
-
 impl Windows {
     fn new(values: &[[f64; 2]], columns: usize) -> Self {
         let rows = values.len() / columns;
         let at = |i: usize, j: usize| values[j * columns + i];
-        let mut windows = vec![[0.0; 4]; values.len()];
+        let steps = |n: usize, step: &dyn Fn(usize) -> f64| {
+            (0..3).filter(|&k| k < n).map(step).fold(0.0, f64::max)
+        };
+        let empty = NodeWindows {
+            third_across: 0.0,
+            third_down: 0.0,
+            steps_across: 0.0,
+            steps_down: 0.0,
+            span: Span::EMPTY,
+        };
+        let mut nodes = vec![empty; values.len()];
         for_each_row(
-            &mut windows,
+            &mut nodes,
             columns,
             || (),
             |(), j, row| {
                 for (i, out) in row.iter_mut().enumerate() {
-                    let steps = |n: usize, step: &dyn Fn(usize) -> f64| {
-                        (0..3).filter(|&k| k < n).map(step).fold(0.0, f64::max)
-                    };
                     let (left, below) = (columns - 1 - i, rows - 1 - j);
-                    *out = [
-                        if left >= 3 {
+                    *out = NodeWindows {
+                        third_across: if left >= 3 {
                             third(at(i, j), at(i + 1, j), at(i + 2, j), at(i + 3, j))
                         } else {
                             0.0
                         },
-                        if below >= 3 {
+                        third_down: if below >= 3 {
                             third(at(i, j), at(i, j + 1), at(i, j + 2), at(i, j + 3))
                         } else {
                             0.0
                         },
-                        steps(left, &|k| squared(at(i + k, j), at(i + k + 1, j))),
-                        steps(below, &|k| squared(at(i, j + k), at(i, j + k + 1))),
-                    ];
+                        steps_across: steps(left, &|k| squared(at(i + k, j), at(i + k + 1, j))),
+                        steps_down: steps(below, &|k| squared(at(i, j + k), at(i, j + k + 1))),
+                        span: (i..(i + 4).min(columns))
+                            .fold(Span::EMPTY, |s, k| s.and(Span::of(at(k, j)))),
+                    };
                 }
             },
         );
-        let mut spans = vec![Span::EMPTY; values.len()];
-        for_each_row(
-            &mut spans,
-            columns,
-            || (),
-            |(), j, row| {
-                for (i, out) in row.iter_mut().enumerate() {
-                    *out = (i..(i + 4).min(columns)).fold(Span::EMPTY, |s, k| s.with(at(k, j)));
-                }
-            },
-        );
-        Windows {
-            columns,
-            windows,
-            spans,
-        }
+        Windows { columns, nodes }
     }
 
     /// The [`Span`] of the 4x4 nodes of cell `(i, j)`.
     fn span(&self, i: usize, j: usize) -> Span {
         (0..4).fold(Span::EMPTY, |s, k| {
-            s.and(self.spans[(j + k) * self.columns + i])
+            s.and(self.nodes[(j + k) * self.columns + i].span)
         })
     }
 
-    /// The largest of the four windows of value `across` along the rows of cell `(i, j)`, and
-    /// of value `down` down its columns.
-    fn largest(&self, across: usize, down: usize, i: usize, j: usize) -> (f64, f64) {
+    /// The largest of the four windows `across` along the rows of cell `(i, j)`, and of the
+    /// four `down` its columns.
+    fn largest(
+        &self,
+        across: impl Fn(&NodeWindows) -> f64,
+        down: impl Fn(&NodeWindows) -> f64,
+        i: usize,
+        j: usize,
+    ) -> (f64, f64) {
         let c = self.columns;
         (0..4).fold((0f64, 0f64), |(a, d), k| {
             (
-                a.max(self.windows[(j + k) * c + i][across]),
-                d.max(self.windows[j * c + i + k][down]),
+                a.max(across(&self.nodes[(j + k) * c + i])),
+                d.max(down(&self.nodes[j * c + i + k])),
             )
         })
     }
 
     /// [`spline_error_bound`] of cell `(i, j)`.
     fn spline_error_bound(&self, i: usize, j: usize) -> f64 {
-        let (rows, columns) = self.largest(THIRD_ACROSS, THIRD_DOWN, i, j);
+        let (rows, columns) = self.largest(|w| w.third_across, |w| w.third_down, i, j);
         (rows.sqrt() + columns.sqrt()) / 62.0
     }
 
     /// [`largest_step`] of cell `(i, j)`.
     fn largest_step(&self, i: usize, j: usize) -> f64 {
-        let (across, down) = self.largest(STEPS_ACROSS, STEPS_DOWN, i, j);
+        let (across, down) = self.largest(|w| w.steps_across, |w| w.steps_down, i, j);
         across.max(down).sqrt()
     }
 }
