@@ -200,17 +200,17 @@ pub fn encode(
         FormatArg::Png => image,
         // The TIFF encoder has no gray+alpha.
         FormatArg::Tiff => match image {
-            DynamicImage::ImageLumaA8(_) => image.to_rgba8().into(),
-            DynamicImage::ImageLumaA16(_) => image.to_rgba16().into(),
+            DynamicImage::ImageLumaA8(_) => image.into_rgba8().into(),
+            DynamicImage::ImageLumaA16(_) => image.into_rgba16().into(),
             other => other,
         },
-        FormatArg::Jpeg if gray => image.to_luma8().into(),
-        FormatArg::Jpeg => image.to_rgb8().into(),
+        FormatArg::Jpeg if gray => image.into_luma8().into(),
+        FormatArg::Jpeg => image.into_rgb8().into(),
         FormatArg::Webp => match (gray, alpha) {
-            (true, false) => image.to_luma8().into(),
-            (true, true) => image.to_luma_alpha8().into(),
-            (false, false) => image.to_rgb8().into(),
-            (false, true) => image.to_rgba8().into(),
+            (true, false) => image.into_luma8().into(),
+            (true, true) => image.into_luma_alpha8().into(),
+            (false, false) => image.into_rgb8().into(),
+            (false, true) => image.into_rgba8().into(),
         },
     };
     match (format, &image) {

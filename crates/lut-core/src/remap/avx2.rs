@@ -81,6 +81,8 @@ fn for_each_group<const C: usize, F: FnMut(usize, &mut [u8])>(
 ) {
     let groups = coords.len() / 8;
     for g in 0..groups {
+        // The map streams from memory: ask for its positions a few groups ahead.
+        _mm_prefetch::<_MM_HINT_T0>(coords.as_ptr().wrapping_add(g * 8 + 256).cast());
         let c: &[[f32; 2]; 8] = coords[g * 8..g * 8 + 8].try_into().expect("eight");
         let dst = &mut out[g * 8 * C..(g + 1) * 8 * C];
         if !eight(c, dst) {
