@@ -6,6 +6,7 @@ mod fit;
 mod grid;
 mod natural;
 mod outliers;
+mod sampling;
 mod smoothing;
 
 pub use file::MAGIC;
@@ -435,9 +436,10 @@ pub(crate) fn stored_residual(
         .into_iter()
         .map(|p| (p, query.residual(p)))
         .collect();
+    let positions: Vec<[f64; 2]> = kept.iter().map(|s| s.ray.azimuthal()).collect();
     let mut nodes = grid::GRID_SIDES[0];
     loop {
-        let grid = sample_residual(fit, max_phi_rad, nodes)?;
+        let grid = sample_residual(fit, &positions, max_phi_rad, nodes)?;
         if nodes == finest {
             return Ok(grid);
         }
@@ -509,48 +511,39 @@ fn check_points(kept: &[Sample], hull: &[[f64; 2]], max_phi_rad: f64) -> Vec<[f6
 
 /// The natural-neighbour residual of `fit` on a grid of `nodes` per side for a table covering
 /// `phi <= max_phi_rad`.
-fn sample_residual(fit: &Fit, max_phi_rad: f64, nodes: usize) -> Result<ResidualGrid> {
+fn sample_residual(
+    fit: &Fit,
+    samples: &[[f64; 2]],
+    max_phi_rad: f64,
+    nodes: usize,
+) -> Result<ResidualGrid> {
     let half = ResidualGrid::layout(max_phi_rad, nodes);
-    let mut values = vec![[0f32; 2]; nodes * nodes];
-    crate::parallel::for_each_row(
-        &mut values,
-        nodes,
-        || fit.residual.query(),
-        |query, j, row| {
-            // Only nodes within the grid's inscribed disc are queried (the coverage and its
-            // margin); the corners beyond repeat the row's outermost queried node, far enough
-            // from the coverage that the prefilter carries nothing of them into it.
-            let mut queried = None;
-            for (i, out) in row.iter_mut().enumerate() {
-                let p = ResidualGrid::node_position(nodes, half, j * nodes + i);
-                if p[0].hypot(p[1]) <= half {
-                    let r = query.residual(p);
-                    *out = [r[0] as f32, r[1] as f32];
-                    queried.get_or_insert(i);
-                }
-            }
-            let row_len = row.len();
-            match queried {
-                Some(first) => {
-                    let last = row_len - 1 - first;
-                    let (a, b) = (row[first], row[last]);
-                    row[..first].fill(a);
-                    row[last + 1..].fill(b);
-                }
-                // A row beyond the disc altogether (none: the disc touches every row but
-                // the very first and last).
-                None => {
-                    let r = query.residual(ResidualGrid::node_position(
-                        nodes,
-                        half,
-                        j * nodes + nodes / 2,
-                    ));
-                    row.fill([r[0] as f32, r[1] as f32]);
-                }
-            }
-        },
-    );
-    ResidualGrid::new(nodes, half, values)
+    let (values, _) = sampling::node_values(fit, samples, nodes, half);
+    ResidualGrid::new(nodes, half, fill_corners(nodes, values))
+}
+
+/// The grid's values from those [`sampling::node_values`] gives: the corners beyond the disc
+/// repeat the row's outermost node in it, far enough from the coverage that the prefilter
+/// carries nothing of them into it.
+fn fill_corners(nodes: usize, values: Vec<Option<[f64; 2]>>) -> Vec<[f32; 2]> {
+    let mut out = Vec::with_capacity(values.len());
+    for row in values.chunks_exact(nodes) {
+        let first = row
+            .iter()
+            .position(Option::is_some)
+            .expect("a node in each row");
+        let last = row
+            .iter()
+            .rposition(Option::is_some)
+            .expect("a node in each row");
+        out.extend(row.iter().enumerate().map(|(i, v)| {
+            let v = v
+                .or(row[if i < first { first } else { last }])
+                .expect("a node");
+            [v[0] as f32, v[1] as f32]
+        }));
+    }
+    out
 }
 
 /// Damped Newton iteration for `f(p) = target`; `None` if it does not converge to within
@@ -713,7 +706,8 @@ mod tests {
             let fit = Fit::with_base(m.base.clone(), &points).unwrap();
             for nodes in grid::GRID_SIDES {
                 let start = std::time::Instant::now();
-                let residual = sample_residual(&fit, m.max_phi_rad, nodes).unwrap();
+                let positions: Vec<_> = m.kept.iter().map(|s| s.ray.azimuthal()).collect();
+                let residual = sample_residual(&fit, &positions, m.max_phi_rad, nodes).unwrap();
                 let took = start.elapsed();
                 let t2 = Table::from_model(Model {
                     kept: m.kept.clone(),
@@ -735,6 +729,65 @@ mod tests {
                 "{name}: whole build {took:?}, {} nodes, error {:?}",
                 t.model().residual.nodes(),
                 grid_error(&t)
+            );
+        }
+    }
+
+    #[test]
+    #[ignore = "a measurement, not a test"]
+    #[allow(clippy::print_stderr)]
+    fn measure_node_sampling() {
+        for (name, text) in [("fc-e8", FC_E8), ("samyang", SAMYANG)] {
+            let t = table(text);
+            let m = t.model();
+            let points: Vec<_> = m
+                .kept
+                .iter()
+                .map(|s| (s.ray.azimuthal(), s.pixel))
+                .collect();
+            let positions: Vec<_> = m.kept.iter().map(|s| s.ray.azimuthal()).collect();
+            let fit = Fit::with_base(m.base.clone(), &points).unwrap();
+            let nodes = 768;
+            let half = ResidualGrid::layout(m.max_phi_rad, nodes);
+            let start = std::time::Instant::now();
+            let (adaptive, queries) = sampling::node_values(&fit, &positions, nodes, half);
+            let took = start.elapsed();
+            let start = std::time::Instant::now();
+            let exact: Vec<_> = crate::parallel::map_range(nodes * nodes, |k| {
+                adaptive[k].map(|_| {
+                    fit.residual
+                        .query()
+                        .residual(ResidualGrid::node_position(nodes, half, k))
+                })
+            });
+            let took_exact = start.elapsed();
+            let (mut sum, mut max, mut n) = (0.0, 0f64, 0);
+            for (a, e) in adaptive.iter().zip(&exact) {
+                if let (Some(a), Some(e)) = (a, e) {
+                    let d = (a[0] - e[0]).hypot(a[1] - e[1]);
+                    sum += d * d;
+                    max = max.max(d);
+                    n += 1;
+                }
+            }
+            let grid = |values| {
+                Table::from_model(Model {
+                    kept: m.kept.clone(),
+                    excluded: m.excluded.clone(),
+                    image_size: m.image_size,
+                    max_phi_rad: m.max_phi_rad,
+                    phi_limit: m.phi_limit.clone(),
+                    base: m.base.clone(),
+                    residual: ResidualGrid::new(nodes, half, fill_corners(nodes, values)).unwrap(),
+                    smoothing: None,
+                })
+            };
+            eprintln!(
+                "{name}: {queries} of {n} nodes queried in {took:?} (all: {took_exact:?}); \
+                 nodes off by {:.1e} px RMS, {max:.1e} max; grid error {:?} against {:?}",
+                (sum / n as f64).sqrt(),
+                grid_error(&grid(adaptive)),
+                grid_error(&grid(exact)),
             );
         }
     }
