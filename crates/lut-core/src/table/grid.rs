@@ -12,9 +12,9 @@ use crate::error::{Error, Result};
 /// follows the natural-neighbour residual within [`GRID_TOLERANCE_PX`] at its check points, or
 /// the last.
 ///
-/// The spacing trades build time (one natural-neighbour query per node) against how closely the
-/// spline follows the natural-neighbour residual; `BENCHMARKS.md`, "The stored table", has the
-/// measurements behind this choice.
+/// The spacing trades build time (natural-neighbour queries, about a third of the nodes' on the
+/// shipped tables) against how closely the spline follows the natural-neighbour residual;
+/// `BENCHMARKS.md`, "The stored table", has the measurements behind this choice.
 pub(crate) const GRID_SIDES: [usize; 6] = [128, 256, 384, 512, 640, 768];
 
 /// How far a grid may be from the natural-neighbour residual at the build's check points,

@@ -509,8 +509,8 @@ fn check_points(kept: &[Sample], hull: &[[f64; 2]], max_phi_rad: f64) -> Vec<[f6
     points
 }
 
-/// The natural-neighbour residual of `fit` on a grid of `nodes` per side for a table covering
-/// `phi <= max_phi_rad`.
+/// The natural-neighbour residual of `fit` (through the kept samples at `samples`) on a grid
+/// of `nodes` per side for a table covering `phi <= max_phi_rad`.
 fn sample_residual(
     fit: &Fit,
     samples: &[[f64; 2]],
@@ -733,11 +733,12 @@ mod tests {
         }
     }
 
+    /// The nodes `sampling` fills instead of querying are within 0.003 px of the
+    /// natural-neighbour residual, and fewer than half the nodes are queried, on the shipped
+    /// measured tables at 768 nodes a side.
     #[test]
-    #[ignore = "a measurement, not a test"]
-    #[allow(clippy::print_stderr)]
-    fn measure_node_sampling() {
-        for (name, text) in [("fc-e8", FC_E8), ("samyang", SAMYANG)] {
+    fn filled_nodes_follow_the_interpolant() {
+        for text in [FC_E8, SAMYANG] {
             let t = table(text);
             let m = t.model();
             let points: Vec<_> = m
@@ -745,50 +746,22 @@ mod tests {
                 .iter()
                 .map(|s| (s.ray.azimuthal(), s.pixel))
                 .collect();
-            let positions: Vec<_> = m.kept.iter().map(|s| s.ray.azimuthal()).collect();
+            let positions: Vec<_> = points.iter().map(|p| p.0).collect();
             let fit = Fit::with_base(m.base.clone(), &points).unwrap();
             let nodes = 768;
             let half = ResidualGrid::layout(m.max_phi_rad, nodes);
-            let start = std::time::Instant::now();
-            let (adaptive, queries) = sampling::node_values(&fit, &positions, nodes, half);
-            let took = start.elapsed();
-            let start = std::time::Instant::now();
-            let exact: Vec<_> = crate::parallel::map_range(nodes * nodes, |k| {
-                adaptive[k].map(|_| {
-                    fit.residual
-                        .query()
-                        .residual(ResidualGrid::node_position(nodes, half, k))
+            let (values, queries) = sampling::node_values(&fit, &positions, nodes, half);
+            let errors: Vec<f64> = crate::parallel::map_range(nodes * nodes, |k| {
+                values[k].map_or(0.0, |v| {
+                    let p = ResidualGrid::node_position(nodes, half, k);
+                    let e = fit.residual.query().residual(p);
+                    (v[0] - e[0]).hypot(v[1] - e[1])
                 })
             });
-            let took_exact = start.elapsed();
-            let (mut sum, mut max, mut n) = (0.0, 0f64, 0);
-            for (a, e) in adaptive.iter().zip(&exact) {
-                if let (Some(a), Some(e)) = (a, e) {
-                    let d = (a[0] - e[0]).hypot(a[1] - e[1]);
-                    sum += d * d;
-                    max = max.max(d);
-                    n += 1;
-                }
-            }
-            let grid = |values| {
-                Table::from_model(Model {
-                    kept: m.kept.clone(),
-                    excluded: m.excluded.clone(),
-                    image_size: m.image_size,
-                    max_phi_rad: m.max_phi_rad,
-                    phi_limit: m.phi_limit.clone(),
-                    base: m.base.clone(),
-                    residual: ResidualGrid::new(nodes, half, fill_corners(nodes, values)).unwrap(),
-                    smoothing: None,
-                })
-            };
-            eprintln!(
-                "{name}: {queries} of {n} nodes queried in {took:?} (all: {took_exact:?}); \
-                 nodes off by {:.1e} px RMS, {max:.1e} max; grid error {:?} against {:?}",
-                (sum / n as f64).sqrt(),
-                grid_error(&grid(adaptive)),
-                grid_error(&grid(exact)),
-            );
+            let in_disc = values.iter().filter(|v| v.is_some()).count();
+            let worst = errors.iter().copied().fold(0.0, f64::max);
+            assert!(2 * queries < in_disc, "{queries} of {in_disc} queried");
+            assert!(worst <= 0.003, "a filled node is {worst} px off");
         }
     }
 

@@ -39,12 +39,16 @@ pub(crate) fn node_values(
     let position = |i: usize, j: usize| ResidualGrid::node_position(nodes, half, j * nodes + i);
     let in_disc = |i: usize, j: usize| {
         let p = position(i, j);
-        p[0].hypot(p[1]) <= half
+        p[0] * p[0] + p[1] * p[1] <= half * half
     };
     // The nodes in the disc, and the middle of a row that misses it (the first and last).
-    let inside = |i: usize, j: usize| {
-        in_disc(i, j) || (i == nodes / 2 && !in_disc(i, j) && !in_disc(i - 1, j))
-    };
+    let wanted: Vec<bool> = (0..nodes * nodes)
+        .map(|k| {
+            let (i, j) = (k % nodes, k / nodes);
+            in_disc(i, j) || (i == nodes / 2 && !in_disc(i - 1, j) && !in_disc(i, j))
+        })
+        .collect();
+    let inside = |i: usize, j: usize| wanted[j * nodes + i];
     let queried = must_query(fit.residual.hull(), samples, nodes, half, spacing);
     let exact = |query: &mut Query, i: usize, j: usize| query.residual(position(i, j));
     // Even rows: their even nodes queried, the odd ones between filled along the row.
@@ -143,7 +147,7 @@ fn must_query(
         let hi = |c: f64| ((c + radius).floor().max(-1.0) + 1.0).min(nodes as f64) as usize;
         for j in lo(cj)..hi(cj) {
             for i in lo(ci)..hi(ci) {
-                if (i as f64 - ci).hypot(j as f64 - cj) <= radius {
+                if (i as f64 - ci).powi(2) + (j as f64 - cj).powi(2) <= radius * radius {
                     queried[j * nodes + i] = true;
                 }
             }
