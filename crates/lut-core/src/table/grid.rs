@@ -278,16 +278,7 @@ fn prefilter(nodes: usize, values: &[[f32; 2]]) -> Vec<[f32; 2]> {
     let planes = [0, 1].map(|ch| {
         let mut plane: Vec<f64> = values.iter().map(|v| f64::from(v[ch])).collect();
         plane.chunks_mut(nodes).for_each(prefilter_line);
-        let mut line = vec![0.0; nodes];
-        for i in 0..nodes {
-            line.iter_mut()
-                .enumerate()
-                .for_each(|(j, v)| *v = plane[j * nodes + i]);
-            prefilter_line(&mut line);
-            line.iter()
-                .enumerate()
-                .for_each(|(j, v)| plane[j * nodes + i] = *v);
-        }
+        prefilter_columns(&mut plane, nodes);
         plane
     });
     planes[0]
@@ -297,16 +288,24 @@ fn prefilter(nodes: usize, values: &[[f32; 2]]) -> Vec<[f32; 2]> {
         .collect()
 }
 
+/// The cubic B-spline prefilter's pole.
+fn pole() -> f64 {
+    3f64.sqrt() - 2.0
+}
+
+/// How many terms of the mirrored sum start the causal recursion: where `pole^k` is below the
+/// precision.
+const HORIZON: usize = 40;
+
 /// One line of the cubic B-spline prefilter (pole `sqrt(3) - 2`, mirror boundaries).
 fn prefilter_line(c: &mut [f64]) {
-    let z = 3f64.sqrt() - 2.0;
+    let z = pole();
     let n = c.len();
     c.iter_mut().for_each(|v| *v *= 6.0);
     // Causal initialisation: the mirrored sum, truncated where z^k is below the precision.
-    let horizon = n.min(40);
     let mut zk = 1.0;
     let mut sum = 0.0;
-    for v in c.iter().take(horizon) {
+    for v in c.iter().take(n.min(HORIZON)) {
         sum += zk * v;
         zk *= z;
     }
@@ -320,9 +319,70 @@ fn prefilter_line(c: &mut [f64]) {
     }
 }
 
+/// [`prefilter_line`] down every column of a row-major `nodes`-wide plane at once, a row at a
+/// time (the same arithmetic for each element, so the same result, without striding down the
+/// columns).
+fn prefilter_columns(plane: &mut [f64], nodes: usize) {
+    let z = pole();
+    let n = plane.len() / nodes;
+    plane.iter_mut().for_each(|v| *v *= 6.0);
+    let mut sum = vec![0.0; nodes];
+    let mut zk = 1.0;
+    for row in plane.chunks_exact(nodes).take(n.min(HORIZON)) {
+        sum.iter_mut().zip(row).for_each(|(s, v)| *s += zk * v);
+        zk *= z;
+    }
+    plane[..nodes].copy_from_slice(&sum);
+    for k in 1..n {
+        let (before, rest) = plane.split_at_mut(k * nodes);
+        let previous = &before[(k - 1) * nodes..];
+        rest[..nodes]
+            .iter_mut()
+            .zip(previous)
+            .for_each(|(c, p)| *c += z * p);
+    }
+    let (before, last) = plane.split_at_mut((n - 1) * nodes);
+    let second_last = &before[(n - 2) * nodes..];
+    last.iter_mut()
+        .zip(second_last)
+        .for_each(|(c, p)| *c = z / (z * z - 1.0) * (*c + z * p));
+    for k in (0..n - 1).rev() {
+        let (before, after) = plane.split_at_mut((k + 1) * nodes);
+        before[k * nodes..]
+            .iter_mut()
+            .zip(&after[..nodes])
+            .for_each(|(c, next)| *c = z * (next - *c));
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_column_pass_is_the_line_filter_down_each_column() {
+        let (nodes, rows) = (7, 50);
+        let mut plane: Vec<f64> = (0..nodes * rows)
+            .map(|k| ((k * 7919) % 101) as f64 / 10.0 - 5.0)
+            .collect();
+        let columns: Vec<Vec<f64>> = (0..nodes)
+            .map(|i| {
+                let mut line: Vec<f64> = (0..rows).map(|j| plane[j * nodes + i]).collect();
+                prefilter_line(&mut line);
+                line
+            })
+            .collect();
+        prefilter_columns(&mut plane, nodes);
+        for (i, column) in columns.iter().enumerate() {
+            for (j, v) in column.iter().enumerate() {
+                assert_eq!(
+                    plane[j * nodes + i].to_bits(),
+                    v.to_bits(),
+                    "node ({i}, {j})"
+                );
+            }
+        }
+    }
 
     #[test]
     fn the_spline_passes_through_its_nodes_and_is_smooth_between() {
