@@ -687,6 +687,18 @@ mod tests {
         assert!(rms <= 1e-6 && max <= 1e-5, "RMS {rms} px, max {max} px");
     }
 
+    /// The natural-neighbour fit through a table's kept samples with its base model, unsmoothed,
+    /// and the samples' positions in the azimuthal plane.
+    fn unsmoothed_fit(m: &Model) -> (Fit, Vec<[f64; 2]>) {
+        let points: Vec<_> = m
+            .kept
+            .iter()
+            .map(|s| (s.ray.azimuthal(), s.pixel))
+            .collect();
+        let positions = points.iter().map(|p| p.0).collect();
+        (Fit::with_base(m.base.clone(), &points).unwrap(), positions)
+    }
+
     /// Prints how the grid's error and build time go with its spacing (`BENCHMARKS.md`, "The
     /// stored table"): `cargo test --release -p lut-core --lib grid_sizes -- --ignored
     /// --nocapture`.
@@ -698,15 +710,9 @@ mod tests {
             let samples = Samples::parse(text).unwrap();
             let t = table(text);
             let m = t.model();
-            let points: Vec<_> = m
-                .kept
-                .iter()
-                .map(|s| (s.ray.azimuthal(), s.pixel))
-                .collect();
-            let fit = Fit::with_base(m.base.clone(), &points).unwrap();
+            let (fit, positions) = unsmoothed_fit(m);
             for nodes in grid::GRID_SIDES {
                 let start = std::time::Instant::now();
-                let positions: Vec<_> = m.kept.iter().map(|s| s.ray.azimuthal()).collect();
                 let residual = sample_residual(&fit, &positions, m.max_phi_rad, nodes).unwrap();
                 let took = start.elapsed();
                 let t2 = Table::from_model(Model {
@@ -741,13 +747,7 @@ mod tests {
         for text in [FC_E8, SAMYANG] {
             let t = table(text);
             let m = t.model();
-            let points: Vec<_> = m
-                .kept
-                .iter()
-                .map(|s| (s.ray.azimuthal(), s.pixel))
-                .collect();
-            let positions: Vec<_> = points.iter().map(|p| p.0).collect();
-            let fit = Fit::with_base(m.base.clone(), &points).unwrap();
+            let (fit, positions) = unsmoothed_fit(m);
             let nodes = 768;
             let half = ResidualGrid::layout(m.max_phi_rad, nodes);
             let (values, queries) = sampling::node_values(&fit, &positions, nodes, half);
