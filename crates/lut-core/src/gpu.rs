@@ -280,10 +280,12 @@ impl GpuRemapper {
             None => table.clone(),
         };
         let shader = table.shader_table();
-        if shader.side > self.max_texture {
+        let (texture_width, texture_height) = shader.texture_size;
+        if texture_width.max(texture_height) > self.max_texture {
             return Err(Error::Gpu(format!(
-                "the table's grid has {} nodes per side; {} takes textures of at most {}",
-                shader.side, self.adapter.name, self.max_texture
+                "the table's texture is {texture_width}x{texture_height}; {} takes textures of \
+                 at most {} a side",
+                self.adapter.name, self.max_texture
             )));
         }
         let uniforms = self.buffer(
@@ -292,8 +294,8 @@ impl GpuRemapper {
             wgpu::BufferUsages::UNIFORM,
         );
         let size = wgpu::Extent3d {
-            width: shader.side,
-            height: shader.side,
+            width: texture_width,
+            height: texture_height,
             depth_or_array_layers: 1,
         };
         let grid = self.device.create_texture_with_data(
@@ -309,7 +311,7 @@ impl GpuRemapper {
                 view_formats: &[],
             },
             wgpu::util::TextureDataOrder::LayerMajor,
-            bytemuck::cast_slice(shader.coefficients),
+            bytemuck::cast_slice(&shader.texels),
         );
         Ok(GpuCorrector {
             gpu: self,

@@ -226,16 +226,16 @@ pub fn set_photo(render_state: &RenderState, photo: &image::RgbaImage) {
     }
 }
 
-/// Uploads the table (scaled to the photo): its uniforms and its residual grid.
+/// Uploads the table (scaled to the photo): its uniforms and its stored residual's texture.
 pub fn set_table(render_state: &RenderState, table: &Table) {
     let shader = table.shader_table();
     let grid = upload(
         render_state,
         wgpu::TextureFormat::Rg32Float,
         &[(
-            shader.side,
-            shader.side,
-            bytemuck::cast_slice(shader.coefficients),
+            shader.texture_size.0,
+            shader.texture_size.1,
+            bytemuck::cast_slice(&shader.texels),
         )],
     );
     let uniforms = wgpu::util::DeviceExt::create_buffer_init(

@@ -601,7 +601,7 @@ pub fn faithful_samples<M: LensModel + ?Sized>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::models::{Ideal, IdealProjection, Intrinsics, OpenCvPinhole};
 
@@ -799,6 +799,14 @@ mod tests {
         )
         .unwrap();
         (lens, ImageSize::new(2000, 2000))
+    }
+
+    /// The table of [`folding`]'s model samples: one with a phi limit that varies with the
+    /// azimuth.
+    pub(crate) fn folding_table() -> Table {
+        let (lens, image) = folding();
+        let samples = model_samples(&lens, image, &SampleGrid::default()).unwrap();
+        Table::from_samples(&samples, &TableOptions::default()).unwrap()
     }
 
     #[test]

@@ -1,8 +1,9 @@
 // A table and a view as the shaders evaluate them (lut-core's `shader` module): the view's
-// pixel -> ray formula and the stored table (base model + cubic B-spline residual), with the
-// CPU's formulas in f32. A shader that includes this declares
+// pixel -> ray formula and the stored table (base model + cubic B-spline residual: a coarse grid
+// and its refinement's tiles), with the CPU's formulas in f32. A shader that includes this
+// declares
 //     var<uniform> table: Table;
-//     var table_grid: texture_2d<f32>;   // the residual's B-spline coefficients, (dx, dy)
+//     var table_grid: texture_2d<f32>;   // the stored residual (`ShaderTable`'s texture)
 // and calls `view_plane` and `table_position`.
 
 struct Table {
@@ -14,6 +15,8 @@ struct Table {
     max_phi: f32,                 // the coverage limit, radians
     image: vec2<f32>,             // the samples' image size; (0, 0) when not declared
     scale: vec2<f32>,             // photo pixels per samples' pixel
+    refinement: vec4<u32>,        // depth, root tiles per side, tiles per atlas row, atlas row
+    tree: vec4<u32>,              // the tree's first row, the texture's width, root records
     phi_limit: array<vec4<f32>, 90>, // the phi limit at theta = 0, 1, ..., 359 degrees
 };
 
@@ -144,21 +147,59 @@ fn table_bspline(t: f32) -> vec4<f32> {
     ) / 6.0;
 }
 
-// The stored residual at an azimuthal-plane point (grid.rs).
-fn table_residual(p: vec2<f32>) -> vec2<f32> {
-    let last = f32(table.grid_side) - 3.0;
-    let g = clamp((p - table.grid_origin) * table.grid_scale, vec2<f32>(1.0), vec2<f32>(last));
-    let cell = floor(g);
-    let wu = table_bspline(g.x - cell.x);
-    let wv = table_bspline(g.y - cell.y);
-    let i = vec2<i32>(cell) - 1;
+// The cubic B-spline at `x` (taps' coordinates) of the 4 x 4 coefficients from texel `first`.
+fn table_spline(first: vec2<i32>, x: vec2<f32>) -> vec2<f32> {
+    let wu = table_bspline(x.x);
+    let wv = table_bspline(x.y);
     var sum = vec2<f32>(0.0);
     for (var b = 0; b < 4; b++) {
         var row = vec2<f32>(0.0);
         for (var a = 0; a < 4; a++) {
-            row += wu[a] * textureLoad(table_grid, i + vec2<i32>(a, b), 0).xy;
+            row += wu[a] * textureLoad(table_grid, first + vec2<i32>(a, b), 0).xy;
         }
         sum += wv[b] * row;
+    }
+    return sum;
+}
+
+// Child `q` (0 to 3) of tree record `record`: a tile's number, or -1.
+fn table_child(record: u32, q: u32) -> i32 {
+    let texel = table.tree.x * table.tree.y + 2u * record + q / 2u;
+    let t = textureLoad(table_grid, vec2<i32>(vec2<u32>(texel % table.tree.y, texel / table.tree.y)), 0);
+    return i32(select(t.x, t.y, q % 2u == 1u));
+}
+
+// The stored residual at an azimuthal-plane point (stored.rs): the coarse grid's spline, then
+// down the refinement's tree (tiles.rs) each level's correction until a level has no tile there.
+fn table_residual(p: vec2<f32>) -> vec2<f32> {
+    let last = f32(table.grid_side) - 3.0;
+    let x0 = (p - table.grid_origin) * table.grid_scale;
+    let g = clamp(x0, vec2<f32>(1.0), vec2<f32>(last));
+    let cell = floor(g);
+    var sum = table_spline(vec2<i32>(cell) - 1, g - cell);
+    let roots = table.refinement.y;
+    if table.refinement.x == 0u || any(x0 < vec2<f32>(0.0)) {
+        return sum;
+    }
+    let root = vec2<u32>(x0) / 8u;
+    if any(root >= vec2<u32>(roots)) {
+        return sum;
+    }
+    var record = root.y * roots + root.x;
+    var x = x0;
+    for (var level = 1u; level <= table.refinement.x; level++) {
+        x *= 2.0;
+        let c = vec2<u32>(x);
+        let t = c / 8u;
+        let tile = table_child(record, (t.x & 1u) + 2u * (t.y & 1u));
+        if tile < 0 {
+            break;
+        }
+        let k = u32(tile);
+        let per_row = table.refinement.z;
+        let origin = vec2<u32>((k % per_row) * 11u, table.refinement.w + (k / per_row) * 11u);
+        sum += table_spline(vec2<i32>(origin + c - t * 8u), x - vec2<f32>(c));
+        record = table.tree.z + k;
     }
     return sum;
 }

@@ -1,19 +1,25 @@
 //! The `.lut` file: a table saved as bytes (the caller reads and writes the file).
 //!
 //! Layout, little-endian: the 8-byte magic `FISHLUT\x1a`, a `u32` format version, a `u64`
-//! payload length, the payload, and the CRC-32 of the payload. The payload (version 3) holds the
+//! payload length, the payload, and the CRC-32 of the payload. The payload (version 4) holds the
 //! samples' image size, the coverage limit, the limit by azimuth (a flag, then 360 `f64` values
-//! of [`PhiLimit`] if set), the base model's coefficients, the residual grid (nodes per side,
-//! half extent, node values as `f32` pairs) and the samples (kept, then excluded). A loaded
-//! table answers bit for bit as the saved one.
+//! of [`PhiLimit`] if set), the base model's coefficients, the coarse residual grid (nodes per
+//! side, half extent, node values as `f32` pairs), its refinement (a tile count, then each tile's
+//! level as a `u8`, column and row as `u32` and its 8 x 8 owned B-spline coefficients as `f32`
+//! pairs, by level, row and column) and the samples (kept, then excluded). A loaded table
+//! answers bit for bit as the saved one.
 //!
-//! Version 2 is version 3 without the limit by azimuth. Version 1 stored no grid either: its
-//! tables are converted on loading by sampling the natural-neighbour residual of the kept
-//! samples over the stored base model, as `lut build` does.
+//! Version 3 is version 4 without the refinement (its grid was the whole stored residual), and
+//! version 2 is version 3 without the limit by azimuth: both load as they were. Version 1 stored
+//! no grid either: its tables are converted on loading by refining the natural-neighbour residual
+//! of the kept samples over the stored base model, as `lut build` does.
 
 use super::base_model::BaseModel;
 use super::fit::Fit;
 use super::grid::ResidualGrid;
+use super::refine::Coverage;
+use super::stored::StoredResidual;
+use super::tiles::{TILE_CELLS, TileAt, Tiles};
 use super::{Model, Table};
 use crate::error::{Error, Result};
 use crate::phi_limit::{PHI_LIMIT_AZIMUTHS, PhiLimit, azimuth_index};
@@ -23,8 +29,11 @@ use nalgebra::Point2;
 
 /// The first bytes of every `.lut` file.
 pub const MAGIC: &[u8; 8] = b"FISHLUT\x1a";
-/// The format version this crate writes (it reads versions 1 and 2 too).
-pub const FORMAT_VERSION: u32 = 3;
+/// The format version this crate writes (it reads versions 1 to 3 too).
+pub const FORMAT_VERSION: u32 = 4;
+
+/// The bytes of one refinement tile: level, column, row and its owned coefficients.
+pub(crate) const TILE_RECORD_LEN: usize = 1 + 4 + 4 + 8 * TILE_CELLS * TILE_CELLS;
 
 const HEADER_LEN: usize = 8 + 4 + 8;
 
@@ -59,11 +68,27 @@ impl Table {
         let (cx, cy) = m.base.coefficients();
         p.u32(cx.len() as u32);
         cx.iter().chain(cy).for_each(|c| p.f64(*c));
-        p.u32(m.residual.nodes() as u32);
-        p.f64(m.residual.half_extent_rad());
-        for v in m.residual.values() {
+        let grid = &m.residual.grid;
+        p.u32(grid.nodes() as u32);
+        p.f64(grid.half_extent_rad());
+        for v in grid.values() {
             p.f32(v[0]);
             p.f32(v[1]);
+        }
+        let tiles = &m.residual.tiles;
+        p.u32(tiles.tiles().len() as u32);
+        for (tile, owned) in tiles
+            .tiles()
+            .iter()
+            .zip(tiles.owned().chunks_exact(TILE_CELLS * TILE_CELLS))
+        {
+            p.u8(tile.at.level);
+            p.u32(tile.at.column);
+            p.u32(tile.at.row);
+            for c in owned {
+                p.f32(c[0]);
+                p.f32(c[1]);
+            }
         }
         for set in [&m.kept, &m.excluded] {
             p.u32(set.len() as u32);
@@ -209,7 +234,33 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
             .collect::<Result<_>>()?;
         let grid = ResidualGrid::new(nodes, half_extent_rad, values)
             .map_err(|e| r.error_at(values_at, e.to_string()))?;
-        Some(grid)
+        let tiles = if version >= 4 {
+            let tiles_at = r.at;
+            let count = r.count(TILE_RECORD_LEN)?;
+            let records_at = r.at;
+            let mut tiles = Vec::with_capacity(count);
+            for _ in 0..count {
+                let at = TileAt {
+                    level: r.u8()?,
+                    column: r.u32()?,
+                    row: r.u32()?,
+                };
+                let owned: Vec<[f32; 2]> = (0..TILE_CELLS * TILE_CELLS)
+                    .map(|_| Ok([r.f32()?, r.f32()?]))
+                    .collect::<Result<_>>()?;
+                tiles.push((at, owned));
+            }
+            Tiles::new(nodes - 1, tiles).map_err(|e| {
+                // At the record of the tile it names.
+                let at = e
+                    .tile
+                    .map_or(tiles_at, |k| records_at + k * TILE_RECORD_LEN);
+                r.error_at(at, Error::from(e).to_string())
+            })?
+        } else {
+            Tiles::none(nodes - 1)
+        };
+        Some(StoredResidual { grid, tiles })
     } else {
         None
     };
@@ -259,7 +310,14 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
         None => {
             let points: Vec<([f64; 2], Point2<f64>)> =
                 kept.iter().map(|s| (s.ray.azimuthal(), s.pixel)).collect();
-            super::stored_residual(&Fit::with_base(base.clone(), &points)?, &kept, max_phi_rad)?
+            let fit = Fit::with_base(base.clone(), &points)?;
+            let cover = Coverage {
+                max_phi_rad,
+                phi_limit: phi_limit.as_ref(),
+                image: image_size,
+                base: &base,
+            };
+            super::refine::stored_residual(&fit, &cover)?.0
         }
     };
     Ok(Table::from_model(Model {

@@ -1,5 +1,6 @@
-//! The stored residual: what the natural-neighbour fit leaves beyond the base model, sampled on
-//! a uniform grid of the azimuthal plane and read back as an interpolating cubic B-spline (C2).
+//! The stored residual's coarse grid: what the natural-neighbour fit leaves beyond the base
+//! model, sampled on a uniform grid of the azimuthal plane and read back as an interpolating
+//! cubic B-spline (C2); its refinement (`tiles.rs`) corrects it where it bends more finely.
 //!
 //! The grid holds the natural-neighbour residual at its nodes; loading it prefilters the node
 //! values into B-spline coefficients (the recursive filter of Unser, Aldroubi and Eden, with
@@ -7,19 +8,6 @@
 //! fixed weights per channel, the same arithmetic on the CPU and in the shaders.
 
 use crate::error::{Error, Result};
-
-/// The nodes per side a table's grid may have, coarsest first: a build takes the coarsest that
-/// follows the natural-neighbour residual within [`GRID_TOLERANCE_PX`] at its check points, or
-/// the last.
-///
-/// The spacing trades build time (natural-neighbour queries, about a third of the nodes' on the
-/// shipped tables) against how closely the spline follows the natural-neighbour residual;
-/// `BENCHMARKS.md`, "The stored table", has the measurements behind this choice.
-pub(crate) const GRID_SIDES: [usize; 6] = [128, 256, 384, 512, 640, 768];
-
-/// How far a grid may be from the natural-neighbour residual at the build's check points,
-/// pixels (the table's contract is 0.01 px over the whole coverage).
-pub(crate) const GRID_TOLERANCE_PX: f64 = 0.005;
 
 /// Nodes beyond the coverage limit on each side, so that every covered point has its 4x4 taps
 /// and the prefilter's boundary has decayed (by 0.268 per node) before the coverage starts.
@@ -140,26 +128,14 @@ impl ResidualGrid {
     }
 }
 
-/// How far the spline bends within its cells, as a pyramid of maxima for box queries: level 0
-/// holds, for each grid cell, the largest third difference of the coefficients of its 4x4 taps
-/// along `u` plus the largest along `v` (pixels: the spline's third derivative there times the
-/// spacing cubed), and each level above the largest of 2x2 cells below.
-///
-/// A map reads it to know where interpolating between its nodes could miss detail of the table
-/// finer than the nodes (see `map.rs`).
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Roughness {
-    /// Cells per side and their values, finest first.
-    levels: Vec<(usize, Vec<f32>)>,
-    /// Grid coordinates: `cell = (u + half_extent) * scale`.
-    half_extent_rad: f64,
-    scale: f64,
-}
-
-impl Roughness {
-    pub(crate) fn new(grid: &ResidualGrid) -> Self {
-        let n = grid.nodes;
-        let c = &grid.coefficients;
+impl ResidualGrid {
+    /// For each cell, row-major, the largest third difference of the coefficients of its 4x4
+    /// taps along `u` plus the largest along `v` (pixels: the spline's third derivative there
+    /// times the spacing cubed); infinite for the cells at the grid's edge, whose taps would
+    /// leave it.
+    pub(crate) fn cell_roughness(&self) -> Vec<f32> {
+        let n = self.nodes;
+        let c = &self.coefficients;
         let third = |a: [f32; 2], b: [f32; 2], e: [f32; 2], d: [f32; 2]| {
             (0..2)
                 .map(|ch| (d[ch] - 3.0 * e[ch] + 3.0 * b[ch] - a[ch]).abs())
@@ -191,70 +167,7 @@ impl Roughness {
                 level[cj * cells + ci] = along_u + along_v;
             }
         }
-        let mut levels = vec![(cells, level)];
-        while levels.last().expect("a level").0 > 1 {
-            let (below, values) = levels.last().expect("a level");
-            let (below, up) = (*below, below.div_ceil(2));
-            let at = |i: usize, j: usize| {
-                if i < below && j < below {
-                    values[j * below + i]
-                } else {
-                    0.0
-                }
-            };
-            let next: Vec<f32> = (0..up * up)
-                .map(|k| {
-                    let (i, j) = (2 * (k % up), 2 * (k / up));
-                    at(i, j)
-                        .max(at(i + 1, j))
-                        .max(at(i, j + 1))
-                        .max(at(i + 1, j + 1))
-                })
-                .collect();
-            levels.push((up, next));
-        }
-        Roughness {
-            levels,
-            half_extent_rad: grid.half_extent_rad,
-            scale: (n - 1) as f64 / (2.0 * grid.half_extent_rad),
-        }
-    }
-
-    /// The grid's spacing, radians.
-    pub(crate) fn spacing_rad(&self) -> f64 {
-        1.0 / self.scale
-    }
-
-    /// The largest value over the cells that the box `lo..hi` of the azimuthal plane touches
-    /// (infinite where it leaves the grid's inner cells).
-    pub(crate) fn max_over(&self, lo: [f64; 2], hi: [f64; 2]) -> f32 {
-        let cells = self.levels[0].0;
-        let cell = |c: f64| {
-            // Truncation is the floor here: negative and NaN values are no cell.
-            let x = (c + self.half_extent_rad) * self.scale;
-            if x >= 0.0 && x < cells as f64 {
-                Some(x as usize)
-            } else {
-                None
-            }
-        };
-        let (Some(i0), Some(j0), Some(i1), Some(j1)) =
-            (cell(lo[0]), cell(lo[1]), cell(hi[0]), cell(hi[1]))
-        else {
-            return f32::INFINITY;
-        };
-        let mut k = 0;
-        while (i1 >> k) - (i0 >> k) > 1 || (j1 >> k) - (j0 >> k) > 1 {
-            k += 1;
-        }
-        let (side, values) = &self.levels[k];
-        let mut worst = 0f32;
-        for j in (j0 >> k)..=(j1 >> k) {
-            for i in (i0 >> k)..=(i1 >> k) {
-                worst = worst.max(values[j * side + i]);
-            }
-        }
-        worst
+        level
     }
 }
 

@@ -6,8 +6,10 @@ mod fit;
 mod grid;
 mod natural;
 mod outliers;
-mod sampling;
+mod refine;
 mod smoothing;
+mod stored;
+mod tiles;
 
 pub use file::MAGIC;
 pub(crate) use fit::Fit;
@@ -16,15 +18,17 @@ pub(crate) use smoothing::decide as decide_smoothing;
 pub use smoothing::{
     SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, Smoothing, SmoothingChoice, SmoothingReason,
 };
+pub(crate) use tiles::{NO_TILE, TILE_BLOCK};
 
 use crate::error::{Error, Parameter, Result};
 use crate::phi_limit::PhiLimit;
 use crate::ray::Ray;
 use crate::samples::{ImageSize, Sample, Samples};
 use base_model::{BaseModel, jacobian};
-use grid::{ResidualGrid, Roughness};
 use nalgebra::{Point2, Vector2};
+use refine::Coverage;
 use std::sync::Arc;
+use stored::{Roughness, StoredResidual};
 
 /// How far beyond the outermost sample ray the table extrapolates when the lens' field of view
 /// is not stated ([`TableOptions::max_phi_deg`]), degrees.
@@ -106,8 +110,9 @@ pub(crate) struct Model {
     /// The samples' [`PhiLimit`], capped at `max_phi_rad`.
     pub(crate) phi_limit: Option<PhiLimit>,
     pub(crate) base: BaseModel,
-    /// The natural-neighbour residual of the kept samples over `base`, on a grid.
-    pub(crate) residual: ResidualGrid,
+    /// The natural-neighbour residual of the kept samples over `base`, as stored: a coarse grid
+    /// refined where it bends.
+    pub(crate) residual: StoredResidual,
     /// The smoothing the table was built with; `None` for a table read from a file (which
     /// stores the smoothed grid, not how it was smoothed).
     pub(crate) smoothing: Option<SmoothingChoice>,
@@ -205,7 +210,15 @@ impl Table {
         let max_phi_rad = phi_limit
             .as_ref()
             .map_or(max_phi_rad, |l| l.max_rad().max(outermost));
-        let residual = stored_residual(&fit, &kept, max_phi_rad)?;
+        let (residual, _) = refine::stored_residual(
+            &fit,
+            &Coverage {
+                max_phi_rad,
+                phi_limit: phi_limit.as_ref(),
+                image: samples.image_size(),
+                base: &fit.base,
+            },
+        )?;
         Ok(Self::from_model(Model {
             kept,
             excluded,
@@ -421,131 +434,6 @@ fn linear_guess(base: &BaseModel, origin: Point2<f64>, target: Point2<f64>) -> [
     }
 }
 
-/// The stored residual of a table covering `phi <= max_phi_rad`: the natural-neighbour
-/// residual of `fit` (through `kept`) on the coarsest grid of [`grid::GRID_SIDES`] that
-/// follows it within [`grid::GRID_TOLERANCE_PX`] at the check points ([`check_points`]), or
-/// on the finest.
-pub(crate) fn stored_residual(
-    fit: &Fit,
-    kept: &[Sample],
-    max_phi_rad: f64,
-) -> Result<ResidualGrid> {
-    let finest = *grid::GRID_SIDES.last().expect("grid sides");
-    let mut query = fit.residual.query();
-    let checks: Vec<([f64; 2], [f64; 2])> = check_points(kept, fit.residual.hull(), max_phi_rad)
-        .into_iter()
-        .map(|p| (p, query.residual(p)))
-        .collect();
-    let positions: Vec<[f64; 2]> = kept.iter().map(|s| s.ray.azimuthal()).collect();
-    let mut nodes = grid::GRID_SIDES[0];
-    loop {
-        let grid = sample_residual(fit, &positions, max_phi_rad, nodes)?;
-        if nodes == finest {
-            return Ok(grid);
-        }
-        let worst = checks
-            .iter()
-            .map(|(p, r)| {
-                let g = grid.residual(*p);
-                (g[0] - r[0]).hypot(g[1] - r[1])
-            })
-            .fold(0.0, f64::max);
-        if worst <= grid::GRID_TOLERANCE_PX {
-            return Ok(grid);
-        }
-        // The error falls about as the spacing near the samples and the hull: go straight to
-        // the side that should meet the tolerance (or the next one up).
-        let wanted = nodes as f64 * worst / grid::GRID_TOLERANCE_PX;
-        nodes = grid::GRID_SIDES
-            .into_iter()
-            .find(|&n| n > nodes && n as f64 >= wanted)
-            .unwrap_or(finest);
-    }
-}
-
-/// Where a grid's error against the natural-neighbour residual is checked: a polar grid over
-/// the coverage, and where the natural-neighbour residual bends most: a ring of points round
-/// every kept sample, and both sides of the samples' convex hull (where the residual starts to
-/// be held constant).
-fn check_points(kept: &[Sample], hull: &[[f64; 2]], max_phi_rad: f64) -> Vec<[f64; 2]> {
-    let mut points = Vec::new();
-    for a in 0..=48 {
-        let phi = max_phi_rad * f64::from(a) / 48.0;
-        for b in 0..96 {
-            let theta = (f64::from(b) + 0.5 * f64::from(a % 2)) * std::f64::consts::TAU / 96.0;
-            points.push([phi * theta.cos(), phi * theta.sin()]);
-        }
-    }
-    let step = max_phi_rad / 200.0;
-    for s in kept {
-        let [u, v] = s.ray.azimuthal();
-        for k in 0..12 {
-            let radius = step * f64::from(1 + k % 3);
-            let angle = f64::from(k) * std::f64::consts::TAU / 12.0;
-            let p = [u + radius * angle.cos(), v + radius * angle.sin()];
-            points.push(p);
-        }
-    }
-    for (a, b) in hull.iter().zip(hull.iter().cycle().skip(1)) {
-        let d = [b[0] - a[0], b[1] - a[1]];
-        let length = d[0].hypot(d[1]);
-        if length == 0.0 {
-            continue;
-        }
-        // Counter-clockwise: the outside is on the right.
-        let out = [d[1] / length, -d[0] / length];
-        let along = (length / step).ceil() as usize;
-        for k in 0..along {
-            let t = (k as f64 + 0.5) / along as f64;
-            for offset in [-2.0, -1.0, 0.0, 1.0, 2.0, 3.0] {
-                points.push([
-                    a[0] + t * d[0] + offset * step * out[0],
-                    a[1] + t * d[1] + offset * step * out[1],
-                ]);
-            }
-        }
-    }
-    points.retain(|p| p[0].hypot(p[1]) <= max_phi_rad);
-    points
-}
-
-/// The natural-neighbour residual of `fit` (through the kept samples at `samples`) on a grid
-/// of `nodes` per side for a table covering `phi <= max_phi_rad`.
-fn sample_residual(
-    fit: &Fit,
-    samples: &[[f64; 2]],
-    max_phi_rad: f64,
-    nodes: usize,
-) -> Result<ResidualGrid> {
-    let half = ResidualGrid::layout(max_phi_rad, nodes);
-    let (values, _) = sampling::node_values(fit, samples, nodes, half);
-    ResidualGrid::new(nodes, half, fill_corners(nodes, values))
-}
-
-/// The grid's values from those [`sampling::node_values`] gives: the corners beyond the disc
-/// repeat the row's outermost node in it, far enough from the coverage that the prefilter
-/// carries nothing of them into it.
-fn fill_corners(nodes: usize, values: Vec<Option<[f64; 2]>>) -> Vec<[f32; 2]> {
-    let mut out = Vec::with_capacity(values.len());
-    for row in values.chunks_exact(nodes) {
-        let first = row
-            .iter()
-            .position(Option::is_some)
-            .expect("a node in each row");
-        let last = row
-            .iter()
-            .rposition(Option::is_some)
-            .expect("a node in each row");
-        out.extend(row.iter().enumerate().map(|(i, v)| {
-            let v = v
-                .or(row[if i < first { first } else { last }])
-                .expect("a node");
-            [v[0] as f32, v[1] as f32]
-        }));
-    }
-    out
-}
-
 /// Damped Newton iteration for `f(p) = target`; `None` if it does not converge to within
 /// a micro-pixel.
 fn newton(
@@ -667,6 +555,69 @@ mod tests {
         ((sum / n as f64).sqrt(), max)
     }
 
+    /// The stored table against the natural-neighbour fit at many points: 400,000 at random
+    /// over the covered field and 48 round every kept sample, within a degree of it, and along
+    /// both sides of the samples' hull: (RMS, max, where the max is).
+    pub(crate) fn dense_error(t: &Table) -> (f64, f64, [f64; 2]) {
+        let m = t.model();
+        let weight = m.smoothing.map_or(0.0, |s| s.weight);
+        let fit = Fit::smoothed(&m.kept, weight).unwrap();
+        let mut points: Vec<[f64; 2]> = Vec::new();
+        let mut state = 987654321u64;
+        let mut uniform = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        let r = m.max_phi_rad;
+        while points.len() < 400_000 {
+            let p = [(2.0 * uniform() - 1.0) * r, (2.0 * uniform() - 1.0) * r];
+            points.push(p);
+        }
+        for s in &m.kept {
+            let [u, v] = s.ray.azimuthal();
+            for k in 0..48 {
+                let radius =
+                    (0.05 + 0.95 * uniform()).to_radians() * if k % 3 == 0 { 0.2 } else { 1.0 };
+                let a = std::f64::consts::TAU * uniform();
+                points.push([u + radius * a.cos(), v + radius * a.sin()]);
+            }
+        }
+        let hull = fit.residual.hull();
+        for (a, b) in hull.iter().zip(hull.iter().cycle().skip(1)) {
+            let d = [b[0] - a[0], b[1] - a[1]];
+            let len = d[0].hypot(d[1]);
+            if len == 0.0 {
+                continue;
+            }
+            let out = [d[1] / len, -d[0] / len];
+            for _ in 0..(len / 2e-4) as usize {
+                let t = uniform();
+                let o = (uniform() - 0.5) * 0.02;
+                points.push([a[0] + t * d[0] + o * out[0], a[1] + t * d[1] + o * out[1]]);
+            }
+        }
+        points.retain(|p| t.pixel_of_azimuthal(*p).is_some());
+        let errors = crate::parallel::map_range(points.len().div_ceil(1000), |c| {
+            let mut q = fit.query();
+            points[c * 1000..((c + 1) * 1000).min(points.len())]
+                .iter()
+                .map(|p| ((m.pixel(*p) - q.pixel(*p)).norm(), *p))
+                .collect::<Vec<_>>()
+        });
+        let (mut sum, mut max, mut at, mut n) = (0.0, 0f64, [0.0; 2], 0);
+        for (e, p) in errors.into_iter().flatten() {
+            sum += e * e;
+            n += 1;
+            if e > max {
+                max = e;
+                at = p;
+            }
+        }
+        ((sum / n as f64).sqrt(), max, at)
+    }
+
     /// The table's contract: the stored grid is within 0.002 px RMS and 0.01 px at most of the
     /// natural-neighbour fit over the covered field.
     #[test]
@@ -677,91 +628,55 @@ mod tests {
         }
     }
 
-    /// Exact samples of a lens in the base model's span leave no residual: the coarsest grid
-    /// follows it.
+    /// Exact samples of a lens in the base model's span leave no residual: the coarse grid
+    /// follows it, unrefined.
     #[test]
-    fn a_residual_free_table_has_the_coarsest_grid() {
+    fn a_residual_free_table_is_not_refined() {
         let t = crate::map::tests::equidistant();
-        assert_eq!(t.model().residual.nodes(), grid::GRID_SIDES[0]);
+        assert_eq!(t.model().residual.tiles.depth(), 0);
         let (rms, max) = grid_error(&t);
         assert!(rms <= 1e-6 && max <= 1e-5, "RMS {rms} px, max {max} px");
     }
 
-    /// The natural-neighbour fit through a table's kept samples with its base model, unsmoothed,
-    /// and the samples' positions in the azimuthal plane.
-    fn unsmoothed_fit(m: &Model) -> (Fit, Vec<[f64; 2]>) {
-        let points: Vec<_> = m
-            .kept
-            .iter()
-            .map(|s| (s.ray.azimuthal(), s.pixel))
-            .collect();
-        let positions = points.iter().map(|p| p.0).collect();
-        (Fit::with_base(m.base.clone(), &points).unwrap(), positions)
-    }
-
-    /// Prints how the grid's error and build time go with its spacing (`BENCHMARKS.md`, "The
-    /// stored table"): `cargo test --release -p lut-core --lib grid_sizes -- --ignored
-    /// --nocapture`.
+    /// Prints what the stored residual's refinement takes and gives on the shipped tables
+    /// (`BENCHMARKS.md`, "The stored table"): `cargo test --release -p lut-core --lib
+    /// measure_refinement -- --ignored --nocapture`.
     #[test]
     #[ignore = "a measurement, not a test"]
     #[allow(clippy::print_stderr)]
-    fn measure_grid_sizes() {
+    fn measure_refinement() {
         for (name, text) in [("fc-e8", FC_E8), ("samyang", SAMYANG)] {
             let samples = Samples::parse(text).unwrap();
             let t = table(text);
             let m = t.model();
-            let (fit, positions) = unsmoothed_fit(m);
-            for nodes in grid::GRID_SIDES {
+            let weight = m.smoothing.map_or(0.0, |s| s.weight);
+            let fit = Fit::smoothed(&m.kept, weight).unwrap();
+            let cover = Coverage {
+                max_phi_rad: m.max_phi_rad,
+                phi_limit: m.phi_limit.as_ref(),
+                image: m.image_size,
+                base: &m.base,
+            };
+            let mut times = Vec::new();
+            let mut stats = None;
+            for _ in 0..5 {
                 let start = std::time::Instant::now();
-                let residual = sample_residual(&fit, &positions, m.max_phi_rad, nodes).unwrap();
-                let took = start.elapsed();
-                let t2 = Table::from_model(Model {
-                    kept: m.kept.clone(),
-                    excluded: m.excluded.clone(),
-                    image_size: m.image_size,
-                    max_phi_rad: m.max_phi_rad,
-                    phi_limit: m.phi_limit.clone(),
-                    base: m.base.clone(),
-                    residual,
-                    smoothing: None,
-                });
-                let (rms, max) = grid_error(&t2);
-                eprintln!("{name} {nodes}: rms {rms:.2e} max {max:.2e} px, grid {took:?}");
+                stats = Some(refine::stored_residual(&fit, &cover).unwrap().1);
+                times.push(start.elapsed().as_secs_f64());
             }
+            times.sort_by(f64::total_cmp);
             let start = std::time::Instant::now();
-            let t = Table::from_samples(&samples, &TableOptions::default()).unwrap();
-            let took = start.elapsed();
+            let _ = Table::from_samples(&samples, &TableOptions::default()).unwrap();
+            let whole = start.elapsed();
+            let (rms, max) = grid_error(&t);
+            let (drms, dmax, at) = dense_error(&t);
             eprintln!(
-                "{name}: whole build {took:?}, {} nodes, error {:?}",
-                t.model().residual.nodes(),
-                grid_error(&t)
+                "{name}: {stats:?}; residual {:.1} ms (median of 5), whole build {whole:?}; \
+                 error against the fit RMS {rms:.2e} max {max:.2e} px, dense RMS {drms:.2e} \
+                 max {dmax:.2e} at {at:?}; {} bytes",
+                times[2] * 1e3,
+                t.to_bytes().len()
             );
-        }
-    }
-
-    /// The nodes `sampling` fills instead of querying are within 0.003 px of the
-    /// natural-neighbour residual, and fewer than half the nodes are queried, on the shipped
-    /// measured tables at 768 nodes a side.
-    #[test]
-    fn filled_nodes_follow_the_interpolant() {
-        for text in [FC_E8, SAMYANG] {
-            let t = table(text);
-            let m = t.model();
-            let (fit, positions) = unsmoothed_fit(m);
-            let nodes = 768;
-            let half = ResidualGrid::layout(m.max_phi_rad, nodes);
-            let (values, queries) = sampling::node_values(&fit, &positions, nodes, half);
-            let errors: Vec<f64> = crate::parallel::map_range(nodes * nodes, |k| {
-                values[k].map_or(0.0, |v| {
-                    let p = ResidualGrid::node_position(nodes, half, k);
-                    let e = fit.residual.query().residual(p);
-                    (v[0] - e[0]).hypot(v[1] - e[1])
-                })
-            });
-            let in_disc = values.iter().filter(|v| v.is_some()).count();
-            let worst = errors.iter().copied().fold(0.0, f64::max);
-            assert!(2 * queries < in_disc, "{queries} of {in_disc} queried");
-            assert!(worst <= 0.003, "a filled node is {worst} px off");
         }
     }
 
@@ -1027,9 +942,9 @@ mod tests {
         assert!(err(&bytes[..12]).contains("truncated"));
         assert!(err(b"\x89PNG\r\n\x1a\n rest of a picture").contains("signature"));
         assert!(err(b"").contains("signature"));
-        let mut v4 = bytes.clone();
-        v4[8] = 4;
-        assert!(err(&v4).contains("format version 4"), "{}", err(&v4));
+        let mut newer = bytes.clone();
+        newer[8] = 5;
+        assert!(err(&newer).contains("format version 5"), "{}", err(&newer));
         let mut longer = bytes.clone();
         longer.push(0);
         assert!(err(&longer).contains("trailing"), "{}", err(&longer));
@@ -1062,21 +977,83 @@ mod tests {
         assert!(e.contains("at byte 45: phi-limit flag 2"), "{e}");
     }
 
+    /// `.lut` bytes of `t` as version 3 wrote them: its coarse grid was the whole stored
+    /// residual (the refinement's tile count and tiles are left out).
+    fn version_3_bytes(t: &Table) -> Vec<u8> {
+        let bytes = t.to_bytes();
+        let m = t.model();
+        let limit = if m.phi_limit.is_some() { 8 * 360 } else { 0 };
+        let grid = &m.residual.grid;
+        let tiles_at = 20
+            + 1
+            + 16
+            + 8
+            + 1
+            + limit
+            + 4
+            + 16 * m.base.coefficients().0.len()
+            + 4
+            + 8
+            + 8 * grid.nodes() * grid.nodes();
+        let tiles_len = 4 + m.residual.tiles.tiles().len() * file::TILE_RECORD_LEN;
+        let mut p = bytes[20..tiles_at].to_vec();
+        p.extend_from_slice(&bytes[tiles_at + tiles_len..bytes.len() - 4]);
+        framed(3, &p)
+    }
+
     /// `.lut` bytes of a table without a phi limit as version 2 wrote them.
     fn version_2_bytes(t: &Table) -> Vec<u8> {
         assert!(t.phi_limit().is_none());
-        let bytes = t.to_bytes();
+        let bytes = version_3_bytes(t);
         let limit_flag = 20 + 1 + 16 + 8;
         let mut p = bytes[20..bytes.len() - 4].to_vec();
         p.remove(limit_flag - 20);
         framed(2, &p)
     }
 
+    /// `t` with its refinement dropped: its coarse grid alone, as a version 2 or 3 file holds
+    /// its table.
+    fn coarse_only(t: &Table) -> Table {
+        let m = t.model();
+        Table::from_model(Model {
+            kept: m.kept.clone(),
+            excluded: m.excluded.clone(),
+            image_size: m.image_size,
+            max_phi_rad: m.max_phi_rad,
+            phi_limit: m.phi_limit.clone(),
+            base: m.base.clone(),
+            residual: StoredResidual::coarse(m.residual.grid.clone()),
+            smoothing: None,
+        })
+    }
+
+    /// Version 2 and 3 files load as they were: their grid is the stored residual (the B-spline
+    /// of its nodes, with no refinement), and saved again they are version 4 files of the same
+    /// table.
     #[test]
-    fn version_2_files_load_as_they_were() {
+    fn version_2_and_3_files_load_as_they_were() {
         let t = table(FC_E8);
-        let old = Table::from_bytes(&version_2_bytes(&t)).unwrap();
-        assert_eq!(old.to_bytes(), t.to_bytes());
+        assert!(t.model().residual.tiles.depth() > 0, "a refined table");
+        let coarse = coarse_only(&t);
+        for old in [version_2_bytes(&t), version_3_bytes(&t)] {
+            let old = Table::from_bytes(&old).unwrap();
+            assert_eq!(old.model().residual.tiles.depth(), 0);
+            assert_eq!(old.to_bytes(), coarse.to_bytes());
+            for k in 0..200 {
+                let ray = Ray::from_degrees(f64::from(k % 93), f64::from(k * 37 % 360));
+                let Some((pixel, p)) = old.pixel_and_plane(ray) else {
+                    continue;
+                };
+                let r = t.model().residual.grid.residual(p);
+                let expected = t.model().base.pixel(p) + Vector2::new(r[0], r[1]);
+                assert_eq!(pixel, expected, "ray {ray:?}");
+            }
+        }
+        // A version 3 file with a phi limit too.
+        let limited = crate::models::sampling::tests::folding_table();
+        let old = Table::from_bytes(&version_3_bytes(&limited)).unwrap();
+        assert_eq!(old.phi_limit(), limited.phi_limit());
+        assert_eq!(old.to_bytes(), coarse_only(&limited).to_bytes());
     }
 
     #[test]
@@ -1141,5 +1118,65 @@ mod tests {
     fn t_coefficient_count(bytes: &[u8]) -> usize {
         let at = 20 + 1 + 16 + 8 + 1;
         u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize
+    }
+}
+#[cfg(test)]
+mod probe {
+    use super::*;
+    #[test]
+    #[ignore]
+    #[allow(clippy::print_stderr)]
+    fn probe_samyang() {
+        let text = include_str!("../../../../assets/samyang-12mm/samples.csv");
+        let t =
+            Table::from_samples(&Samples::parse(text).unwrap(), &TableOptions::default()).unwrap();
+        let m = t.model();
+        let fit = Fit::smoothed(&m.kept, m.smoothing.map_or(0.0, |s| s.weight)).unwrap();
+        let mut q = fit.residual.query();
+        eprintln!("max phi {}", m.max_phi_rad);
+        let hull = fit.residual.hull();
+        let p0 = [1.2984820990560912, 0.2676306906523882];
+        let near = hull
+            .iter()
+            .map(|h| ((h[0] - p0[0]).hypot(h[1] - p0[1]), *h))
+            .fold((9.0, [0.0, 0.0]), |a, b| if b.0 < a.0 { b } else { a });
+        eprintln!("nearest hull vertex {near:?}");
+        let st = &m.residual;
+        let c = [1.3002608640122562, 0.2676306906523882];
+        for dy in [-5e-4, -2e-4, -1e-4, 1e-4, 5e-4] {
+            let p = [c[0], c[1] + dy];
+            let r = q.residual(p);
+            let g = st.grid.residual(p);
+            let levels = st.tiles.corrections_by_level(st.grid_coordinates(p));
+            let mut sum = g[0];
+            let mut errs = vec![format!("{:+.5}", g[0] - r[0])];
+            for l in &levels {
+                sum += l[0];
+                errs.push(format!("{:+.5}", sum - r[0]));
+            }
+            eprintln!("dy {dy}: {}", errs.join(" "));
+        }
+    }
+}
+#[cfg(test)]
+mod profile {
+    use super::*;
+    #[test]
+    #[ignore]
+    fn profile_build() {
+        let text = include_str!("../../../../assets/fc-e8-samples.csv");
+        let s = Samples::parse(text).unwrap();
+        let t = Table::from_samples(&s, &TableOptions::default()).unwrap();
+        let m = t.model();
+        let fit = Fit::smoothed(&m.kept, m.smoothing.map_or(0.0, |s| s.weight)).unwrap();
+        let cover = Coverage {
+            max_phi_rad: m.max_phi_rad,
+            phi_limit: m.phi_limit.as_ref(),
+            image: m.image_size,
+            base: &m.base,
+        };
+        for _ in 0..40 {
+            let _ = refine::stored_residual(&fit, &cover).unwrap();
+        }
     }
 }

@@ -168,6 +168,14 @@ impl ResidualField {
         self.triangulation.num_vertices()
     }
 
+    /// The points the field passes through and its values there.
+    pub(crate) fn points(&self) -> impl Iterator<Item = ([f64; 2], [f64; 2])> + '_ {
+        self.triangulation.vertices().map(|v| {
+            let p = v.position();
+            ([p.x, p.y], v.data().value)
+        })
+    }
+
     /// The points within `depth` edges of point `index` (in the order given to
     /// [`ResidualField::new`]), without it: those whose part of the field changes when it is
     /// left out are within 2, and their own neighbours within 3.
@@ -201,6 +209,7 @@ impl ResidualField {
     }
 
     /// The convex hull of the samples' azimuthal-plane points, counter-clockwise.
+    #[cfg(test)]
     pub(crate) fn hull(&self) -> &[[f64; 2]] {
         &self.hull
     }

@@ -1,0 +1,833 @@
+//! Building the stored residual: the natural-neighbour residual on a coarse grid, then level
+//! after level of finer corrections on tiles, wherever the levels so far miss it.
+//!
+//! The refinement is driven by the error, measured where it is cheapest to know: at the nodes of
+//! the next level (each level's new nodes are the midpoints of the cells above, where the spline
+//! through their corners is least constrained) and at the samples themselves, through which the
+//! natural-neighbour residual passes. A level queries the natural-neighbour residual only at its
+//! nodes inside the cells that the level above flagged, so a build's cost grows with the table's
+//! detail, not its area:
+//!
+//! 1. the coarse grid ([`COARSE_NODES`] a side) holds the residual at its nodes, as an
+//!    interpolating spline;
+//! 2. level `l` queries its nodes in the tiles of the flagged cells of level `l - 1` (all of them
+//!    for level 1), and flags its cells where a corner, or a sample inside, is more than
+//!    [`REFINE_TOLERANCE_PX`] off the levels so far (cells that cover no ray of the table, off the
+//!    image or beyond its limits, are never flagged);
+//! 3. the level's tiles are those within [`DILATION_CELLS`] of a flagged cell, and its spline is
+//!    the one whose free coefficients (`tiles.rs`) interpolate the error at their nodes: a sparse
+//!    symmetric positive definite system (the B-spline's 3 x 3 stencil restricted to the free
+//!    coefficients, condition at most 9) solved by conjugate gradients;
+//! 4. the next level probes the flagged cells again, and any cell left off after the correction.
+//!
+//! ARCHITECTURE.md, "The stored table", has the measurements behind the constants.
+
+use super::base_model::BaseModel;
+use super::fit::Fit;
+use super::grid::ResidualGrid;
+use super::natural::Query;
+use super::stored::StoredResidual;
+use super::tiles::{MAX_LEVEL, MAX_TILES, TILE_CELLS, TileAt, Tiles, free_mask, tiles_per_side};
+use crate::error::Result;
+use crate::parallel::map_range;
+use crate::phi_limit::PhiLimit;
+use crate::samples::ImageSize;
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
+use std::collections::{BTreeMap, BTreeSet};
+
+/// Nodes per side of the coarse grid.
+pub(crate) const COARSE_NODES: usize = 64;
+
+/// How far the stored residual may be from the natural-neighbour residual at a node of the next
+/// level or at a sample before a cell is refined, pixels (the table's contract is 0.01 px at most
+/// and 0.002 px RMS over the coverage).
+pub(crate) const REFINE_TOLERANCE_PX: f64 = 0.004;
+
+/// A level's tiles reach this many of its cells beyond each flagged cell, so that the corners of
+/// every flagged cell are free coefficients (two would do) with a cell to spare.
+const DILATION_CELLS: i64 = 3;
+
+/// The fourth difference of the errors a level sees, along five nodes of a row or a column
+/// through a cell's taps, above which the level's spline may stray between its nodes there,
+/// pixels. An interpolating cubic spline of smooth values is off between the nodes by about a
+/// 77th of it; at a kink (the hull's edge, where the residual starts to be held) by up to a
+/// fifth, so that this keeps a kink's error near the tolerance.
+const BEND_FOURTH_DIFFERENCE_PX: f64 = 5.0 * REFINE_TOLERANCE_PX;
+
+/// Owned nodes (and coefficients) of a tile.
+const OWNED: usize = TILE_CELLS * TILE_CELLS;
+
+/// What the table covers, for telling which cells need to follow the residual.
+pub(crate) struct Coverage<'a> {
+    pub(crate) max_phi_rad: f64,
+    pub(crate) phi_limit: Option<&'a PhiLimit>,
+    pub(crate) image: Option<ImageSize>,
+    pub(crate) base: &'a BaseModel,
+}
+
+impl Coverage<'_> {
+    /// Whether the cell `lo..hi` of the azimuthal plane, whose corners' residuals are `values`
+    /// (`lo`, then `u` fastest), may hold a ray the table covers: it reaches within the coverage
+    /// limits, and its corners' pixels, widened by their own spread, reach the image.
+    fn may_cover(&self, lo: [f64; 2], hi: [f64; 2], values: &[[f64; 2]; 4]) -> bool {
+        let nearest = [0.0f64.clamp(lo[0], hi[0]), 0.0f64.clamp(lo[1], hi[1])];
+        let length = |p: [f64; 2]| (p[0] * p[0] + p[1] * p[1]).sqrt();
+        let reach = length([hi[0] - lo[0], hi[1] - lo[1]]);
+        if length(nearest) > self.max_phi_rad {
+            return false;
+        }
+        let corners = [lo, [hi[0], lo[1]], [lo[0], hi[1]], hi];
+        if let Some(limit) = self.phi_limit {
+            let farthest = corners
+                .iter()
+                .map(|c| limit.at(c[1].atan2(c[0])))
+                .fold(0.0, f64::max);
+            if length(nearest) > farthest + reach {
+                return false;
+            }
+        }
+        let Some(image) = self.image else {
+            return true;
+        };
+        let (mut min, mut max) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for (c, v) in corners.iter().zip(values) {
+            let p = self.base.pixel(*c);
+            for (k, x) in [p.x + v[0], p.y + v[1]].into_iter().enumerate() {
+                min[k] = min[k].min(x);
+                max[k] = max[k].max(x);
+            }
+        }
+        let spread = (max[0] - min[0]).max(max[1] - min[1]) + 1.0;
+        max[0] + spread >= -0.5
+            && max[1] + spread >= -0.5
+            && min[0] - spread <= image.width - 0.5
+            && min[1] - spread <= image.height - 0.5
+    }
+}
+
+/// What a build did, for the measurements.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct Refinement {
+    /// Natural-neighbour queries, the coarse grid's included.
+    pub(crate) queries: usize,
+    /// Tiles made at each level, from level 1.
+    pub(crate) tiles: Vec<usize>,
+    /// Queries made to fill tiles beyond the probed ones.
+    pub(crate) fill_queries: usize,
+}
+
+/// The stored residual of `fit` over `cover`, refined until it follows the natural-neighbour
+/// residual within [`REFINE_TOLERANCE_PX`] at every probed node and sample (or
+/// [`MAX_LEVEL`] or [`MAX_TILES`] is reached), and what it took.
+pub(crate) fn stored_residual(fit: &Fit, cover: &Coverage) -> Result<(StoredResidual, Refinement)> {
+    let n = COARSE_NODES;
+    let half = ResidualGrid::layout(cover.max_phi_rad, n);
+    let spacing = 2.0 * half / (n - 1) as f64;
+    let coarse = coarse_values(fit, n, half);
+    let mut stats = Refinement {
+        queries: coarse.iter().filter(|v| v.is_some()).count(),
+        tiles: Vec::new(),
+        fill_queries: 0,
+    };
+    let grid = ResidualGrid::new(n, half, fill_corners(n, &coarse))?;
+    let cells = n - 1;
+    let mut current = StoredResidual::coarse(grid);
+    let samples: Vec<([f64; 2], [f64; 2])> = fit.residual.points().collect();
+    let mut made: BTreeMap<TileAt, Vec<[f32; 2]>> = BTreeMap::new();
+    // Level 1 probes where the coarse grid's values bend and round the samples it misses.
+    let mut above = Layer::coarse(n, &coarse);
+    let coarse_tiles: Vec<[u32; 2]> = above.slots.keys().copied().collect();
+    let coarse_geometry = Geometry { half, spacing };
+    let mut candidates = next_candidates(
+        &above,
+        &coarse_tiles,
+        &[],
+        &samples,
+        &current,
+        &coarse_geometry,
+    );
+    for level in 1..=MAX_LEVEL {
+        if candidates.is_empty() || made.len() >= MAX_TILES {
+            break;
+        }
+        let geometry = Geometry {
+            half,
+            spacing: spacing / f64::from(1u32 << level),
+        };
+        let mut layer = Layer::default();
+        stats.queries += layer.ensure(&candidates, &above, &geometry, fit, &current);
+        // Flag the cells that are off where they matter: at a corner, or at a sample.
+        let windows = layer.windows(&candidates);
+        let mut flagged: BTreeSet<[usize; 2]> = map_range(candidates.len(), |k| {
+            off_cells(candidates[k], &windows[k], &geometry, cover)
+        })
+        .into_iter()
+        .flatten()
+        .collect();
+        let probed: HashSet<[u32; 2]> = candidates.iter().copied().collect();
+        for c in samples_off(&samples, &current, &geometry) {
+            if probed.contains(&tile_of(c)) {
+                flagged.insert(c);
+            }
+        }
+        if flagged.is_empty() {
+            break;
+        }
+        // The level's tiles: every tile within the dilation of a flagged cell (less than a
+        // tile, so the corners of its square name all its tiles).
+        let last = (tiles_per_side(cells, level) * TILE_CELLS) as i64 - 1;
+        let present: Vec<[u32; 2]> = flagged
+            .iter()
+            .flat_map(|c| {
+                [(-1, -1), (1, -1), (-1, 1), (1, 1)].map(|(dc, dr)| {
+                    let x = (c[0] as i64 + dc * DILATION_CELLS).clamp(0, last);
+                    let y = (c[1] as i64 + dr * DILATION_CELLS).clamp(0, last);
+                    tile_of([x as usize, y as usize])
+                })
+            })
+            .collect::<BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        let fill = layer.ensure(&present, &above, &geometry, fit, &current);
+        stats.queries += fill;
+        stats.fill_queries += fill;
+        let system = System::new(&present, &layer);
+        let corrections = system.solve();
+        stats.tiles.push(present.len());
+        for (t, c) in present.iter().zip(&corrections) {
+            let at = TileAt {
+                level: level as u8,
+                column: t[0],
+                row: t[1],
+            };
+            made.insert(at, c.iter().map(|v| [v[0] as f32, v[1] as f32]).collect());
+            // Every tile lies in a tile of the level above (an empty one where that level had
+            // none there: it holds no correction, only the way down).
+            let mut parent = at.parent();
+            while let Some(p) = parent {
+                if made.contains_key(&p) {
+                    break;
+                }
+                made.insert(p, vec![[0.0; 2]; OWNED]);
+                parent = p.parent();
+            }
+        }
+        current = StoredResidual {
+            grid: current.grid,
+            tiles: Tiles::new(cells, made.iter().map(|(a, c)| (*a, c.clone())).collect())?,
+        };
+        let known: Vec<[u32; 2]> = probed
+            .iter()
+            .copied()
+            .chain(present.iter().copied())
+            .collect::<BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        // Where the errors the level saw bend, the spline may stray between its nodes (where it
+        // corrected them, and where it left them as they were): the next level probes those
+        // cells, the ones left off at a corner (near the tiles' edges, whose coefficients are
+        // not free) and the ones with a sample still off.
+        let bent = layer.bent_cells(&known);
+        layer.subtract(&system, &corrections);
+        let windows = layer.windows(&known);
+        let left_off: Vec<[usize; 2]> = map_range(known.len(), |k| {
+            off_cells(known[k], &windows[k], &geometry, cover)
+        })
+        .into_iter()
+        .flatten()
+        .chain(bent)
+        .collect();
+        candidates = next_candidates(&layer, &[], &left_off, &samples, &current, &geometry);
+        above = layer;
+    }
+    Ok((current, stats))
+}
+
+/// The cells of `geometry`'s level where a sample is more than the tolerance off `current`.
+fn samples_off(
+    samples: &[([f64; 2], [f64; 2])],
+    current: &StoredResidual,
+    geometry: &Geometry,
+) -> Vec<[usize; 2]> {
+    map_range(samples.len(), |k| {
+        let (p, v) = samples[k];
+        let r = current.residual(p);
+        let (dx, dy) = (v[0] - r[0], v[1] - r[1]);
+        (dx * dx + dy * dy > REFINE_TOLERANCE_PX * REFINE_TOLERANCE_PX).then(|| geometry.cell(p))
+    })
+    .into_iter()
+    .flatten()
+    .collect()
+}
+
+/// The tiles of the next level to probe: those under `cells` of this level, under the cells
+/// where `layer`'s errors bend in `bent_in` (tiles of this level), and under the cells where a
+/// sample is off `current`.
+fn next_candidates(
+    layer: &Layer,
+    bent_in: &[[u32; 2]],
+    cells: &[[usize; 2]],
+    samples: &[([f64; 2], [f64; 2])],
+    current: &StoredResidual,
+    geometry: &Geometry,
+) -> Vec<[u32; 2]> {
+    let bent = layer.bent_cells(bent_in);
+    cells
+        .iter()
+        .copied()
+        .chain(bent)
+        .chain(samples_off(samples, current, geometry))
+        .map(|c| tile_of([2 * c[0], 2 * c[1]]))
+        .collect::<BTreeSet<_>>()
+        .into_iter()
+        .collect()
+}
+
+/// A level's node positions: node `(i, j)` is at `-half + (i, j) * spacing`.
+struct Geometry {
+    half: f64,
+    spacing: f64,
+}
+
+impl Geometry {
+    fn position(&self, node: [usize; 2]) -> [f64; 2] {
+        [
+            -self.half + node[0] as f64 * self.spacing,
+            -self.half + node[1] as f64 * self.spacing,
+        ]
+    }
+
+    /// The cell holding the azimuthal-plane point `p` (inside the grid).
+    fn cell(&self, p: [f64; 2]) -> [usize; 2] {
+        [
+            ((p[0] + self.half) / self.spacing) as usize,
+            ((p[1] + self.half) / self.spacing) as usize,
+        ]
+    }
+}
+
+/// The tile (column, row) that holds a level's cell or node.
+fn tile_of(c: [usize; 2]) -> [u32; 2] {
+    [(c[0] / TILE_CELLS) as u32, (c[1] / TILE_CELLS) as u32]
+}
+
+/// Nodes per side of a tile's [`Window`]: from the node before its first to two past its last.
+const W: usize = TILE_CELLS + 3;
+
+/// A tile's nodes and the ring round them ([`W`] x [`W`], row-major), with the residual and its
+/// error (NaN where not known): every node the tile's cells' taps reach.
+struct Window {
+    values: [[f64; 2]; W * W],
+    errors: [[f64; 2]; W * W],
+}
+
+impl Window {
+    /// The error at the node `(di, dj)` from the tile's first, if known.
+    fn error(&self, di: usize, dj: usize) -> Option<[f64; 2]> {
+        let e = self.errors[(dj + 1) * W + di + 1];
+        (!e[0].is_nan()).then_some(e)
+    }
+
+    fn value(&self, di: usize, dj: usize) -> Option<[f64; 2]> {
+        let v = self.values[(dj + 1) * W + di + 1];
+        (!v[0].is_nan()).then_some(v)
+    }
+}
+
+/// The cells of tile `t` that may cover a ray of the table and have a corner more than the
+/// tolerance off (a cell whose corners are not all known is not judged).
+fn off_cells(
+    t: [u32; 2],
+    window: &Window,
+    geometry: &Geometry,
+    cover: &Coverage,
+) -> Vec<[usize; 2]> {
+    let origin = [t[0] as usize * TILE_CELLS, t[1] as usize * TILE_CELLS];
+    let mut out = Vec::new();
+    for j in 0..TILE_CELLS {
+        for i in 0..TILE_CELLS {
+            let corners = [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)];
+            let mut worst = 0f64;
+            let mut values = [[0.0; 2]; 4];
+            let mut known = true;
+            for (k, &(a, b)) in corners.iter().enumerate() {
+                match (window.error(a, b), window.value(a, b)) {
+                    (Some(e), Some(v)) => {
+                        worst = worst.max(e[0] * e[0] + e[1] * e[1]);
+                        values[k] = v;
+                    }
+                    _ => known = false,
+                }
+            }
+            let c = [origin[0] + i, origin[1] + j];
+            if known
+                && worst > REFINE_TOLERANCE_PX * REFINE_TOLERANCE_PX
+                && cover.may_cover(
+                    geometry.position(c),
+                    geometry.position([c[0] + 1, c[1] + 1]),
+                    &values,
+                )
+            {
+                out.push(c);
+            }
+        }
+    }
+    out
+}
+
+/// The cells of tile `t` where the errors along a row or a column of their taps (five nodes)
+/// have a fourth difference above [`BEND_FOURTH_DIFFERENCE_PX`]: where a spline through them
+/// may stray between the nodes. Rows and columns with a node not known are not judged.
+fn bent_in(t: [u32; 2], window: &Window) -> Vec<[usize; 2]> {
+    let origin = [t[0] as usize * TILE_CELLS, t[1] as usize * TILE_CELLS];
+    // Window coordinates (from the node before the tile's first).
+    let e = |i: usize, j: usize| {
+        let e = window.errors[j * W + i];
+        (!e[0].is_nan()).then_some(e)
+    };
+    let bends = |n: [Option<[f64; 2]>; 5]| {
+        let [Some(a), Some(b), Some(c), Some(d), Some(f)] = n else {
+            return false;
+        };
+        (0..2).any(|ch| {
+            (f[ch] - 4.0 * d[ch] + 6.0 * c[ch] - 4.0 * b[ch] + a[ch]).abs()
+                > BEND_FOURTH_DIFFERENCE_PX
+        })
+    };
+    let mut out = Vec::new();
+    for j in 0..TILE_CELLS {
+        for i in 0..TILE_CELLS {
+            // Five nodes along each row and column of the cell's taps (window nodes i..i+4,
+            // j..j+4), the last cell's from one node before.
+            let (si, sj) = (i.min(W - 5), j.min(W - 5));
+            let bent = (0..4).any(|k| {
+                bends(std::array::from_fn(|m| e(si + m, j + k)))
+                    || bends(std::array::from_fn(|m| e(i + k, sj + m)))
+            });
+            if bent {
+                out.push([origin[0] + i, origin[1] + j]);
+            }
+        }
+    }
+    out
+}
+
+/// One level's nodes, by the tile that owns them: the natural-neighbour residual there and its
+/// error against the levels so far.
+#[derive(Default)]
+struct Layer {
+    slots: HashMap<[u32; 2], usize>,
+    /// NaN where not known.
+    values: Vec<[[f64; 2]; OWNED]>,
+    errors: Vec<[[f64; 2]; OWNED]>,
+}
+
+impl Layer {
+    /// The coarse grid's node values as a layer (level 0): for level 1's even nodes, and for
+    /// where they bend.
+    fn coarse(n: usize, values: &[Option<[f64; 2]>]) -> Self {
+        let mut layer = Layer::default();
+        for (k, v) in values.iter().enumerate() {
+            if let Some(v) = v {
+                let node = [k % n, k / n];
+                let slot = layer.slot(tile_of(node));
+                // What the coarse grid interpolates, from nothing.
+                layer.values[slot][local(node)] = *v;
+                layer.errors[slot][local(node)] = *v;
+            }
+        }
+        layer
+    }
+
+    /// The slot of tile `t`, made if new.
+    fn slot(&mut self, t: [u32; 2]) -> usize {
+        *self.slots.entry(t).or_insert_with(|| {
+            self.values.push([[f64::NAN; 2]; OWNED]);
+            self.errors.push([[f64::NAN; 2]; OWNED]);
+            self.values.len() - 1
+        })
+    }
+
+    fn value(&self, node: [usize; 2]) -> Option<[f64; 2]> {
+        let slot = *self.slots.get(&tile_of(node))?;
+        let v = self.values[slot][local(node)];
+        (!v[0].is_nan()).then_some(v)
+    }
+
+    /// Makes sure the residual and its error are known at the nodes of the cells of `tiles`:
+    /// an even node from the level above where it has it, the others queried. Returns the
+    /// queries made.
+    fn ensure(
+        &mut self,
+        tiles: &[[u32; 2]],
+        above: &Layer,
+        geometry: &Geometry,
+        fit: &Fit,
+        current: &StoredResidual,
+    ) -> usize {
+        // (slot, index, node) of each node not yet known.
+        let mut wanted: Vec<(usize, usize, [usize; 2])> = Vec::new();
+        for &t in tiles {
+            // The tile's own nodes, then the next tiles' first column, row and corner.
+            for (dc, dr) in [(0u32, 0u32), (1, 0), (0, 1), (1, 1)] {
+                let owner = [t[0] + dc, t[1] + dr];
+                let slot = self.slot(owner);
+                let columns = if dc == 0 { TILE_CELLS } else { 1 };
+                let rows = if dr == 0 { TILE_CELLS } else { 1 };
+                for j in 0..rows {
+                    for i in 0..columns {
+                        let k = j * TILE_CELLS + i;
+                        // Scheduled: the error's first channel marks it.
+                        if self.values[slot][k][0].is_nan() && self.errors[slot][k][0].is_nan() {
+                            self.errors[slot][k][0] = f64::INFINITY;
+                            let node = [
+                                owner[0] as usize * TILE_CELLS + i,
+                                owner[1] as usize * TILE_CELLS + j,
+                            ];
+                            wanted.push((slot, k, node));
+                        }
+                    }
+                }
+            }
+        }
+        let reused: Vec<Option<[f64; 2]>> = wanted
+            .iter()
+            .map(|(_, _, n)| {
+                (n[0] % 2 == 0 && n[1] % 2 == 0)
+                    .then(|| above.value([n[0] / 2, n[1] / 2]))
+                    .flatten()
+            })
+            .collect();
+        let queried: Vec<usize> = (0..wanted.len()).filter(|&k| reused[k].is_none()).collect();
+        let points: Vec<[f64; 2]> = queried
+            .iter()
+            .map(|&k| geometry.position(wanted[k].2))
+            .collect();
+        let mut values = reused;
+        for (k, v) in queried.iter().zip(query_all(fit, &points)) {
+            values[*k] = Some(v);
+        }
+        let approx = map_range(wanted.len(), |k| {
+            current.residual(geometry.position(wanted[k].2))
+        });
+        for ((&(slot, k, _), v), a) in wanted.iter().zip(values).zip(approx) {
+            let v = v.expect("a value for every wanted node");
+            self.values[slot][k] = v;
+            self.errors[slot][k] = [v[0] - a[0], v[1] - a[1]];
+        }
+        queried.len()
+    }
+
+    /// The [`Window`] of each tile of `tiles`.
+    fn windows(&self, tiles: &[[u32; 2]]) -> Vec<Window> {
+        map_range(tiles.len(), |k| {
+            let t = tiles[k];
+            let mut w = Window {
+                values: [[f64::NAN; 2]; W * W],
+                errors: [[f64::NAN; 2]; W * W],
+            };
+            // Window entry b is node b - 1 of the tile: the tile before's last, the tile's
+            // own, the tile after's first two.
+            for dr in -1i64..=1 {
+                for dc in -1i64..=1 {
+                    let (c, r) = (i64::from(t[0]) + dc, i64::from(t[1]) + dr);
+                    if c < 0 || r < 0 {
+                        continue;
+                    }
+                    let Some(&slot) = self.slots.get(&[c as u32, r as u32]) else {
+                        continue;
+                    };
+                    let span = |d: i64| -> std::ops::Range<usize> {
+                        match d {
+                            -1 => TILE_CELLS - 1..TILE_CELLS,
+                            0 => 0..TILE_CELLS,
+                            _ => 0..2,
+                        }
+                    };
+                    let start = |d: i64| -> usize {
+                        match d {
+                            -1 => 0,
+                            0 => 1,
+                            _ => TILE_CELLS + 1,
+                        }
+                    };
+                    for (bj, j) in span(dr).enumerate() {
+                        for (bi, i) in span(dc).enumerate() {
+                            let at = (start(dr) + bj) * W + start(dc) + bi;
+                            w.values[at] = self.values[slot][j * TILE_CELLS + i];
+                            let e = self.errors[slot][j * TILE_CELLS + i];
+                            // A node scheduled but not known has no error either.
+                            w.errors[at] = if e[0].is_infinite() { [f64::NAN; 2] } else { e };
+                        }
+                    }
+                }
+            }
+            w
+        })
+    }
+
+    /// The cells of `tiles` where the errors bend ([`bent_in`]).
+    fn bent_cells(&self, tiles: &[[u32; 2]]) -> Vec<[usize; 2]> {
+        let windows = self.windows(tiles);
+        map_range(tiles.len(), |k| bent_in(tiles[k], &windows[k]))
+            .into_iter()
+            .flatten()
+            .collect()
+    }
+
+    /// Takes the level's correction (the tiles' owned coefficients) off the errors at the
+    /// nodes of its tiles (elsewhere it is zero).
+    fn subtract(&mut self, system: &System, coefficients: &[[[f64; 2]; OWNED]]) {
+        let values = system.stencil(coefficients, false);
+        for (t, f) in system.tiles.iter().zip(values) {
+            let Some(&slot) = self.slots.get(t) else {
+                continue;
+            };
+            for (e, f) in self.errors[slot].iter_mut().zip(f) {
+                if !e[0].is_nan() {
+                    e[0] -= f[0];
+                    e[1] -= f[1];
+                }
+            }
+        }
+    }
+}
+
+/// A node's index among its tile's owned nodes.
+fn local(node: [usize; 2]) -> usize {
+    (node[1] % TILE_CELLS) * TILE_CELLS + node[0] % TILE_CELLS
+}
+
+/// The natural-neighbour residual at `points`, in parallel.
+fn query_all(fit: &Fit, points: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    const CHUNK: usize = 256;
+    let chunks = map_range(points.len().div_ceil(CHUNK), |c| {
+        let mut query: Query = fit.residual.query();
+        points[c * CHUNK..((c + 1) * CHUNK).min(points.len())]
+            .iter()
+            .map(|p| query.residual(*p))
+            .collect::<Vec<_>>()
+    });
+    chunks.into_iter().flatten().collect()
+}
+
+/// The natural-neighbour residual at the coarse grid's nodes in its inscribed disc, and at the
+/// middle node of a row that misses the disc (row-major; `None` elsewhere).
+fn coarse_values(fit: &Fit, n: usize, half: f64) -> Vec<Option<[f64; 2]>> {
+    let in_disc = |i: usize, j: usize| {
+        let p = ResidualGrid::node_position(n, half, j * n + i);
+        p[0] * p[0] + p[1] * p[1] <= half * half
+    };
+    let wanted: Vec<usize> = (0..n * n)
+        .filter(|&k| {
+            let (i, j) = (k % n, k / n);
+            in_disc(i, j) || (i == n / 2 && !in_disc(i - 1, j) && !in_disc(i, j))
+        })
+        .collect();
+    let points: Vec<[f64; 2]> = wanted
+        .iter()
+        .map(|&k| ResidualGrid::node_position(n, half, k))
+        .collect();
+    let mut values = vec![None; n * n];
+    for (k, v) in wanted.into_iter().zip(query_all(fit, &points)) {
+        values[k] = Some(v);
+    }
+    values
+}
+
+/// The grid's values from [`coarse_values`]: the corners beyond the disc repeat the row's
+/// outermost node in it, far enough from the coverage (`GRID_MARGIN` nodes) that the
+/// prefilter carries nothing of them into it.
+fn fill_corners(nodes: usize, values: &[Option<[f64; 2]>]) -> Vec<[f32; 2]> {
+    let mut out = Vec::with_capacity(values.len());
+    for row in values.chunks_exact(nodes) {
+        let first = row
+            .iter()
+            .position(Option::is_some)
+            .expect("a node in each row");
+        let last = row
+            .iter()
+            .rposition(Option::is_some)
+            .expect("a node in each row");
+        out.extend(row.iter().enumerate().map(|(i, v)| {
+            let v = v
+                .or(row[if i < first { first } else { last }])
+                .expect("a node");
+            [v[0] as f32, v[1] as f32]
+        }));
+    }
+    out
+}
+
+/// A level's correction as a linear system: its tiles (column, row), their neighbours among
+/// them, which of their coefficients are free, and the errors at those nodes.
+struct System {
+    tiles: Vec<[u32; 2]>,
+    /// Each tile's neighbours, `(dr + 1) * 3 + dc + 1`.
+    around: Vec<[Option<usize>; 9]>,
+    free: Vec<[bool; OWNED]>,
+    rhs: Vec<[[f64; 2]; OWNED]>,
+}
+
+impl System {
+    fn new(tiles: &[[u32; 2]], layer: &Layer) -> Self {
+        let index: HashMap<[u32; 2], usize> =
+            tiles.iter().enumerate().map(|(k, t)| (*t, k)).collect();
+        let around: Vec<[Option<usize>; 9]> = tiles
+            .iter()
+            .map(|t| {
+                std::array::from_fn(|n| {
+                    let (dc, dr) = (n as i64 % 3 - 1, n as i64 / 3 - 1);
+                    let (c, r) = (i64::from(t[0]) + dc, i64::from(t[1]) + dr);
+                    (c >= 0 && r >= 0)
+                        .then(|| index.get(&[c as u32, r as u32]).copied())
+                        .flatten()
+                })
+            })
+            .collect();
+        let free: Vec<[bool; OWNED]> = around
+            .iter()
+            .map(|a| free_mask(&a.map(|n| n.is_some())))
+            .collect();
+        let rhs = tiles
+            .iter()
+            .zip(&free)
+            .map(|(t, f)| {
+                let slot = layer.slots[t];
+                std::array::from_fn(|k| {
+                    if f[k] {
+                        let e = layer.errors[slot][k];
+                        debug_assert!(e[0].is_finite(), "the free nodes are known");
+                        e
+                    } else {
+                        [0.0; 2]
+                    }
+                })
+            })
+            .collect();
+        System {
+            tiles: tiles.to_vec(),
+            around,
+            free,
+            rhs,
+        }
+    }
+
+    /// The free coefficients whose B-spline interpolates the errors at their nodes, by
+    /// conjugate gradients (zero elsewhere).
+    fn solve(&self) -> Vec<[[f64; 2]; OWNED]> {
+        conjugate_gradients(|x| self.stencil(x, true), &self.rhs)
+    }
+
+    /// The B-spline of coefficients `x` at the tiles' owned nodes: its 3 x 3 stencil,
+    /// `(1, 4, 1) / 6` each way; at the free nodes alone if `free_only` (zero at the others).
+    fn stencil(&self, x: &[[[f64; 2]; OWNED]], free_only: bool) -> Vec<[[f64; 2]; OWNED]> {
+        const P: usize = TILE_CELLS + 2;
+        let split = |c: usize| -> (usize, usize) {
+            if c == 0 {
+                (0, TILE_CELLS - 1)
+            } else if c <= TILE_CELLS {
+                (1, c - 1)
+            } else {
+                (2, 0)
+            }
+        };
+        map_range(x.len(), |t| {
+            // The tile's coefficients with a ring of its neighbours'.
+            let mut padded = [[0.0f64; 2]; P * P];
+            for pj in 0..P {
+                let (nr, lj) = split(pj);
+                for pi in 0..P {
+                    let (nc, li) = split(pi);
+                    if let Some(n) = self.around[t][nr * 3 + nc] {
+                        padded[pj * P + pi] = x[n][lj * TILE_CELLS + li];
+                    }
+                }
+            }
+            // Rows, then columns.
+            let mut rows = [[0.0f64; 2]; P * TILE_CELLS];
+            for pj in 0..P {
+                for i in 0..TILE_CELLS {
+                    let (a, b, c) = (
+                        padded[pj * P + i],
+                        padded[pj * P + i + 1],
+                        padded[pj * P + i + 2],
+                    );
+                    rows[pj * TILE_CELLS + i] = [
+                        (a[0] + 4.0 * b[0] + c[0]) / 6.0,
+                        (a[1] + 4.0 * b[1] + c[1]) / 6.0,
+                    ];
+                }
+            }
+            std::array::from_fn(|k| {
+                if free_only && !self.free[t][k] {
+                    return [0.0; 2];
+                }
+                let (i, j) = (k % TILE_CELLS, k / TILE_CELLS);
+                let (a, b, c) = (
+                    rows[j * TILE_CELLS + i],
+                    rows[(j + 1) * TILE_CELLS + i],
+                    rows[(j + 2) * TILE_CELLS + i],
+                );
+                [
+                    (a[0] + 4.0 * b[0] + c[0]) / 6.0,
+                    (a[1] + 4.0 * b[1] + c[1]) / 6.0,
+                ]
+            })
+        })
+    }
+}
+
+/// Iterations of [`conjugate_gradients`] at most (the system's condition is at most 9: each
+/// halves the error at least).
+const CG_ITERATIONS: usize = 60;
+
+/// The solution's residual at which [`conjugate_gradients`] stops, relative to the right-hand
+/// side's.
+const CG_TOLERANCE: f64 = 1e-7;
+
+/// Solves `apply(x) = b` for a symmetric positive definite `apply`.
+fn conjugate_gradients(
+    apply: impl Fn(&[[[f64; 2]; OWNED]]) -> Vec<[[f64; 2]; OWNED]>,
+    b: &[[[f64; 2]; OWNED]],
+) -> Vec<[[f64; 2]; OWNED]> {
+    let dot = |a: &[[[f64; 2]; OWNED]], b: &[[[f64; 2]; OWNED]]| -> f64 {
+        a.iter()
+            .zip(b)
+            .flat_map(|(x, y)| x.iter().zip(y))
+            .map(|(x, y)| x[0] * y[0] + x[1] * y[1])
+            .sum()
+    };
+    let axpy = |y: &mut [[[f64; 2]; OWNED]], a: f64, x: &[[[f64; 2]; OWNED]]| {
+        for (ty, tx) in y.iter_mut().zip(x) {
+            for (v, w) in ty.iter_mut().zip(tx) {
+                v[0] += a * w[0];
+                v[1] += a * w[1];
+            }
+        }
+    };
+    let mut x = vec![[[0.0; 2]; OWNED]; b.len()];
+    let mut r = b.to_vec();
+    let mut p = r.clone();
+    let mut rs = dot(&r, &r);
+    let stop = rs * CG_TOLERANCE * CG_TOLERANCE;
+    for _ in 0..CG_ITERATIONS {
+        if rs <= stop || rs == 0.0 {
+            break;
+        }
+        let ap = apply(&p);
+        let alpha = rs / dot(&p, &ap);
+        axpy(&mut x, alpha, &p);
+        axpy(&mut r, -alpha, &ap);
+        let next = dot(&r, &r);
+        let beta = next / rs;
+        rs = next;
+        for (tp, tr) in p.iter_mut().zip(&r) {
+            for (v, w) in tp.iter_mut().zip(tr) {
+                v[0] = w[0] + beta * v[0];
+                v[1] = w[1] + beta * v[1];
+            }
+        }
+    }
+    x
+}
