@@ -95,7 +95,7 @@ pub use models::IdealProjection;
 pub use phi_limit::PhiLimit;
 pub use ray::Ray;
 pub use remap::{Channel, Image, Interpolation, RemapOptions, area_pyramid, remap, remap_into};
-pub use samples::{ImageSize, RayRow, Sample, Samples, parse_rays};
+pub use samples::{EXACT_MARGIN, ImageSize, RayRow, Sample, Samples, parse_rays};
 pub use table::{
     MAGIC, OutlierPolicy, SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, Smoothing, SmoothingChoice,
     SmoothingReason, Table, TableOptions,

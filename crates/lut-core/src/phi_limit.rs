@@ -86,13 +86,6 @@ impl PhiLimit {
         self.rad.iter().copied().fold(0.0, f64::max)
     }
 
-    /// The same limit, nowhere beyond `phi_rad`.
-    pub fn capped(&self, phi_rad: f64) -> Self {
-        PhiLimit {
-            rad: Box::new(self.rad.map(|v| v.min(phi_rad))),
-        }
-    }
-
     /// The values at theta = 0, 1, ..., 359 degrees, radians.
     pub fn radians(&self) -> &[f64; PHI_LIMIT_AZIMUTHS] {
         &self.rad
@@ -130,7 +123,6 @@ mod tests {
         assert!(!limit.covers(p(1.001, 0.0)));
         assert!(limit.covers(p(1.09, 359f64.to_radians())));
         assert!(limit.covers([0.0, 0.0]));
-        assert_eq!(limit.capped(1.05).max_rad(), 1.05);
     }
 
     #[test]

@@ -28,9 +28,29 @@ impl ImageSize {
     /// Whether a pixel lies on the image: pixel centres are whole numbers from 0, so the image
     /// covers `[-0.5, width - 0.5] x [-0.5, height - 0.5]`.
     pub fn contains(&self, p: Point2<f64>) -> bool {
-        p.x >= -0.5 && p.y >= -0.5 && p.x <= self.width - 0.5 && p.y <= self.height - 0.5
+        self.contains_within(p, 0.0)
+    }
+
+    /// Whether a pixel lies on the image widened by `margin` pixels on every side.
+    pub(crate) fn contains_within(&self, p: Point2<f64>, margin: f64) -> bool {
+        p.x >= -0.5 - margin
+            && p.y >= -0.5 - margin
+            && p.x <= self.width - 0.5 + margin
+            && p.y <= self.height - 0.5 + margin
+    }
+
+    /// How far beyond this image's edges a model's exact samples may lie, pixels
+    /// ([`EXACT_MARGIN`] of its larger side).
+    pub fn exact_margin(&self) -> f64 {
+        EXACT_MARGIN * self.width.max(self.height)
     }
 }
+
+/// How far beyond the declared image a model's exact samples may lie, as a fraction of the
+/// image's larger side: [`model_samples`](crate::models::model_samples) writes a ring of rays
+/// just beyond the frame's edge, so that the natural-neighbour interpolant has samples on
+/// both sides of it and the table is as close to the model at the edge as inside.
+pub const EXACT_MARGIN: f64 = 0.05;
 
 impl std::fmt::Display for ImageSize {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -98,6 +118,17 @@ impl Samples {
     /// theta 0, and every theta of phi 0 is the same ray) and refused when they do not, at least
     /// three rays, not all on one line.
     pub fn new(rows: Vec<Sample>, image_size: Option<ImageSize>) -> Result<Self> {
+        Self::validated(rows, image_size, false)
+    }
+
+    /// A lens model's exact projections ([`Samples::exact`]), validated as [`Samples::new`]
+    /// validates samples, except that their pixels may lie up to [`EXACT_MARGIN`] of the image's
+    /// larger side beyond its edges.
+    pub fn exact_projections(rows: Vec<Sample>, image_size: Option<ImageSize>) -> Result<Self> {
+        Self::validated(rows, image_size, true)
+    }
+
+    fn validated(rows: Vec<Sample>, image_size: Option<ImageSize>, exact: bool) -> Result<Self> {
         if let Some(size) = image_size
             && !(size.width > 0.0
                 && size.height > 0.0
@@ -110,14 +141,14 @@ impl Samples {
             ));
         }
         for s in &rows {
-            check_sample(s, image_size)?;
+            check_sample(s, image_size, exact)?;
         }
         let samples = merge_duplicates(rows)?;
         check_geometry(&samples)?;
         Ok(Samples {
             samples,
             image_size,
-            exact: false,
+            exact,
             phi_limit: None,
         })
     }
@@ -227,8 +258,11 @@ impl Samples {
                     .into(),
             ));
         }
-        let samples = Self::new(rows, image_size)?;
-        let samples = if exact { samples.exact() } else { samples };
+        let samples = if exact {
+            Self::exact_projections(rows, image_size)?
+        } else {
+            Self::new(rows, image_size)?
+        };
         match phi_limit {
             Some((limit, line)) => samples.with_phi_limit(limit).map_err(|e| match e {
                 Error::Parse { line: row, message } => Error::Parse {
@@ -561,8 +595,9 @@ fn parse_pair(text: &str, line: usize) -> Result<((&str, &str), &str)> {
     Ok(((a, b), &inner[close + 1..]))
 }
 
-/// Checks one sample's values: finite, `phi` in `[0, 180)`, the pixel inside the image.
-pub(crate) fn check_sample(s: &Sample, image_size: Option<ImageSize>) -> Result<()> {
+/// Checks one sample's values: finite, `phi` in `[0, 180)`, the pixel inside the image (or,
+/// for a model's `exact` samples, within [`EXACT_MARGIN`] of it).
+pub(crate) fn check_sample(s: &Sample, image_size: Option<ImageSize>, exact: bool) -> Result<()> {
     let fail = |message: String| s.error(message);
     for (name, v) in [("x", s.pixel.x), ("y", s.pixel.y)] {
         if !v.is_finite() {
@@ -581,17 +616,25 @@ pub(crate) fn check_sample(s: &Sample, image_size: Option<ImageSize>) -> Result<
             s.ray.theta_deg()
         )));
     }
-    if let Some(size) = image_size
-        && !size.contains(s.pixel)
-    {
-        return Err(fail(format!(
-            "pixel ({}, {}) is outside the declared image {size} \
-             (x in [-0.5, {}], y in [-0.5, {}])",
-            s.pixel.x,
-            s.pixel.y,
-            size.width - 0.5,
-            size.height - 0.5
-        )));
+    if let Some(size) = image_size {
+        let margin = if exact { size.exact_margin() } else { 0.0 };
+        if !size.contains_within(s.pixel, margin) {
+            let within = if exact {
+                format!(" or the {margin} px beyond it that a model's exact samples may reach")
+            } else {
+                String::new()
+            };
+            return Err(fail(format!(
+                "pixel ({}, {}) is outside the declared image {size}{within} \
+                 (x in [{}, {}], y in [{}, {}])",
+                s.pixel.x,
+                s.pixel.y,
+                -0.5 - margin,
+                size.width - 0.5 + margin,
+                -0.5 - margin,
+                size.height - 0.5 + margin
+            )));
+        }
     }
     Ok(())
 }

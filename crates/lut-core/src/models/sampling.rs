@@ -8,8 +8,9 @@ use crate::parallel::map_range;
 use crate::phi_limit::PhiLimit;
 use crate::ray::Ray;
 use crate::samples::{ImageSize, Sample, Samples};
-use crate::table::{Table, TableOptions};
+use crate::table::{Fit, Table, TableOptions};
 use nalgebra::Point2;
+use std::cell::RefCell;
 use std::collections::HashMap;
 
 /// The grid of rays [`model_samples`] takes, degrees.
@@ -33,29 +34,52 @@ impl Default for SampleGrid {
     }
 }
 
-/// The finest step of the search for where a model's image folds back, radians (0.05 deg).
-const FOLD_SEARCH_STEP_RAD: f64 = 0.05 * std::f64::consts::PI / 180.0;
+/// The step of the walks along an azimuth that look for where a model's image folds back or
+/// leaves the frame (each then refined by bisection), radians (half a degree).
+const FOLD_SEARCH_STEP_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
-/// The largest phi at azimuth `theta_rad` up to which the model's image moves steadily away
-/// from the axis' pixel (a projection that folds back would give rays beyond the fold pixels
-/// that belong to other rays): a walk in steps of 0.05 degrees to the first step where the
-/// distance from the axis' pixel stops growing or the model gives no pixel, then refined to
-/// about 1e-10 rad (the farthest point, or the last ray the model images), so that the limit
-/// is a smooth function of the azimuth.
+/// Where the orientation of a model's image next to the axis is taken, radians (0.05 deg).
+const AXIS_STEP_RAD: f64 = 0.05 * std::f64::consts::PI / 180.0;
+
+/// The largest phi at azimuth `theta_rad` up to which the model's image does not fold back:
+/// its Jacobian keeps the orientation it has next to the axis (past a fold, the rays land on
+/// pixels that rays before it have taken), the image moves steadily away from the axis' pixel,
+/// and the model gives a pixel. A walk in steps of half a degree to the first step where one of
+/// these fails, refined to about 1e-10 rad (where the orientation turns, the farthest point, or
+/// the last ray the model images), so that the limit is a smooth function of the azimuth.
+///
+/// A radially symmetric model folds where its image stops moving away from the axis; a
+/// decentred one (tangential or thin-prism terms, an OCamCalib affine part) may fold before,
+/// which only the orientation shows.
 pub fn unfolded_phi_rad<M: LensModel + ?Sized>(model: &M, theta_rad: f64, limit_rad: f64) -> f64 {
     let Some(axis) = model.project(Ray::from_radians(0.0, theta_rad)) else {
         return 0.0;
     };
-    let distance = |phi: f64| {
-        model
-            .project(Ray::from_radians(phi, theta_rad))
-            .map(|p| (p - axis).norm())
+    let pixel = |phi: f64| model.project(Ray::from_radians(phi, theta_rad));
+    let distance = |phi: f64| pixel(phi).map(|p| (p - axis).norm());
+    // The orientation of the image at a ray: the cross product of its derivatives along phi
+    // (central differences, so that a radially symmetric model's turns exactly where its
+    // image stops moving out) and along the azimuth (`at` is the ray's own pixel).
+    let orientation = |phi: f64, at: Point2<f64>| -> Option<f64> {
+        const STEP: f64 = 1e-7;
+        let along = pixel(phi + STEP)? - pixel(phi - STEP)?;
+        let across = model.project(Ray::from_radians(phi, theta_rad + STEP))? - at;
+        Some(along.x * across.y - along.y * across.x)
+    };
+    let first = AXIS_STEP_RAD.min(limit_rad);
+    let reference = pixel(first)
+        .and_then(|p| orientation(first, p))
+        .map_or(0.0, f64::signum);
+    let turned = |phi: f64| {
+        pixel(phi)
+            .and_then(|p| orientation(phi, p))
+            .is_none_or(|o| o * reference <= 0.0)
     };
     let (mut before, mut last_phi, mut last_distance) = (0.0, 0.0, 0.0);
     let steps = (limit_rad / FOLD_SEARCH_STEP_RAD).ceil() as usize;
     for k in 1..=steps {
         let phi = (k as f64 * FOLD_SEARCH_STEP_RAD).min(limit_rad);
-        let Some(d) = distance(phi) else {
+        let Some(at) = pixel(phi) else {
             // The last ray imaged, between the last step and this one.
             let (mut lo, mut hi) = (last_phi, phi);
             while hi - lo > 1e-10 {
@@ -67,9 +91,28 @@ pub fn unfolded_phi_rad<M: LensModel + ?Sized>(model: &M, theta_rad: f64, limit_
             }
             return lo;
         };
-        if d.partial_cmp(&last_distance) != Some(std::cmp::Ordering::Greater) {
-            // The farthest point lies between the step before the last and this one.
-            return farthest(|phi| distance(phi).unwrap_or(0.0), before, phi);
+        let d = (at - axis).norm();
+        let stopped = d.partial_cmp(&last_distance) != Some(std::cmp::Ordering::Greater);
+        let turn = (reference != 0.0 && turned(phi)).then(|| {
+            // The orientation turns between the last step and this one.
+            let (mut lo, mut hi) = (last_phi, phi);
+            while hi - lo > 1e-10 {
+                let mid = 0.5 * (lo + hi);
+                if turned(mid) {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            lo
+        });
+        // The farthest point lies between the step before the last and this one.
+        let peak = stopped.then(|| farthest(|phi| distance(phi).unwrap_or(0.0), before, phi));
+        match (turn, peak) {
+            (Some(t), Some(p)) => return t.min(p),
+            (Some(t), None) => return t,
+            (None, Some(p)) => return p,
+            (None, None) => {}
         }
         before = last_phi;
         last_phi = phi;
@@ -139,6 +182,7 @@ pub fn model_samples<M: LensModel + ?Sized>(
         ));
     }
     let limit_rad = sampling_limit_rad(model, max_phi_deg);
+    let folds = Folds::new(model, limit_rad);
     let rings = (limit_rad.to_degrees() / phi_step_deg).floor() as usize + 1;
     let columns = (360.0 / theta_step_deg).ceil() as usize;
     if rings.saturating_mul(columns) > 1_000_000 {
@@ -156,7 +200,7 @@ pub fn model_samples<M: LensModel + ?Sized>(
         if theta_deg >= 360.0 {
             break;
         }
-        let unfolded = unfolded_phi_rad(model, theta_deg.to_radians(), limit_rad);
+        let unfolded = folds.at(theta_deg.to_radians());
         for i in 0..rings {
             let phi_deg = i as f64 * phi_step_deg;
             let ray = Ray::from_degrees(phi_deg, theta_deg);
@@ -179,12 +223,22 @@ pub fn model_samples<M: LensModel + ?Sized>(
         let near = |deg: f64, step: f64| (deg - (deg / step).round() * step).abs() < 1e-6;
         near(s.ray.phi_deg(), phi_step_deg) && near(s.ray.theta_deg(), theta_step_deg)
     };
+    let edge_step = theta_step_deg.min(EDGE_STEP_DEG);
     rows.extend(
-        edge_samples(model, image, theta_step_deg.min(EDGE_STEP_DEG), limit_rad)
+        edge_samples(&folds, Frame::of(image), edge_step)
             .into_iter()
             .filter(|s| !on_grid(s)),
     );
-    let phi_limit = fold_limit(model, limit_rad)?;
+    // And beyond it, a ring of rays just off the frame: so that the interpolant has samples on
+    // both sides of the frame's edge (its hull, where the residual starts to be held, and the
+    // slivers where the edge is concave are then off the frame), and follows the model up to it.
+    let guard = (GUARD_MARGIN * image.width.max(image.height)).max(GUARD_MARGIN_MIN_PX);
+    rows.extend(
+        edge_samples(&folds, Frame::of(image).widened(guard), edge_step)
+            .into_iter()
+            .filter(|s| !image.contains(s.pixel)),
+    );
+    let phi_limit = folds.limit()?;
     rows.retain(|s| phi_limit.admits(s.ray));
     if rows.len() < 3 {
         return Err(Error::InsufficientSamples(format!(
@@ -192,16 +246,74 @@ pub fn model_samples<M: LensModel + ?Sized>(
             rows.len()
         )));
     }
-    Samples::new(rows, Some(image))?
-        .exact()
-        .with_phi_limit(phi_limit)
+    Samples::exact_projections(rows, Some(image))?.with_phi_limit(phi_limit)
 }
 
-/// The largest `phi` `model` images at each whole degree of azimuth, up to `limit_rad`:
-/// where its image folds back ([`unfolded_phi_rad`]).
-fn fold_limit<M: LensModel + ?Sized>(model: &M, limit_rad: f64) -> Result<PhiLimit> {
-    // An azimuth along which the model images nothing past the axis gets the least limit.
-    PhiLimit::from_fn(|theta| unfolded_phi_rad(model, theta, limit_rad).max(1e-9))
+/// How far beyond the frame [`model_samples`] puts its ring of rays off the frame, as a fraction
+/// of the frame's larger side (within [`EXACT_MARGIN`](crate::EXACT_MARGIN)) ...
+const GUARD_MARGIN: f64 = 0.02;
+
+/// ... and at least, pixels.
+const GUARD_MARGIN_MIN_PX: f64 = 4.0;
+
+/// Where a model's image folds back ([`unfolded_phi_rad`]) up to a limit, by azimuth, each
+/// azimuth worked out once: [`model_samples`] asks again for the same ones.
+struct Folds<'a, M: ?Sized> {
+    model: &'a M,
+    limit_rad: f64,
+    known: RefCell<HashMap<u64, f64>>,
+}
+
+impl<'a, M: LensModel + ?Sized> Folds<'a, M> {
+    fn new(model: &'a M, limit_rad: f64) -> Self {
+        Folds {
+            model,
+            limit_rad,
+            known: RefCell::new(HashMap::new()),
+        }
+    }
+
+    fn at(&self, theta_rad: f64) -> f64 {
+        *self
+            .known
+            .borrow_mut()
+            .entry(theta_rad.to_bits())
+            .or_insert_with(|| unfolded_phi_rad(self.model, theta_rad, self.limit_rad))
+    }
+
+    /// The largest `phi` the model images at each whole degree of azimuth.
+    fn limit(&self) -> Result<PhiLimit> {
+        // An azimuth along which the model images nothing past the axis gets the least limit.
+        PhiLimit::from_fn(|theta| self.at(theta).max(1e-9))
+    }
+}
+
+/// A frame of pixels, `lo..=hi` each way (an image's is `-0.5 ..= size - 0.5`).
+#[derive(Debug, Clone, Copy)]
+struct Frame {
+    lo: [f64; 2],
+    hi: [f64; 2],
+}
+
+impl Frame {
+    fn of(image: ImageSize) -> Self {
+        Frame {
+            lo: [-0.5, -0.5],
+            hi: [image.width - 0.5, image.height - 0.5],
+        }
+    }
+
+    /// The frame widened by `margin` pixels on every side.
+    fn widened(self, margin: f64) -> Self {
+        Frame {
+            lo: [self.lo[0] - margin, self.lo[1] - margin],
+            hi: [self.hi[0] + margin, self.hi[1] + margin],
+        }
+    }
+
+    fn contains(&self, p: Point2<f64>) -> bool {
+        (self.lo[0]..=self.hi[0]).contains(&p.x) && (self.lo[1]..=self.hi[1]).contains(&p.y)
+    }
 }
 
 /// The azimuth step of [`model_samples`]' edge rays at most, degrees.
@@ -218,12 +330,12 @@ const EDGE_INSET_RAD: f64 = 1e-9;
 /// largest `phi` up to `limit_rad` and the fold (as [`unfolded_phi_rad`] finds it) whose
 /// pixel, and every pixel before it along the azimuth, lies in the frame; found to 1e-12 rad.
 fn edge_sample<M: LensModel + ?Sized>(
-    model: &M,
-    image: ImageSize,
+    folds: &Folds<M>,
+    image: Frame,
     theta_rad: f64,
-    limit_rad: f64,
 ) -> Option<Sample> {
-    let unfolded = unfolded_phi_rad(model, theta_rad, limit_rad);
+    let model = folds.model;
+    let unfolded = folds.at(theta_rad);
     let inside = |phi: f64| {
         model
             .project(Ray::from_radians(phi, theta_rad))
@@ -270,14 +382,13 @@ fn edge_sample<M: LensModel + ?Sized>(
 /// [`EDGE_TOLERANCE_RAD`] (the frame's corners, where the frame meets the fold or the limit, a
 /// round image circle), so that the samples' hull follows the edge.
 fn edge_samples<M: LensModel + ?Sized>(
-    model: &M,
-    image: ImageSize,
+    folds: &Folds<M>,
+    image: Frame,
     step_deg: f64,
-    limit_rad: f64,
 ) -> Vec<Sample> {
     let columns = (360.0 / step_deg).ceil() as usize;
     let step_rad = std::f64::consts::TAU / columns as f64;
-    let at = |theta: f64| edge_sample(model, image, theta, limit_rad);
+    let at = |theta: f64| edge_sample(folds, image, theta);
     let edge: Vec<Option<Sample>> = (0..columns).map(|j| at(j as f64 * step_rad)).collect();
     let mut out = Vec::new();
     for j in 0..columns {
@@ -395,40 +506,115 @@ struct Miss {
     truth: Point2<f64>,
 }
 
-/// Compares `table` with `model` on the check grid: the rays with `phi` up to `limit_rad` and
-/// the model's fold that it images inside `image`, and the others, which the table must not
-/// cover. Returns the figures and the rays off by more than `report_px`.
-fn compare<M: LensModel + ?Sized>(
-    model: &M,
+/// Where a table, or the interpolant it stores, puts a ray (on the frame or off it), for
+/// [`compare`]: each column of the check grid takes its own lookup.
+trait Lookup: Sync {
+    fn lookup(&self) -> Box<dyn FnMut(Ray) -> Option<Point2<f64>> + '_>;
+}
+
+impl Lookup for Table {
+    fn lookup(&self) -> Box<dyn FnMut(Ray) -> Option<Point2<f64>> + '_> {
+        Box::new(|ray| self.pixel_off_image(ray))
+    }
+}
+
+/// The natural-neighbour fit of a model's exact samples, over the coverage a table of them
+/// has (up to the outermost sample and within their limit): what the table stores, without
+/// storing it.
+struct Interpolant {
+    fit: Fit,
+    max_phi_rad: f64,
+    limit: PhiLimit,
+}
+
+impl Interpolant {
+    fn new(samples: &Samples) -> Result<Self> {
+        Ok(Interpolant {
+            fit: Fit::exact(samples.as_slice())?,
+            max_phi_rad: samples
+                .as_slice()
+                .iter()
+                .map(|s| s.ray.phi_rad)
+                .fold(0.0, f64::max),
+            limit: samples
+                .phi_limit()
+                .cloned()
+                .expect("model samples carry a limit"),
+        })
+    }
+}
+
+impl Lookup for Interpolant {
+    fn lookup(&self) -> Box<dyn FnMut(Ray) -> Option<Point2<f64>> + '_> {
+        let mut query = self.fit.query();
+        Box::new(move |ray| {
+            let p = ray.azimuthal();
+            (ray.phi_rad <= self.max_phi_rad && self.limit.covers(p)).then(|| query.pixel(p))
+        })
+    }
+}
+
+/// The check grid of [`model_agreement`] for one model, frame and limit, with the model's pixel
+/// of each ray before its fold: worked out once for the rounds of [`faithful_samples`].
+struct CheckGrid {
     image: ImageSize,
-    limit_rad: f64,
-    table: &Table,
+    /// Each column's rays and their truth, the rays within a hair of the fold left out (either
+    /// answer is right there: the fold is found by a walk and the samples' limit is linear
+    /// between whole degrees).
+    columns: Vec<Vec<(Ray, Option<Point2<f64>>)>>,
+}
+
+impl CheckGrid {
+    /// The rays with `phi` up to `limit_rad`; the truth of those before the model's fold.
+    fn new<M: LensModel + ?Sized>(model: &M, image: ImageSize, limit_rad: f64) -> Self {
+        let columns = (360.0 / CHECK_THETA_STEP_DEG).round() as usize;
+        let rings = (180.0 / CHECK_PHI_STEP_DEG).round() as usize;
+        let columns = map_range(columns, |j| {
+            let theta = ((j as f64 + CHECK_OFFSET) * CHECK_THETA_STEP_DEG).to_radians();
+            let unfolded = unfolded_phi_rad(model, theta, limit_rad);
+            (0..rings)
+                .map(|i| {
+                    let phi = ((i as f64 + CHECK_OFFSET) * CHECK_PHI_STEP_DEG).to_radians();
+                    Ray::from_radians(phi, theta)
+                })
+                .filter(|ray| (ray.phi_rad - unfolded).abs() >= FOLD_MARGIN_RAD)
+                .map(|ray| {
+                    let truth = (ray.phi_rad <= unfolded)
+                        .then(|| model.project(ray))
+                        .flatten();
+                    (ray, truth)
+                })
+                .collect()
+        });
+        CheckGrid { image, columns }
+    }
+}
+
+/// Compares `table` with the model on its check grid: the rays the model images inside the
+/// frame, and the others, which the table must not put in it. Returns the figures and the
+/// rays off by more than `report_px`.
+fn compare(grid: &CheckGrid, table: &dyn Lookup, report_px: f64) -> (ModelAgreement, Vec<Miss>) {
+    compare_every(grid, table, report_px, 1)
+}
+
+/// [`compare`] on every `stride`-th column and every `stride`-th ray of each: a quick look at
+/// where a table is far off.
+fn compare_every(
+    grid: &CheckGrid,
+    table: &dyn Lookup,
     report_px: f64,
+    stride: usize,
 ) -> (ModelAgreement, Vec<Miss>) {
-    let columns = (360.0 / CHECK_THETA_STEP_DEG).round() as usize;
-    let rings = (180.0 / CHECK_PHI_STEP_DEG).round() as usize;
-    let per_column = map_range(columns, |j| {
-        let theta = ((j as f64 + CHECK_OFFSET) * CHECK_THETA_STEP_DEG).to_radians();
-        let unfolded = unfolded_phi_rad(model, theta, limit_rad);
+    let image = grid.image;
+    let per_column = map_range(grid.columns.len().div_ceil(stride), |j| {
+        let mut lookup = table.lookup();
         let (mut sum, mut max, mut rays, mut missing, mut invented) = (0.0, 0.0f64, 0, 0, 0);
         let mut misses = Vec::new();
-        for i in 0..rings {
-            let ray = Ray::from_radians(
-                ((i as f64 + CHECK_OFFSET) * CHECK_PHI_STEP_DEG).to_radians(),
-                theta,
-            );
-            // Within a hair of the fold either answer is right: the fold is found by a walk and
-            // the samples' limit is linear between whole degrees.
-            if (ray.phi_rad - unfolded).abs() < FOLD_MARGIN_RAD {
-                continue;
-            }
+        for &(ray, truth) in grid.columns[j * stride].iter().step_by(stride) {
             // The model's pixel before the fold and the table's where it covers the ray, on
             // the frame or off it: a ray either puts in the frame is compared (one that
             // crosses the frame's edge is off by a fraction of a pixel, not missing).
-            let truth = (ray.phi_rad <= unfolded)
-                .then(|| model.project(ray))
-                .flatten();
-            let got = table.pixel_off_image(ray);
+            let got = lookup(ray);
             let in_frame = |p: &Option<Point2<f64>>| p.is_some_and(|p| image.contains(p));
             if !in_frame(&truth) && !in_frame(&got) {
                 continue;
@@ -507,11 +693,31 @@ pub fn model_agreement<M: LensModel + ?Sized>(
     table: &Table,
 ) -> ModelAgreement {
     let limit = sampling_limit_rad(model, max_phi_deg);
-    compare(model, image, limit, table, f64::INFINITY).0
+    compare(&CheckGrid::new(model, image, limit), table, f64::INFINITY).0
 }
 
-/// At most this many rounds of refinement in [`faithful_samples`].
-const MAX_ROUNDS: usize = 6;
+/// Rounds of refinement of [`faithful_samples`] against the interpolant at most, and the
+/// cells of the first (the image's larger side over [`FIRST_CELLS`]; each round halves them,
+/// down to [`FINEST_CELLS`]).
+const INTERPOLANT_ROUNDS: usize = 10;
+const FIRST_CELLS: f64 = 20.0;
+const FINEST_CELLS: f64 = 320.0;
+
+/// Rounds with cells larger than the image's larger side over this look at every other ray of
+/// the check grid each way.
+const QUICK_LOOK_CELLS: f64 = 160.0;
+
+/// Rounds against the stored table after those at most.
+const TABLE_ROUNDS: usize = 3;
+
+/// What [`faithful_samples`] asks of the interpolant, so that the table that stores it (within
+/// 0.01 px at most and 0.002 px RMS of it) meets the fidelity.
+fn interpolant_fidelity(fidelity: &Fidelity) -> Fidelity {
+    Fidelity {
+        rms_px: (fidelity.rms_px - 0.002).max(0.5 * fidelity.rms_px),
+        max_px: (fidelity.max_px - 0.01).max(0.5 * fidelity.max_px),
+    }
+}
 
 /// [`faithful_samples`] stops adding samples beyond this many.
 const MAX_FAITHFUL_SAMPLES: usize = 150_000;
@@ -520,12 +726,16 @@ const MAX_FAITHFUL_SAMPLES: usize = 150_000;
 /// model within `fidelity` over every ray it images inside the frame (up to `max_phi_deg`),
 /// edges and corners included, with the agreement of that table ([`model_agreement`]).
 ///
-/// Starts from [`model_samples`] on the default grid (5 x 10 degrees, and the frame's edge),
-/// builds the table, and adds the model's sample at the worst check ray of every small cell of
-/// the image (1/320 of its larger side) where the table is off by more than half the allowed
-/// maximum, for at most six rounds, or until the worst rays are samples already (where the
-/// table's stored grid, not the sampling, is what misses them). Where the target is not
-/// reached the samples and their agreement are still returned: the caller says so.
+/// Starts from [`model_samples`] on the default grid (5 x 10 degrees, the frame's edge and
+/// the ring beyond it), and adds the model's sample at the worst check ray of every cell of the
+/// image where the natural-neighbour interpolant of the samples is off by more than half the
+/// allowed maximum: cells a twentieth of the image's larger side the first round, halved each
+/// round down to 1/320, until the interpolant meets the fidelity with the margin its stored
+/// table takes. The interpolant of exact samples, with its gradients from local quadratic
+/// fits, is right to third order in their spacing, so each round cuts its error about eightfold
+/// where it adds samples. Then the table they make is built and checked, and refined the same
+/// way for at most three rounds more while it is off. Where the target is not reached the
+/// samples and their agreement are still returned: the caller says so.
 pub fn faithful_samples<M: LensModel + ?Sized>(
     model: &M,
     image: ImageSize,
@@ -546,58 +756,123 @@ pub fn faithful_samples<M: LensModel + ?Sized>(
         ..SampleGrid::default()
     };
     let mut samples = model_samples(model, image, &grid)?;
-    let limit = sampling_limit_rad(model, max_phi_deg);
-    let cell_px = (image.width.max(image.height) / 320.0).max(1.0);
+    let checks = CheckGrid::new(model, image, sampling_limit_rad(model, max_phi_deg));
+    let larger = image.width.max(image.height);
+    let target = interpolant_fidelity(fidelity);
+    let (mut cells, mut rounds) = (FIRST_CELLS, 0);
+    // Against the interpolant: cheap to evaluate, and what the table follows.
+    loop {
+        let interpolant = Interpolant::new(&samples)?;
+        // Where cells are large, the interpolant is far off, and half the check grid each way
+        // finds where; from then on, all of it.
+        let stride = if cells < QUICK_LOOK_CELLS { 2 } else { 1 };
+        let (mut agreement, mut misses) =
+            compare_every(&checks, &interpolant, 0.5 * fidelity.max_px, stride);
+        if stride > 1 && agreement.meets(&target) {
+            (agreement, misses) = compare(&checks, &interpolant, 0.5 * fidelity.max_px);
+        }
+        if agreement.meets(&target) || samples.len() >= MAX_FAITHFUL_SAMPLES {
+            break;
+        }
+        // At the finest cells, few rays are left off: each gets its sample.
+        let cell_px = if cells >= FINEST_CELLS {
+            0.0
+        } else {
+            larger / cells
+        };
+        match with_worst_misses(&samples, misses, cell_px, image, &|r| model.project(r))? {
+            Some(more) => samples = more,
+            None => break,
+        }
+        rounds += 1;
+        if rounds == INTERPOLANT_ROUNDS {
+            break;
+        }
+        cells = (2.0 * cells).min(FINEST_CELLS);
+    }
+    // Against the table they make.
     let mut round = 0;
     loop {
         round += 1;
         let table = Table::from_samples(&samples, &TableOptions::default())?;
-        let (agreement, misses) = compare(model, image, limit, &table, 0.5 * fidelity.max_px);
+        let (agreement, misses) = compare(&checks, &table, 0.5 * fidelity.max_px);
         if agreement.meets(fidelity)
-            || round == MAX_ROUNDS
-            || misses.is_empty()
+            || round > TABLE_ROUNDS
             || samples.len() >= MAX_FAITHFUL_SAMPLES
         {
             return Ok((samples, agreement));
         }
-        let mut worst: HashMap<(i64, i64), Miss> = HashMap::new();
-        for miss in misses {
-            let cell = (
+        let cell_px = larger / FINEST_CELLS;
+        match with_worst_misses(&samples, misses, cell_px, image, &|r| model.project(r))? {
+            Some(more) => samples = more,
+            // Where the worst rays are samples already, more samples cannot help.
+            None => return Ok((samples, agreement)),
+        }
+    }
+}
+
+/// `samples` and the model's sample at the worst of `misses` in each cell of `cell_px` pixels
+/// (at every one of them for 0; within the samples' limit); `None` if that adds none.
+fn with_worst_misses(
+    samples: &Samples,
+    misses: Vec<Miss>,
+    cell_px: f64,
+    image: ImageSize,
+    project: &dyn Fn(Ray) -> Option<Point2<f64>>,
+) -> Result<Option<Samples>> {
+    let mut worst: HashMap<(i64, i64), Miss> = HashMap::new();
+    for (k, miss) in misses.into_iter().enumerate() {
+        let cell = if cell_px > 0.0 {
+            (
                 (miss.truth.x / cell_px).floor() as i64,
                 (miss.truth.y / cell_px).floor() as i64,
-            );
-            match worst.get(&cell) {
-                Some(w) if w.error_px >= miss.error_px => {}
-                _ => {
-                    worst.insert(cell, miss);
-                }
+            )
+        } else {
+            (k as i64, 0)
+        };
+        match worst.get(&cell) {
+            Some(w) if w.error_px >= miss.error_px => {}
+            _ => {
+                worst.insert(cell, miss);
             }
         }
-        let phi_limit = samples
-            .phi_limit()
-            .cloned()
-            .expect("model samples carry a limit");
-        let mut rows = samples.as_slice().to_vec();
-        rows.extend(
-            worst
-                .into_values()
-                .filter(|m| phi_limit.admits(m.ray))
-                .map(|m| Sample {
-                    ray: m.ray,
-                    pixel: m.truth,
-                    line: None,
-                }),
-        );
-        let refined = Samples::new(rows, Some(image))?
-            .exact()
-            .with_phi_limit(phi_limit)?;
-        // Where the worst rays are samples already, the table misses them between its stored
-        // grid's nodes (see `Table`): more samples cannot help.
-        if refined.len() == samples.len() {
-            return Ok((samples, agreement));
-        }
-        samples = refined;
     }
+    let phi_limit = samples
+        .phi_limit()
+        .cloned()
+        .expect("model samples carry a limit");
+    let mut rows = samples.as_slice().to_vec();
+    // At every ray left off (cells of 0), its neighbours half a check step away each way too:
+    // what is left off there is a bend between the samples, which one sample seldom settles.
+    let spread: &[(f64, f64)] = if cell_px > 0.0 {
+        &[(0.0, 0.0)]
+    } else {
+        &[(0.0, 0.0), (-0.5, 0.0), (0.5, 0.0), (0.0, -0.5), (0.0, 0.5)]
+    };
+    for m in worst.into_values() {
+        for &(dp, dt) in spread {
+            let ray = Ray::from_radians(
+                m.ray.phi_rad + (dp * CHECK_PHI_STEP_DEG).to_radians(),
+                m.ray.theta_rad + (dt * CHECK_THETA_STEP_DEG).to_radians(),
+            );
+            let before_fold = ray.phi_rad <= phi_limit.at(ray.theta_rad) - FOLD_MARGIN_RAD
+                || (dp, dt) == (0.0, 0.0);
+            let pixel = if (dp, dt) == (0.0, 0.0) {
+                Some(m.truth)
+            } else {
+                project(ray).filter(|p| image.contains_within(*p, image.exact_margin()))
+            };
+            if let Some(pixel) = pixel.filter(|_| before_fold && phi_limit.admits(ray)) {
+                rows.push(Sample {
+                    ray,
+                    pixel,
+                    line: None,
+                });
+            }
+        }
+    }
+    let more = Samples::exact_projections(rows, Some(image))?.with_phi_limit(phi_limit)?;
+    Ok((more.len() > samples.len()).then_some(more))
 }
 
 #[cfg(test)]
@@ -632,9 +907,12 @@ pub(crate) mod tests {
         };
         let image = ImageSize::new(400, 300);
         let s = model_samples(&lens, image, &grid).unwrap();
-        // The rays of the grid, and the others on the frame's border or, towards the corners,
-        // at the 120-degree limit (209 px from the centre).
-        let (grid_rays, edge): (Vec<&Sample>, Vec<&Sample>) = s.as_slice().iter().partition(|s| {
+        // The rays of the grid, those on the frame's border or, towards the corners, at the
+        // 120-degree limit (209 px from the centre), and the ring beyond the frame: on the border
+        // of the frame widened by 8 px (2 % of 400) or at the limit.
+        let (on_frame, beyond): (Vec<&Sample>, Vec<&Sample>) =
+            s.as_slice().iter().partition(|s| image.contains(s.pixel));
+        let (grid_rays, edge): (Vec<&Sample>, Vec<&Sample>) = on_frame.iter().partition(|s| {
             let (p, t) = (s.ray.phi_deg(), s.ray.theta_deg());
             (p - (p / 10.0).round() * 10.0).abs() < 1e-9
                 && (t - (t / 90.0).round() * 90.0).abs() < 1e-9
@@ -644,6 +922,12 @@ pub(crate) mod tests {
             edge.iter()
                 .all(|s| on_border(image, s.pixel) || at_limit(s))
         );
+        let widened = ImageSize::new(416, 316);
+        assert!(beyond.len() >= 180, "{}", beyond.len());
+        assert!(beyond.iter().all(|s| {
+            let shifted = s.pixel + nalgebra::Vector2::new(8.0, 8.0);
+            on_border(widened, shifted) || at_limit(s)
+        }));
         assert!(edge.iter().any(|s| at_limit(s)) && edge.iter().any(|s| !at_limit(s)));
         assert!(edge.len() >= 360, "{}", edge.len());
         // Where the 120-degree circle crosses the frame, the edge has a corner: the crossing is
@@ -836,6 +1120,10 @@ pub(crate) mod tests {
 
     type Lens = (&'static str, Box<dyn LensModel>, ImageSize, Option<f64>);
 
+    pub(crate) fn lenses_for_scratch() -> Vec<Lens> {
+        lenses()
+    }
+
     /// The lenses of README's table of models.
     fn lenses() -> Vec<Lens> {
         use crate::models::{DoubleSphere, ExtendedUnified, KannalaBrandt, OCam, Unified};
@@ -980,9 +1268,10 @@ pub(crate) mod tests {
             let (u, v) = (uniform(), uniform());
             (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
         };
+        // On the grid's rings, and on the frame (the ring beyond it is the model's alone).
         let on_grid = |s: &Sample| {
             let k = s.ray.phi_deg() / phi_step_deg;
-            (k - k.round()).abs() < 1e-6
+            (k - k.round()).abs() < 1e-6 && image.contains(s.pixel)
         };
         let mut rows: Vec<Sample> = exact.as_slice().iter().copied().filter(on_grid).collect();
         for (k, r) in rows.iter_mut().enumerate() {
@@ -1209,5 +1498,51 @@ pub(crate) mod tests {
                 );
             }
         }
+    }
+}
+#[cfg(test)]
+mod scratch {
+    use super::*;
+    #[test]
+    #[ignore]
+    fn scratch_faithful() {
+        let name = std::env::var("LENS").unwrap();
+        let lenses = tests::lenses_for_scratch();
+        let (_, lens, image, max_phi) = lenses.iter().find(|l| l.0 == name).unwrap();
+        let t0 = std::time::Instant::now();
+        let (samples, _) =
+            faithful_samples(lens.as_ref(), *image, *max_phi, &Fidelity::default()).unwrap();
+        eprintln!("faithful_samples took {:?}", t0.elapsed());
+        let t = Table::from_samples(&samples, &TableOptions::default()).unwrap();
+        let st = &t.model().residual;
+        let half = st.grid.half_extent_rad();
+        let h0 = 2.0 * half / (st.grid.nodes() - 1) as f64;
+        let mut by_level = std::collections::BTreeMap::new();
+        for tile in st.tiles.tiles() {
+            let l = tile.at.level as i32;
+            let size = h0 * 8.0 / 2f64.powi(l);
+            let p = [
+                -half + (tile.at.column as f64 + 0.5) * size,
+                -half + (tile.at.row as f64 + 0.5) * size,
+            ];
+            let phi = p[0].hypot(p[1]).to_degrees();
+            let e = by_level.entry(l).or_insert((0, Vec::new()));
+            e.0 += 1;
+            e.1.push(phi as i32);
+        }
+        for (l, (n, mut phis)) in by_level {
+            phis.sort();
+            let q = |f: f64| phis[((phis.len() - 1) as f64 * f) as usize];
+            eprintln!(
+                "level {l}: {n} tiles, phi quartiles {} {} {} {} {}",
+                q(0.0),
+                q(0.25),
+                q(0.5),
+                q(0.75),
+                q(1.0)
+            );
+        }
+        let cover = crate::table::refine_stats(&t);
+        eprintln!("{cover:?}");
     }
 }

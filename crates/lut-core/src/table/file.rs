@@ -6,10 +6,12 @@
 //! of [`PhiLimit`] if set), the base model's coefficients, the coarse residual grid (nodes per
 //! side, half extent, node values as `f32` pairs), its refinement (a tile count, then each tile's
 //! level as a `u8`, column and row as `u32` and its 8 x 8 owned B-spline coefficients as `f32`
-//! pairs, by level, row and column) and the samples (kept, then excluded). A loaded table
-//! answers bit for bit as the saved one.
+//! pairs, by level, row and column), whether the samples are a model's exact projections (a
+//! `u8`; they may then lie a little beyond the image, [`EXACT_MARGIN`](crate::EXACT_MARGIN)) and
+//! the samples (kept, then excluded). A loaded table answers bit for bit as the saved one.
 //!
-//! Version 3 is version 4 without the refinement (its grid was the whole stored residual), and
+//! Version 3 is version 4 without the refinement and the exact flag (its grid was the whole
+//! stored residual, and its samples all on the image), and
 //! version 2 is version 3 without the limit by azimuth: both load as they were. Version 1 stored
 //! no grid either: its tables are converted on loading by refining the natural-neighbour residual
 //! of the kept samples over the stored base model, as `lut build` does.
@@ -90,6 +92,7 @@ impl Table {
                 p.f32(c[1]);
             }
         }
+        p.u8(u8::from(m.exact));
         for set in [&m.kept, &m.excluded] {
             p.u32(set.len() as u32);
             for s in set.iter() {
@@ -264,6 +267,14 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
     } else {
         None
     };
+    let exact = if version >= 4 {
+        match r.u8()? {
+            flag @ (0 | 1) => flag == 1,
+            flag => return Err(r.error(format!("exact-samples flag {flag}"))),
+        }
+    } else {
+        false
+    };
     let mut sets = [Vec::new(), Vec::new()];
     let mut sets_at = [0; 2];
     for (set, at) in sets.iter_mut().zip(&mut sets_at) {
@@ -293,7 +304,12 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
             format!("the {} samples: {e}", ["kept", "excluded"][k]),
         )
     };
-    let kept = Samples::new(kept, image_size).map_err(|e| in_set(0, e))?;
+    let kept = if exact {
+        Samples::exact_projections(kept, image_size)
+    } else {
+        Samples::new(kept, image_size)
+    }
+    .map_err(|e| in_set(0, e))?;
     let kept = match &phi_limit {
         Some(limit) => kept
             .with_phi_limit(limit.clone())
@@ -303,7 +319,7 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
     .as_slice()
     .to_vec();
     for s in &excluded {
-        check_sample(s, image_size).map_err(|e| in_set(1, e))?;
+        check_sample(s, image_size, exact).map_err(|e| in_set(1, e))?;
     }
     let residual = match grid {
         Some(grid) => grid,
@@ -316,6 +332,8 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
                 phi_limit: phi_limit.as_ref(),
                 image: image_size,
                 base: &base,
+                within_hull: exact,
+                tolerance_px: super::refine::tolerance(exact),
             };
             super::refine::stored_residual(&fit, &cover)?.0
         }
@@ -329,6 +347,7 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
         base,
         residual,
         smoothing: None,
+        exact,
     }))
 }
 

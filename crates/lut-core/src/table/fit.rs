@@ -3,7 +3,7 @@
 //! what the leave-one-out checks refit without each sample.
 
 use super::base_model::BaseModel;
-use super::natural::{Query, ResidualField};
+use super::natural::{Gradients, Query, ResidualField};
 use super::smoothing::smooth;
 use crate::error::{Error, Parameter, Result};
 use crate::samples::Sample;
@@ -19,12 +19,22 @@ pub(crate) struct Fit {
 impl Fit {
     /// Fits the base model to the samples and interpolates what it leaves.
     pub(crate) fn new(samples: &[Sample]) -> Result<Self> {
+        Self::fitted(samples, Gradients::Linear)
+    }
+
+    /// [`Fit::new`] for a model's exact samples: the residual's gradients at the samples from
+    /// local quadratic fits ([`Gradients::Quadratic`]).
+    pub(crate) fn exact(samples: &[Sample]) -> Result<Self> {
+        Self::fitted(samples, Gradients::Quadratic)
+    }
+
+    fn fitted(samples: &[Sample], gradients: Gradients) -> Result<Self> {
         let points: Vec<([f64; 2], Point2<f64>)> = samples
             .iter()
             .map(|s| (s.ray.azimuthal(), s.pixel))
             .collect();
         let base = BaseModel::fit(&points)?;
-        Self::with_base(base, &points)
+        Self::with_base_and(base, &points, gradients)
     }
 
     /// The fit of the samples with their residual smoothed by `weight` (0: [`Fit::new`]; see
@@ -53,13 +63,21 @@ impl Fit {
         })?;
         let points: Vec<([f64; 2], [f64; 2])> = positions.into_iter().zip(smoothed).collect();
         Ok(Fit {
-            residual: ResidualField::new(&points)?,
+            residual: ResidualField::new(&points, Gradients::Linear)?,
             base: fit.base,
         })
     }
 
     /// The fit for a given base model (as stored in a `.lut` file).
     pub(crate) fn with_base(base: BaseModel, points: &[([f64; 2], Point2<f64>)]) -> Result<Self> {
+        Self::with_base_and(base, points, Gradients::Linear)
+    }
+
+    fn with_base_and(
+        base: BaseModel,
+        points: &[([f64; 2], Point2<f64>)],
+        gradients: Gradients,
+    ) -> Result<Self> {
         let residuals: Vec<([f64; 2], [f64; 2])> = points
             .iter()
             .map(|(p, px)| {
@@ -68,7 +86,7 @@ impl Fit {
             })
             .collect();
         Ok(Fit {
-            residual: ResidualField::new(&residuals)?,
+            residual: ResidualField::new(&residuals, gradients)?,
             base,
         })
     }

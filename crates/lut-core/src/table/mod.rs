@@ -13,6 +13,13 @@ mod tiles;
 
 pub use file::MAGIC;
 pub(crate) use fit::Fit;
+
+#[cfg(test)]
+pub(crate) fn refine_stats(t: &Table) -> refine::Refinement {
+    let m = t.model();
+    let fit = m.fit();
+    refine::stored_residual(&fit, &m.coverage()).unwrap().1
+}
 pub(crate) use outliers::screen;
 pub(crate) use smoothing::decide as decide_smoothing;
 pub use smoothing::{
@@ -107,7 +114,7 @@ pub(crate) struct Model {
     pub(crate) excluded: Vec<Sample>,
     pub(crate) image_size: Option<ImageSize>,
     pub(crate) max_phi_rad: f64,
-    /// The samples' [`PhiLimit`], capped at `max_phi_rad`.
+    /// The samples' [`PhiLimit`]; the table covers rays within it and `max_phi_rad`.
     pub(crate) phi_limit: Option<PhiLimit>,
     pub(crate) base: BaseModel,
     /// The natural-neighbour residual of the kept samples over `base`, as stored: a coarse grid
@@ -116,6 +123,8 @@ pub(crate) struct Model {
     /// The smoothing the table was built with; `None` for a table read from a file (which
     /// stores the smoothed grid, not how it was smoothed).
     pub(crate) smoothing: Option<SmoothingChoice>,
+    /// Whether the samples are a model's exact projections ([`Samples::is_exact`]).
+    pub(crate) exact: bool,
 }
 
 /// What a table derives from its model on building or loading.
@@ -127,6 +136,32 @@ struct Derived {
 }
 
 impl Model {
+    /// The fit the table's residual was stored from (for a table read from a file, that of its
+    /// kept samples unsmoothed, over the base model fitted to them).
+    #[cfg(test)]
+    pub(crate) fn fit(&self) -> Fit {
+        let weight = self.smoothing.map_or(0.0, |s| s.weight);
+        if self.exact && weight == 0.0 {
+            Fit::exact(&self.kept)
+        } else {
+            Fit::smoothed(&self.kept, weight)
+        }
+        .expect("the samples made a table")
+    }
+
+    /// What the table covers, as its refinement judged it.
+    #[cfg(test)]
+    pub(crate) fn coverage(&self) -> Coverage<'_> {
+        Coverage {
+            max_phi_rad: self.max_phi_rad,
+            phi_limit: self.phi_limit.as_ref(),
+            image: self.image_size,
+            base: &self.base,
+            within_hull: self.exact,
+            tolerance_px: refine::tolerance(self.exact),
+        }
+    }
+
     /// Whether the azimuthal-plane point `p` is within the coverage's `phi` limits.
     fn covers(&self, p: [f64; 2]) -> bool {
         let max = self.max_phi_rad;
@@ -178,14 +213,22 @@ impl Table {
             }
         }
         // What is left after the outliers must still support a table.
-        let kept = Samples::new(kept, samples.image_size())?
-            .as_slice()
-            .to_vec();
+        let kept = if samples.is_exact() {
+            Samples::exact_projections(kept, samples.image_size())?
+        } else {
+            Samples::new(kept, samples.image_size())?
+        }
+        .as_slice()
+        .to_vec();
         let smoothing = match smoothing {
             Some(choice) => choice,
             None => decide_smoothing(&kept, samples.is_exact(), options.smoothing)?.choice,
         };
-        let fit = Fit::smoothed(&kept, smoothing.weight)?;
+        let fit = if samples.is_exact() && smoothing.weight == 0.0 {
+            Fit::exact(&kept)?
+        } else {
+            Fit::smoothed(&kept, smoothing.weight)?
+        };
         let outermost = kept.iter().map(|s| s.ray.phi_rad).fold(0.0, f64::max);
         let max_phi_rad = match options.max_phi_deg {
             Some(deg) => deg.to_radians(),
@@ -205,11 +248,13 @@ impl Table {
             ));
         }
         let max_phi_rad = fold_free_limit(&fit.base, outermost, max_phi_rad);
-        // The samples' own limit, as far out as it reaches (but never inside a kept sample).
-        let phi_limit = samples.phi_limit().map(|l| l.capped(max_phi_rad));
+        // The samples' own limit as they gave it, which every kept sample is within (a limit
+        // cut at `max_phi`, linear between whole degrees, could leave a sample beyond it): the
+        // coverage is within both, and `max_phi` no farther than the limit reaches.
+        let phi_limit = samples.phi_limit().cloned();
         let max_phi_rad = phi_limit
             .as_ref()
-            .map_or(max_phi_rad, |l| l.max_rad().max(outermost));
+            .map_or(max_phi_rad, |l| max_phi_rad.min(l.max_rad()).max(outermost));
         let (residual, _) = refine::stored_residual(
             &fit,
             &Coverage {
@@ -217,6 +262,8 @@ impl Table {
                 phi_limit: phi_limit.as_ref(),
                 image: samples.image_size(),
                 base: &fit.base,
+                within_hull: samples.is_exact(),
+                tolerance_px: refine::tolerance(samples.is_exact()),
             },
         )?;
         Ok(Self::from_model(Model {
@@ -228,6 +275,7 @@ impl Table {
             base: fit.base,
             residual,
             smoothing: Some(smoothing),
+            exact: samples.is_exact(),
         }))
     }
 
@@ -306,8 +354,9 @@ impl Table {
         self.model.max_phi_rad.to_degrees()
     }
 
-    /// The largest `phi` the table covers at each azimuth, where its samples gave one
-    /// ([`Samples::with_phi_limit`]); otherwise [`Table::max_phi_deg`] all round.
+    /// The largest `phi` the lens images at each azimuth, where its samples gave one
+    /// ([`Samples::with_phi_limit`]): the table covers the rays within it and within
+    /// [`Table::max_phi_deg`].
     pub fn phi_limit(&self) -> Option<&PhiLimit> {
         self.model.phi_limit.as_ref()
     }
@@ -509,7 +558,7 @@ fn fold_free_limit(base: &BaseModel, outermost_rad: f64, wanted_rad: f64) -> f64
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     const FC_E8: &str = include_str!("../../../../assets/fc-e8-samples.csv");
@@ -533,8 +582,7 @@ mod tests {
     /// every 0.1 degree of phi and 0.5 of theta.
     fn grid_error(t: &Table) -> (f64, f64) {
         let m = t.model();
-        let weight = m.smoothing.map_or(0.0, |s| s.weight);
-        let fit = Fit::smoothed(&m.kept, weight).unwrap();
+        let fit = m.fit();
         assert_eq!(fit.base, m.base);
         let mut query = fit.query();
         let (mut sum, mut max, mut n) = (0.0, 0f64, 0);
@@ -560,8 +608,7 @@ mod tests {
     /// both sides of the samples' hull: (RMS, max, where the max is).
     pub(crate) fn dense_error(t: &Table) -> (f64, f64, [f64; 2]) {
         let m = t.model();
-        let weight = m.smoothing.map_or(0.0, |s| s.weight);
-        let fit = Fit::smoothed(&m.kept, weight).unwrap();
+        let fit = m.fit();
         let mut points: Vec<[f64; 2]> = Vec::new();
         let mut state = 987654321u64;
         let mut uniform = move || {
@@ -649,14 +696,8 @@ mod tests {
             let samples = Samples::parse(text).unwrap();
             let t = table(text);
             let m = t.model();
-            let weight = m.smoothing.map_or(0.0, |s| s.weight);
-            let fit = Fit::smoothed(&m.kept, weight).unwrap();
-            let cover = Coverage {
-                max_phi_rad: m.max_phi_rad,
-                phi_limit: m.phi_limit.as_ref(),
-                image: m.image_size,
-                base: &m.base,
-            };
+            let fit = m.fit();
+            let cover = m.coverage();
             let mut times = Vec::new();
             let mut stats = None;
             for _ in 0..5 {
@@ -995,7 +1036,8 @@ mod tests {
             + 4
             + 8
             + 8 * grid.nodes() * grid.nodes();
-        let tiles_len = 4 + m.residual.tiles.tiles().len() * file::TILE_RECORD_LEN;
+        // The tiles, and the exact flag after them.
+        let tiles_len = 4 + m.residual.tiles.tiles().len() * file::TILE_RECORD_LEN + 1;
         let mut p = bytes[20..tiles_at].to_vec();
         p.extend_from_slice(&bytes[tiles_at + tiles_len..bytes.len() - 4]);
         framed(3, &p)
@@ -1024,6 +1066,7 @@ mod tests {
             base: m.base.clone(),
             residual: StoredResidual::coarse(m.residual.grid.clone()),
             smoothing: None,
+            exact: false,
         })
     }
 
@@ -1088,11 +1131,9 @@ mod tests {
             .with_phi_limit(limit.clone())
             .unwrap();
         let t = Table::from_samples(&samples, &TableOptions::default()).unwrap();
-        // Capped where the table's coverage ends anyway (its base model's fold-free reach).
-        assert_eq!(
-            t.phi_limit(),
-            Some(&limit.capped(t.max_phi_deg().to_radians()))
-        );
+        // Kept as the samples gave it, the coverage within it and max phi.
+        assert_eq!(t.phi_limit(), Some(&limit));
+        assert!(t.max_phi_deg() <= limit.max_rad().to_degrees() + 1e-9);
         let at = |phi: f64, theta: f64| t.pixel(Ray::from_degrees(phi, theta));
         assert!(at(40.0, 0.0).is_some() && at(40.0, 270.0).is_some());
         assert!(at(38.0, 90.0).is_none() && at(36.0, 90.0).is_some());
@@ -1131,7 +1172,7 @@ mod probe {
         let t =
             Table::from_samples(&Samples::parse(text).unwrap(), &TableOptions::default()).unwrap();
         let m = t.model();
-        let fit = Fit::smoothed(&m.kept, m.smoothing.map_or(0.0, |s| s.weight)).unwrap();
+        let fit = m.fit();
         let mut q = fit.residual.query();
         eprintln!("max phi {}", m.max_phi_rad);
         let hull = fit.residual.hull();
@@ -1168,15 +1209,64 @@ mod profile {
         let s = Samples::parse(text).unwrap();
         let t = Table::from_samples(&s, &TableOptions::default()).unwrap();
         let m = t.model();
-        let fit = Fit::smoothed(&m.kept, m.smoothing.map_or(0.0, |s| s.weight)).unwrap();
-        let cover = Coverage {
-            max_phi_rad: m.max_phi_rad,
-            phi_limit: m.phi_limit.as_ref(),
-            image: m.image_size,
-            base: &m.base,
-        };
+        let fit = m.fit();
+        let cover = m.coverage();
         for _ in 0..40 {
             let _ = refine::stored_residual(&fit, &cover).unwrap();
         }
+    }
+}
+#[cfg(test)]
+mod probe_model {
+    use super::*;
+    use crate::models::{Intrinsics, OpenCvPinhole};
+    #[test]
+    #[ignore]
+    #[allow(clippy::print_stderr)]
+    fn probe_pinhole() {
+        let lens = OpenCvPinhole::new(
+            Intrinsics::new(461.6, 460.3, 363.0, 248.1),
+            [-0.2917, 0.08228, 0.0, 0.0, 0.0, 0.0],
+            [5.333e-05, -1.578e-04],
+            [0.0; 4],
+        )
+        .unwrap();
+        let image = ImageSize::new(752, 480);
+        let samples =
+            crate::models::model_samples(&lens, image, &crate::models::SampleGrid::default())
+                .unwrap();
+        eprintln!(
+            "{} samples, limit {:?}",
+            samples.len(),
+            samples.phi_limit().map(|l| l.max_rad().to_degrees())
+        );
+        let t = Table::from_samples(&samples, &TableOptions::default()).unwrap();
+        let m = t.model();
+        let fit = m.fit();
+        let cover = m.coverage();
+        let (st, stats) = refine::stored_residual(&fit, &cover).unwrap();
+        eprintln!("{stats:?}");
+        // where are the deepest tiles?
+        let half = st.grid.half_extent_rad();
+        let h0 = 2.0 * half / (st.grid.nodes() - 1) as f64;
+        let mut by_level = std::collections::BTreeMap::new();
+        for tile in st.tiles.tiles() {
+            let l = tile.at.level as i32;
+            let size = h0 * 8.0 / 2f64.powi(l);
+            let p = [
+                -half + (tile.at.column as f64 + 0.5) * size,
+                -half + (tile.at.row as f64 + 0.5) * size,
+            ];
+            let phi = p[0].hypot(p[1]).to_degrees();
+            let e = by_level.entry(l).or_insert((0, 0.0f64, 180.0f64));
+            e.0 += 1;
+            e.1 = e.1.max(phi);
+            e.2 = e.2.min(phi);
+        }
+        eprintln!("{by_level:?} max phi {}", m.max_phi_rad.to_degrees());
+        let (rms, max, at) = tests::dense_error(&t);
+        eprintln!("dense vs NN: {rms:.2e} {max:.2e} at {at:?}");
+        let a = crate::models::model_agreement(&lens, image, None, &t);
+        eprintln!("vs model: {a:?}");
     }
 }

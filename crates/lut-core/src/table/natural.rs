@@ -90,6 +90,20 @@ pub(crate) struct ResidualField {
     inside: [f64; 2],
 }
 
+/// How the field estimates its values' gradients at the points, which Sibson's C1 interpolant
+/// blends between them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Gradients {
+    /// spade's estimate from each point's natural neighbours (a weighted plane): for measured
+    /// samples, whose noise a higher-order fit would amplify.
+    Linear,
+    /// A least-squares quadratic through each point's value, fitted to the points within two
+    /// edges of it ([`quadratic_gradients`]; the linear estimate where that is degenerate): for
+    /// a model's exact samples, where it is right to second order on either side of the hull
+    /// too, so that the interpolant is right to third order between the samples.
+    Quadratic,
+}
+
 /// Reusable buffers for queries on one thread (spade's natural-neighbour search keeps
 /// scratch space that is not `Sync`).
 pub(crate) struct Query<'a> {
@@ -101,7 +115,7 @@ pub(crate) struct Query<'a> {
 impl ResidualField {
     /// Builds the field through `points` (azimuthal-plane positions and values), which must hold
     /// at least three points, not all on one line, no two at the same position.
-    pub(crate) fn new(points: &[([f64; 2], [f64; 2])]) -> Result<Self> {
+    pub(crate) fn new(points: &[([f64; 2], [f64; 2])], estimate: Gradients) -> Result<Self> {
         let nodes: Vec<Node> = points
             .iter()
             .map(|(p, value)| Node {
@@ -126,6 +140,14 @@ impl ResidualField {
                     ]
                 })
                 .collect()
+        };
+        let gradients: Vec<[[f64; 2]; 2]> = match estimate {
+            Gradients::Linear => gradients,
+            Gradients::Quadratic => quadratic_gradients(&triangulation)
+                .into_iter()
+                .zip(gradients)
+                .map(|(q, l)| q.unwrap_or(l))
+                .collect(),
         };
         let handles: Vec<_> = triangulation.fixed_vertices().collect();
         for (handle, gradient) in handles.into_iter().zip(gradients) {
@@ -242,11 +264,21 @@ impl Query<'_> {
     /// values with their gradients. Outside: the value at the nearest point of the hull, so the
     /// field is continuous and the base model carries the shape beyond the samples.
     pub(crate) fn residual(&mut self, p: [f64; 2]) -> [f64; 2] {
+        self.residual_and_inside(p).0
+    }
+
+    /// [`Query::residual`], and whether `p` is inside the samples' hull.
+    pub(crate) fn residual_and_inside(&mut self, p: [f64; 2]) -> ([f64; 2], bool) {
         if let Some(r) = self.interpolate(p) {
-            return r;
+            return (r, true);
         }
         let q = self.field.nearest_on_hull(p);
-        // Nudge the hull point inwards by a hair so that rounding cannot leave it outside.
+        (self.hull_value(q), false)
+    }
+
+    /// The interpolant at the hull point `q`, nudged inwards by a hair so that rounding cannot
+    /// leave it outside.
+    fn hull_value(&mut self, q: [f64; 2]) -> [f64; 2] {
         let c = self.field.inside;
         let nudged = [q[0] + (c[0] - q[0]) * 1e-9, q[1] + (c[1] - q[1]) * 1e-9];
         self.interpolate(nudged)
@@ -300,6 +332,62 @@ impl Query<'_> {
             (alpha * sum_c0[ch] + beta * c1) / (alpha + beta)
         }))
     }
+}
+
+/// Each vertex's gradient, both channels, from a least-squares quadratic through its value
+/// fitted to the vertices within two edges of it (weighted by the inverse square distance);
+/// `None` where fewer than six such vertices, or ones on a conic, leave it undetermined.
+fn quadratic_gradients(triangulation: &Delaunay) -> Vec<Option<[[f64; 2]; 2]>> {
+    triangulation
+        .vertices()
+        .map(|v| {
+            let c = v.position();
+            let value = v.data().value;
+            let mut found = vec![v.fix()];
+            let mut frontier = vec![v.fix()];
+            for _ in 0..2 {
+                let mut next = Vec::new();
+                for &k in &frontier {
+                    for e in triangulation.vertex(k).out_edges() {
+                        let to = e.to().fix();
+                        if !found.contains(&to) {
+                            found.push(to);
+                            next.push(to);
+                        }
+                    }
+                }
+                frontier = next;
+            }
+            let mut scale = 0f64;
+            for &k in &found[1..] {
+                let p = triangulation.vertex(k).position();
+                scale = scale.max((p.x - c.x).abs()).max((p.y - c.y).abs());
+            }
+            if found.len() < 7 || scale == 0.0 {
+                return None;
+            }
+            let mut a = nalgebra::SMatrix::<f64, 5, 5>::zeros();
+            let mut b = [nalgebra::SVector::<f64, 5>::zeros(); 2];
+            for &k in &found[1..] {
+                let w = triangulation.vertex(k);
+                let p = w.position();
+                let (dx, dy) = ((p.x - c.x) / scale, (p.y - c.y) / scale);
+                let weight = 1.0 / (dx * dx + dy * dy);
+                let row =
+                    nalgebra::SVector::<f64, 5>::new(dx, dy, 0.5 * dx * dx, dx * dy, 0.5 * dy * dy);
+                a += weight * row * row.transpose();
+                for ch in 0..2 {
+                    b[ch] += weight * (w.data().value[ch] - value[ch]) * row;
+                }
+            }
+            let lu = a.lu();
+            let g = [lu.solve(&b[0])?, lu.solve(&b[1])?];
+            Some([
+                [g[0][0] / scale, g[0][1] / scale],
+                [g[1][0] / scale, g[1][1] / scale],
+            ])
+        })
+        .collect()
 }
 
 fn signed_area(polygon: &[[f64; 2]]) -> f64 {

@@ -43,16 +43,34 @@ pub(crate) const COARSE_NODES: usize = 64;
 /// and 0.002 px RMS over the coverage).
 pub(crate) const REFINE_TOLERANCE_PX: f64 = 0.004;
 
+/// The same for a model's exact samples, whose table is held to the model (0.05 px at most,
+/// 0.01 px RMS) rather than to their interpolant, of which `lut samples` keeps 0.01 px of that
+/// for the stored table (`models/sampling.rs`).
+pub(crate) const EXACT_REFINE_TOLERANCE_PX: f64 = 0.008;
+
 /// A level's tiles reach this many of its cells beyond each flagged cell, so that the corners of
 /// every flagged cell are free coefficients (two would do) with a cell to spare.
 const DILATION_CELLS: i64 = 3;
 
 /// The fourth difference of the errors a level sees, along five nodes of a row or a column
-/// through a cell's taps, above which the level's spline may stray between its nodes there,
-/// pixels. An interpolating cubic spline of smooth values is off between the nodes by about a
-/// 77th of it; at a kink (the hull's edge, where the residual starts to be held) by up to a
+/// through a cell's taps, above which the level's spline may stray between its nodes there, in
+/// tolerances. An interpolating cubic spline of smooth values is off between the nodes by about
+/// a 77th of it; at a kink (the hull's edge, where the residual starts to be held) by up to a
 /// fifth, so that this keeps a kink's error near the tolerance.
-const BEND_FOURTH_DIFFERENCE_PX: f64 = 5.0 * REFINE_TOLERANCE_PX;
+const BEND_FOURTH_DIFFERENCE: f64 = 5.0;
+
+/// How many rings of nodes beyond the coverage take the covered nodes' errors extended
+/// ([`Layer::extend`]); farther ones keep the levels above (their error is taken as zero).
+const EXTENSION_RINGS: usize = 3;
+
+/// The tolerance of the refinement of a table of measured samples, or of a model's `exact` ones.
+pub(crate) fn tolerance(exact: bool) -> f64 {
+    if exact {
+        EXACT_REFINE_TOLERANCE_PX
+    } else {
+        REFINE_TOLERANCE_PX
+    }
+}
 
 /// Owned nodes (and coefficients) of a tile.
 const OWNED: usize = TILE_CELLS * TILE_CELLS;
@@ -63,45 +81,34 @@ pub(crate) struct Coverage<'a> {
     pub(crate) phi_limit: Option<&'a PhiLimit>,
     pub(crate) image: Option<ImageSize>,
     pub(crate) base: &'a BaseModel,
+    /// Whether only the rays inside the samples' hull need following: for a model's exact
+    /// samples, whose hull reaches beyond the frame (the ring off it) or stops a hair short of
+    /// where the model folds (between the samples along the fold), where the residual is held
+    /// with a kink no spline could follow at any spacing, while none of the rays between the
+    /// hull and the fold is judged (`models/sampling.rs`).
+    pub(crate) within_hull: bool,
+    /// How closely the stored residual follows the natural-neighbour residual over the
+    /// coverage: [`REFINE_TOLERANCE_PX`], or [`EXACT_REFINE_TOLERANCE_PX`] for a model's exact
+    /// samples.
+    pub(crate) tolerance_px: f64,
 }
 
 impl Coverage<'_> {
-    /// Whether the cell `lo..hi` of the azimuthal plane, whose corners' residuals are `values`
-    /// (`lo`, then `u` fastest), may hold a ray the table covers: it reaches within the coverage
-    /// limits, and its corners' pixels, widened by their own spread, reach the image.
-    fn may_cover(&self, lo: [f64; 2], hi: [f64; 2], values: &[[f64; 2]; 4]) -> bool {
-        let nearest = [0.0f64.clamp(lo[0], hi[0]), 0.0f64.clamp(lo[1], hi[1])];
-        let length = |p: [f64; 2]| (p[0] * p[0] + p[1] * p[1]).sqrt();
-        let reach = length([hi[0] - lo[0], hi[1] - lo[1]]);
-        if length(nearest) > self.max_phi_rad {
+    /// Whether the table covers the ray at azimuthal-plane point `p`, where the residual is
+    /// `value`, and it needs following there: within the limits, its pixel on the image (and
+    /// inside the hull, [`Coverage::within_hull`]).
+    fn covers(&self, p: [f64; 2], value: Value) -> bool {
+        let residual = value.residual;
+        if (self.within_hull && !value.inside)
+            || p[0] * p[0] + p[1] * p[1] > self.max_phi_rad * self.max_phi_rad
+            || self.phi_limit.is_some_and(|l| !l.covers(p))
+        {
             return false;
         }
-        let corners = [lo, [hi[0], lo[1]], [lo[0], hi[1]], hi];
-        if let Some(limit) = self.phi_limit {
-            let farthest = corners
-                .iter()
-                .map(|c| limit.at(c[1].atan2(c[0])))
-                .fold(0.0, f64::max);
-            if length(nearest) > farthest + reach {
-                return false;
-            }
-        }
-        let Some(image) = self.image else {
-            return true;
-        };
-        let (mut min, mut max) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for (c, v) in corners.iter().zip(values) {
-            let p = self.base.pixel(*c);
-            for (k, x) in [p.x + v[0], p.y + v[1]].into_iter().enumerate() {
-                min[k] = min[k].min(x);
-                max[k] = max[k].max(x);
-            }
-        }
-        let spread = (max[0] - min[0]).max(max[1] - min[1]) + 1.0;
-        max[0] + spread >= -0.5
-            && max[1] + spread >= -0.5
-            && min[0] - spread <= image.width - 0.5
-            && min[1] - spread <= image.height - 0.5
+        self.image.is_none_or(|image| {
+            let q = self.base.pixel(p);
+            image.contains(nalgebra::Point2::new(q.x + residual[0], q.y + residual[1]))
+        })
     }
 }
 
@@ -114,12 +121,15 @@ pub(crate) struct Refinement {
     pub(crate) tiles: Vec<usize>,
     /// Queries made to fill tiles beyond the probed ones.
     pub(crate) fill_queries: usize,
+    /// Whether the refinement stopped at [`MAX_TILES`].
+    pub(crate) capped: bool,
 }
 
 /// The stored residual of `fit` over `cover`, refined until it follows the natural-neighbour
-/// residual within [`REFINE_TOLERANCE_PX`] at every probed node and sample (or
-/// [`MAX_LEVEL`] or [`MAX_TILES`] is reached), and what it took.
+/// residual within the coverage's tolerance at every probed node and sample (or [`MAX_LEVEL`]
+/// or [`MAX_TILES`] is reached), and what it took.
 pub(crate) fn stored_residual(fit: &Fit, cover: &Coverage) -> Result<(StoredResidual, Refinement)> {
+    let tolerance = cover.tolerance_px;
     let n = COARSE_NODES;
     let half = ResidualGrid::layout(cover.max_phi_rad, n);
     let spacing = 2.0 * half / (n - 1) as f64;
@@ -128,26 +138,54 @@ pub(crate) fn stored_residual(fit: &Fit, cover: &Coverage) -> Result<(StoredResi
         queries: coarse.iter().filter(|v| v.is_some()).count(),
         tiles: Vec::new(),
         fill_queries: 0,
+        capped: false,
     };
-    let grid = ResidualGrid::new(n, half, fill_corners(n, &coarse))?;
+    // The table covers some nodes; the others' values beyond the samples' hull (and beyond the
+    // grid's disc) are the others' extended, so that the coarse spline has no kink there.
+    let covered: Vec<bool> = coarse
+        .iter()
+        .enumerate()
+        .map(|(k, v)| v.is_some_and(|v| cover.covers(ResidualGrid::node_position(n, half, k), v)))
+        .collect();
+    let residuals: Vec<Option<[f64; 2]>> = coarse.iter().map(|v| v.map(|v| v.residual)).collect();
+    let kept: Vec<bool> = coarse
+        .iter()
+        .zip(&covered)
+        .map(|(v, c)| *c || v.is_some_and(|v| v.inside))
+        .collect();
+    let filled = extend_grid(n, &residuals, &kept);
+    let grid = ResidualGrid::new(
+        n,
+        half,
+        filled.iter().map(|v| [v[0] as f32, v[1] as f32]).collect(),
+    )?;
     let cells = n - 1;
     let mut current = StoredResidual::coarse(grid);
-    let samples: Vec<([f64; 2], [f64; 2])> = fit.residual.points().collect();
+    // The samples the table covers (a model's exact samples may lie beyond the frame).
+    let samples: Vec<([f64; 2], [f64; 2])> = fit
+        .residual
+        .points()
+        .filter(|(p, v)| {
+            let value = Value {
+                residual: *v,
+                inside: true,
+            };
+            cover.covers(*p, value)
+        })
+        .collect();
     let mut made: BTreeMap<TileAt, Vec<[f32; 2]>> = BTreeMap::new();
     // Level 1 probes where the coarse grid's values bend and round the samples it misses.
-    let mut above = Layer::coarse(n, &coarse);
+    let mut above = Layer::coarse(n, &coarse, &filled, &covered);
     let coarse_tiles: Vec<[u32; 2]> = above.slots.keys().copied().collect();
     let coarse_geometry = Geometry { half, spacing };
-    let mut candidates = next_candidates(
-        &above,
-        &coarse_tiles,
-        &[],
-        &samples,
-        &current,
-        &coarse_geometry,
+    let mut candidates = children(
+        above
+            .bent_cells(&coarse_tiles, tolerance)
+            .into_iter()
+            .chain(samples_off(&samples, &current, &coarse_geometry, tolerance)),
     );
     for level in 1..=MAX_LEVEL {
-        if candidates.is_empty() || made.len() >= MAX_TILES {
+        if candidates.is_empty() {
             break;
         }
         let geometry = Geometry {
@@ -155,21 +193,20 @@ pub(crate) fn stored_residual(fit: &Fit, cover: &Coverage) -> Result<(StoredResi
             spacing: spacing / f64::from(1u32 << level),
         };
         let mut layer = Layer::default();
-        stats.queries += layer.ensure(&candidates, &above, &geometry, fit, &current);
-        // Flag the cells that are off where they matter: at a corner, or at a sample.
-        let windows = layer.windows(&candidates);
-        let mut flagged: BTreeSet<[usize; 2]> = map_range(candidates.len(), |k| {
-            off_cells(candidates[k], &windows[k], &geometry, cover)
-        })
-        .into_iter()
-        .flatten()
-        .collect();
-        let probed: HashSet<[u32; 2]> = candidates.iter().copied().collect();
-        for c in samples_off(&samples, &current, &geometry) {
-            if probed.contains(&tile_of(c)) {
-                flagged.insert(c);
-            }
-        }
+        let corners = candidates.iter().flat_map(|&c| cell_corners(c));
+        stats.queries += layer.ensure(corners, &above, &geometry, fit, &current, cover);
+        // Flag the cells that are off where they matter: at a covered corner, or at a sample.
+        let probed: HashSet<[usize; 2]> = candidates.iter().copied().collect();
+        let mut flagged: BTreeSet<[usize; 2]> = candidates
+            .iter()
+            .copied()
+            .filter(|&c| layer.is_off(c, tolerance))
+            .chain(
+                samples_off(&samples, &current, &geometry, tolerance)
+                    .into_iter()
+                    .filter(|c| probed.contains(c)),
+            )
+            .collect();
         if flagged.is_empty() {
             break;
         }
@@ -188,7 +225,28 @@ pub(crate) fn stored_residual(fit: &Fit, cover: &Coverage) -> Result<(StoredResi
             .collect::<BTreeSet<_>>()
             .into_iter()
             .collect();
-        let fill = layer.ensure(&present, &above, &geometry, fit, &current);
+        // A refinement beyond the file's limit stops short of this level: the table is then
+        // as close as the levels above make it (a build's checks say how close).
+        let ancestors: BTreeSet<TileAt> = present
+            .iter()
+            .flat_map(|t| {
+                std::iter::successors(
+                    Some(TileAt {
+                        level: level as u8,
+                        column: t[0],
+                        row: t[1],
+                    }),
+                    |a| a.parent(),
+                )
+            })
+            .filter(|a| !made.contains_key(a))
+            .collect();
+        if made.len() + ancestors.len() > MAX_TILES {
+            stats.capped = true;
+            break;
+        }
+        let nodes = present.iter().flat_map(|&t| tile_nodes(t));
+        let fill = layer.ensure(nodes, &above, &geometry, fit, &current, cover);
         stats.queries += fill;
         stats.fill_queries += fill;
         let system = System::new(&present, &layer);
@@ -216,28 +274,26 @@ pub(crate) fn stored_residual(fit: &Fit, cover: &Coverage) -> Result<(StoredResi
             grid: current.grid,
             tiles: Tiles::new(cells, made.iter().map(|(a, c)| (*a, c.clone())).collect())?,
         };
-        let known: Vec<[u32; 2]> = probed
+        // The next level probes where the errors the level corrected bend (its spline may
+        // stray between its nodes there), the cells left off at a corner (near the tiles' edges,
+        // whose coefficients are not free) and those with a sample still off. (Where the level
+        // corrected nothing, the levels above were judged at its nodes already.)
+        let bent = layer.bent_cells(&present, tolerance);
+        layer.subtract(&system, &corrections);
+        let present_cells = present.iter().flat_map(|&t| tile_cells(t));
+        let left_off: Vec<[usize; 2]> = probed
             .iter()
             .copied()
-            .chain(present.iter().copied())
-            .collect::<BTreeSet<_>>()
-            .into_iter()
+            .chain(present_cells)
+            .filter(|&c| layer.is_off(c, tolerance))
             .collect();
-        // Where the errors the level saw bend, the spline may stray between its nodes (where it
-        // corrected them, and where it left them as they were): the next level probes those
-        // cells, the ones left off at a corner (near the tiles' edges, whose coefficients are
-        // not free) and the ones with a sample still off.
-        let bent = layer.bent_cells(&known);
-        layer.subtract(&system, &corrections);
-        let windows = layer.windows(&known);
-        let left_off: Vec<[usize; 2]> = map_range(known.len(), |k| {
-            off_cells(known[k], &windows[k], &geometry, cover)
-        })
-        .into_iter()
-        .flatten()
-        .chain(bent)
-        .collect();
-        candidates = next_candidates(&layer, &[], &left_off, &samples, &current, &geometry);
+        flagged.clear();
+        candidates = children(
+            left_off
+                .into_iter()
+                .chain(bent)
+                .chain(samples_off(&samples, &current, &geometry, tolerance)),
+        );
         above = layer;
     }
     Ok((current, stats))
@@ -248,39 +304,31 @@ fn samples_off(
     samples: &[([f64; 2], [f64; 2])],
     current: &StoredResidual,
     geometry: &Geometry,
+    tolerance_px: f64,
 ) -> Vec<[usize; 2]> {
     map_range(samples.len(), |k| {
         let (p, v) = samples[k];
         let r = current.residual(p);
         let (dx, dy) = (v[0] - r[0], v[1] - r[1]);
-        (dx * dx + dy * dy > REFINE_TOLERANCE_PX * REFINE_TOLERANCE_PX).then(|| geometry.cell(p))
+        (dx * dx + dy * dy > tolerance_px * tolerance_px).then(|| geometry.cell(p))
     })
     .into_iter()
     .flatten()
     .collect()
 }
 
-/// The tiles of the next level to probe: those under `cells` of this level, under the cells
-/// where `layer`'s errors bend in `bent_in` (tiles of this level), and under the cells where a
-/// sample is off `current`.
-fn next_candidates(
-    layer: &Layer,
-    bent_in: &[[u32; 2]],
-    cells: &[[usize; 2]],
-    samples: &[([f64; 2], [f64; 2])],
-    current: &StoredResidual,
-    geometry: &Geometry,
-) -> Vec<[u32; 2]> {
-    let bent = layer.bent_cells(bent_in);
+/// The cells of the next level under `cells` of this one, each once, sorted.
+fn children(cells: impl Iterator<Item = [usize; 2]>) -> Vec<[usize; 2]> {
     cells
-        .iter()
-        .copied()
-        .chain(bent)
-        .chain(samples_off(samples, current, geometry))
-        .map(|c| tile_of([2 * c[0], 2 * c[1]]))
+        .flat_map(|c| [(0, 0), (1, 0), (0, 1), (1, 1)].map(|(i, j)| [2 * c[0] + i, 2 * c[1] + j]))
         .collect::<BTreeSet<_>>()
         .into_iter()
         .collect()
+}
+
+/// The four corner nodes of cell `c`.
+fn cell_corners(c: [usize; 2]) -> [[usize; 2]; 4] {
+    [c, [c[0] + 1, c[1]], [c[0], c[1] + 1], [c[0] + 1, c[1] + 1]]
 }
 
 /// A level's node positions: node `(i, j)` is at `-half + (i, j) * spacing`.
@@ -311,74 +359,32 @@ fn tile_of(c: [usize; 2]) -> [u32; 2] {
     [(c[0] / TILE_CELLS) as u32, (c[1] / TILE_CELLS) as u32]
 }
 
+/// The cells of tile `t`.
+fn tile_cells(t: [u32; 2]) -> impl Iterator<Item = [usize; 2]> {
+    let (c, r) = (t[0] as usize * TILE_CELLS, t[1] as usize * TILE_CELLS);
+    (0..OWNED).map(move |k| [c + k % TILE_CELLS, r + k / TILE_CELLS])
+}
+
+/// The nodes of tile `t`'s cells: its own and the next tiles' first row and column.
+fn tile_nodes(t: [u32; 2]) -> impl Iterator<Item = [usize; 2]> {
+    let (c, r) = (t[0] as usize * TILE_CELLS, t[1] as usize * TILE_CELLS);
+    (0..=TILE_CELLS).flat_map(move |j| (0..=TILE_CELLS).map(move |i| [c + i, r + j]))
+}
+
 /// Nodes per side of a tile's [`Window`]: from the node before its first to two past its last.
 const W: usize = TILE_CELLS + 3;
 
 /// A tile's nodes and the ring round them ([`W`] x [`W`], row-major), with the residual and its
 /// error (NaN where not known): every node the tile's cells' taps reach.
 struct Window {
-    values: [[f64; 2]; W * W],
     errors: [[f64; 2]; W * W],
-}
-
-impl Window {
-    /// The error at the node `(di, dj)` from the tile's first, if known.
-    fn error(&self, di: usize, dj: usize) -> Option<[f64; 2]> {
-        let e = self.errors[(dj + 1) * W + di + 1];
-        (!e[0].is_nan()).then_some(e)
-    }
-
-    fn value(&self, di: usize, dj: usize) -> Option<[f64; 2]> {
-        let v = self.values[(dj + 1) * W + di + 1];
-        (!v[0].is_nan()).then_some(v)
-    }
-}
-
-/// The cells of tile `t` that may cover a ray of the table and have a corner more than the
-/// tolerance off (a cell whose corners are not all known is not judged).
-fn off_cells(
-    t: [u32; 2],
-    window: &Window,
-    geometry: &Geometry,
-    cover: &Coverage,
-) -> Vec<[usize; 2]> {
-    let origin = [t[0] as usize * TILE_CELLS, t[1] as usize * TILE_CELLS];
-    let mut out = Vec::new();
-    for j in 0..TILE_CELLS {
-        for i in 0..TILE_CELLS {
-            let corners = [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)];
-            let mut worst = 0f64;
-            let mut values = [[0.0; 2]; 4];
-            let mut known = true;
-            for (k, &(a, b)) in corners.iter().enumerate() {
-                match (window.error(a, b), window.value(a, b)) {
-                    (Some(e), Some(v)) => {
-                        worst = worst.max(e[0] * e[0] + e[1] * e[1]);
-                        values[k] = v;
-                    }
-                    _ => known = false,
-                }
-            }
-            let c = [origin[0] + i, origin[1] + j];
-            if known
-                && worst > REFINE_TOLERANCE_PX * REFINE_TOLERANCE_PX
-                && cover.may_cover(
-                    geometry.position(c),
-                    geometry.position([c[0] + 1, c[1] + 1]),
-                    &values,
-                )
-            {
-                out.push(c);
-            }
-        }
-    }
-    out
+    covered: [bool; W * W],
 }
 
 /// The cells of tile `t` where the errors along a row or a column of their taps (five nodes)
-/// have a fourth difference above [`BEND_FOURTH_DIFFERENCE_PX`]: where a spline through them
+/// have a fourth difference above `threshold_px`: where a spline through them
 /// may stray between the nodes. Rows and columns with a node not known are not judged.
-fn bent_in(t: [u32; 2], window: &Window) -> Vec<[usize; 2]> {
+fn bent_in(t: [u32; 2], window: &Window, threshold_px: f64) -> Vec<[usize; 2]> {
     let origin = [t[0] as usize * TILE_CELLS, t[1] as usize * TILE_CELLS];
     // Window coordinates (from the node before the tile's first).
     let e = |i: usize, j: usize| {
@@ -390,8 +396,7 @@ fn bent_in(t: [u32; 2], window: &Window) -> Vec<[usize; 2]> {
             return false;
         };
         (0..2).any(|ch| {
-            (f[ch] - 4.0 * d[ch] + 6.0 * c[ch] - 4.0 * b[ch] + a[ch]).abs()
-                > BEND_FOURTH_DIFFERENCE_PX
+            (f[ch] - 4.0 * d[ch] + 6.0 * c[ch] - 4.0 * b[ch] + a[ch]).abs() > threshold_px
         })
     };
     let mut out = Vec::new();
@@ -417,26 +422,47 @@ fn bent_in(t: [u32; 2], window: &Window) -> Vec<[usize; 2]> {
 #[derive(Default)]
 struct Layer {
     slots: HashMap<[u32; 2], usize>,
-    /// NaN where not known.
+    /// The natural-neighbour residual; NaN where not known.
     values: Vec<[[f64; 2]; OWNED]>,
+    /// What the levels so far miss of it (where the table covers the node's ray; elsewhere
+    /// the covered neighbours' extended, [`Layer::extend`]); NaN where not known.
     errors: Vec<[[f64; 2]; OWNED]>,
+    /// Whether the table covers the node's ray.
+    covered: Vec<[bool; OWNED]>,
+    /// Whether the node is inside the samples' hull.
+    inside: Vec<[bool; OWNED]>,
 }
 
 impl Layer {
     /// The coarse grid's node values as a layer (level 0): for level 1's even nodes, and for
     /// where they bend.
-    fn coarse(n: usize, values: &[Option<[f64; 2]>]) -> Self {
+    fn coarse(n: usize, values: &[Option<Value>], grid: &[[f64; 2]], covered: &[bool]) -> Self {
         let mut layer = Layer::default();
         for (k, v) in values.iter().enumerate() {
             if let Some(v) = v {
                 let node = [k % n, k / n];
                 let slot = layer.slot(tile_of(node));
+                let i = local(node);
                 // What the coarse grid interpolates, from nothing.
-                layer.values[slot][local(node)] = *v;
-                layer.errors[slot][local(node)] = *v;
+                layer.values[slot][i] = v.residual;
+                layer.inside[slot][i] = v.inside;
+                layer.errors[slot][i] = grid[k];
+                layer.covered[slot][i] = covered[k];
             }
         }
         layer
+    }
+
+    /// Whether a corner of cell `c` whose ray the table covers is more than the tolerance off
+    /// (corners not known are not judged).
+    fn is_off(&self, c: [usize; 2], tolerance_px: f64) -> bool {
+        cell_corners(c).into_iter().any(|node| {
+            self.slots.get(&tile_of(node)).is_some_and(|&slot| {
+                let k = local(node);
+                let e = self.errors[slot][k];
+                self.covered[slot][k] && e[0] * e[0] + e[1] * e[1] > tolerance_px * tolerance_px
+            })
+        })
     }
 
     /// The slot of tile `t`, made if new.
@@ -444,53 +470,47 @@ impl Layer {
         *self.slots.entry(t).or_insert_with(|| {
             self.values.push([[f64::NAN; 2]; OWNED]);
             self.errors.push([[f64::NAN; 2]; OWNED]);
+            self.covered.push([false; OWNED]);
+            self.inside.push([false; OWNED]);
             self.values.len() - 1
         })
     }
 
-    fn value(&self, node: [usize; 2]) -> Option<[f64; 2]> {
+    fn value(&self, node: [usize; 2]) -> Option<Value> {
         let slot = *self.slots.get(&tile_of(node))?;
-        let v = self.values[slot][local(node)];
-        (!v[0].is_nan()).then_some(v)
+        let k = local(node);
+        let residual = self.values[slot][k];
+        (!residual[0].is_nan()).then(|| Value {
+            residual,
+            inside: self.inside[slot][k],
+        })
     }
 
-    /// Makes sure the residual and its error are known at the nodes of the cells of `tiles`:
-    /// an even node from the level above where it has it, the others queried. Returns the
-    /// queries made.
+    /// Makes sure the residual and its error are known at `nodes`: an even node from the level
+    /// above where it has it, the others queried; at the nodes the table does not cover beyond
+    /// the samples' hull, the error is the covered nodes' extended ([`Layer::extend`]). Returns
+    /// the queries made.
     fn ensure(
         &mut self,
-        tiles: &[[u32; 2]],
+        nodes: impl Iterator<Item = [usize; 2]>,
         above: &Layer,
         geometry: &Geometry,
         fit: &Fit,
         current: &StoredResidual,
+        cover: &Coverage,
     ) -> usize {
         // (slot, index, node) of each node not yet known.
         let mut wanted: Vec<(usize, usize, [usize; 2])> = Vec::new();
-        for &t in tiles {
-            // The tile's own nodes, then the next tiles' first column, row and corner.
-            for (dc, dr) in [(0u32, 0u32), (1, 0), (0, 1), (1, 1)] {
-                let owner = [t[0] + dc, t[1] + dr];
-                let slot = self.slot(owner);
-                let columns = if dc == 0 { TILE_CELLS } else { 1 };
-                let rows = if dr == 0 { TILE_CELLS } else { 1 };
-                for j in 0..rows {
-                    for i in 0..columns {
-                        let k = j * TILE_CELLS + i;
-                        // Scheduled: the error's first channel marks it.
-                        if self.values[slot][k][0].is_nan() && self.errors[slot][k][0].is_nan() {
-                            self.errors[slot][k][0] = f64::INFINITY;
-                            let node = [
-                                owner[0] as usize * TILE_CELLS + i,
-                                owner[1] as usize * TILE_CELLS + j,
-                            ];
-                            wanted.push((slot, k, node));
-                        }
-                    }
-                }
+        for node in nodes {
+            let slot = self.slot(tile_of(node));
+            let k = local(node);
+            // Scheduled: the error's first channel marks it.
+            if self.values[slot][k][0].is_nan() && self.errors[slot][k][0].is_nan() {
+                self.errors[slot][k][0] = f64::INFINITY;
+                wanted.push((slot, k, node));
             }
         }
-        let reused: Vec<Option<[f64; 2]>> = wanted
+        let reused: Vec<Option<Value>> = wanted
             .iter()
             .map(|(_, _, n)| {
                 (n[0] % 2 == 0 && n[1] % 2 == 0)
@@ -510,12 +530,76 @@ impl Layer {
         let approx = map_range(wanted.len(), |k| {
             current.residual(geometry.position(wanted[k].2))
         });
-        for ((&(slot, k, _), v), a) in wanted.iter().zip(values).zip(approx) {
+        let mut uncovered = Vec::new();
+        for ((&(slot, k, node), v), a) in wanted.iter().zip(values).zip(approx) {
             let v = v.expect("a value for every wanted node");
-            self.values[slot][k] = v;
-            self.errors[slot][k] = [v[0] - a[0], v[1] - a[1]];
+            self.values[slot][k] = v.residual;
+            self.inside[slot][k] = v.inside;
+            self.errors[slot][k] = [v.residual[0] - a[0], v.residual[1] - a[1]];
+            self.covered[slot][k] = cover.covers(geometry.position(node), v);
+            // Beyond the hull the residual is held, with a kink at the hull: there, off the
+            // coverage, the covered errors are extended instead.
+            if !self.covered[slot][k] && !v.inside {
+                uncovered.push(node);
+            }
         }
+        self.extend(&uncovered);
         queried.len()
+    }
+
+    /// Replaces the errors at `nodes`, which the table does not cover and which lie beyond the
+    /// samples' hull, by the covered nodes' extended outwards, ring by ring
+    /// ([`EXTENSION_RINGS`]; zero beyond): what lies beyond the coverage (the frame's edge, a
+    /// fold, the phi limit) need not be followed, and the natural-neighbour residual held there
+    /// would only make the spline ring into the covered side from the kink at the hull.
+    fn extend(&mut self, nodes: &[[usize; 2]]) {
+        let at = |layer: &Layer, n: [i64; 2]| -> Option<(usize, usize)> {
+            if n[0] < 0 || n[1] < 0 {
+                return None;
+            }
+            let n = [n[0] as usize, n[1] as usize];
+            layer.slots.get(&tile_of(n)).map(|&s| (s, local(n)))
+        };
+        let mut open: Vec<(usize, usize, [usize; 2])> = nodes
+            .iter()
+            .filter_map(|&n| at(self, [n[0] as i64, n[1] as i64]).map(|(s, k)| (s, k, n)))
+            .collect();
+        for &(s, k, _) in &open {
+            self.errors[s][k] = [f64::NAN; 2];
+        }
+        for _ in 0..EXTENSION_RINGS {
+            let filled: Vec<Option<[f64; 2]>> = open
+                .iter()
+                .map(|&(_, _, n)| {
+                    let (mut sum, mut count) = ([0.0; 2], 0.0);
+                    for dj in -1..=1 {
+                        for di in -1..=1 {
+                            let m = [n[0] as i64 + di, n[1] as i64 + dj];
+                            if let Some((s, k)) = at(self, m) {
+                                let e = self.errors[s][k];
+                                if !e[0].is_nan() && !e[0].is_infinite() {
+                                    sum[0] += e[0];
+                                    sum[1] += e[1];
+                                    count += 1.0;
+                                }
+                            }
+                        }
+                    }
+                    (count > 0.0).then(|| [sum[0] / count, sum[1] / count])
+                })
+                .collect();
+            let mut still = Vec::new();
+            for (&(s, k, n), f) in open.iter().zip(filled) {
+                match f {
+                    Some(e) => self.errors[s][k] = e,
+                    None => still.push((s, k, n)),
+                }
+            }
+            open = still;
+        }
+        for (s, k, _) in open {
+            self.errors[s][k] = [0.0; 2];
+        }
     }
 
     /// The [`Window`] of each tile of `tiles`.
@@ -523,8 +607,8 @@ impl Layer {
         map_range(tiles.len(), |k| {
             let t = tiles[k];
             let mut w = Window {
-                values: [[f64::NAN; 2]; W * W],
                 errors: [[f64::NAN; 2]; W * W],
+                covered: [false; W * W],
             };
             // Window entry b is node b - 1 of the tile: the tile before's last, the tile's
             // own, the tile after's first two.
@@ -554,7 +638,7 @@ impl Layer {
                     for (bj, j) in span(dr).enumerate() {
                         for (bi, i) in span(dc).enumerate() {
                             let at = (start(dr) + bj) * W + start(dc) + bi;
-                            w.values[at] = self.values[slot][j * TILE_CELLS + i];
+                            w.covered[at] = self.covered[slot][j * TILE_CELLS + i];
                             let e = self.errors[slot][j * TILE_CELLS + i];
                             // A node scheduled but not known has no error either.
                             w.errors[at] = if e[0].is_infinite() { [f64::NAN; 2] } else { e };
@@ -567,12 +651,14 @@ impl Layer {
     }
 
     /// The cells of `tiles` where the errors bend ([`bent_in`]).
-    fn bent_cells(&self, tiles: &[[u32; 2]]) -> Vec<[usize; 2]> {
+    fn bent_cells(&self, tiles: &[[u32; 2]], tolerance_px: f64) -> Vec<[usize; 2]> {
         let windows = self.windows(tiles);
-        map_range(tiles.len(), |k| bent_in(tiles[k], &windows[k]))
-            .into_iter()
-            .flatten()
-            .collect()
+        map_range(tiles.len(), |k| {
+            bent_in(tiles[k], &windows[k], BEND_FOURTH_DIFFERENCE * tolerance_px)
+        })
+        .into_iter()
+        .flatten()
+        .collect()
     }
 
     /// Takes the level's correction (the tiles' owned coefficients) off the errors at the
@@ -599,21 +685,31 @@ fn local(node: [usize; 2]) -> usize {
 }
 
 /// The natural-neighbour residual at `points`, in parallel.
-fn query_all(fit: &Fit, points: &[[f64; 2]]) -> Vec<[f64; 2]> {
+fn query_all(fit: &Fit, points: &[[f64; 2]]) -> Vec<Value> {
     const CHUNK: usize = 256;
     let chunks = map_range(points.len().div_ceil(CHUNK), |c| {
         let mut query: Query = fit.residual.query();
         points[c * CHUNK..((c + 1) * CHUNK).min(points.len())]
             .iter()
-            .map(|p| query.residual(*p))
+            .map(|p| {
+                let (residual, inside) = query.residual_and_inside(*p);
+                Value { residual, inside }
+            })
             .collect::<Vec<_>>()
     });
     chunks.into_iter().flatten().collect()
 }
 
+/// The natural-neighbour residual at a node, and whether the node is inside the samples' hull.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Value {
+    residual: [f64; 2],
+    inside: bool,
+}
+
 /// The natural-neighbour residual at the coarse grid's nodes in its inscribed disc, and at the
 /// middle node of a row that misses the disc (row-major; `None` elsewhere).
-fn coarse_values(fit: &Fit, n: usize, half: f64) -> Vec<Option<[f64; 2]>> {
+fn coarse_values(fit: &Fit, n: usize, half: f64) -> Vec<Option<Value>> {
     let in_disc = |i: usize, j: usize| {
         let p = ResidualGrid::node_position(n, half, j * n + i);
         p[0] * p[0] + p[1] * p[1] <= half * half
@@ -635,28 +731,47 @@ fn coarse_values(fit: &Fit, n: usize, half: f64) -> Vec<Option<[f64; 2]>> {
     values
 }
 
-/// The grid's values from [`coarse_values`]: the corners beyond the disc repeat the row's
-/// outermost node in it, far enough from the coverage (`GRID_MARGIN` nodes) that the
-/// prefilter carries nothing of them into it.
-fn fill_corners(nodes: usize, values: &[Option<[f64; 2]>]) -> Vec<[f32; 2]> {
-    let mut out = Vec::with_capacity(values.len());
-    for row in values.chunks_exact(nodes) {
-        let first = row
-            .iter()
-            .position(Option::is_some)
-            .expect("a node in each row");
-        let last = row
-            .iter()
-            .rposition(Option::is_some)
-            .expect("a node in each row");
-        out.extend(row.iter().enumerate().map(|(i, v)| {
-            let v = v
-                .or(row[if i < first { first } else { last }])
-                .expect("a node");
-            [v[0] as f32, v[1] as f32]
-        }));
+/// The coarse grid's values: the natural-neighbour residual at the nodes `kept` (those the
+/// table covers or inside the samples' hull), and elsewhere the average of the neighbours
+/// already set, ring by ring outwards. Where no node is kept (a degenerate table), the
+/// natural-neighbour residual wherever it was queried.
+fn extend_grid(n: usize, values: &[Option<[f64; 2]>], covered: &[bool]) -> Vec<[f64; 2]> {
+    let mut known: Vec<Option<[f64; 2]>> = values
+        .iter()
+        .zip(covered)
+        .map(|(v, c)| v.filter(|_| *c))
+        .collect();
+    if known.iter().all(Option::is_none) {
+        known = values.to_vec();
     }
-    out
+    while known.iter().any(Option::is_none) {
+        let next: Vec<Option<[f64; 2]>> = (0..n * n)
+            .map(|k| {
+                known[k].or_else(|| {
+                    let (i, j) = ((k % n) as i64, (k / n) as i64);
+                    let (mut sum, mut count) = ([0.0; 2], 0.0);
+                    for dj in -1..=1 {
+                        for di in -1..=1 {
+                            let (a, b) = (i + di, j + dj);
+                            if (0..n as i64).contains(&a) && (0..n as i64).contains(&b) {
+                                if let Some(v) = known[b as usize * n + a as usize] {
+                                    sum[0] += v[0];
+                                    sum[1] += v[1];
+                                    count += 1.0;
+                                }
+                            }
+                        }
+                    }
+                    (count > 0.0).then(|| [sum[0] / count, sum[1] / count])
+                })
+            })
+            .collect();
+        known = next;
+    }
+    known
+        .into_iter()
+        .map(|v| v.expect("every node set"))
+        .collect()
 }
 
 /// A level's correction as a linear system: its tiles (column, row), their neighbours among

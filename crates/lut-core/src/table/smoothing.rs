@@ -21,7 +21,7 @@
 //! reaches [`NOISE_FLOOR_PX`]; otherwise the table is not smoothed, as for exact samples.
 
 use super::base_model::LeaveOneOutBase;
-use super::natural::ResidualField;
+use super::natural::{Gradients, ResidualField};
 use crate::error::{Error, Parameter, Result};
 use crate::parallel::map_range;
 use crate::samples::Sample;
@@ -304,7 +304,7 @@ impl LeaveOneOut {
         let residuals: Vec<([f64; 2], [f64; 2])> = (0..n)
             .map(|i| (positions[i], [r[(i, 0)], r[(i, 1)]]))
             .collect();
-        let field = ResidualField::new(&residuals).ok()?;
+        let field = ResidualField::new(&residuals, Gradients::Linear).ok()?;
         let k = roughness(&field, &positions)?;
         let (t, t_g) = base.hat_factors(&positions);
         let p_diag = DVector::from_fn(n, |i, _| t.row(i).dot(&t_g.row(i)));
