@@ -170,9 +170,13 @@ impl Samples {
     /// The same samples with the largest `phi` the lens images at each azimuth (where a model's
     /// image folds back): the table covers no ray beyond it. Written and read as the comment
     /// `# phi limit:` with one value in degrees, or one a degree of azimuth from theta = 0.
-    /// Fails if a sample lies beyond it.
+    /// Fails if a sample lies beyond it, unless the samples are a model's exact projections
+    /// ([`Samples::exact`]): [`model_samples`](crate::models::model_samples) writes a ring of
+    /// them past the fold, which the model images too, so that the interpolant is smooth up
+    /// to it.
     pub fn with_phi_limit(mut self, limit: PhiLimit) -> Result<Self> {
-        if let Some(s) = self.samples.iter().find(|s| !limit.admits(s.ray)) {
+        let beyond = |s: &&Sample| !self.exact && !limit.admits(s.ray);
+        if let Some(s) = self.samples.iter().find(beyond) {
             return Err(s.error(format!(
                 "ray (phi {}, theta {}) lies beyond the phi limit at its azimuth, {} deg",
                 s.ray.phi_deg(),

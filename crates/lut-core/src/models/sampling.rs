@@ -240,6 +240,25 @@ pub fn model_samples<M: LensModel + ?Sized>(
     );
     let phi_limit = folds.limit()?;
     rows.retain(|s| phi_limit.admits(s.ray));
+    // And where the edge is the fold, a ring past it: the model still images those rays (on
+    // pixels that rays before the fold have taken, which the table does not cover), and the
+    // interpolant is then as smooth across the fold as across the frame's edge.
+    let past_fold: Vec<Sample> = rows
+        .iter()
+        .filter(|s| (s.ray.phi_rad - folds.at(s.ray.theta_rad)).abs() < 1e-8)
+        .filter_map(|s| {
+            let ray = Ray::from_radians(s.ray.phi_rad + PAST_FOLD_RAD, s.ray.theta_rad);
+            let pixel = model
+                .project(ray)
+                .filter(|p| image.contains_within(*p, guard))?;
+            (ray.phi_rad <= MAX_SAMPLE_PHI_RAD).then_some(Sample {
+                ray,
+                pixel,
+                line: None,
+            })
+        })
+        .collect();
+    rows.extend(past_fold);
     if rows.len() < 3 {
         return Err(Error::InsufficientSamples(format!(
             "only {} ray(s) of the grid land in the {image} image: is the image size right?",
@@ -255,6 +274,9 @@ const GUARD_MARGIN: f64 = 0.02;
 
 /// ... and at least, pixels.
 const GUARD_MARGIN_MIN_PX: f64 = 4.0;
+
+/// How far past the fold [`model_samples`] puts its ring of rays there, radians (a degree).
+const PAST_FOLD_RAD: f64 = std::f64::consts::PI / 180.0;
 
 /// Where a model's image folds back ([`unfolded_phi_rad`]) up to a limit, by azimuth, each
 /// azimuth worked out once: [`model_samples`] asks again for the same ones.
@@ -908,10 +930,21 @@ pub(crate) mod tests {
         let image = ImageSize::new(400, 300);
         let s = model_samples(&lens, image, &grid).unwrap();
         // The rays of the grid, those on the frame's border or, towards the corners, at the
-        // 120-degree limit (209 px from the centre), and the ring beyond the frame: on the border
-        // of the frame widened by 8 px (2 % of 400) or at the limit.
-        let (on_frame, beyond): (Vec<&Sample>, Vec<&Sample>) =
-            s.as_slice().iter().partition(|s| image.contains(s.pixel));
+        // 120-degree limit (209 px from the centre), the ring beyond the frame: on the border
+        // of the frame widened by 8 px (2 % of 400) or at the limit, and a degree past the limit
+        // where the edge is the limit.
+        let past: Vec<&Sample> = s
+            .as_slice()
+            .iter()
+            .filter(|s| s.ray.phi_deg() > 120.0 + 1e-6)
+            .collect();
+        assert!(!past.is_empty());
+        assert!(past.iter().all(|s| (s.ray.phi_deg() - 121.0).abs() < 1e-6));
+        let (on_frame, beyond): (Vec<&Sample>, Vec<&Sample>) = s
+            .as_slice()
+            .iter()
+            .filter(|s| s.ray.phi_deg() <= 120.0 + 1e-6)
+            .partition(|s| image.contains(s.pixel));
         let (grid_rays, edge): (Vec<&Sample>, Vec<&Sample>) = on_frame.iter().partition(|s| {
             let (p, t) = (s.ray.phi_deg(), s.ray.theta_deg());
             (p - (p / 10.0).round() * 10.0).abs() < 1e-9
@@ -992,9 +1025,16 @@ pub(crate) mod tests {
             max_phi_deg: None,
         };
         let s = model_samples(&lens, ImageSize::new(2000, 2000), &grid).unwrap();
-        // The grid's last ring is at 55 degrees; the edge rays and the limit are at the fold.
+        // The grid's last ring is at 55 degrees; the edge rays and the limit are at the fold,
+        // and a ring of rays a degree past it.
         let ring = |p: f64| (p / 5.0 - (p / 5.0).round()).abs() < 1e-9;
-        let phis: Vec<f64> = s.as_slice().iter().map(|s| s.ray.phi_deg()).collect();
+        let (phis, past): (Vec<f64>, Vec<f64>) = s
+            .as_slice()
+            .iter()
+            .map(|s| s.ray.phi_deg())
+            .partition(|p| *p < expected + 0.5);
+        assert!(past.iter().all(|p| (p - expected - 1.0).abs() < 1e-5), "{past:?}");
+        assert!(past.len() >= 360, "{}", past.len());
         let top_ring = phis
             .iter()
             .copied()
@@ -1238,6 +1278,61 @@ pub(crate) mod tests {
                 ImageSize::new(1280, 720),
                 None,
             ),
+            (
+                "rational pinhole folding in the frame",
+                Box::new(
+                    OpenCvPinhole::new(
+                        Intrinsics::new(520.0, 500.0, 645.0, 395.0),
+                        [-0.45, 0.2, -0.03, -0.15, 0.05, 0.0],
+                        [0.002, -0.001],
+                        [0.0; 4],
+                    )
+                    .unwrap(),
+                ),
+                ImageSize::new(1280, 800),
+                None,
+            ),
+            (
+                "thin-prism pinhole folding in the frame",
+                Box::new(
+                    OpenCvPinhole::new(
+                        Intrinsics::new(610.0, 600.0, 638.0, 482.0),
+                        [-0.3, 0.02, 0.0, 0.0, 0.0, 0.0],
+                        [0.0015, 0.001],
+                        [0.004, -0.001, -0.003, 0.0008],
+                    )
+                    .unwrap(),
+                ),
+                ImageSize::new(1280, 960),
+                None,
+            ),
+            (
+                "brown pinhole 8000x6000 folding at its corners",
+                Box::new(pinhole(4000.0, [-0.22, 0.01], [0.0004, -0.0002], (8000, 6000))),
+                ImageSize::new(8000, 6000),
+                None,
+            ),
+            (
+                "strong barrel 320x240",
+                Box::new(pinhole(150.0, [-0.35, 0.09], [0.0, 0.0], (320, 240))),
+                ImageSize::new(320, 240),
+                None,
+            ),
+            (
+                "mei xi 1.5, corners past 120 deg",
+                Box::new(
+                    Unified::new(
+                        Intrinsics::new(640.0, 640.0, 640.0, 480.0),
+                        1.5,
+                        [-0.05, 0.01],
+                        [0.0003, -0.0002],
+                    )
+                    .unwrap(),
+                ),
+                ImageSize::new(1280, 960),
+                None,
+            ),
+            ("ocam to 195 deg", Box::new(ocam()), wide, Some(97.5)),
         ]
     }
 
@@ -1544,5 +1639,85 @@ mod scratch {
         }
         let cover = crate::table::refine_stats(&t);
         eprintln!("{cover:?}");
+    }
+}
+#[cfg(test)]
+mod scratch2 {
+    use super::*;
+    #[test]
+    #[ignore]
+    #[allow(clippy::print_stderr)]
+    fn scratch_folds() {
+        for (name, lens, image, max_phi) in tests::lenses_for_scratch().iter().skip(12) {
+            let limit = sampling_limit_rad(lens.as_ref(), *max_phi);
+            let folds: Vec<f64> = (0..8).map(|k| unfolded_phi_rad(lens.as_ref(), k as f64 * 0.785, limit).to_degrees()).collect();
+            let corners: Vec<String> = [(0.0, 0.0), (image.width - 1.0, 0.0), (0.0, image.height - 1.0), (image.width - 1.0, image.height - 1.0)].iter().map(|&(x, y)| {
+                // the ray of the corner pixel by inverting: search phi along the corner's azimuth
+                format!("({x},{y})")
+            }).collect();
+            let s = model_samples(lens.as_ref(), *image, &SampleGrid { max_phi_deg: *max_phi, ..SampleGrid::default() }).unwrap();
+            let edge_max = s.as_slice().iter().filter(|s| image.contains(s.pixel)).map(|s| s.ray.phi_deg()).fold(0.0, f64::max);
+            eprintln!("{name}: folds {:?}, in-frame max phi {edge_max:.2}, {} samples {corners:?}", folds.iter().map(|f| (f * 100.0).round() / 100.0).collect::<Vec<_>>(), s.len());
+        }
+    }
+}
+#[cfg(test)]
+mod scratch3 {
+    use super::*;
+    #[test]
+    #[ignore]
+    #[allow(clippy::print_stderr)]
+    fn scratch_hard() {
+        for (name, lens, image, max_phi) in tests::lenses_for_scratch().iter().skip(12) {
+            let t0 = std::time::Instant::now();
+            let grid = model_samples(lens.as_ref(), *image, &SampleGrid { max_phi_deg: *max_phi, ..SampleGrid::default() }).unwrap();
+            let g = model_agreement(lens.as_ref(), *image, *max_phi, &Table::from_samples(&grid, &TableOptions::default()).unwrap());
+            let t1 = std::time::Instant::now();
+            let (samples, a) = faithful_samples(lens.as_ref(), *image, *max_phi, &Fidelity::default()).unwrap();
+            let took = t1.elapsed();
+            let t = Table::from_samples(&samples, &TableOptions::default()).unwrap();
+            let back = Table::from_bytes(&t.to_bytes()).unwrap();
+            eprintln!("{name}: grid {} {:.4}/{:.3} ({}/{}); refined {} rays {:.4}/{:.4} {} missing {} invented, {:.1} s; tiles {} bytes {} ({:?} total)", grid.len(), g.rms_px, g.max_px, g.missing, g.invented, samples.len(), a.rms_px, a.max_px, a.missing, a.invented, took.as_secs_f64(), t.model().residual.tiles.tiles().len(), t.to_bytes().len(), t0.elapsed());
+            let _ = back;
+        }
+    }
+}
+#[cfg(test)]
+mod scratch4 {
+    use super::*;
+    #[test]
+    #[ignore]
+    #[allow(clippy::print_stderr)]
+    fn scratch_fold_nn() {
+        let lenses = tests::lenses_for_scratch();
+        let (_, lens, image, max_phi) = lenses.iter().find(|l| l.0 == "rational pinhole folding in the frame").unwrap();
+        let (samples, _) = faithful_samples(lens.as_ref(), *image, *max_phi, &Fidelity::default()).unwrap();
+        let t = Table::from_samples(&samples, &TableOptions::default()).unwrap();
+        let st = &t.model().residual;
+        let half = st.grid.half_extent_rad();
+        let h0 = 2.0 * half / (st.grid.nodes() - 1) as f64;
+        let deep: Vec<_> = st.tiles.tiles().iter().filter(|t| t.at.level >= 9).take(3).map(|tile| {
+            let size = h0 * 8.0 / 2f64.powi(tile.at.level as i32);
+            let p = [-half + (tile.at.column as f64 + 0.5) * size, -half + (tile.at.row as f64 + 0.5) * size];
+            (p[0].hypot(p[1]).to_degrees(), p[1].atan2(p[0]).to_degrees())
+        }).collect();
+        eprintln!("deep tiles at {deep:?}");
+        let fit = Fit::exact(samples.as_slice()).unwrap();
+        let mut q = fit.query();
+        let limit = samples.phi_limit().unwrap();
+        for theta_deg in [-179.171f64] {
+            let th = theta_deg.to_radians();
+            let fold = limit.at(th).to_degrees();
+            eprintln!("theta {theta_deg}: limit {fold}");
+            for k in -40..=10 {
+                let phi = (fold + k as f64 * 0.0005).to_radians();
+                let ray = Ray::from_radians(phi, th);
+                let p = ray.azimuthal();
+                let got = q.pixel(p);
+                let stored = t.pixel_off_image(ray);
+                let truth = lens.project(ray).unwrap();
+                eprintln!("  phi {:.4}: nn {:.4},{:.4} stored {:?} model {:.4},{:.4} err {:.4}", phi.to_degrees(), got.x, got.y, stored.map(|s| (s - got).norm()), truth.x, truth.y, (got - truth).norm());
+            }
+        }
     }
 }

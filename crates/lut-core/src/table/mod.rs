@@ -1093,10 +1093,40 @@ pub(crate) mod tests {
             }
         }
         // A version 3 file with a phi limit too.
-        let limited = crate::models::sampling::tests::folding_table();
+        let limited = limited_table();
         let old = Table::from_bytes(&version_3_bytes(&limited)).unwrap();
         assert_eq!(old.phi_limit(), limited.phi_limit());
         assert_eq!(old.to_bytes(), coarse_only(&limited).to_bytes());
+    }
+
+    /// The FC-E8's samples out to 45 degrees with a limit that dips to 37 degrees towards theta
+    /// = 90, and those beyond it left out, and the limit itself.
+    fn limited_samples() -> (Samples, PhiLimit) {
+        let samples = Samples::parse(FC_E8)
+            .unwrap()
+            .as_slice()
+            .iter()
+            .filter(|s| s.ray.phi_deg() <= 45.0)
+            .copied()
+            .collect();
+        let samples = Samples::new(samples, Some(ImageSize::new(400, 400))).unwrap();
+        let limit =
+            PhiLimit::from_fn(|t| (45.0 - 8.0 * t.sin().max(0.0).powi(8)).to_radians()).unwrap();
+        let kept: Vec<Sample> = samples
+            .as_slice()
+            .iter()
+            .filter(|s| limit.admits(s.ray))
+            .copied()
+            .collect();
+        let samples = Samples::new(kept, samples.image_size())
+            .unwrap()
+            .with_phi_limit(limit.clone())
+            .unwrap();
+        (samples, limit)
+    }
+
+    fn limited_table() -> Table {
+        Table::from_samples(&limited_samples().0, &TableOptions::default()).unwrap()
     }
 
     #[test]

@@ -72,6 +72,12 @@ pub(crate) fn tolerance(exact: bool) -> f64 {
     }
 }
 
+/// How far short of its limit (where a model's image folds back) the rays of a model's exact
+/// samples are followed, radians: half of the band next to the fold in which `lut samples`
+/// judges no ray (`models/sampling.rs`, 1e-4 rad), for the limit's own error between whole
+/// degrees.
+const FOLD_MARGIN_RAD: f64 = 5e-5;
+
 /// Owned nodes (and coefficients) of a tile.
 const OWNED: usize = TILE_CELLS * TILE_CELLS;
 
@@ -85,7 +91,8 @@ pub(crate) struct Coverage<'a> {
     /// samples, whose hull reaches beyond the frame (the ring off it) or stops a hair short of
     /// where the model folds (between the samples along the fold), where the residual is held
     /// with a kink no spline could follow at any spacing, while none of the rays between the
-    /// hull and the fold is judged (`models/sampling.rs`).
+    /// hull and the fold is judged (`models/sampling.rs`), nor any within [`FOLD_MARGIN_RAD`]
+    /// of it.
     pub(crate) within_hull: bool,
     /// How closely the stored residual follows the natural-neighbour residual over the
     /// coverage: [`REFINE_TOLERANCE_PX`], or [`EXACT_REFINE_TOLERANCE_PX`] for a model's exact
@@ -99,9 +106,16 @@ impl Coverage<'_> {
     /// inside the hull, [`Coverage::within_hull`]).
     fn covers(&self, p: [f64; 2], value: Value) -> bool {
         let residual = value.residual;
+        // Within the hull, a hair short of where the lens folds: the samples along the fold are
+        // its hull there, and the interpolant bends sharply right next to a hull.
+        let short_of_fold = |l: &PhiLimit| {
+            let phi = (p[0] * p[0] + p[1] * p[1]).sqrt();
+            phi == 0.0 || phi <= l.at(p[1].atan2(p[0])) - FOLD_MARGIN_RAD
+        };
         if (self.within_hull && !value.inside)
             || p[0] * p[0] + p[1] * p[1] > self.max_phi_rad * self.max_phi_rad
             || self.phi_limit.is_some_and(|l| !l.covers(p))
+            || (self.within_hull && self.phi_limit.is_some_and(|l| !short_of_fold(l)))
         {
             return false;
         }
@@ -209,6 +223,19 @@ pub(crate) fn stored_residual(fit: &Fit, cover: &Coverage) -> Result<(StoredResi
             .collect();
         if flagged.is_empty() {
             break;
+        }
+        if std::env::var("LUT_DEBUG").is_ok() && level >= 9 {
+            #[allow(clippy::print_stderr)]
+            for c in flagged.iter().step_by(211).take(8) {
+                for node in cell_corners(*c) {
+                    let Some(&slot) = layer.slots.get(&tile_of(node)) else { continue };
+                    let k = local(node);
+                    let p = geometry.position(node);
+                    let v = layer.values[slot][k];
+                    let px = cover.base.pixel(p);
+                    eprintln!("level {level} node {node:?} phi {:.4} th {:.3}: err {:?} covered {} inside {} pixel {:.3},{:.3}", p[0].hypot(p[1]).to_degrees(), p[1].atan2(p[0]).to_degrees(), layer.errors[slot][k], layer.covered[slot][k], layer.inside[slot][k], px.x + v[0], px.y + v[1]);
+                }
+            }
         }
         // The level's tiles: every tile within the dilation of a flagged cell (less than a
         // tile, so the corners of its square name all its tiles).
