@@ -11,7 +11,7 @@ mod ideal;
 mod kannala_brandt;
 mod ocam;
 mod opencv;
-pub(crate) mod sampling;
+mod sampling;
 mod unified;
 
 pub use double_sphere::DoubleSphere;

@@ -898,7 +898,7 @@ fn with_worst_misses(
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
     use crate::models::{Ideal, IdealProjection, Intrinsics, OpenCvPinhole};
 
@@ -1033,7 +1033,10 @@ pub(crate) mod tests {
             .iter()
             .map(|s| s.ray.phi_deg())
             .partition(|p| *p < expected + 0.5);
-        assert!(past.iter().all(|p| (p - expected - 1.0).abs() < 1e-5), "{past:?}");
+        assert!(
+            past.iter().all(|p| (p - expected - 1.0).abs() < 1e-5),
+            "{past:?}"
+        );
         assert!(past.len() >= 360, "{}", past.len());
         let top_ring = phis
             .iter()
@@ -1125,14 +1128,6 @@ pub(crate) mod tests {
         (lens, ImageSize::new(2000, 2000))
     }
 
-    /// The table of [`folding`]'s model samples: one with a phi limit that varies with the
-    /// azimuth.
-    pub(crate) fn folding_table() -> Table {
-        let (lens, image) = folding();
-        let samples = model_samples(&lens, image, &SampleGrid::default()).unwrap();
-        Table::from_samples(&samples, &TableOptions::default()).unwrap()
-    }
-
     #[test]
     fn a_table_of_a_folding_model_covers_exactly_what_it_images_at_every_azimuth() {
         let (lens, image) = folding();
@@ -1159,10 +1154,6 @@ pub(crate) mod tests {
     }
 
     type Lens = (&'static str, Box<dyn LensModel>, ImageSize, Option<f64>);
-
-    pub(crate) fn lenses_for_scratch() -> Vec<Lens> {
-        lenses()
-    }
 
     /// The lenses of README's table of models.
     fn lenses() -> Vec<Lens> {
@@ -1308,7 +1299,12 @@ pub(crate) mod tests {
             ),
             (
                 "brown pinhole 8000x6000 folding at its corners",
-                Box::new(pinhole(4000.0, [-0.22, 0.01], [0.0004, -0.0002], (8000, 6000))),
+                Box::new(pinhole(
+                    4000.0,
+                    [-0.22, 0.01],
+                    [0.0004, -0.0002],
+                    (8000, 6000),
+                )),
                 ImageSize::new(8000, 6000),
                 None,
             ),
@@ -1463,6 +1459,40 @@ pub(crate) mod tests {
         }
     }
 
+    /// The stored-table contract for a model's exact samples, on every lens of README's table
+    /// (the hard kinds among them: rational and thin-prism pinholes folding in the frame, a Brown
+    /// pinhole on an 8000 x 6000 frame folding just inside its corners, a strong barrel on a
+    /// 320 x 240 frame, unified models with corners past 100 and 120 degrees, OCam to 179 and to
+    /// 195 degrees): the samples `faithful_samples` writes make a table that is the model within
+    /// 0.01 px RMS and 0.05 px at most over every ray the model images in the frame, with none
+    /// missing and none invented past the fold, which loads again from the bytes it is saved as
+    /// and answers the same, and whose `.lut` is below 2 MB.
+    #[test]
+    fn every_model_lens_is_its_model_to_the_corners_and_the_fold() {
+        let results = map_range(lenses().len(), |k| {
+            let lenses = lenses();
+            let (name, lens, image, max_phi) = &lenses[k];
+            let (samples, reached) =
+                faithful_samples(lens.as_ref(), *image, *max_phi, &Fidelity::default()).unwrap();
+            let table = Table::from_samples(&samples, &TableOptions::default()).unwrap();
+            let a = model_agreement(lens.as_ref(), *image, *max_phi, &table);
+            let bytes = table.to_bytes();
+            let back = Table::from_bytes(&bytes)
+                .unwrap_or_else(|e| panic!("{name}: the .lut it writes is refused: {e}"));
+            let same = (0..2000).all(|i| {
+                let ray = Ray::from_degrees(f64::from(i % 180) * 0.7, f64::from(i) * 7.3);
+                back.pixel(ray) == table.pixel(ray)
+            });
+            (*name, samples.len(), reached, a, bytes.len(), same)
+        });
+        for (name, rays, reached, a, bytes, same) in results {
+            assert!(a.meets(&Fidelity::default()), "{name} ({rays} rays): {a:?}");
+            assert_eq!(a, reached, "{name}: the agreement faithful_samples reports");
+            assert!(same, "{name}: the loaded table answers otherwise");
+            assert!(bytes < 2_000_000, "{name}: a {bytes}-byte .lut");
+        }
+    }
+
     /// The figures of README's table of models: `cargo test -p lut-core --release --lib
     /// measure_model_agreement -- --ignored --nocapture`.
     #[test]
@@ -1591,132 +1621,6 @@ pub(crate) mod tests {
                     choice.weight,
                     choice.noise_px.unwrap_or(f64::NAN)
                 );
-            }
-        }
-    }
-}
-#[cfg(test)]
-mod scratch {
-    use super::*;
-    #[test]
-    #[ignore]
-    fn scratch_faithful() {
-        let name = std::env::var("LENS").unwrap();
-        let lenses = tests::lenses_for_scratch();
-        let (_, lens, image, max_phi) = lenses.iter().find(|l| l.0 == name).unwrap();
-        let t0 = std::time::Instant::now();
-        let (samples, _) =
-            faithful_samples(lens.as_ref(), *image, *max_phi, &Fidelity::default()).unwrap();
-        eprintln!("faithful_samples took {:?}", t0.elapsed());
-        let t = Table::from_samples(&samples, &TableOptions::default()).unwrap();
-        let st = &t.model().residual;
-        let half = st.grid.half_extent_rad();
-        let h0 = 2.0 * half / (st.grid.nodes() - 1) as f64;
-        let mut by_level = std::collections::BTreeMap::new();
-        for tile in st.tiles.tiles() {
-            let l = tile.at.level as i32;
-            let size = h0 * 8.0 / 2f64.powi(l);
-            let p = [
-                -half + (tile.at.column as f64 + 0.5) * size,
-                -half + (tile.at.row as f64 + 0.5) * size,
-            ];
-            let phi = p[0].hypot(p[1]).to_degrees();
-            let e = by_level.entry(l).or_insert((0, Vec::new()));
-            e.0 += 1;
-            e.1.push(phi as i32);
-        }
-        for (l, (n, mut phis)) in by_level {
-            phis.sort();
-            let q = |f: f64| phis[((phis.len() - 1) as f64 * f) as usize];
-            eprintln!(
-                "level {l}: {n} tiles, phi quartiles {} {} {} {} {}",
-                q(0.0),
-                q(0.25),
-                q(0.5),
-                q(0.75),
-                q(1.0)
-            );
-        }
-        let cover = crate::table::refine_stats(&t);
-        eprintln!("{cover:?}");
-    }
-}
-#[cfg(test)]
-mod scratch2 {
-    use super::*;
-    #[test]
-    #[ignore]
-    #[allow(clippy::print_stderr)]
-    fn scratch_folds() {
-        for (name, lens, image, max_phi) in tests::lenses_for_scratch().iter().skip(12) {
-            let limit = sampling_limit_rad(lens.as_ref(), *max_phi);
-            let folds: Vec<f64> = (0..8).map(|k| unfolded_phi_rad(lens.as_ref(), k as f64 * 0.785, limit).to_degrees()).collect();
-            let corners: Vec<String> = [(0.0, 0.0), (image.width - 1.0, 0.0), (0.0, image.height - 1.0), (image.width - 1.0, image.height - 1.0)].iter().map(|&(x, y)| {
-                // the ray of the corner pixel by inverting: search phi along the corner's azimuth
-                format!("({x},{y})")
-            }).collect();
-            let s = model_samples(lens.as_ref(), *image, &SampleGrid { max_phi_deg: *max_phi, ..SampleGrid::default() }).unwrap();
-            let edge_max = s.as_slice().iter().filter(|s| image.contains(s.pixel)).map(|s| s.ray.phi_deg()).fold(0.0, f64::max);
-            eprintln!("{name}: folds {:?}, in-frame max phi {edge_max:.2}, {} samples {corners:?}", folds.iter().map(|f| (f * 100.0).round() / 100.0).collect::<Vec<_>>(), s.len());
-        }
-    }
-}
-#[cfg(test)]
-mod scratch3 {
-    use super::*;
-    #[test]
-    #[ignore]
-    #[allow(clippy::print_stderr)]
-    fn scratch_hard() {
-        for (name, lens, image, max_phi) in tests::lenses_for_scratch().iter().skip(12) {
-            let t0 = std::time::Instant::now();
-            let grid = model_samples(lens.as_ref(), *image, &SampleGrid { max_phi_deg: *max_phi, ..SampleGrid::default() }).unwrap();
-            let g = model_agreement(lens.as_ref(), *image, *max_phi, &Table::from_samples(&grid, &TableOptions::default()).unwrap());
-            let t1 = std::time::Instant::now();
-            let (samples, a) = faithful_samples(lens.as_ref(), *image, *max_phi, &Fidelity::default()).unwrap();
-            let took = t1.elapsed();
-            let t = Table::from_samples(&samples, &TableOptions::default()).unwrap();
-            let back = Table::from_bytes(&t.to_bytes()).unwrap();
-            eprintln!("{name}: grid {} {:.4}/{:.3} ({}/{}); refined {} rays {:.4}/{:.4} {} missing {} invented, {:.1} s; tiles {} bytes {} ({:?} total)", grid.len(), g.rms_px, g.max_px, g.missing, g.invented, samples.len(), a.rms_px, a.max_px, a.missing, a.invented, took.as_secs_f64(), t.model().residual.tiles.tiles().len(), t.to_bytes().len(), t0.elapsed());
-            let _ = back;
-        }
-    }
-}
-#[cfg(test)]
-mod scratch4 {
-    use super::*;
-    #[test]
-    #[ignore]
-    #[allow(clippy::print_stderr)]
-    fn scratch_fold_nn() {
-        let lenses = tests::lenses_for_scratch();
-        let (_, lens, image, max_phi) = lenses.iter().find(|l| l.0 == "rational pinhole folding in the frame").unwrap();
-        let (samples, _) = faithful_samples(lens.as_ref(), *image, *max_phi, &Fidelity::default()).unwrap();
-        let t = Table::from_samples(&samples, &TableOptions::default()).unwrap();
-        let st = &t.model().residual;
-        let half = st.grid.half_extent_rad();
-        let h0 = 2.0 * half / (st.grid.nodes() - 1) as f64;
-        let deep: Vec<_> = st.tiles.tiles().iter().filter(|t| t.at.level >= 9).take(3).map(|tile| {
-            let size = h0 * 8.0 / 2f64.powi(tile.at.level as i32);
-            let p = [-half + (tile.at.column as f64 + 0.5) * size, -half + (tile.at.row as f64 + 0.5) * size];
-            (p[0].hypot(p[1]).to_degrees(), p[1].atan2(p[0]).to_degrees())
-        }).collect();
-        eprintln!("deep tiles at {deep:?}");
-        let fit = Fit::exact(samples.as_slice()).unwrap();
-        let mut q = fit.query();
-        let limit = samples.phi_limit().unwrap();
-        for theta_deg in [-179.171f64] {
-            let th = theta_deg.to_radians();
-            let fold = limit.at(th).to_degrees();
-            eprintln!("theta {theta_deg}: limit {fold}");
-            for k in -40..=10 {
-                let phi = (fold + k as f64 * 0.0005).to_radians();
-                let ray = Ray::from_radians(phi, th);
-                let p = ray.azimuthal();
-                let got = q.pixel(p);
-                let stored = t.pixel_off_image(ray);
-                let truth = lens.project(ray).unwrap();
-                eprintln!("  phi {:.4}: nn {:.4},{:.4} stored {:?} model {:.4},{:.4} err {:.4}", phi.to_degrees(), got.x, got.y, stored.map(|s| (s - got).norm()), truth.x, truth.y, (got - truth).norm());
             }
         }
     }

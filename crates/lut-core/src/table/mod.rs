@@ -14,12 +14,6 @@ mod tiles;
 pub use file::MAGIC;
 pub(crate) use fit::Fit;
 
-#[cfg(test)]
-pub(crate) fn refine_stats(t: &Table) -> refine::Refinement {
-    let m = t.model();
-    let fit = m.fit();
-    refine::stored_residual(&fit, &m.coverage()).unwrap().1
-}
 pub(crate) use outliers::screen;
 pub(crate) use smoothing::decide as decide_smoothing;
 pub use smoothing::{
@@ -665,13 +659,23 @@ pub(crate) mod tests {
         ((sum / n as f64).sqrt(), max, at)
     }
 
-    /// The table's contract: the stored grid is within 0.002 px RMS and 0.01 px at most of the
-    /// natural-neighbour fit over the covered field.
+    /// The table's contract: the stored residual is within 0.002 px RMS and 0.01 px at most of
+    /// the natural-neighbour fit over the covered field: on a polar grid of rays, and at points
+    /// at random, round every sample and along both sides of the samples' hull. And the
+    /// refinement that holds it to that makes a `.lut` of at most half a megabyte.
     #[test]
     fn the_stored_table_follows_the_natural_neighbour_fit() {
-        for text in [FC_E8, SAMYANG] {
-            let (rms, max) = grid_error(&table(text));
-            assert!(rms <= 0.002 && max <= 0.01, "RMS {rms} px, max {max} px");
+        for (name, text) in [("fc-e8", FC_E8), ("samyang", SAMYANG)] {
+            let t = table(text);
+            let (rms, max) = grid_error(&t);
+            assert!(rms <= 0.002 && max <= 0.01, "{name}: RMS {rms} px, max {max} px");
+            let (rms, max, at) = dense_error(&t);
+            assert!(
+                rms <= 0.002 && max <= 0.01,
+                "{name}: RMS {rms} px, max {max} px at {at:?}"
+            );
+            let bytes = t.to_bytes().len();
+            assert!(bytes <= 500_000, "{name}: {bytes} bytes");
         }
     }
 
@@ -1189,114 +1193,5 @@ pub(crate) mod tests {
     fn t_coefficient_count(bytes: &[u8]) -> usize {
         let at = 20 + 1 + 16 + 8 + 1;
         u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize
-    }
-}
-#[cfg(test)]
-mod probe {
-    use super::*;
-    #[test]
-    #[ignore]
-    #[allow(clippy::print_stderr)]
-    fn probe_samyang() {
-        let text = include_str!("../../../../assets/samyang-12mm/samples.csv");
-        let t =
-            Table::from_samples(&Samples::parse(text).unwrap(), &TableOptions::default()).unwrap();
-        let m = t.model();
-        let fit = m.fit();
-        let mut q = fit.residual.query();
-        eprintln!("max phi {}", m.max_phi_rad);
-        let hull = fit.residual.hull();
-        let p0 = [1.2984820990560912, 0.2676306906523882];
-        let near = hull
-            .iter()
-            .map(|h| ((h[0] - p0[0]).hypot(h[1] - p0[1]), *h))
-            .fold((9.0, [0.0, 0.0]), |a, b| if b.0 < a.0 { b } else { a });
-        eprintln!("nearest hull vertex {near:?}");
-        let st = &m.residual;
-        let c = [1.3002608640122562, 0.2676306906523882];
-        for dy in [-5e-4, -2e-4, -1e-4, 1e-4, 5e-4] {
-            let p = [c[0], c[1] + dy];
-            let r = q.residual(p);
-            let g = st.grid.residual(p);
-            let levels = st.tiles.corrections_by_level(st.grid_coordinates(p));
-            let mut sum = g[0];
-            let mut errs = vec![format!("{:+.5}", g[0] - r[0])];
-            for l in &levels {
-                sum += l[0];
-                errs.push(format!("{:+.5}", sum - r[0]));
-            }
-            eprintln!("dy {dy}: {}", errs.join(" "));
-        }
-    }
-}
-#[cfg(test)]
-mod profile {
-    use super::*;
-    #[test]
-    #[ignore]
-    fn profile_build() {
-        let text = include_str!("../../../../assets/fc-e8-samples.csv");
-        let s = Samples::parse(text).unwrap();
-        let t = Table::from_samples(&s, &TableOptions::default()).unwrap();
-        let m = t.model();
-        let fit = m.fit();
-        let cover = m.coverage();
-        for _ in 0..40 {
-            let _ = refine::stored_residual(&fit, &cover).unwrap();
-        }
-    }
-}
-#[cfg(test)]
-mod probe_model {
-    use super::*;
-    use crate::models::{Intrinsics, OpenCvPinhole};
-    #[test]
-    #[ignore]
-    #[allow(clippy::print_stderr)]
-    fn probe_pinhole() {
-        let lens = OpenCvPinhole::new(
-            Intrinsics::new(461.6, 460.3, 363.0, 248.1),
-            [-0.2917, 0.08228, 0.0, 0.0, 0.0, 0.0],
-            [5.333e-05, -1.578e-04],
-            [0.0; 4],
-        )
-        .unwrap();
-        let image = ImageSize::new(752, 480);
-        let samples =
-            crate::models::model_samples(&lens, image, &crate::models::SampleGrid::default())
-                .unwrap();
-        eprintln!(
-            "{} samples, limit {:?}",
-            samples.len(),
-            samples.phi_limit().map(|l| l.max_rad().to_degrees())
-        );
-        let t = Table::from_samples(&samples, &TableOptions::default()).unwrap();
-        let m = t.model();
-        let fit = m.fit();
-        let cover = m.coverage();
-        let (st, stats) = refine::stored_residual(&fit, &cover).unwrap();
-        eprintln!("{stats:?}");
-        // where are the deepest tiles?
-        let half = st.grid.half_extent_rad();
-        let h0 = 2.0 * half / (st.grid.nodes() - 1) as f64;
-        let mut by_level = std::collections::BTreeMap::new();
-        for tile in st.tiles.tiles() {
-            let l = tile.at.level as i32;
-            let size = h0 * 8.0 / 2f64.powi(l);
-            let p = [
-                -half + (tile.at.column as f64 + 0.5) * size,
-                -half + (tile.at.row as f64 + 0.5) * size,
-            ];
-            let phi = p[0].hypot(p[1]).to_degrees();
-            let e = by_level.entry(l).or_insert((0, 0.0f64, 180.0f64));
-            e.0 += 1;
-            e.1 = e.1.max(phi);
-            e.2 = e.2.min(phi);
-        }
-        eprintln!("{by_level:?} max phi {}", m.max_phi_rad.to_degrees());
-        let (rms, max, at) = tests::dense_error(&t);
-        eprintln!("dense vs NN: {rms:.2e} {max:.2e} at {at:?}");
-        let a = crate::models::model_agreement(&lens, image, None, &t);
-        eprintln!("vs model: {a:?}");
     }
 }

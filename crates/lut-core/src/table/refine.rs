@@ -224,19 +224,6 @@ pub(crate) fn stored_residual(fit: &Fit, cover: &Coverage) -> Result<(StoredResi
         if flagged.is_empty() {
             break;
         }
-        if std::env::var("LUT_DEBUG").is_ok() && level >= 9 {
-            #[allow(clippy::print_stderr)]
-            for c in flagged.iter().step_by(211).take(8) {
-                for node in cell_corners(*c) {
-                    let Some(&slot) = layer.slots.get(&tile_of(node)) else { continue };
-                    let k = local(node);
-                    let p = geometry.position(node);
-                    let v = layer.values[slot][k];
-                    let px = cover.base.pixel(p);
-                    eprintln!("level {level} node {node:?} phi {:.4} th {:.3}: err {:?} covered {} inside {} pixel {:.3},{:.3}", p[0].hypot(p[1]).to_degrees(), p[1].atan2(p[0]).to_degrees(), layer.errors[slot][k], layer.covered[slot][k], layer.inside[slot][k], px.x + v[0], px.y + v[1]);
-                }
-            }
-        }
         // The level's tiles: every tile within the dilation of a flagged cell (less than a
         // tile, so the corners of its square name all its tiles).
         let last = (tiles_per_side(cells, level) * TILE_CELLS) as i64 - 1;

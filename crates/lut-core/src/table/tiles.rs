@@ -356,21 +356,6 @@ impl Tiles {
         (k != NO_TILE).then_some(k as usize)
     }
 
-    /// Each level's correction at `x` (as [`Tiles::correction`] sums them), from level 1.
-    #[cfg(test)]
-    pub(crate) fn corrections_by_level(&self, x: [f64; 2]) -> Vec<[f64; 2]> {
-        (1..=self.depth)
-            .map(|l| {
-                let mut only = self.clone();
-                only.depth = l;
-                let mut above = self.clone();
-                above.depth = l - 1;
-                let (a, b) = (only.correction(x), above.correction(x));
-                [a[0] - b[0], a[1] - b[1]]
-            })
-            .collect()
-    }
-
     /// The sum of the levels' corrections at the point `x` of the coarse grid, in its cells
     /// (`(u + half_extent) * cells / (2 half_extent)`).
     pub(crate) fn correction(&self, x: [f64; 2]) -> [f64; 2] {
