@@ -1,7 +1,9 @@
 //! OpenCV calibrations: `cv::FileStorage` YAML (`%YAML:1.0`, `!!opencv-matrix` with `rows`,
 //! `cols`, `data`) and XML (`<opencv_storage>`), and ROS `camera_info` YAML. The camera matrix
 //! is `camera_matrix`, `K` or `cameraMatrix`; the distortion `distortion_coefficients`, `D`,
-//! `dist_coeffs` or `distCoeffs`; the size `image_width` and `image_height`. A
+//! `dist_coeffs` or `distCoeffs`; the size `image_width` and `image_height`; each in any case
+//! (OpenCV's calibration tutorial writes `Camera_Matrix`, `Distortion_Coefficients` and
+//! `image_Width`). A
 //! `distortion_model` of `plumb_bob` or `rational_polynomial` (ROS) means the pinhole model,
 //! `equidistant` or `fisheye` OpenCV's fisheye model; otherwise 5, 8 or 12 coefficients are the
 //! pinhole model and 4 need `--model`.
@@ -29,21 +31,36 @@ struct Found {
     model_name: Option<String>,
 }
 
+/// The entry of `doc`, a mapping, whose key is `name` in any case; `Yaml::BadValue` if none.
+fn entry<'a>(doc: &'a Yaml, name: &str) -> (&'a Yaml, String) {
+    doc.as_hash()
+        .and_then(|h| {
+            h.iter()
+                .find(|(k, _)| k.as_str().is_some_and(|k| k.eq_ignore_ascii_case(name)))
+                .map(|(k, v)| (v, k.as_str().unwrap_or(name).to_owned()))
+        })
+        .unwrap_or((&Yaml::BadValue, name.to_owned()))
+}
+
 pub fn read_yaml(doc: &Yaml, model: Option<ModelArg>) -> Result<Calibration> {
-    let find = |keys: &[&'static str]| keys.iter().find(|k| !doc[**k].is_badvalue()).copied();
-    let matrix_key = find(&MATRIX_KEYS).ok_or_else(|| {
+    let find = |keys: &[&'static str]| {
+        keys.iter()
+            .map(|k| entry(doc, k))
+            .find(|(v, _)| !v.is_badvalue())
+    };
+    let (matrix, matrix_key) = find(&MATRIX_KEYS).ok_or_else(|| {
         anyhow!(
             "no camera matrix: expected one of {}",
             MATRIX_KEYS.join(", ")
         )
     })?;
-    let distortion_key = find(&DISTORTION_KEYS).ok_or_else(|| {
+    let (distortion, distortion_key) = find(&DISTORTION_KEYS).ok_or_else(|| {
         anyhow!(
             "no distortion coefficients: expected one of {}",
             DISTORTION_KEYS.join(", ")
         )
     })?;
-    let size = match (&doc["image_width"], &doc["image_height"]) {
+    let size = match (entry(doc, "image_width").0, entry(doc, "image_height").0) {
         (Yaml::BadValue, Yaml::BadValue) => None,
         (w, h) => {
             let n = |y: &Yaml, k: &str| {
@@ -56,12 +73,12 @@ pub fn read_yaml(doc: &Yaml, model: Option<ModelArg>) -> Result<Calibration> {
             )?)
         }
     };
-    let model_name = doc["distortion_model"].as_str().map(str::to_owned);
+    let model_name = entry(doc, "distortion_model").0.as_str().map(str::to_owned);
     let found = Found {
-        matrix_key: matrix_key.to_owned(),
-        matrix: yaml_matrix(&doc[matrix_key], matrix_key)?,
-        distortion_key: distortion_key.to_owned(),
-        distortion: yaml_matrix(&doc[distortion_key], distortion_key)?,
+        matrix: yaml_matrix(matrix, &matrix_key)?,
+        matrix_key,
+        distortion: yaml_matrix(distortion, &distortion_key)?,
+        distortion_key,
         size,
         model_name,
     };
@@ -144,11 +161,11 @@ struct Storage<'a, 'input> {
 }
 
 impl<'a, 'input> Storage<'a, 'input> {
-    /// The top-level element `name`.
+    /// The root's element `name`, in any case.
     fn child(&self, name: &str) -> Option<roxmltree::Node<'a, 'input>> {
         self.root
             .children()
-            .find(|n| n.is_element() && n.tag_name().name() == name)
+            .find(|n| n.is_element() && n.tag_name().name().eq_ignore_ascii_case(name))
     }
 
     fn line_of(&self, n: roxmltree::Node) -> u32 {

@@ -59,10 +59,11 @@ pub fn unfolded_phi_rad<M: LensModel + ?Sized>(model: &M, theta_rad: f64, limit_
     let distance = |phi: f64| pixel(phi).map(|p| (p - axis).norm());
     // The orientation of the image at a ray: the cross product of its derivatives along phi
     // (central differences, so that a radially symmetric model's turns exactly where its
-    // image stops moving out) and along the azimuth (`at` is the ray's own pixel).
+    // image stops moving out; one-sided at the last ray a model images) and along the azimuth
+    // (`at` is the ray's own pixel).
     let orientation = |phi: f64, at: Point2<f64>| -> Option<f64> {
         const STEP: f64 = 1e-7;
-        let along = pixel(phi + STEP)? - pixel(phi - STEP)?;
+        let along = pixel(phi + STEP).unwrap_or(at) - pixel(phi - STEP)?;
         let across = model.project(Ray::from_radians(phi, theta_rad + STEP))? - at;
         Some(along.x * across.y - along.y * across.x)
     };
@@ -245,7 +246,11 @@ pub fn model_samples<M: LensModel + ?Sized>(
     // interpolant is then as smooth across the fold as across the frame's edge.
     let past_fold: Vec<Sample> = rows
         .iter()
-        .filter(|s| (s.ray.phi_rad - folds.at(s.ray.theta_rad)).abs() < 1e-8)
+        .filter(|s| {
+            let fold = folds.at(s.ray.theta_rad);
+            // A fold, not the limit asked for or the model's own.
+            fold < limit_rad - 1e-9 && (s.ray.phi_rad - fold).abs() < 1e-8
+        })
         .filter_map(|s| {
             let ray = Ray::from_radians(s.ray.phi_rad + PAST_FOLD_RAD, s.ray.theta_rad);
             let pixel = model
@@ -931,15 +936,9 @@ mod tests {
         let s = model_samples(&lens, image, &grid).unwrap();
         // The rays of the grid, those on the frame's border or, towards the corners, at the
         // 120-degree limit (209 px from the centre), the ring beyond the frame: on the border
-        // of the frame widened by 8 px (2 % of 400) or at the limit, and a degree past the limit
-        // where the edge is the limit.
-        let past: Vec<&Sample> = s
-            .as_slice()
-            .iter()
-            .filter(|s| s.ray.phi_deg() > 120.0 + 1e-6)
-            .collect();
-        assert!(!past.is_empty());
-        assert!(past.iter().all(|s| (s.ray.phi_deg() - 121.0).abs() < 1e-6));
+        // of the frame widened by 8 px (2 % of 400) or at the limit; none past a limit asked
+        // for (only a fold gets a ring past it).
+        assert!(s.as_slice().iter().all(|s| s.ray.phi_deg() <= 120.0 + 1e-6));
         let (on_frame, beyond): (Vec<&Sample>, Vec<&Sample>) = s
             .as_slice()
             .iter()

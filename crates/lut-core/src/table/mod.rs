@@ -223,7 +223,13 @@ impl Table {
         } else {
             Fit::smoothed(&kept, smoothing.weight)?
         };
-        let outermost = kept.iter().map(|s| s.ray.phi_rad).fold(0.0, f64::max);
+        // The outermost sample the table covers (a model's exact samples may reach past its
+        // fold, where the table covers nothing).
+        let outermost = kept
+            .iter()
+            .filter(|s| samples.phi_limit().is_none_or(|l| l.admits(s.ray)))
+            .map(|s| s.ray.phi_rad)
+            .fold(0.0, f64::max);
         let max_phi_rad = match options.max_phi_deg {
             Some(deg) => deg.to_radians(),
             // A model's exact samples reach as far as it images (model_samples' edge rays).
@@ -668,7 +674,10 @@ pub(crate) mod tests {
         for (name, text) in [("fc-e8", FC_E8), ("samyang", SAMYANG)] {
             let t = table(text);
             let (rms, max) = grid_error(&t);
-            assert!(rms <= 0.002 && max <= 0.01, "{name}: RMS {rms} px, max {max} px");
+            assert!(
+                rms <= 0.002 && max <= 0.01,
+                "{name}: RMS {rms} px, max {max} px"
+            );
             let (rms, max, at) = dense_error(&t);
             assert!(
                 rms <= 0.002 && max <= 0.01,
