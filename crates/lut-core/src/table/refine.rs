@@ -767,12 +767,13 @@ fn extend_grid(n: usize, values: &[Option<[f64; 2]>], covered: &[bool]) -> Vec<[
                     for dj in -1..=1 {
                         for di in -1..=1 {
                             let (a, b) = (i + di, j + dj);
-                            if (0..n as i64).contains(&a) && (0..n as i64).contains(&b) {
-                                if let Some(v) = known[b as usize * n + a as usize] {
-                                    sum[0] += v[0];
-                                    sum[1] += v[1];
-                                    count += 1.0;
-                                }
+                            if (0..n as i64).contains(&a)
+                                && (0..n as i64).contains(&b)
+                                && let Some(v) = known[b as usize * n + a as usize]
+                            {
+                                sum[0] += v[0];
+                                sum[1] += v[1];
+                                count += 1.0;
                             }
                         }
                     }

@@ -60,7 +60,7 @@ impl TileAt {
         let c = i64::from(self.column) + dc;
         let r = i64::from(self.row) + dr;
         let n = per_side as i64;
-        ((0..n).contains(&c) && (0..n).contains(&r)).then(|| TileAt {
+        ((0..n).contains(&c) && (0..n).contains(&r)).then_some(TileAt {
             level: self.level,
             row: r as u32,
             column: c as u32,
@@ -442,10 +442,10 @@ mod tests {
     fn the_free_coefficients_keep_clear_of_absent_neighbours() {
         let alone = free_mask(&[false, false, false, false, true, false, false, false, false]);
         // Alone, a tile frees its coefficients 2 ..= 6 each way.
-        for k in 0..TILE_CELLS * TILE_CELLS {
+        for (k, free) in alone.iter().enumerate() {
             let (i, j) = (k % TILE_CELLS, k / TILE_CELLS);
             let inner = |c: usize| (2..TILE_CELLS - 1).contains(&c);
-            assert_eq!(alone[k], inner(i) && inner(j), "{i}, {j}");
+            assert_eq!(*free, inner(i) && inner(j), "{i}, {j}");
         }
         assert!(free_mask(&[true; 9]).iter().all(|f| *f));
     }
