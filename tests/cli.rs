@@ -20,8 +20,11 @@ fn build_reports_outliers_and_writes_a_table() {
         &run.stdout,
         "leave-one-out error of the 214 samples that are not outliers",
     );
+    // The coarse grid refined where the interpolant bends: a table of a few hundred KB.
+    assert_contains(&run.stdout, "stored: a 64 x 64 grid, refined by ");
     let bytes = std::fs::read(env.path("fc-e8.lut")).unwrap();
     assert!(bytes.starts_with(lut_core::MAGIC));
+    assert!(bytes.len() <= 500_000, "{} bytes", bytes.len());
     assert_eq!(
         std::fs::read(samples).unwrap(),
         std::fs::read(asset("fc-e8-samples.csv")).unwrap()

@@ -1387,7 +1387,10 @@ fn published_calibrations_convert_exactly_to_the_frames_edge() {
 /// `lut lookup`, where the rays before the fold land where the published formula (written out
 /// here) puts them, within 0.05 px, and the rays past it have no pixel.
 #[test]
-#[expect(clippy::excessive_precision, reason = "the coefficients as the file writes them")]
+#[expect(
+    clippy::excessive_precision,
+    reason = "the coefficients as the file writes them"
+)]
 fn a_published_opencv_calibration_that_folds_inside_its_frame() {
     let env = TestEnv::new();
     let path = repo_root().join("assets/calibrations/opencv/out_camera_data.yml");

@@ -241,14 +241,22 @@ fn fuzz_view_paths() {
 
 #[test]
 fn fuzz_lut_files() {
-    // The shipped seeds (a version-1 file, converted on loading), a file of the current version
-    // made here, and one with a phi limit by azimuth (a folding pinhole model's).
+    // The shipped seeds (a version-1 file, converted on loading), files of the current version
+    // made here (a coarse one, a refined one), and one with a phi limit by azimuth (a folding
+    // pinhole model's).
     let mut seeds = seeds_in(&["fuzz/seeds/table_from_bytes"]);
     let small = std::fs::read(repo().join("fuzz/seeds/samples_parse/small.csv")).expect("a seed");
     let table = Samples::parse(&text(&small))
         .and_then(|s| Table::from_samples(&s, &lut_core::TableOptions::default()))
         .expect("a table of the small samples");
     seeds.push(("small.lut".into(), table.to_bytes()));
+    // A measured lens' table, refined on several levels (its tiles are most of the file).
+    let fc_e8 = std::fs::read(repo().join("assets/fc-e8-samples.csv")).expect("the FC-E8 samples");
+    let refined = Samples::parse(&text(&fc_e8))
+        .and_then(|s| Table::from_samples(&s, &lut_core::TableOptions::default()))
+        .expect("a table of the FC-E8 samples");
+    assert!(refined.stored_detail().levels >= 2);
+    seeds.push(("fc-e8.lut".into(), refined.to_bytes()));
     let folding = lut_core::models::OpenCvPinhole::new(
         lut_core::models::Intrinsics::new(60.0, 60.0, 199.5, 199.5),
         [-0.12, 0.0, 0.0, 0.0, 0.0, 0.0],

@@ -98,7 +98,7 @@ pub use remap::{Channel, Image, Interpolation, RemapOptions, area_pyramid, remap
 pub use samples::{EXACT_MARGIN, ImageSize, RayRow, Sample, Samples, parse_rays};
 pub use table::{
     MAGIC, OutlierPolicy, SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, Smoothing, SmoothingChoice,
-    SmoothingReason, Table, TableOptions,
+    SmoothingReason, StoredDetail, Table, TableOptions,
 };
 pub use views::{
     AnyView, Cylindrical, Equirectangular, Fisheye, MAX_CANVAS_PIXELS, Mask, Orientation,

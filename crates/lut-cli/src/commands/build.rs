@@ -67,6 +67,20 @@ pub fn run(args: &BuildArgs, out: &mut dyn Write) -> Result<()> {
         "coverage: phi up to {:.2} deg{by_azimuth}",
         table.max_phi_deg()
     )?;
+    let detail = table.stored_detail();
+    let refinement = match detail.levels {
+        0 => "no refinement needed".to_owned(),
+        levels => format!(
+            "refined by {} tiles on {levels} level(s), the finest at 1/{} of its spacing",
+            detail.tiles,
+            1u64 << levels
+        ),
+    };
+    writeln!(
+        out,
+        "stored: a {0} x {0} grid, {refinement}",
+        detail.coarse_nodes
+    )?;
     let bytes = table.to_bytes();
     write_atomically(output, |w| Ok(w.write_all(&bytes)?))?;
     writeln!(out, "wrote {} ({} bytes)", output.display(), bytes.len())?;

@@ -86,7 +86,8 @@ impl TableOptions {
 ///
 /// The table is a smooth base model fitted to the samples plus the natural-neighbour
 /// interpolation of what the base model leaves (smoothed, for noisy samples: [`Smoothing`]),
-/// stored as a cubic B-spline grid that follows it within 0.002 px RMS and 0.01 px (see
+/// stored as a coarse cubic B-spline grid refined by finer tiles where the interpolant bends
+/// ([`StoredDetail`]), which follows it within 0.002 px RMS and 0.01 px (see
 /// `ARCHITECTURE.md`, "The stored table"). Unsmoothed, it passes within 0.01 px of every
 /// sample it keeps. It covers the rays with `phi` up to [`Table::max_phi_deg`] that land inside
 /// the image (when the samples declare its size); beyond the samples' convex hull the base model
@@ -119,6 +120,20 @@ pub(crate) struct Model {
     pub(crate) smoothing: Option<SmoothingChoice>,
     /// Whether the samples are a model's exact projections ([`Samples::is_exact`]).
     pub(crate) exact: bool,
+}
+
+/// How finely a table stores its residual ([`Table::stored_detail`]): a coarse grid everywhere,
+/// refined by square tiles of B-spline corrections, each level halving the spacing, only where
+/// the coarse grid misses the natural-neighbour interpolant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StoredDetail {
+    /// Nodes per side of the coarse grid.
+    pub coarse_nodes: usize,
+    /// Refinement tiles, over all levels.
+    pub tiles: usize,
+    /// Levels of refinement (0 for the coarse grid alone); the finest spacing is the coarse
+    /// one over `2^levels`.
+    pub levels: usize,
 }
 
 /// What a table derives from its model on building or loading.
@@ -369,6 +384,16 @@ impl Table {
     /// The smoothing the table was built with; `None` for a table read from a `.lut` file.
     pub fn smoothing(&self) -> Option<&SmoothingChoice> {
         self.model.smoothing.as_ref()
+    }
+
+    /// How finely the residual is stored (what the `.lut` file's size follows).
+    pub fn stored_detail(&self) -> StoredDetail {
+        let residual = &self.model.residual;
+        StoredDetail {
+            coarse_nodes: residual.grid.nodes(),
+            tiles: residual.tiles.tiles().len(),
+            levels: residual.tiles.depth(),
+        }
     }
 
     /// The samples left out as outliers, in the samples' own pixel frame.
