@@ -111,7 +111,7 @@ async function runMode(url, mode, results) {
     await page.waitForTimeout(500);
     const loadMs = Date.now() - started;
     const data = await page.evaluate(() => ({ ...document.body.dataset }));
-    check("drawn by the expected backend", data.backend === mode.backend, `backend ${data.backend}, ready after ${loadMs} ms`);
+    check("drawn by the expected backend", data.backend === mode.backend, `backend ${data.backend}, ready after ${loadMs} ms, table built in ${data.tableMs} ms`);
     check("no error shown in the page", data.error === "", data.error);
     const view = rectOf(data.view);
     const clip = { x: Math.ceil(view.x) + 1, y: Math.ceil(view.y) + 1, width: Math.floor(view.width) - 2, height: Math.floor(view.height) - 2 };

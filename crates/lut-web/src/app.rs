@@ -782,8 +782,8 @@ impl LutApp {
 
 #[cfg(target_arch = "wasm32")]
 impl LutApp {
-    /// Writes where the corrected view and the FOV slider are (CSS pixels) and which graphics
-    /// backend draws, as `data-` attributes of the page's body, for the end-to-end test.
+    /// Writes where the corrected view and the FOV slider are (CSS pixels), which graphics
+    /// backend draws and how long the table took to build, as `data-` attributes of the page's body, for the end-to-end test.
     fn publish_layout(&self) {
         let Some(body) = web_sys::window()
             .and_then(|w| w.document())
@@ -805,6 +805,8 @@ impl LutApp {
         let _ = data.set("download", &rect(self.download_rect));
         let _ = data.set("backend", &backend);
         let _ = data.set("fov", &self.settings.fov_deg.to_string());
+        let table_ms = self.timings.table.map(|s| format!("{:.1}", s * 1000.0));
+        let _ = data.set("tableMs", table_ms.as_deref().unwrap_or(""));
         let _ = data.set(
             "ready",
             if self.ready.is_some() && self.jobs.is_empty() {

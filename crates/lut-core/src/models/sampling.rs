@@ -1518,8 +1518,10 @@ mod tests {
             let start = std::time::Instant::now();
             let (samples, a) =
                 faithful_samples(lens.as_ref(), *image, *max_phi, &Fidelity::default()).unwrap();
+            let seconds = start.elapsed().as_secs_f64();
+            let table = Table::from_samples(&samples, &TableOptions::default()).unwrap();
             eprintln!(
-                "{name}: grid {} rays {:.4} / {:.3} px; refined {} rays {:.4} / {:.4} px, {} missing, {} invented, {:.1} s",
+                "{name}: grid {} rays {:.4} / {:.3} px; refined {} rays {:.4} / {:.4} px, {} missing, {} invented, {seconds:.1} s; .lut {} bytes, {:?}",
                 grid.len(),
                 g.rms_px,
                 g.max_px,
@@ -1528,7 +1530,8 @@ mod tests {
                 a.max_px,
                 a.missing,
                 a.invented,
-                start.elapsed().as_secs_f64()
+                table.to_bytes().len(),
+                table.stored_detail()
             );
         }
     }
