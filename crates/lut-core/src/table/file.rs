@@ -263,7 +263,7 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
         } else {
             Tiles::none(nodes - 1)
         };
-        Some(StoredResidual { grid, tiles })
+        Some(StoredResidual::new(grid, tiles))
     } else {
         None
     };

@@ -759,6 +759,79 @@ pub(crate) mod tests {
         }
     }
 
+    /// A lookup reads the deepest tile's merged block: the same spline as the coarse grid plus
+    /// every level's correction, to the rounding of `f32` coefficients.
+    #[test]
+    fn merged_blocks_are_the_sum_of_the_levels() {
+        for text in [FC_E8, SAMYANG] {
+            let t = table(text);
+            let stored = &t.model().residual;
+            assert!(stored.tiles.depth() >= 4);
+            let max_phi = t.max_phi_deg().to_radians();
+            let (mut worst, mut refined) = (0f64, 0);
+            for k in 0..200_000u32 {
+                // A low-discrepancy spiral over the disc of the coverage.
+                let r = max_phi * (f64::from(k) / 200_000.0).sqrt();
+                let a = f64::from(k) * 2.399_963_229_728_653;
+                let p = [r * a.cos(), r * a.sin()];
+                let (merged, summed) = (stored.residual(p), stored.summed_residual(p));
+                worst = worst.max((merged[0] - summed[0]).hypot(merged[1] - summed[1]));
+                refined += usize::from(stored.tiles.deepest(stored.grid_coordinates(p)).is_some());
+            }
+            assert!(refined > 10_000, "{refined} points in tiles");
+            assert!(worst < 1e-5, "{worst} px");
+        }
+    }
+
+    /// Prints where a build's time goes on the shipped tables (`BENCHMARKS.md`, "The stored
+    /// table"): `RAYON_NUM_THREADS=1 cargo test --release -p lut-core --lib
+    /// measure_build_stages -- --ignored --nocapture`; medians of 7.
+    #[test]
+    #[ignore = "a measurement; prints timings"]
+    #[allow(clippy::print_stderr)]
+    fn measure_build_stages() {
+        let median = |mut v: Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2] * 1e3
+        };
+        for (name, text) in [("fc-e8", FC_E8), ("samyang", SAMYANG)] {
+            let samples = Samples::parse(text).unwrap();
+            let mut times: [Vec<f64>; 5] = Default::default();
+            for _ in 0..7 {
+                let start = std::time::Instant::now();
+                let screening = outliers::screen(&samples);
+                times[0].push(start.elapsed().as_secs_f64());
+                let start = std::time::Instant::now();
+                let t = Table::from_samples(
+                    &samples,
+                    &TableOptions {
+                        outliers: OutlierPolicy::Keep,
+                        ..TableOptions::default()
+                    },
+                )
+                .unwrap();
+                times[1].push(start.elapsed().as_secs_f64());
+                let m = t.model();
+                let start = std::time::Instant::now();
+                let fit = m.fit();
+                times[2].push(start.elapsed().as_secs_f64());
+                let start = std::time::Instant::now();
+                let _ = refine::stored_residual(&fit, &m.coverage()).unwrap();
+                times[3].push(start.elapsed().as_secs_f64());
+                let start = std::time::Instant::now();
+                let _ = Table::from_samples(&samples, &TableOptions::default()).unwrap();
+                times[4].push(start.elapsed().as_secs_f64());
+                assert!(screening.outliers.len() < samples.len());
+            }
+            let [screen, kept, fit, residual, whole] = times.map(median);
+            eprintln!(
+                "{name}: screening {screen:.1} ms; a build of the samples unscreened {kept:.1} ms \
+                 (its fit {fit:.1} ms, its stored residual {residual:.1} ms); the whole build \
+                 {whole:.1} ms"
+            );
+        }
+    }
+
     #[test]
     fn passes_through_every_kept_sample() {
         for text in [FC_E8, SAMYANG] {

@@ -284,10 +284,10 @@ pub(crate) fn stored_residual(fit: &Fit, cover: &Coverage) -> Result<(StoredResi
                 parent = p.parent();
             }
         }
-        current = StoredResidual {
-            grid: current.grid,
-            tiles: Tiles::new(cells, made.iter().map(|(a, c)| (*a, c.clone())).collect())?,
-        };
+        current = StoredResidual::new(
+            current.grid,
+            Tiles::new(cells, made.iter().map(|(a, c)| (*a, c.clone())).collect())?,
+        );
         // The next level probes where the errors the level corrected bend (its spline may
         // stray between its nodes there), the cells left off at a corner (near the tiles' edges,
         // whose coefficients are not free) and those with a sample still off. (Where the level

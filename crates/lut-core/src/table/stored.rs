@@ -2,7 +2,7 @@
 //! how far it bends ([`Roughness`], which the maps read).
 
 use super::grid::ResidualGrid;
-use super::tiles::{TILE_CELLS, Tiles};
+use super::tiles::{TILE_BLOCK, TILE_CELLS, TileAt, Tiles, block_spline, merged_block};
 
 /// What a table stores of its residual: a coarse cubic B-spline grid over the azimuthal plane
 /// and, where that misses the natural-neighbour residual, levels of finer B-spline corrections
@@ -11,13 +11,59 @@ use super::tiles::{TILE_CELLS, Tiles};
 pub(crate) struct StoredResidual {
     pub(crate) grid: ResidualGrid,
     pub(crate) tiles: Tiles,
+    /// For each tile, the sum of the coarse grid and the levels down to it as one block of its
+    /// own level ([`merged_block`]): a lookup is 16 taps at any depth. Derived, not stored.
+    merged: Vec<[f32; 2]>,
 }
 
 impl StoredResidual {
+    pub(crate) fn new(grid: ResidualGrid, tiles: Tiles) -> Self {
+        let n = grid.nodes() as i64;
+        let coarse = grid.coefficients();
+        let block = TILE_BLOCK * TILE_BLOCK;
+        let mut merged: Vec<[f32; 2]> = Vec::with_capacity(tiles.tiles().len() * block);
+        // Tiles go by level: a tile's parent comes before it.
+        let index: rustc_hash::FxHashMap<TileAt, usize> = tiles
+            .tiles()
+            .iter()
+            .enumerate()
+            .map(|(k, t)| (t.at, k))
+            .collect();
+        for (k, tile) in tiles.tiles().iter().enumerate() {
+            let own = tiles.block(k);
+            let m = match tile.at.parent() {
+                // Off the grid (never within a tile's reach of the coverage) counts as its edge.
+                None => merged_block(tile.at, own, |c, r| {
+                    coarse[(r.clamp(0, n - 1) * n + c.clamp(0, n - 1)) as usize]
+                }),
+                Some(parent) => {
+                    let p = index[&parent];
+                    let (pu, pv) = (
+                        i64::from(parent.column) * TILE_CELLS as i64 - 1,
+                        i64::from(parent.row) * TILE_CELLS as i64 - 1,
+                    );
+                    let above = &merged[p * block..][..block];
+                    merged_block(tile.at, own, |c, r| {
+                        // Within the parent's block: a child's reach is 1 + 2 coefficients of
+                        // the parent's own.
+                        let (i, j) = ((c - pu) as usize, (r - pv) as usize);
+                        above[j * TILE_BLOCK + i]
+                    })
+                }
+            };
+            merged.extend(m);
+        }
+        StoredResidual {
+            grid,
+            tiles,
+            merged,
+        }
+    }
+
     /// The coarse grid alone (a version 2 or 3 file's table).
     pub(crate) fn coarse(grid: ResidualGrid) -> Self {
         let tiles = Tiles::none(grid.nodes() - 1);
-        StoredResidual { grid, tiles }
+        StoredResidual::new(grid, tiles)
     }
 
     /// The point `p` of the azimuthal plane in the coarse grid's cells.
@@ -27,12 +73,28 @@ impl StoredResidual {
         [(p[0] + half) * scale, (p[1] + half) * scale]
     }
 
-    /// The residual at an azimuthal-plane point.
+    /// The residual at an azimuthal-plane point: the deepest tile's merged block there, else
+    /// the coarse grid.
     pub(crate) fn residual(&self, p: [f64; 2]) -> [f64; 2] {
-        let r = self.grid.residual(p);
         if self.tiles.depth() == 0 {
-            return r;
+            return self.grid.residual(p);
         }
+        let x = self.grid_coordinates(p);
+        match self.tiles.deepest(x) {
+            Some((k, scale)) => {
+                let block = TILE_BLOCK * TILE_BLOCK;
+                let at = self.tiles.tiles()[k].at;
+                block_spline(&self.merged[k * block..][..block], at, x, scale)
+            }
+            None => self.grid.residual(p),
+        }
+    }
+
+    /// The residual as the sum of the levels' splines (what [`StoredResidual::residual`]
+    /// equals, up to the rounding of the merged blocks).
+    #[cfg(test)]
+    pub(crate) fn summed_residual(&self, p: [f64; 2]) -> [f64; 2] {
+        let r = self.grid.residual(p);
         let c = self.tiles.correction(self.grid_coordinates(p));
         [r[0] + c[0], r[1] + c[1]]
     }

@@ -136,6 +136,70 @@ pub(crate) fn free_mask(present: &[bool; 9]) -> [bool; TILE_CELLS * TILE_CELLS] 
     })
 }
 
+/// The spline of a block of [`TILE_BLOCK`]^2 coefficients of the tile at `at` (its own level's
+/// taps, or the sum of the levels down to it: [`merged_block`]) at the point `x` of the coarse
+/// grid (in its cells), `scale` being `2^level`.
+pub(crate) fn block_spline(block: &[[f32; 2]], at: TileAt, x: [f64; 2], scale: f64) -> [f64; 2] {
+    let (xu, xv) = (x[0] * scale, x[1] * scale);
+    let (cu, cv) = (xu as usize, xv as usize);
+    let i = cu - at.column as usize * TILE_CELLS;
+    let j = cv - at.row as usize * TILE_CELLS;
+    let wu = bspline_weights(xu - cu as f64);
+    let wv = bspline_weights(xv - cv as f64);
+    let mut sum = [0.0f64; 2];
+    for (b, wv) in wv.iter().enumerate() {
+        let row = &block[(j + b) * TILE_BLOCK + i..][..4];
+        let mut across = [0.0f64; 2];
+        for (c, wu) in row.iter().zip(&wu) {
+            across[0] += wu * f64::from(c[0]);
+            across[1] += wu * f64::from(c[1]);
+        }
+        sum[0] += wv * across[0];
+        sum[1] += wv * across[1];
+    }
+    sum
+}
+
+/// The block of tile `at` that carries the whole residual over it: the coefficients of the
+/// level above (`above(column, row)`, that level's global indices: the coarse grid's for level
+/// 1, else the parent's merged block) refined to this level's spacing, plus the tile's own
+/// `block`. A cubic B-spline is exactly one of half its spacing whose coefficients are
+/// `(c[i-1] + 6 c[i] + c[i+1]) / 8` at the even nodes and `(c[i] + c[i+1]) / 2` at the odd
+/// ones, each way; so a lookup there is 16 taps whatever the depth.
+pub(crate) fn merged_block(
+    at: TileAt,
+    block: &[[f32; 2]],
+    above: impl Fn(i64, i64) -> [f32; 2],
+) -> Vec<[f32; 2]> {
+    // The coefficients of the level above that fine index `g` takes, and their weights.
+    let refine = |g: i64| -> [(i64, f64); 3] {
+        let i = g.div_euclid(2);
+        if g.rem_euclid(2) == 0 {
+            [(i - 1, 0.125), (i, 0.75), (i + 1, 0.125)]
+        } else {
+            [(i, 0.5), (i + 1, 0.5), (i, 0.0)]
+        }
+    };
+    let (su, sv) = (
+        i64::from(at.column) * TILE_CELLS as i64 - 1,
+        i64::from(at.row) * TILE_CELLS as i64 - 1,
+    );
+    (0..TILE_BLOCK * TILE_BLOCK)
+        .map(|b| {
+            let (bi, bj) = (b % TILE_BLOCK, b / TILE_BLOCK);
+            let mut sum = [f64::from(block[b][0]), f64::from(block[b][1])];
+            for (cv, wv) in refine(sv + bj as i64) {
+                for (cu, wu) in refine(su + bi as i64) {
+                    let c = above(cu, cv);
+                    sum[0] += wu * wv * f64::from(c[0]);
+                    sum[1] += wu * wv * f64::from(c[1]);
+                }
+            }
+            [sum[0] as f32, sum[1] as f32]
+        })
+        .collect()
+}
+
 impl Tiles {
     /// No refinement of a coarse grid of `cells` cells per side.
     pub(crate) fn none(cells: usize) -> Self {
@@ -357,46 +421,56 @@ impl Tiles {
     }
 
     /// The sum of the levels' corrections at the point `x` of the coarse grid, in its cells
-    /// (`(u + half_extent) * cells / (2 half_extent)`).
+    /// (`(u + half_extent) * cells / (2 half_extent)`): what the merged blocks carry
+    /// (`stored.rs`), summed level by level.
+    #[cfg(test)]
     pub(crate) fn correction(&self, x: [f64; 2]) -> [f64; 2] {
         let mut sum = [0.0; 2];
+        self.descend(x, |k, scale| {
+            let c = block_spline(self.block(k), self.tiles[k].at, x, scale);
+            sum = [sum[0] + c[0], sum[1] + c[1]];
+        });
+        sum
+    }
+
+    /// The deepest tile at the point `x` of the coarse grid (in its cells) and its scale
+    /// (`2^level`); `None` where no tile is.
+    pub(crate) fn deepest(&self, x: [f64; 2]) -> Option<(usize, f64)> {
+        let mut deepest = None;
+        self.descend(x, |k, scale| deepest = Some((k, scale)));
+        deepest
+    }
+
+    /// Calls `visit(tile, 2^level)` for each tile at `x` (in coarse cells), from level 1 down.
+    fn descend(&self, x: [f64; 2], mut visit: impl FnMut(usize, f64)) {
         if self.depth == 0 || !(x[0] >= 0.0 && x[1] >= 0.0) {
-            return sum;
+            return;
         }
         // Truncation is the floor for these non-negative coordinates.
         let (rc, rr) = (x[0] as usize / TILE_CELLS, x[1] as usize / TILE_CELLS);
         if rc >= self.roots || rr >= self.roots {
-            return sum;
+            return;
         }
         let mut children = &self.root_children[rr * self.roots + rc];
         let mut scale = 1.0;
         for _ in 0..self.depth {
             scale *= 2.0;
-            let (xu, xv) = (x[0] * scale, x[1] * scale);
-            let (cu, cv) = (xu as usize, xv as usize);
-            let (tu, tv) = (cu / TILE_CELLS, cv / TILE_CELLS);
+            let (tu, tv) = (
+                (x[0] * scale) as usize / TILE_CELLS,
+                (x[1] * scale) as usize / TILE_CELLS,
+            );
             let k = children[2 * (tv & 1) + (tu & 1)];
             if k == NO_TILE {
-                break;
+                return;
             }
-            let k = k as usize;
-            let (i, j) = (cu - tu * TILE_CELLS, cv - tv * TILE_CELLS);
-            let wu = bspline_weights(xu - cu as f64);
-            let wv = bspline_weights(xv - cv as f64);
-            let block = &self.blocks[k * TILE_BLOCK * TILE_BLOCK..];
-            for (b, wv) in wv.iter().enumerate() {
-                let row = &block[(j + b) * TILE_BLOCK + i..][..4];
-                let mut across = [0.0f64; 2];
-                for (c, wu) in row.iter().zip(&wu) {
-                    across[0] += wu * f64::from(c[0]);
-                    across[1] += wu * f64::from(c[1]);
-                }
-                sum[0] += wv * across[0];
-                sum[1] += wv * across[1];
-            }
-            children = &self.tiles[k].children;
+            visit(k as usize, scale);
+            children = &self.tiles[k as usize].children;
         }
-        sum
+    }
+
+    /// Tile `k`'s block of taps.
+    pub(crate) fn block(&self, k: usize) -> &[[f32; 2]] {
+        &self.blocks[k * TILE_BLOCK * TILE_BLOCK..][..TILE_BLOCK * TILE_BLOCK]
     }
 
     /// Each cell's largest third difference of its taps along `u` plus the largest along `v`
