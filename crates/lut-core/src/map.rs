@@ -243,9 +243,12 @@ pub const INTERPOLATION_TOLERANCE_PX: f64 = 1.0 / 128.0;
 
 /// How much of the table's third difference over a cell ([`Table::roughness`]) a spline of
 /// positions through nodes `s` apart can miss, per `(s / spacing)^2`: measured on every view
-/// kind over the shipped tables (`maps_are_within_a_64th_of_a_pixel_of_the_table`; at most
-/// 0.0174 with the refined stored table), with a margin of 2.
-const ROUGHNESS_PER_SPACING_SQUARED: f64 = 0.035;
+/// kind over the shipped tables (`maps_are_within_a_64th_of_a_pixel_of_the_table`; 0.04 with
+/// the uniform grid, 0.0174 with the refined table), with a margin. Kept at 0.08: at 0.035 the
+/// maps stay within their 1/64 px, but the GPU's exact lookups and the CPU's map then differ
+/// by up to 0.0084 px, three grey levels at the photo's sharpest edges (`tests/gpu.rs` allows
+/// two).
+const ROUGHNESS_PER_SPACING_SQUARED: f64 = 0.08;
 
 /// An estimate of the largest error of Catmull-Rom interpolation through a cell's 4x4 nodes:
 /// `|third difference| / 62` along each row and column of nodes (the spline is exact for
