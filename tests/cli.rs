@@ -311,6 +311,17 @@ fn bad_inputs_get_one_clear_message() {
         "error: bad.csv: line 3: theta_deg = 'abc' is not a number"
     );
     assert!(!env.path("t.lut").exists());
+    // An image no photo may be: refused where it is declared.
+    env.write(
+        "huge.csv",
+        "# image: 99999999x99999999\nphi_deg,theta_deg,x,y\n0,0,1,1\n10,0,2,1\n10,90,1,0\n",
+    );
+    let run = env.lut(["build", "huge.csv", "-o", "t.lut"]).failed();
+    assert_contains(
+        &run.stderr,
+        "huge.csv: line 1: image size 99999999x99999999 is 9999999800 megapixels",
+    );
+    assert!(!env.path("t.lut").exists());
     let run = env.lut(["build", "nope.csv", "-o", "t.lut"]).failed();
     assert!(
         run.stderr.starts_with("error: cannot read nope.csv: "),

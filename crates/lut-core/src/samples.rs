@@ -39,6 +39,24 @@ impl ImageSize {
             && p.y <= self.height - 0.5 + margin
     }
 
+    /// Why this size cannot be an image's: a side not positive and finite, or more pixels than
+    /// any image may have ([`MAX_CANVAS_PIXELS`](crate::MAX_CANVAS_PIXELS), as for photos and
+    /// views); `None` if it can.
+    pub(crate) fn problem(&self) -> Option<String> {
+        let (w, h) = (self.width, self.height);
+        if !(w > 0.0 && h > 0.0 && w.is_finite() && h.is_finite()) {
+            Some(format!("image size {self} must be positive"))
+        } else if w * h > crate::MAX_CANVAS_PIXELS as f64 {
+            Some(format!(
+                "image size {self} is {:.0} megapixels, more than the {:.0} an image may have",
+                w * h / 1e6,
+                crate::MAX_CANVAS_PIXELS as f64 / 1e6
+            ))
+        } else {
+            None
+        }
+    }
+
     /// How far beyond this image's edges a model's exact samples may lie, pixels
     /// ([`EXACT_MARGIN`] of its larger side).
     pub fn exact_margin(&self) -> f64 {
@@ -129,16 +147,8 @@ impl Samples {
     }
 
     fn validated(rows: Vec<Sample>, image_size: Option<ImageSize>, exact: bool) -> Result<Self> {
-        if let Some(size) = image_size
-            && !(size.width > 0.0
-                && size.height > 0.0
-                && size.width.is_finite()
-                && size.height.is_finite())
-        {
-            return Err(Error::parameter(
-                Parameter::ImageSize,
-                format!("image size {size} must be positive"),
-            ));
+        if let Some(problem) = image_size.and_then(|size| size.problem()) {
+            return Err(Error::parameter(Parameter::ImageSize, problem));
         }
         for s in &rows {
             check_sample(s, image_size, exact)?;
@@ -402,10 +412,14 @@ fn parse_image_comment(comment: &str, line: usize) -> Result<Option<ImageSize>> 
     if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
         return Err(bad());
     }
-    Ok(Some(ImageSize {
+    let size = ImageSize {
         width: w,
         height: h,
-    }))
+    };
+    match size.problem() {
+        Some(problem) => Err(Error::parse(line, problem)),
+        None => Ok(Some(size)),
+    }
 }
 
 pub(crate) fn parse_number(field: &str, name: &str, line: usize) -> Result<f64> {
@@ -822,6 +836,24 @@ mod tests {
             e.starts_with("line 1: '# image: 400 by 300' is not a size"),
             "{e}"
         );
+        // A size no photo may have (a table of it would shrink any photo to a point).
+        let e = err("# image: 99999999x99999999\nphi_deg,theta_deg,x,y\n0,0,1,1\n");
+        assert!(
+            e.starts_with(
+                "line 1: image size 99999999x99999999 is 9999999800 megapixels, more than the \
+                 268 an image may have"
+            ),
+            "{e}"
+        );
+        let rows = vec![Sample {
+            ray: Ray::from_degrees(0.0, 0.0),
+            pixel: Point2::new(1.0, 1.0),
+            line: None,
+        }];
+        let e = Samples::new(rows, Some(ImageSize::new(100_000, 100_000)))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("more than the 268 an image may have"), "{e}");
     }
 
     #[test]

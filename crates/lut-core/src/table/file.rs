@@ -176,11 +176,15 @@ fn decode_payload(payload: &[u8], version: u32) -> Result<Table> {
     if has_size > 1 {
         return Err(r.error(format!("image-size flag {has_size}")));
     }
+    let size_at = r.at;
     let (w, h) = (r.f64()?, r.f64()?);
     let image_size = (has_size == 1).then_some(ImageSize {
         width: w,
         height: h,
     });
+    if let Some(problem) = image_size.and_then(|size| size.problem()) {
+        return Err(r.error_at(size_at, problem));
+    }
     let max_phi_rad = r.f64()?;
     if !(max_phi_rad > 0.0 && max_phi_rad < std::f64::consts::PI) {
         return Err(r.error(format!(
