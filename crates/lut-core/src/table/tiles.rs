@@ -4,8 +4,10 @@
 //!
 //! Level `l` (1, 2, ...) has `2^l` times the coarse grid's spacing per side; a tile is
 //! [`TILE_CELLS`] x [`TILE_CELLS`] of its level's cells and lies inside one tile of the level
-//! above, the coarse grid's cells grouped the same way being the roots: a quadtree, so a lookup
-//! walks down from the root, adding each level's correction, until a level has no tile there.
+//! above, the coarse grid's cells grouped the same way being the roots: a quadtree. The residual
+//! at a point is the coarse spline plus each level's correction down to the deepest tile there
+//! (as the shaders sum it); on the CPU a lookup reads that tile's merged block instead
+//! ([`merged_block`]: the same sum as one spline of the tile's level).
 //!
 //! A level's spline is zero outside its tiles, so only the coefficients whose support (4 x 4
 //! cells) lies inside the level's tiles may be non-zero: they are the level's *free*
