@@ -113,19 +113,31 @@ impl ResidualGrid {
         };
         let (i, wu) = locate(p[0]);
         let (j, wv) = locate(p[1]);
-        let mut sum = [0.0f64; 2];
-        for (k, wv) in wv.iter().enumerate() {
-            let row = &self.coefficients[(j + k) * self.nodes + i..][..4];
-            let mut across = [0.0f64; 2];
-            for (c, wu) in row.iter().zip(&wu) {
-                across[0] += wu * f64::from(c[0]);
-                across[1] += wu * f64::from(c[1]);
-            }
-            sum[0] += wv * across[0];
-            sum[1] += wv * across[1];
-        }
-        sum
+        spline_taps(&self.coefficients, self.nodes, (i, j), (&wu, &wv))
     }
+}
+
+/// The 4 x 4 taps from `(i, j)` of row-major `coefficients` (`stride` a row) with weights `wu`
+/// along a row and `wv` across rows: a cubic B-spline's value, the coarse grid's and a tile
+/// block's alike.
+pub(crate) fn spline_taps(
+    coefficients: &[[f32; 2]],
+    stride: usize,
+    (i, j): (usize, usize),
+    (wu, wv): (&[f64; 4], &[f64; 4]),
+) -> [f64; 2] {
+    let mut sum = [0.0f64; 2];
+    for (k, wv) in wv.iter().enumerate() {
+        let row = &coefficients[(j + k) * stride + i..][..4];
+        let mut across = [0.0f64; 2];
+        for (c, wu) in row.iter().zip(wu) {
+            across[0] += wu * f64::from(c[0]);
+            across[1] += wu * f64::from(c[1]);
+        }
+        sum[0] += wv * across[0];
+        sum[1] += wv * across[1];
+    }
+    sum
 }
 
 impl ResidualGrid {

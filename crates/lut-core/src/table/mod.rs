@@ -1210,9 +1210,9 @@ pub(crate) mod tests {
         assert_eq!(old.to_bytes(), coarse_only(&limited).to_bytes());
     }
 
-    /// The FC-E8's samples out to 45 degrees with a limit that dips to 37 degrees towards theta
-    /// = 90, and those beyond it left out, and the limit itself.
-    fn limited_samples() -> (Samples, PhiLimit) {
+    /// The FC-E8's samples out to 45 degrees, and a limit that dips to 37 degrees towards
+    /// theta = 90 (some of the samples lie beyond it).
+    fn samples_to_45_and_a_limit() -> (Samples, PhiLimit) {
         let samples = Samples::parse(FC_E8)
             .unwrap()
             .as_slice()
@@ -1223,6 +1223,13 @@ pub(crate) mod tests {
         let samples = Samples::new(samples, Some(ImageSize::new(400, 400))).unwrap();
         let limit =
             PhiLimit::from_fn(|t| (45.0 - 8.0 * t.sin().max(0.0).powi(8)).to_radians()).unwrap();
+        (samples, limit)
+    }
+
+    /// [`samples_to_45_and_a_limit`] with the samples beyond the limit left out and the limit
+    /// theirs, and the limit itself.
+    fn limited_samples() -> (Samples, PhiLimit) {
+        let (samples, limit) = samples_to_45_and_a_limit();
         let kept: Vec<Sample> = samples
             .as_slice()
             .iter()
@@ -1243,16 +1250,7 @@ pub(crate) mod tests {
     #[test]
     fn a_phi_limit_is_kept_in_the_file_and_covers_no_ray_beyond_it() {
         // A limit that dips to 37 degrees towards theta = 90 on samples out to 45.
-        let samples = Samples::parse(FC_E8)
-            .unwrap()
-            .as_slice()
-            .iter()
-            .filter(|s| s.ray.phi_deg() <= 45.0)
-            .copied()
-            .collect();
-        let samples = Samples::new(samples, Some(ImageSize::new(400, 400))).unwrap();
-        let limit =
-            PhiLimit::from_fn(|t| (45.0 - 8.0 * t.sin().max(0.0).powi(8)).to_radians()).unwrap();
+        let (samples, limit) = samples_to_45_and_a_limit();
         let far = samples
             .as_slice()
             .iter()
@@ -1261,16 +1259,7 @@ pub(crate) mod tests {
         assert!(far > 0, "some samples lie beyond the limit");
         let e = samples.clone().with_phi_limit(limit.clone()).unwrap_err();
         assert!(e.to_string().contains("beyond the phi limit"), "{e}");
-        let kept: Vec<Sample> = samples
-            .as_slice()
-            .iter()
-            .filter(|s| limit.admits(s.ray))
-            .copied()
-            .collect();
-        let samples = Samples::new(kept, samples.image_size())
-            .unwrap()
-            .with_phi_limit(limit.clone())
-            .unwrap();
+        let (samples, _) = limited_samples();
         let t = Table::from_samples(&samples, &TableOptions::default()).unwrap();
         // Kept as the samples gave it, the coverage within it and max phi.
         assert_eq!(t.phi_limit(), Some(&limit));

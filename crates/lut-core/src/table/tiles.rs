@@ -16,7 +16,7 @@
 //! and keeps a block of [`TILE_BLOCK`]^2 with its neighbours' (the 4 x 4 taps of each of its
 //! cells: what a lookup and the shaders read).
 
-use super::grid::bspline_weights;
+use super::grid::{bspline_weights, spline_taps};
 use crate::error::Error;
 
 /// Cells per side of a tile.
@@ -148,18 +148,7 @@ pub(crate) fn block_spline(block: &[[f32; 2]], at: TileAt, x: [f64; 2], scale: f
     let j = cv - at.row as usize * TILE_CELLS;
     let wu = bspline_weights(xu - cu as f64);
     let wv = bspline_weights(xv - cv as f64);
-    let mut sum = [0.0f64; 2];
-    for (b, wv) in wv.iter().enumerate() {
-        let row = &block[(j + b) * TILE_BLOCK + i..][..4];
-        let mut across = [0.0f64; 2];
-        for (c, wu) in row.iter().zip(&wu) {
-            across[0] += wu * f64::from(c[0]);
-            across[1] += wu * f64::from(c[1]);
-        }
-        sum[0] += wv * across[0];
-        sum[1] += wv * across[1];
-    }
-    sum
+    spline_taps(block, TILE_BLOCK, (i, j), (&wu, &wv))
 }
 
 /// The block of tile `at` that carries the whole residual over it: the coefficients of the
