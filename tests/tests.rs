@@ -9,6 +9,7 @@ mod util;
 mod accuracy;
 mod antialiasing;
 mod batch;
+mod bombs;
 mod check_plot;
 mod cli;
 mod control_points;

@@ -11,7 +11,7 @@ mod kalibr;
 mod ocamcalib;
 mod opencv;
 
-use anyhow::{Result, bail};
+use anyhow::{Result, anyhow, bail};
 use lut_core::models::{Intrinsics, KannalaBrandt, LensModel, OpenCvPinhole};
 use std::path::Path;
 
@@ -137,11 +137,75 @@ pub(crate) fn yaml_document(text: &str) -> Result<yaml_rust2::Yaml> {
         })
         .collect::<Vec<_>>()
         .join("\n");
-    let docs = yaml_rust2::YamlLoader::load_from_str(&cleaned)
-        .map_err(|e| anyhow::anyhow!("line {}: not valid YAML: {}", e.marker().line(), e.info()))?;
+    let invalid = |e: yaml_rust2::ScanError| {
+        anyhow!("line {}: not valid YAML: {}", e.marker().line(), e.info())
+    };
+    // Aliases copy what their anchor holds, so a few hundred bytes of nested anchors expand to
+    // gigabytes in the loader: the expansion is counted on the parser's events first.
+    let mut expansion = Expansion::default();
+    yaml_rust2::parser::Parser::new_from_str(&cleaned)
+        .load(&mut expansion, false)
+        .map_err(invalid)?;
+    if let Some(line) = expansion.over_at {
+        bail!(
+            "line {line}: the YAML's aliases (*name) expand it past {MAX_YAML_VALUES} values \
+             (a calibration is a few hundred): refusing a file that would take that much memory"
+        );
+    }
+    let docs = yaml_rust2::YamlLoader::load_from_str(&cleaned).map_err(invalid)?;
     match docs.into_iter().next() {
         Some(doc) => Ok(doc),
         None => bail!("the file is empty"),
+    }
+}
+
+/// The most values (scalars, lists and mappings) a YAML calibration may hold once its aliases
+/// are expanded: the largest real calibration holds a few hundred.
+const MAX_YAML_VALUES: u64 = 1_000_000;
+
+/// Counts the values a YAML document expands to, aliases included, from the parser's events,
+/// without building the document.
+#[derive(Default)]
+struct Expansion {
+    /// The values so far, each alias counted as the values its anchor holds.
+    values: u64,
+    /// The values each anchor holds, by the parser's anchor id.
+    anchored: std::collections::HashMap<usize, u64>,
+    /// For each open list or mapping: its anchor id, and `values` when it opened.
+    open: Vec<(usize, u64)>,
+    /// The line where the count passed [`MAX_YAML_VALUES`].
+    over_at: Option<usize>,
+}
+
+impl yaml_rust2::parser::MarkedEventReceiver for Expansion {
+    fn on_event(&mut self, event: yaml_rust2::Event, mark: yaml_rust2::scanner::Marker) {
+        use yaml_rust2::Event;
+        let added = match event {
+            Event::Scalar(_, _, anchor, _) => {
+                if anchor != 0 {
+                    self.anchored.insert(anchor, 1);
+                }
+                1
+            }
+            Event::Alias(anchor) => self.anchored.get(&anchor).copied().unwrap_or(1),
+            Event::SequenceStart(anchor, _) | Event::MappingStart(anchor, _) => {
+                self.open.push((anchor, self.values));
+                1
+            }
+            Event::SequenceEnd | Event::MappingEnd => {
+                if let Some((anchor, start)) = self.open.pop()
+                    && anchor != 0
+                {
+                    self.anchored.insert(anchor, self.values - start);
+                }
+                0
+            }
+            _ => 0,
+        };
+        self.values = self.values.saturating_add(added);
+        if self.values > MAX_YAML_VALUES && self.over_at.is_none() {
+            self.over_at = Some(mark.line());
+        }
     }
 }
 

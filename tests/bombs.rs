@@ -1,0 +1,73 @@
+//! Memory from a few bytes: inputs whose size on disk is small and whose expansion is huge
+//! (YAML aliases, compressed metadata). Each is refused by name, or skipped, within a bounded
+//! amount of memory, and a batch goes on past it.
+
+use crate::util::*;
+
+/// Nine nested anchors, each used nine times: 9^9 (387 million) values once expanded, from a
+/// few hundred bytes (the count passes a million on its seventh line). `head` is the start of a file of the format, `tail` its end.
+fn alias_bomb(head: &str, tail: &str) -> String {
+    let mut text = String::from(head);
+    text.push_str("a0: &a0 [x, x, x, x, x, x, x, x, x]\n");
+    for level in 1..9 {
+        let previous = format!("*a{}", level - 1);
+        let items = vec![previous.as_str(); 9].join(", ");
+        text.push_str(&format!("a{level}: &a{level} [{items}]\n"));
+    }
+    text.push_str(tail);
+    text
+}
+
+#[test]
+fn yaml_aliases_that_expand_to_gigabytes_are_refused_by_name() {
+    let env = TestEnv::new();
+    let kalibr = alias_bomb(
+        "",
+        "cam0:\n  camera_model: pinhole\n  intrinsics: *a8\n  distortion_model: equidistant\n  \
+         distortion_coeffs: [0, 0, 0, 0]\n  resolution: [640, 480]\n",
+    );
+    let opencv = alias_bomb("%YAML:1.0\n---\n", "camera_matrix: *a8\n");
+    let camodocal = alias_bomb(
+        "model_type: KANNALA_BRANDT\n",
+        "projection_parameters: *a8\n",
+    );
+    for (name, text, line) in [
+        ("camchain.yaml", &kalibr, 7),
+        ("opencv.yml", &opencv, 9),
+        ("camodocal.yaml", &camodocal, 8),
+    ] {
+        assert!(text.len() < 1000, "{name}: {} bytes", text.len());
+        env.write(name, text);
+        let run = env.lut(["samples", "--from", name, "-o", "s.csv"]).failed();
+        assert_contains(&run.stderr, name);
+        assert_contains(
+            &run.stderr,
+            &format!("{name}: line {line}: the YAML's aliases (*name) expand it past"),
+        );
+        assert!(!env.path("s.csv").exists());
+    }
+}
+
+#[test]
+fn aliases_of_a_real_size_still_read() {
+    // A camchain that shares its distortion coefficients through an anchor.
+    let env = TestEnv::new();
+    env.write(
+        "camchain.yaml",
+        "cam0:\n  camera_model: pinhole\n  intrinsics: [380.0, 381.0, 320.0, 240.0]\n  \
+         distortion_model: equidistant\n  distortion_coeffs: &d [0.01, -0.002, 0.0003, -0.00002]\n  \
+         resolution: [640, 480]\ncam1:\n  camera_model: pinhole\n  intrinsics: [380.0, 381.0, 320.0, 240.0]\n  \
+         distortion_model: equidistant\n  distortion_coeffs: *d\n  resolution: [640, 480]\n",
+    );
+    env.lut([
+        "samples",
+        "--from",
+        "camchain.yaml",
+        "--camera",
+        "cam1",
+        "-o",
+        "s.csv",
+    ])
+    .ok();
+    assert!(env.path("s.csv").exists());
+}
