@@ -2,6 +2,7 @@
 //! (YAML aliases, compressed metadata). Each is refused by name, or skipped, within a bounded
 //! amount of memory, and a batch goes on past it.
 
+use crate::bomb_png::png_with_profile;
 use crate::util::*;
 
 /// Nine nested anchors, each used nine times: 9^9 (387 million) values once expanded, from a
@@ -11,7 +12,7 @@ fn alias_bomb(head: &str, tail: &str) -> String {
     text.push_str("a0: &a0 [x, x, x, x, x, x, x, x, x]\n");
     for level in 1..9 {
         let previous = format!("*a{}", level - 1);
-        let items = vec![previous.as_str(); 9].join(", ");
+        let items = [previous.as_str(); 9].join(", ");
         text.push_str(&format!("a{level}: &a{level} [{items}]\n"));
     }
     text.push_str(tail);
@@ -70,4 +71,56 @@ fn aliases_of_a_real_size_still_read() {
     ])
     .ok();
     assert!(env.path("s.csv").exists());
+}
+
+/// Runs `lut` with at most `limit_mib` of address space (`ulimit -v`), so that an allocation
+/// past it fails instead of being made.
+fn lut_within(env: &TestEnv, limit_mib: u64, args: &[&str]) -> std::process::Output {
+    std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v {} && exec \"$0\" \"$@\"",
+            limit_mib << 10
+        ))
+        .arg(env!("CARGO_BIN_EXE_lut"))
+        .args(args)
+        .current_dir(env.path(""))
+        .env("MALLOC_ARENA_MAX", "2")
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn an_icc_profile_that_inflates_to_a_gigabyte_is_skipped_within_bounded_memory() {
+    let env = TestEnv::new();
+    let photo = png_with_profile(722, 482, 1 << 30);
+    assert!(photo.len() < 8 << 20, "{} bytes", photo.len());
+    env.write("bomb.png", &photo);
+    env.write("plain.png", png_with_profile(722, 482, 1000));
+    env.copy_asset("samyang-12mm/samples.csv", "samples.csv");
+    // A run of `lut` takes well under 1 GiB of address space; the profile alone would take 1.
+    let run = lut_within(
+        &env,
+        900,
+        &[
+            "undistort",
+            "samples.csv",
+            "bomb.png",
+            "plain.png",
+            "-o",
+            "out",
+            "--fov",
+            "100",
+            "--radius",
+            "120",
+            "-j",
+            "1",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert_contains(&stderr, "corrected 2 of 2");
+    let bomb = image::open(env.path("out/bomb.png")).unwrap().to_rgb8();
+    let plain = image::open(env.path("out/plain.png")).unwrap().to_rgb8();
+    assert!(bomb == plain, "the profile changed the pixels");
 }

@@ -228,7 +228,26 @@ fn plot_inputs_are_checked_and_never_replaced() {
             "none.jpg",
         ])
         .failed();
-    assert_contains(&run.stderr, "error: cannot read none.jpg: ");
+    assert_contains(&run.stderr, "error: --image none.jpg: cannot open: ");
+    // The photo's size limit is one that `check` has (it pointed to a flag only `undistort`
+    // and `measure` had).
+    let run = env
+        .lut([
+            "check",
+            "fc-e8.csv",
+            "--plot",
+            "p.png",
+            "--image",
+            "street.jpg",
+            "--max-megapixels",
+            "0.2",
+        ])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "error: --image street.jpg: the image is 722x482 (0.35 megapixels), more than the limit \
+         of 0.2 megapixels (--max-megapixels)",
+    );
     let run = env
         .lut([
             "check",

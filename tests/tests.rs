@@ -9,6 +9,7 @@ mod util;
 mod accuracy;
 mod antialiasing;
 mod batch;
+mod bomb_png;
 mod bombs;
 mod check_plot;
 mod cli;

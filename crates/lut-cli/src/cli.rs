@@ -7,6 +7,14 @@ use std::path::PathBuf;
 /// The default of `--max-megapixels`: the largest photo `lut` decodes, megapixels.
 pub const DEFAULT_MAX_MEGAPIXELS: f64 = 250.0;
 
+/// `--max-megapixels`: a positive number.
+fn megapixels(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err("must be a positive number of megapixels".into()),
+    }
+}
+
 /// Correct fisheye photos with a measured relation-mapping table.
 #[derive(Debug, Parser)]
 #[command(name = "lut", version, about, long_about = None)]
@@ -113,6 +121,9 @@ pub struct CheckArgs {
     /// that the arrows are visible; the plot's legend states it).
     #[arg(long, value_name = "K", requires = "plot", allow_hyphen_values = true)]
     pub arrow_scale: Option<f64>,
+    /// Refuse a --image photo larger than this, megapixels.
+    #[arg(long, value_name = "MPX", default_value_t = DEFAULT_MAX_MEGAPIXELS, value_parser = megapixels, requires = "image")]
+    pub max_megapixels: f64,
     /// Control points: CSV with the columns phi_deg,theta_deg,x_measured,y_measured, positions
     /// measured in a corrected view of --fov and --radius.
     #[arg(long, value_name = "FILE.csv", requires_all = ["fov", "radius"], conflicts_with_all = ["plot"])]
@@ -219,7 +230,7 @@ pub struct UndistortArgs {
     #[arg(short, long)]
     pub verbose: bool,
     /// Refuse photos larger than this, megapixels.
-    #[arg(long, value_name = "MPX", default_value_t = DEFAULT_MAX_MEGAPIXELS)]
+    #[arg(long, value_name = "MPX", default_value_t = DEFAULT_MAX_MEGAPIXELS, value_parser = megapixels)]
     pub max_megapixels: f64,
     #[command(flatten)]
     pub view: ViewArgs,
@@ -633,7 +644,7 @@ pub struct MeasureArgs {
     #[arg(long, value_name = "FILE.png")]
     pub plot: Option<PathBuf>,
     /// Refuse photos larger than this, megapixels.
-    #[arg(long, value_name = "MPX", default_value_t = DEFAULT_MAX_MEGAPIXELS)]
+    #[arg(long, value_name = "MPX", default_value_t = DEFAULT_MAX_MEGAPIXELS, value_parser = megapixels)]
     pub max_megapixels: f64,
 }
 

@@ -1,15 +1,13 @@
 //! Decoding photos within limits, and encoding corrected ones in the chosen format.
 
 use anyhow::{Context, Result, anyhow, bail};
-use image::{DynamicImage, ImageReader};
+use image::DynamicImage;
 use jpeg_encoder::ColorType;
-use std::io::{Cursor, Read, Seek, Write};
+use lut_core::photo::PhotoProblem;
+use std::io::{Read, Seek, Write};
 use std::path::Path;
 
 use crate::cli::FormatArg;
-
-/// The most memory one decoded photo may take, whatever `--max-megapixels` says.
-const MAX_DECODED_BYTES: u64 = 4 << 30;
 
 /// The most a photo's file may hold per pixel beyond [`FILE_SLACK_BYTES`]: an uncompressed
 /// 16-bit RGBA TIFF takes 8.
@@ -83,106 +81,25 @@ fn is_pipe(_: &std::fs::Metadata) -> bool {
     false
 }
 
-/// The format check and the size of a photo from its header, refusing more than `max_pixels`.
+/// The size of a photo from its header, refusing more than `max_pixels`.
 fn header(source: impl std::io::BufRead + Seek, max_pixels: u64) -> Result<(u32, u32)> {
-    let header = ImageReader::new(source)
-        .with_guessed_format()
-        .context("cannot read")?;
-    if header.format().is_none() {
-        bail!("not an image in a format `lut` reads (PNG, JPEG, TIFF, WebP)");
-    }
-    let (width, height) = header.into_dimensions().map_err(decoding)?;
-    let pixels = u64::from(width) * u64::from(height);
-    if pixels > max_pixels {
-        bail!(
-            "the image is {width}x{height} ({:.2} megapixels), more than the limit of {} \
-             megapixels (--max-megapixels)",
-            pixels as f64 / 1e6,
-            max_pixels as f64 / 1e6
-        );
-    }
-    Ok((width, height))
+    let head = lut_core::photo::header(source, max_pixels).map_err(problem)?;
+    Ok((head.width, head.height))
 }
 
-/// Decodes a photo from its bytes, refusing one of more than `max_pixels` pixels before any
-/// pixel is decoded, and one whose data ends early (a cut-off JPEG decodes with grey where the
-/// data is missing; the other formats' decoders refuse it themselves).
+/// Decodes a photo from its bytes within [`lut_core::photo`]'s limits, refusing one of more
+/// than `max_pixels` pixels before any pixel is decoded.
 pub fn decode(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage> {
-    header(Cursor::new(bytes), max_pixels)?;
-    let mut reader = ImageReader::new(Cursor::new(bytes))
-        .with_guessed_format()
-        .context("cannot read")?;
-    if reader.format() == Some(image::ImageFormat::Jpeg) {
-        jpeg_is_whole(bytes)?;
-    }
-    let mut limits = image::Limits::default();
-    limits.max_alloc = Some(MAX_DECODED_BYTES);
-    reader.limits(limits);
-    reader.decode().map_err(|e| match e {
-        image::ImageError::Limits(_) => anyhow!(
-            "cannot decode the image: it needs more than the {} GiB that `lut` allows one photo",
-            MAX_DECODED_BYTES >> 30
-        ),
-        other => decoding(other),
-    })
+    lut_core::photo::decode(bytes, max_pixels).map_err(problem)
 }
 
-/// A decoder's error as one line: its own text only (its source repeats it), without the
-/// line breaks some decoders put in.
-fn decoding(e: image::ImageError) -> anyhow::Error {
-    let text = e.to_string();
-    let text: Vec<&str> = text
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect();
-    anyhow!("cannot decode the image: {}", text.join("; "))
-}
-
-/// Checks that a JPEG's data does not end early: its headers are whole up to the first scan,
-/// and an end-of-image marker follows (inside the entropy-coded data a 0xFF byte is always
-/// followed by 0x00 or a restart marker, so 0xFF 0xD9 after the first scan is the end).
-/// Malformed headers are left to the decoder, which names them.
-fn jpeg_is_whole(bytes: &[u8]) -> Result<()> {
-    let cut = || {
-        anyhow!(
-            "the JPEG data ends early, at byte {}: the file is cut short (a whole JPEG ends with \
-             an end-of-image marker)",
-            bytes.len()
-        )
-    };
-    let mut at = 2;
-    let scan = loop {
-        let Some(&[first, marker]) = bytes.get(at..at + 2) else {
-            return Err(cut());
-        };
-        if first != 0xFF {
-            return Ok(());
+/// lut-core's photo error, with the flag that sets the limit it names.
+fn problem(e: lut_core::Error) -> anyhow::Error {
+    match e {
+        lut_core::Error::Photo(p @ PhotoProblem::TooLarge { .. }) => {
+            anyhow!("{p} (--max-megapixels)")
         }
-        match marker {
-            // Fill bytes before a marker.
-            0xFF => at += 1,
-            // Markers without a length.
-            0x01 | 0xD0..=0xD7 => at += 2,
-            // An end of image before any scan: the decoder says what is missing.
-            0xD9 => return Ok(()),
-            _ => {
-                let Some(&[high, low]) = bytes.get(at + 2..at + 4) else {
-                    return Err(cut());
-                };
-                let next = at + 2 + usize::from(u16::from_be_bytes([high, low]));
-                if marker == 0xDA {
-                    break next;
-                }
-                at = next;
-            }
-        }
-    };
-    let data = bytes.get(scan..).ok_or_else(cut)?;
-    if data.windows(2).any(|w| w == [0xFF, 0xD9]) {
-        Ok(())
-    } else {
-        Err(cut())
+        other => anyhow!(other),
     }
 }
 

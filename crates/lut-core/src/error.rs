@@ -89,6 +89,9 @@ pub enum Error {
     /// A `datax.txt` / `datay.txt` pair cannot be read or written.
     #[error("{0}")]
     BadGrid(String),
+    /// A photo was refused before decoding, or its decoder failed.
+    #[error("{0}")]
+    Photo(crate::photo::PhotoProblem),
     /// The GPU path (the `gpu` feature) has no adapter, or cannot take the job.
     #[error("GPU: {0}")]
     Gpu(String),

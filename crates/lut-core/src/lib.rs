@@ -28,7 +28,8 @@
 //!   and [`control`](check::control) points, rays located in a corrected view, against their
 //!   ideal place;
 //! - [`degree_grid`]: the report's own 1-degree table files;
-//! - [`shader`]: the table and the views in WGSL, for a GPU of one's own.
+//! - [`shader`]: the table and the views in WGSL, for a GPU of one's own;
+//! - [`photo`]: photos decoded from their bytes within limits of size and memory, damage refused.
 //!
 //! This crate does no file I/O and prints nothing: it takes text, bytes and in-memory images and
 //! returns tables, maps and images.
@@ -77,6 +78,7 @@ pub mod measure;
 pub mod models;
 mod parallel;
 mod phi_limit;
+pub mod photo;
 mod ray;
 mod remap;
 pub mod rig;

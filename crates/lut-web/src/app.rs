@@ -331,12 +331,7 @@ impl LutApp {
             })
             .and_then(|s| self.build_table(name, &s, max_phi));
         let photo = match demo {
-            Demo::Street => image::load_from_memory(assets::STREET_PHOTO)
-                .map(|p| p.to_rgb8())
-                .map_err(|source| PageError::Decode {
-                    name: "street.jpg".into(),
-                    source,
-                }),
+            Demo::Street => crate::files::decode_photo("street.jpg", assets::STREET_PHOTO),
             Demo::FcE8 => Ok(assets::test_pattern(400, 400, 10)),
         };
         match (table, photo) {

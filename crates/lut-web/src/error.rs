@@ -12,21 +12,13 @@ pub enum PageError {
         /// What the platform said.
         message: String,
     },
-    /// A file the page read is not a valid table or samples file.
+    /// A file the page read is not a valid table, samples file or photo.
     #[error("{name}: {source}")]
     File {
         /// The file's name.
         name: String,
         /// What is wrong in it.
         source: lut_core::Error,
-    },
-    /// A photo could not be decoded.
-    #[error("{name}: cannot decode the image: {source}")]
-    Decode {
-        /// The file's name.
-        name: String,
-        /// The decoder's error.
-        source: image::ImageError,
     },
     /// A photo has more pixels than the page opens.
     #[error(

@@ -28,8 +28,8 @@ pub fn open(name: &str, bytes: &[u8]) -> Result<Opened, PageError> {
     if bytes.starts_with(lut_core::MAGIC) || lower.ends_with(".lut") {
         return Table::from_bytes(bytes).map(Opened::Table).map_err(in_file);
     }
-    if let Ok(format) = image::guess_format(bytes) {
-        return decode_photo(name, bytes, format).map(Opened::Photo);
+    if image::guess_format(bytes).is_ok() {
+        return decode_photo(name, bytes).map(Opened::Photo);
     }
     let text = std::str::from_utf8(bytes).map_err(|_| PageError::Unknown {
         name: name.to_owned(),
@@ -37,35 +37,26 @@ pub fn open(name: &str, bytes: &[u8]) -> Result<Opened, PageError> {
     Samples::parse(text).map(Opened::Samples).map_err(in_file)
 }
 
-fn decode_photo(
-    name: &str,
-    bytes: &[u8],
-    format: image::ImageFormat,
-) -> Result<image::RgbImage, PageError> {
-    let decoding = |source| PageError::Decode {
-        name: name.to_owned(),
-        source,
-    };
-    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
-    reader.set_format(format);
-    let mut limits = image::Limits::default();
-    limits.max_alloc = Some(MAX_PHOTO_PIXELS * 8);
-    reader.limits(limits);
-    let (width, height) = reader.into_dimensions().map_err(decoding)?;
-    if u64::from(width) * u64::from(height) > MAX_PHOTO_PIXELS {
-        return Err(PageError::TooLarge {
+/// Decodes a photo within lut-core's limits of size and memory (so a metadata bomb or a cut
+/// JPEG is refused as in the CLI), refusing more than [`MAX_PHOTO_PIXELS`].
+pub fn decode_photo(name: &str, bytes: &[u8]) -> Result<image::RgbImage, PageError> {
+    match lut_core::photo::decode(bytes, MAX_PHOTO_PIXELS) {
+        Ok(photo) => Ok(photo.to_rgb8()),
+        Err(lut_core::Error::Photo(lut_core::photo::PhotoProblem::TooLarge {
+            width,
+            height,
+            ..
+        })) => Err(PageError::TooLarge {
             name: name.to_owned(),
             width,
             height,
             megapixels: MAX_PHOTO_PIXELS / 1_000_000,
-        });
+        }),
+        Err(source) => Err(PageError::File {
+            name: name.to_owned(),
+            source,
+        }),
     }
-    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
-    reader.set_format(format);
-    reader
-        .decode()
-        .map(|photo| photo.to_rgb8())
-        .map_err(decoding)
 }
 
 #[cfg(test)]

@@ -29,6 +29,7 @@ pub fn run(args: &CheckArgs, out: &mut dyn Write) -> Result<()> {
             Some(plot::Setup::new(
                 path,
                 args.image.as_deref(),
+                (args.max_megapixels * 1e6) as u64,
                 args.arrow_scale,
             )?)
         }

@@ -24,9 +24,6 @@ const LEFT_OUT: RGBColor = RGBColor(230, 20, 20);
 const MARK: RGBColor = RGBColor(20, 90, 230);
 
 pub fn run(args: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
-    if args.max_megapixels.is_nan() || args.max_megapixels <= 0.0 {
-        bail!("--max-megapixels {}: must be positive", args.max_megapixels);
-    }
     let target = Target::new(TargetOptions {
         phi_step_deg: args.grid.phi_step,
         theta_step_deg: args.grid.theta_step,

@@ -23,7 +23,6 @@ use plotters::style::colors::colormaps::ViridisRGB;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
-use crate::files::read_bytes;
 use crate::outputs::write_atomically;
 use crate::photo;
 
@@ -83,7 +82,12 @@ pub struct Plotted {
 
 impl Setup {
     /// Reads the photo (if any) and checks the arrow scale.
-    pub fn new(path: &Path, photo: Option<&Path>, arrow_scale: Option<f64>) -> Result<Self> {
+    pub fn new(
+        path: &Path,
+        photo: Option<&Path>,
+        max_pixels: u64,
+        arrow_scale: Option<f64>,
+    ) -> Result<Self> {
         if !path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("png"))
@@ -100,10 +104,8 @@ impl Setup {
         }
         let photo = match photo {
             Some(p) => {
-                let bytes = read_bytes(p)?;
-                let decoded =
-                    photo::decode(&bytes, (crate::cli::DEFAULT_MAX_MEGAPIXELS * 1e6) as u64)
-                        .with_context(|| format!("--image {}", p.display()))?;
+                let decoded = photo::read(p, max_pixels)
+                    .with_context(|| format!("--image {}", p.display()))?;
                 Some((p.to_path_buf(), decoded.to_rgb8()))
             }
             None => None,

@@ -249,9 +249,6 @@ fn check_flags(args: &UndistortArgs) -> Result<()> {
             "--quality applies to JPEG; PNG, TIFF and WebP are written lossless (use --format jpeg)"
         );
     }
-    if args.max_megapixels.is_nan() || args.max_megapixels <= 0.0 {
-        bail!("--max-megapixels {}: must be positive", args.max_megapixels);
-    }
     if args.suffix.contains(['/', std::path::MAIN_SEPARATOR]) {
         bail!(
             "--suffix {}: must not contain a path separator",

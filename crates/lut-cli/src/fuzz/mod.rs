@@ -2,8 +2,13 @@
 //! report's grid files, `.lut` tables, calibration files, photos) is run on inputs made by
 //! mutating real ones (proptest generates the mutations and shrinks a failing input to a small
 //! one), for a time budget each: `LUT_FUZZ_SECONDS` (2 by default, what CI runs;
-//! `scripts/fuzz.sh` gives minutes). A reader may refuse an input, never panic; what it
-//! accepts must survive being written back where the format allows.
+//! `scripts/fuzz.sh` gives minutes). A reader may refuse an input, never panic, and never take
+//! more than [`MEMORY_LIMIT`] for it (metered by [`metered_alloc`]); what it accepts must
+//! survive being written back where the format allows.
+
+#[path = "../../../../tests/bomb_png.rs"]
+mod bomb_png;
+mod metered_alloc;
 
 use proptest::prelude::*;
 use proptest::strategy::{Strategy, ValueTree};
@@ -84,6 +89,10 @@ impl Mutation {
     }
 }
 
+/// The most a reader may have live for one fuzz input: every reader's limits (1 megapixel for
+/// photos here, the sizes the formats allow) keep a real one far below.
+const MEMORY_LIMIT: usize = 256 << 20;
+
 /// A seed (its index) and the mutations made to it.
 fn inputs(seeds: usize) -> impl Strategy<Value = (usize, Vec<Mutation>)> {
     (0..seeds, proptest::collection::vec(mutation(), 0..12))
@@ -97,8 +106,9 @@ fn budget() -> Duration {
     Duration::from_secs_f64(seconds)
 }
 
-/// Runs `target` on mutated `seeds` (name, bytes) for the budget. A panic is shrunk to the
-/// smallest input that still panics, saved under `target/fuzz-findings/`, and fails the test.
+/// Runs `target` on mutated `seeds` (name, bytes) for the budget. A panic, or more than
+/// [`MEMORY_LIMIT`] live, is shrunk to the smallest input that still fails, saved under
+/// `target/fuzz-findings/`, and fails the test.
 fn fuzz(name: &str, seeds: &[(String, Vec<u8>)], target: impl Fn(&str, &[u8])) {
     let mut runner = TestRunner::new(Config {
         failure_persistence: None,
@@ -111,10 +121,10 @@ fn fuzz(name: &str, seeds: &[(String, Vec<u8>)], target: impl Fn(&str, &[u8])) {
         for m in mutations {
             m.apply(&mut bytes);
         }
-        let panicked =
+        let (result, peak) = metered_alloc::metered(|| {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| target(seed_name, &bytes)))
-                .is_err();
-        (panicked, bytes)
+        });
+        (result.is_err() || peak > MEMORY_LIMIT, bytes)
     };
     let (started, mut count, mut slowest) = (Instant::now(), 0u64, Duration::ZERO);
     while started.elapsed() < budget() {
@@ -122,11 +132,11 @@ fn fuzz(name: &str, seeds: &[(String, Vec<u8>)], target: impl Fn(&str, &[u8])) {
             .new_tree(&mut runner)
             .expect("the strategy has no filters");
         let one = Instant::now();
-        let (panicked, _) = run(&tree.current());
+        let (failed, _) = run(&tree.current());
         slowest = slowest.max(one.elapsed());
         count += 1;
-        if panicked {
-            // Shrink: simpler inputs as long as they still panic.
+        if failed {
+            // Shrink: simpler inputs as long as they still fail.
             while tree.simplify() {
                 if !run(&tree.current()).0 && !tree.complicate() {
                     break;
@@ -138,7 +148,8 @@ fn fuzz(name: &str, seeds: &[(String, Vec<u8>)], target: impl Fn(&str, &[u8])) {
             let file = dir.join(format!("{name}-{count}"));
             let _ = std::fs::write(&file, &bytes);
             panic!(
-                "{name}: a panic on {} bytes from the seed {} (saved as {})",
+                "{name}: a panic or more than {} MiB live on {} bytes from the seed {} (saved as {})",
+                MEMORY_LIMIT >> 20,
                 bytes.len(),
                 seeds[tree.current().0].0,
                 file.display()
@@ -385,6 +396,11 @@ fn photo_seeds() -> Vec<(String, Vec<u8>)> {
             .expect("encodes");
         seeds.push((format!("progressive-{progressive}.jpg"), bytes));
     }
+    // A PNG whose ICC profile inflates to 300 MiB: the decoder must not allocate it.
+    seeds.push((
+        "icc-bomb.png".into(),
+        bomb_png::png_with_profile(40, 30, 300 << 20),
+    ));
     seeds
 }
 
@@ -399,10 +415,22 @@ fn fuzz_photo_decoding() {
 }
 
 #[test]
-#[should_panic(expected = "planted: a panic on")]
+#[should_panic(expected = "planted: a panic or more than 256 MiB live on")]
 fn the_fuzzer_finds_a_planted_panic() {
     let seeds = [("seed".to_string(), b"phi_deg,theta_deg\n10,20\n".to_vec())];
     fuzz("planted", &seeds, |_, bytes| {
         assert!(!bytes.contains(&0xFF), "a planted bug");
+    });
+}
+
+#[test]
+#[should_panic(expected = "planted bomb: a panic or more than 256 MiB live on")]
+fn the_fuzzer_finds_a_planted_memory_bomb() {
+    let seeds = [("seed".to_string(), b"phi_deg,theta_deg\n10,20\n".to_vec())];
+    fuzz("planted bomb", &seeds, |_, bytes| {
+        // A "reader" that takes 312 MiB when it finds a 0xFF byte.
+        let n = bytes.iter().filter(|&&b| b == 0xFF).count();
+        let taken: Vec<Vec<u8>> = (0..n.min(1) * 5000).map(|_| vec![1; 64 << 10]).collect();
+        assert!(taken.len() < usize::MAX);
     });
 }
