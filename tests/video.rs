@@ -313,8 +313,11 @@ fn a_damaged_clip_fails_by_name_and_the_rest_of_the_batch_is_corrected() {
     assert_contains(&run.stderr, "corrected 2 of 3 file(s), 1 failed");
     assert_contains(
         &run.stderr,
-        "failed: shoot/b_cut.mp4: ffmpeg cannot read it",
+        "failed: shoot/b_cut.mp4: ffmpeg cannot read it: it has no index (an MP4's or MOV's moov \
+         box, which is written last unless the file was made for streaming), so the file is cut \
+         short or its recording never finished (",
     );
+    assert_contains(&run.stderr, "moov atom not found");
     assert_eq!(env.list("out"), ["a_good.mp4", "c_photo.png"]);
     // Run again, the outputs that exist are skipped, clips as photos.
     let run = undistort(&env, &["shoot"], "out", &[]).failed();

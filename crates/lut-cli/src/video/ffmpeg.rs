@@ -89,7 +89,15 @@ impl Ffmpeg {
             .output()
             .with_context(|| format!("cannot run {}", self.ffprobe.display()))?;
         if !output.status.success() {
-            bail!("ffmpeg cannot read it: {}", tail(&output.stderr));
+            let said = tail(&output.stderr);
+            if said.contains("moov atom not found") {
+                bail!(
+                    "ffmpeg cannot read it: it has no index (an MP4's or MOV's moov box, which \
+                     is written last unless the file was made for streaming), so the file is \
+                     cut short or its recording never finished ({said})"
+                );
+            }
+            bail!("ffmpeg cannot read it: {said}");
         }
         let json: Value = serde_json::from_slice(&output.stdout)
             .map_err(|e| anyhow!("ffprobe's answer is not JSON: {e}"))?;
