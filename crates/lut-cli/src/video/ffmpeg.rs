@@ -81,7 +81,7 @@ impl Ffmpeg {
                 "stream=index,codec_type,codec_name,width,height,pix_fmt,r_frame_rate,\
                  avg_frame_rate,nb_frames,duration,start_time,color_space,color_range,\
                  color_primaries,color_transfer,chroma_location:stream_disposition=attached_pic:\
-                 stream_side_data=rotation:stream_tags=rotate:format=start_time",
+                 stream_side_data=rotation:stream_tags:format=start_time,duration",
             )
             .args(["-of", "json", "--"])
             .arg(path)
@@ -148,11 +148,12 @@ impl Ffmpeg {
         }
         command.args(["-i", "pipe:0", "-i"]).arg(clip);
         command.args(["-map", "0:v:0", "-map", "1:a?", "-map_metadata", "1"]);
-        if probe
-            .audio
-            .iter()
-            .all(|codec| MP4_AUDIO.contains(&codec.as_str()))
-        {
+        if probe.audio.iter().all(|audio| {
+            audio
+                .codec
+                .as_deref()
+                .is_none_or(|codec| MP4_AUDIO.contains(&codec))
+        }) {
             command.args(["-c:a", "copy"]);
         } else {
             command.args(["-c:a", "aac", "-b:a", "192k"]);
@@ -489,16 +490,63 @@ pub struct Probe {
     pub height: u32,
     /// Frames per second, as a fraction.
     pub rate: (u64, u64),
-    /// How many frames it has, where the container says.
+    /// How many frames it has, where the container says (MP4, MOV and AVI do; Matroska files
+    /// that mkvmerge wrote say it in a NUMBER_OF_FRAMES tag).
     pub frames: Option<u64>,
+    /// How long its video lasts from its first frame, seconds, where the clip says (see
+    /// [`stated_length`]).
+    pub length: Option<f64>,
     /// When its first frame is shown, seconds after the clip's first stream starts.
     pub start: f64,
     /// The display rotation, degrees (as ffprobe gives it).
     pub rotation: i64,
     pub siting: ChromaSiting,
     pub colour: Colour,
-    /// The codec of each audio stream.
-    pub audio: Vec<String>,
+    /// Its audio streams, in order.
+    pub audio: Vec<Audio>,
+}
+
+/// An audio stream of a clip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Audio {
+    /// Its codec, where ffprobe knows it.
+    pub codec: Option<String>,
+    /// How long it lasts, seconds, where the clip says (see [`stated_length`]).
+    pub length: Option<f64>,
+}
+
+/// How long `stream` lasts from its first frame, seconds, as its container says: the
+/// stream's duration (MP4, MOV, AVI, MPEG), or Matroska's DURATION tag less the stream's
+/// start. ffmpeg writes that tag as the time the stream's last frame ends, mkvmerge as the
+/// stream's length; read as the first, it is never longer than the stream is, so a whole clip
+/// is never taken for a cut one.
+fn stated_length(stream: &Value) -> Option<f64> {
+    seconds(&stream["duration"]).or_else(|| {
+        let end = tag(stream, "DURATION").and_then(clock_seconds)?;
+        Some(end - seconds(&stream["start_time"]).unwrap_or(0.0))
+    })
+}
+
+/// The tag `name` of `stream`, in any case; Matroska's statistics tags may carry a language
+/// (`DURATION-eng`).
+fn tag<'a>(stream: &'a Value, name: &str) -> Option<&'a str> {
+    stream["tags"]
+        .as_object()?
+        .iter()
+        .find(|(key, _)| {
+            let key = key.split_once('-').map_or(key.as_str(), |(key, _)| key);
+            key.eq_ignore_ascii_case(name)
+        })
+        .and_then(|(_, value)| value.as_str())
+}
+
+/// A time written `HH:MM:SS.fraction` (as in Matroska's DURATION tag), seconds.
+fn clock_seconds(text: &str) -> Option<f64> {
+    let mut parts = text.trim().rsplitn(3, ':');
+    let seconds: f64 = parts.next()?.parse().ok()?;
+    let minutes: f64 = parts.next().map_or(Some(0.0), |m| m.parse().ok())?;
+    let hours: f64 = parts.next().map_or(Some(0.0), |h| h.parse().ok())?;
+    Some(hours * 3600.0 + minutes * 60.0 + seconds).filter(|s| s.is_finite() && *s >= 0.0)
 }
 
 impl Probe {
@@ -557,7 +605,15 @@ impl Probe {
             height: u32::try_from(height)
                 .map_err(|_| anyhow!("its frame height {height} is too large"))?,
             rate,
-            frames: number(&video["nb_frames"]),
+            frames: number(&video["nb_frames"])
+                .or_else(|| tag(video, "NUMBER_OF_FRAMES").and_then(|n| n.trim().parse().ok())),
+            // The file's duration spans all its streams: it is the video's only where the
+            // video is all the clip holds.
+            length: stated_length(video).or_else(|| {
+                (streams.len() == 1)
+                    .then(|| seconds(&json["format"]["duration"]))
+                    .flatten()
+            }),
             start: seconds(&video["start_time"]).map_or(0.0, |video| {
                 video - seconds(&json["format"]["start_time"]).unwrap_or(video)
             }),
@@ -572,7 +628,10 @@ impl Probe {
             audio: streams
                 .iter()
                 .filter(|s| s["codec_type"] == "audio")
-                .filter_map(|s| s["codec_name"].as_str().map(str::to_string))
+                .map(|s| Audio {
+                    codec: s["codec_name"].as_str().map(str::to_string),
+                    length: stated_length(s),
+                })
                 .collect(),
         })
     }
@@ -634,12 +693,98 @@ mod tests {
                 full_range: false,
             }
         );
-        assert_eq!(probe.audio, ["pcm_s16le"]);
+        assert_eq!(
+            probe.audio,
+            [Audio {
+                codec: Some("pcm_s16le".into()),
+                length: None,
+            }]
+        );
+        assert_eq!(probe.length, None);
         let audio_only: Value =
             serde_json::from_str(r#"{"streams": [{"codec_type": "audio"}]}"#).unwrap();
         assert_eq!(
             Probe::from_json(&audio_only).unwrap_err().to_string(),
             "it has no video stream"
         );
+    }
+
+    #[test]
+    fn a_probe_reads_the_stated_count_and_lengths() {
+        // An MP4: the count and the lengths are the streams' own.
+        let mp4: Value = serde_json::from_str(
+            r#"{"streams": [
+                {"index": 0, "codec_type": "video", "width": 640, "height": 480,
+                 "avg_frame_rate": "10/1", "start_time": "0.100000", "duration": "3.000000",
+                 "nb_frames": "30"},
+                {"index": 1, "codec_type": "audio", "codec_name": "aac",
+                 "start_time": "0.000000", "duration": "3.021333", "nb_frames": "142"}
+            ], "format": {"start_time": "0.000000", "duration": "3.100000"}}"#,
+        )
+        .unwrap();
+        let probe = Probe::from_json(&mp4).unwrap();
+        assert_eq!((probe.frames, probe.length), (Some(30), Some(3.0)));
+        assert!((probe.start - 0.1).abs() < 1e-9);
+        assert_eq!(probe.audio[0].length, Some(3.021333));
+        // Matroska as ffmpeg writes it: DURATION tags, the time each stream ends.
+        let mkv: Value = serde_json::from_str(
+            r#"{"streams": [
+                {"index": 0, "codec_type": "video", "width": 640, "height": 480,
+                 "avg_frame_rate": "10/1", "start_time": "0.021000",
+                 "tags": {"ENCODER": "Lavc59", "DURATION": "00:00:03.021000000"}},
+                {"index": 1, "codec_type": "audio", "codec_name": "opus",
+                 "start_time": "-0.007000", "tags": {"DURATION": "01:02:03.500000000"}}
+            ], "format": {"start_time": "-0.007000", "duration": "3.028000"}}"#,
+        )
+        .unwrap();
+        let probe = Probe::from_json(&mkv).unwrap();
+        assert_eq!(probe.frames, None);
+        assert!((probe.length.unwrap() - 3.0).abs() < 1e-9);
+        assert!((probe.start - 0.028).abs() < 1e-9);
+        assert!((probe.audio[0].length.unwrap() - 3723.507).abs() < 1e-9);
+        // mkvmerge's statistics tags carry a language and a frame count.
+        let mkvmerge: Value = serde_json::from_str(
+            r#"{"streams": [
+                {"index": 0, "codec_type": "video", "width": 640, "height": 480,
+                 "avg_frame_rate": "30000/1001",
+                 "tags": {"NUMBER_OF_FRAMES-eng": "1798", "DURATION-eng": "00:01:00.026000000"}}
+            ], "format": {"duration": "61.000000"}}"#,
+        )
+        .unwrap();
+        let probe = Probe::from_json(&mkvmerge).unwrap();
+        assert_eq!(probe.frames, Some(1798));
+        assert!((probe.length.unwrap() - 60.026).abs() < 1e-9);
+        // No stream says: the file's duration is the video's where the video is alone, and
+        // no one's beside a stream that may run longer.
+        let alone: Value = serde_json::from_str(
+            r#"{"streams": [{"index": 0, "codec_type": "video", "width": 640, "height": 480,
+                "avg_frame_rate": "25/1"}], "format": {"duration": "4.000000"}}"#,
+        )
+        .unwrap();
+        assert_eq!(Probe::from_json(&alone).unwrap().length, Some(4.0));
+        let beside: Value = serde_json::from_str(
+            r#"{"streams": [{"index": 0, "codec_type": "video", "width": 640, "height": 480,
+                "avg_frame_rate": "25/1"}, {"index": 1, "codec_type": "audio"}],
+                "format": {"duration": "4.000000"}}"#,
+        )
+        .unwrap();
+        let probe = Probe::from_json(&beside).unwrap();
+        assert_eq!(probe.length, None);
+        assert_eq!(
+            probe.audio,
+            [Audio {
+                codec: None,
+                length: None,
+            }]
+        );
+    }
+
+    #[test]
+    fn times_are_read_as_matroska_writes_them() {
+        assert_eq!(clock_seconds("00:00:03.021000000"), Some(3.021));
+        assert_eq!(clock_seconds("01:02:03.5"), Some(3723.5));
+        assert_eq!(clock_seconds("4.25"), Some(4.25));
+        assert_eq!(clock_seconds("later"), None);
+        assert_eq!(clock_seconds("00:-1:00"), None);
     }
 }

@@ -416,6 +416,7 @@ mod tests {
             height,
             rate: (30, 1),
             frames: None,
+            length: None,
             start: 0.0,
             rotation: 0,
             siting: lut_core::ChromaSiting::Left,
