@@ -327,6 +327,148 @@ fn a_damaged_clip_fails_by_name_and_the_rest_of_the_batch_is_corrected() {
     );
 }
 
+/// How many frames of the clip at `path` ffmpeg decodes, as ffprobe counts them.
+fn decodable_frames(path: &Path) -> usize {
+    let json: Value = serde_json::from_slice(&run(Command::new("ffprobe")
+        .args(["-v", "quiet", "-count_frames", "-select_streams", "v:0"])
+        .args(["-show_entries", "stream=nb_read_frames", "-of", "json"])
+        .arg(path)))
+    .unwrap();
+    json["streams"][0]["nb_read_frames"]
+        .as_str()
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn a_clip_cut_short_fails_by_name_leaves_nothing_and_is_tried_again() {
+    let Some(env) = clip() else { return };
+    std::fs::create_dir(env.path("shoot")).unwrap();
+    // clip.mp4 has its index at the end; a phone's or a camera's MP4 made for streaming and a
+    // Matroska file have it at the start, so that the first half of one still reads as the
+    // whole clip, 20 frames over 2 s.
+    run(ffmpeg_in(&env)
+        .args(["-i", "clip.mp4", "-c", "copy", "-movflags", "+faststart"])
+        .arg("shoot/a_whole.mp4"));
+    run(ffmpeg_in(&env).args(["-i", "clip.mp4", "-c", "copy", "shoot/b_whole.mkv"]));
+    for (whole, cut) in [
+        ("shoot/a_whole.mp4", "shoot/c_cut.mp4"),
+        ("shoot/b_whole.mkv", "shoot/d_cut.mkv"),
+    ] {
+        let bytes = std::fs::read(env.path(whole)).unwrap();
+        env.write(cut, &bytes[..bytes.len() / 2]);
+    }
+    // Whole clips that a count of frames, or a length at the nominal rate, would take for cut
+    // ones. Trimmed without re-encoding: the MP4 keeps all 20 frames from the key frame at 0 s
+    // and its edit list shows those from 0.55 s on.
+    run(ffmpeg_in(&env)
+        .args(["-ss", "0.55", "-i", "clip.mp4", "-c", "copy"])
+        .arg("shoot/e_trimmed.mp4"));
+    // A variable rate: every frame of the first second, then every third, in a Matroska file
+    // that says 10 frames a second over 2 s.
+    run(ffmpeg_in(&env)
+        .args([
+            "-i",
+            "clip.mp4",
+            "-an",
+            "-vf",
+            "select='lt(t,1)+not(mod(n,3))'",
+        ])
+        .args([
+            "-fps_mode",
+            "vfr",
+            "-c:v",
+            "libx264",
+            "shoot/f_variable.mkv",
+        ]));
+    // Damaged inside a frame, mid-way: ffmpeg says so, and hides it, frame for frame.
+    let mut damaged = std::fs::read(env.path("shoot/b_whole.mkv")).unwrap();
+    let packets = probe(
+        &env.path("shoot/b_whole.mkv"),
+        "packet=stream_index,pos,size",
+    );
+    let middle = packets["packets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["stream_index"] == 0)
+        .nth(10)
+        .unwrap();
+    let number = |key: &str| middle[key].as_str().unwrap().parse::<usize>().unwrap();
+    let inside = number("pos") + number("size") / 3;
+    damaged[inside..inside + 200].fill(0xA5);
+    env.write("shoot/g_damaged.mkv", &damaged);
+
+    let frames = |name: &str| decodable_frames(&env.path(name));
+    // Shown: the 14 frames from 0.6 s to 1.9 s.
+    assert_eq!(frames("shoot/e_trimmed.mp4"), 14);
+    assert_eq!(
+        probe(&env.path("shoot/e_trimmed.mp4"), "stream=nb_frames")["streams"][0]["nb_frames"],
+        "20"
+    );
+    let variable = frames("shoot/f_variable.mkv");
+    assert!(variable < 15, "{variable}");
+    let (cut_mp4, cut_mkv) = (frames("shoot/c_cut.mp4"), frames("shoot/d_cut.mkv"));
+    assert!(cut_mp4 < 15 && cut_mkv < 15, "{cut_mp4} {cut_mkv}");
+
+    let out = env.path("out");
+    let whole = [
+        "a_whole.mp4",
+        "b_whole.mp4",
+        "e_trimmed.mp4",
+        "f_variable.mp4",
+        "g_damaged.mp4",
+    ];
+    for attempt in ["first", "second"] {
+        let run = undistort(&env, &["shoot"], "out", &[]).failed();
+        let summary = match attempt {
+            "first" => "corrected 5 of 7 clip(s), 2 failed",
+            _ => {
+                "corrected 0 of 7 clip(s), skipped 5 whose output exists (--overwrite replaces \
+                  them), 2 failed"
+            }
+        };
+        assert_contains(&run.stderr, summary);
+        assert_contains(
+            &run.stderr,
+            &format!(
+                "failed: shoot/c_cut.mp4: its frames run out early: {cut_mp4} read of the 20 it \
+                 states, up to "
+            ),
+        );
+        assert_contains(
+            &run.stderr,
+            &format!("failed: shoot/d_cut.mkv: its frames run out early: {cut_mkv} read, up to "),
+        );
+        // Nothing under a cut clip's name, and no temporary file: the next run tries again.
+        assert_eq!(env.list("out"), whole, "{attempt} run");
+        assert!(!has_partial(&out));
+        if attempt == "first" {
+            assert_contains(
+                &run.stderr,
+                "warning: shoot/g_damaged.mkv: ffmpeg reported damaged data while decoding; its \
+                 20 frames came through and were corrected, but may show it",
+            );
+        }
+    }
+    for (input, output) in [
+        ("shoot/a_whole.mp4", "out/a_whole.mp4"),
+        ("shoot/b_whole.mkv", "out/b_whole.mp4"),
+        ("shoot/g_damaged.mkv", "out/g_damaged.mp4"),
+    ] {
+        assert_eq!(times(&env.path(output), "v").len(), 20, "{output}");
+        // Every packet of the sound (Matroska's times are rounded to milliseconds).
+        assert_eq!(
+            times(&env.path(output), "a").len(),
+            times(&env.path(input), "a").len(),
+            "{output}"
+        );
+    }
+    assert_eq!(times(&env.path("out/e_trimmed.mp4"), "v").len(), 14);
+    assert_eq!(times(&env.path("out/f_variable.mp4"), "v").len(), variable);
+}
+
 #[test]
 fn without_ffmpeg_clips_fail_with_how_to_get_it_and_photos_are_still_corrected() {
     let Some(env) = clip() else { return };

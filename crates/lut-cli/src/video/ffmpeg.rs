@@ -106,13 +106,27 @@ impl Ffmpeg {
 
     /// Starts decoding the clip's video stream into raw 8-bit 4:2:0 frames, one after the
     /// other, in the coded orientation (a rotation is written back by the encoder), every
-    /// frame once.
+    /// frame once. The same ffmpeg lists when each frame it decoded is shown (a second output:
+    /// each frame cut to 2x2 pixels, as `framecrc` lines in a temporary folder), so that
+    /// [`Decoder::reached`] can tell how far into the clip the frames went without reading it
+    /// twice.
     pub fn decoder(&self, clip: &Path, probe: &Probe) -> Result<Decoder> {
+        let times = tempfile::Builder::new()
+            .prefix("lut-frames-")
+            .tempdir()
+            .context("cannot create a temporary folder for the list of decoded frames")?;
+        let list = times.path().join(FRAME_LIST);
         let mut command = self.command();
         command.args(["-autorotate", "0", "-i"]).arg(clip);
-        command.args(["-map", &format!("0:{}", probe.index)]);
-        command.args([self.fps_mode(), "passthrough"]);
+        let map = format!("0:{}", probe.index);
+        command.args(["-map", &map, self.fps_mode(), "passthrough"]);
         command.args(["-f", "rawvideo", "-pix_fmt", "yuv420p", "pipe:1"]);
+        command.args(["-map", &map, self.fps_mode(), "passthrough"]);
+        command.args(["-vf", "crop=2:2:0:0", "-f", "framecrc"]);
+        // `file:` keeps a folder name with a colon from being read as a protocol.
+        let mut target = std::ffi::OsString::from("file:");
+        target.push(&list);
+        command.arg(target);
         let mut child = spawn(command.stdout(Stdio::piped()), &self.ffmpeg)?;
         let stdout = child.stdout.take().expect("piped");
         let stderr = Tail::collect(&mut child);
@@ -120,6 +134,7 @@ impl Ffmpeg {
             child: Running(child),
             stdout: Some(stdout),
             stderr,
+            times,
         })
     }
 
@@ -378,11 +393,16 @@ impl Drop for Running {
     }
 }
 
+/// The name of the decoder's list of frames in its temporary folder.
+const FRAME_LIST: &str = "frames.crc";
+
 /// The decoder of a clip; its frames come from [`Decoder::frames`].
 pub struct Decoder {
     child: Running,
     stdout: Option<ChildStdout>,
     stderr: Tail,
+    /// The folder of the list of decoded frames, removed with the decoder.
+    times: tempfile::TempDir,
 }
 
 impl Decoder {
@@ -401,6 +421,54 @@ impl Decoder {
     /// Stops the decoder.
     pub fn kill(&mut self) {
         self.child.kill();
+    }
+
+    /// When the last frame decoded ends (its time plus its duration), seconds after the
+    /// clip's first stream starts; `None` if no frame was decoded. Read once the decoder has
+    /// finished.
+    pub fn reached(&self) -> Result<Option<f64>> {
+        let path = self.times.path().join(FRAME_LIST);
+        let text = match std::fs::read_to_string(&path) {
+            // ffmpeg writes the list once its first frame is decoded.
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            read => read.with_context(|| {
+                format!("cannot read ffmpeg's list of frames {}", path.display())
+            })?,
+        };
+        parse_frame_list(&text)
+            .with_context(|| format!("ffmpeg's list of frames {}", path.display()))
+    }
+}
+
+/// When the last frame of a `framecrc` list ends, seconds: its lines are `#tb 0: NUM/DEN`
+/// (the time base) and then `stream, dts, pts, duration, size, checksum` for each frame, in
+/// time-base units.
+fn parse_frame_list(text: &str) -> Result<Option<f64>> {
+    let mut base = None;
+    let mut end: Option<i64> = None;
+    for (number, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if let Some(fraction) = line.strip_prefix("#tb 0:") {
+            let (num, den) = fraction
+                .trim()
+                .split_once('/')
+                .and_then(|(n, d)| Some((n.parse::<u32>().ok()?, d.parse::<u32>().ok()?)))
+                .filter(|&(_, d)| d > 0)
+                .ok_or_else(|| anyhow!("line {}: {line:?} is not a time base", number + 1))?;
+            base = Some(f64::from(num) / f64::from(den));
+        } else if !line.is_empty() && !line.starts_with('#') {
+            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+            let value = |i: usize| fields.get(i).and_then(|f| f.parse::<i64>().ok());
+            let (Some(pts), Some(duration)) = (value(2), value(3)) else {
+                bail!("line {}: {line:?} is not a frame", number + 1);
+            };
+            end = end.max(Some(pts.saturating_add(duration)));
+        }
+    }
+    match (end, base) {
+        (None, _) => Ok(None),
+        (Some(end), Some(base)) => Ok(Some(end as f64 * base)),
+        (Some(_), None) => bail!("it lists frames but no time base"),
     }
 }
 
@@ -786,5 +854,31 @@ mod tests {
         assert_eq!(clock_seconds("4.25"), Some(4.25));
         assert_eq!(clock_seconds("later"), None);
         assert_eq!(clock_seconds("00:-1:00"), None);
+    }
+
+    #[test]
+    fn the_list_of_frames_says_when_the_last_one_ends() {
+        let list = "#software: Lavf59.27.100\n#tb 0: 1/30\n#media_type 0: video\n\
+                    0,          0,          0,        1,        6, 0x02a00140\n\
+                    0,         87,         87,        1,        6, 0x02a00140\n\
+                    0,         84,         84,        1,        6, 0x02a00140\n";
+        assert_eq!(parse_frame_list(list).unwrap(), Some(88.0 / 30.0));
+        assert_eq!(parse_frame_list("#tb 0: 1/30\n").unwrap(), None);
+        assert_eq!(
+            parse_frame_list("#tb 0: 1/0\n").unwrap_err().to_string(),
+            "line 1: \"#tb 0: 1/0\" is not a time base"
+        );
+        assert_eq!(
+            parse_frame_list("#tb 0: 1/30\n0, 1\n")
+                .unwrap_err()
+                .to_string(),
+            "line 2: \"0, 1\" is not a frame"
+        );
+        assert_eq!(
+            parse_frame_list("0, 0, 0, 1, 6, 0x0\n")
+                .unwrap_err()
+                .to_string(),
+            "it lists frames but no time base"
+        );
     }
 }

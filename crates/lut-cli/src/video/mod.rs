@@ -33,6 +33,14 @@ pub const OUTPUT_EXTENSION: &str = "mp4";
 /// With the one each stage works on, a clip has at most `2 * (QUEUED + 2)` frames in memory.
 const QUEUED: usize = 2;
 
+/// How many frames a whole clip's stated count or length may exceed what ffmpeg decodes of it.
+/// Whole files now and then state a frame more than ffmpeg decodes: an edit list hides a frame
+/// that is still counted, a B-frame delay moves the first frame on by one, a length is rounded to the
+/// container's clock (Matroska's is milliseconds), and the last frame's own duration is not
+/// known (ffmpeg's list of frames gives each one tick of the nominal rate). Two frames take in
+/// any one of these with a frame to spare; a clip cut short misses far more.
+const SHORT_BY_FRAMES: u64 = 2;
+
 /// Whether `path` names a clip: by its extension, or by the first bytes of a video container
 /// (MP4 and QuickTime, Matroska and WebM, AVI, MPEG transport and program streams).
 pub fn is_clip(path: &Path) -> bool {
@@ -232,13 +240,13 @@ pub fn correct(c: &Correction, input: &Path, output: &Path, reporter: &Reporter)
         ffmpeg.encoder(input, &probe, out_size, &c.clips.encoding, part.temp_path())?;
     let bar = reporter.frames(&input.display().to_string(), probe.frames);
     let mut moving = None;
-    let frames = Stages {
+    let stages = Stages {
         decoder: &mut decoder,
         encoder: &mut encoder,
         sizes: (size, out_size),
         bar,
     };
-    frames.run(|index, frame, out| {
+    let read = stages.run(|index, frame, out| {
         let maps = match (&fixed, &c.clips.path) {
             (Some(maps), _) => maps,
             (None, Some(path)) => {
@@ -251,11 +259,17 @@ pub fn correct(c: &Correction, input: &Path, output: &Path, reporter: &Reporter)
         c.pool
             .install(|| remap_frame(frame, maps, c.interpolation, fill, out))
     })?;
-    if let Some(said) = decoder.finish()? {
-        reporter.line(&format!(
-            "warning: {}: ffmpeg reported damaged data while decoding: {said}",
-            input.display()
-        ));
+    let said = decoder.finish()?;
+    let reached = decoder.reached()?;
+    // What ffmpeg said is the likeliest why, where the clip turns out not to be whole.
+    let with_said = |why: String| match &said {
+        Some(said) => anyhow!("{why}; ffmpeg said: {said}"),
+        None => anyhow!("{why}"),
+    };
+    if let Some(why) = frames_short(&probe, read, reached, said.is_some()) {
+        // The temporary output goes with `part`; nothing appears under the output's name.
+        encoder.kill();
+        return Err(with_said(why));
     }
     encoder.finish()?;
     let part = if ffmpeg.rotates_after_encoding(&probe) {
@@ -265,8 +279,65 @@ pub fn correct(c: &Correction, input: &Path, output: &Path, reporter: &Reporter)
     } else {
         part
     };
+    // The frames are all there: damage that ffmpeg hid in them is for the user to look at.
+    if let Some(said) = &said {
+        reporter.line(&format!(
+            "warning: {}: ffmpeg reported damaged data while decoding; its {read} frames came \
+             through and were corrected, but may show it: {said}",
+            input.display()
+        ));
+    }
     part.sync()?;
     commit(vec![part])
+}
+
+/// Why the `read` frames that ffmpeg decoded of a clip, the last of them ending at `reached`
+/// seconds, fall short of what the clip states (`probe`), if they do: the file is cut short, or
+/// damaged past what the decoder can get over. `damaged`: ffmpeg reported damaged data.
+///
+/// A clip that states its frame count (MP4, MOV, AVI) falls short when fewer frames come than
+/// it counts, and their times do not reach its stated length either; the count alone would
+/// refuse a whole clip whose edit list hides frames that it still counts (a clip trimmed
+/// without re-encoding, which keeps the frames from the key frame before the cut).
+///
+/// A clip that states only its length (Matroska and WebM that ffmpeg wrote) falls short when
+/// the frames' times do not reach that length and ffmpeg reported damage: its nominal frame
+/// rate cannot give a count (a variable-rate clip can have half the frames it says), and the
+/// last frame's own duration is not known, so a whole clip whose last frame lasts long (a
+/// screen recording's) would seem short; a cut one always makes ffmpeg say so ("File ended
+/// prematurely"). A clip that states neither (a live recording's WebM) is taken as it comes,
+/// unless no frame came at all.
+fn frames_short(probe: &Probe, read: u64, reached: Option<f64>, damaged: bool) -> Option<String> {
+    let reached = reached.unwrap_or(0.0);
+    let slack = SHORT_BY_FRAMES as f64 * probe.frame_time();
+    let end = probe.length.map(|length| probe.start + length);
+    let count_short = probe.frames.map(|stated| read + SHORT_BY_FRAMES < stated);
+    let time_short = end.map(|end| reached + slack < end);
+    // No frame at all is short of anything, stated or not.
+    let short = read == 0
+        || match (count_short, time_short) {
+            (Some(count), Some(time)) => count && time,
+            (Some(count), None) => count,
+            (None, Some(time)) => time && damaged,
+            (None, None) => false,
+        };
+    if !short {
+        return None;
+    }
+    let times = match end {
+        Some(end) => format!(", up to {reached:.2} s of the {end:.2} s it states"),
+        None => String::new(),
+    };
+    Some(match probe.frames {
+        Some(stated) => format!(
+            "its frames run out early: {read} read of the {stated} it states{times}; the file \
+             is cut short or damaged, so nothing was written"
+        ),
+        None => format!(
+            "its frames run out early: {read} read{times}; the file is cut short or damaged, \
+             so nothing was written"
+        ),
+    })
 }
 
 /// Decoding, correcting and encoding a clip's frames, overlapped: a reader thread takes frames
@@ -283,8 +354,8 @@ struct Stages<'a> {
 impl Stages<'_> {
     /// Runs `correct(index, frame, out)` on every frame, in order, on this thread; stops the
     /// decoder and the encoder if it fails or Ctrl-C comes. The decoder and the encoder are
-    /// still to be finished.
-    fn run(self, mut correct: impl FnMut(usize, &Frame, &mut Frame) -> Result<()>) -> Result<()> {
+    /// still to be finished. Gives how many frames came from the decoder (all corrected).
+    fn run(self, mut correct: impl FnMut(usize, &Frame, &mut Frame) -> Result<()>) -> Result<u64> {
         let Stages {
             decoder,
             encoder,
@@ -320,20 +391,22 @@ impl Stages<'_> {
                 }
                 Ok(())
             });
-            let mut correct_all = || -> Result<()> {
+            let mut correct_all = || -> Result<u64> {
+                let mut count = 0;
                 for (index, frame) in decoded_rx.iter().enumerate() {
                     if interrupt::interrupted() {
                         return Err(Interrupted.into());
                     }
                     let mut out = spare_rx.try_recv().unwrap_or_else(|_| Frame::new(out_size));
                     correct(index, &frame, &mut out)?;
+                    count += 1;
                     let _ = free_tx.send(frame);
                     if corrected_tx.send(out).is_err() {
                         // The writer stopped; its error says why.
                         break;
                     }
                 }
-                Ok(())
+                Ok(count)
             };
             let corrected = correct_all();
             if corrected.is_err() {
@@ -346,7 +419,7 @@ impl Stages<'_> {
             let read = reader.join().expect("the reader does not panic");
             (corrected, read, written)
         });
-        corrected?;
+        let count = corrected?;
         // An encoder or decoder that failed says why better than the broken pipe does.
         if written.is_err() {
             encoder.finish()?;
@@ -355,7 +428,8 @@ impl Stages<'_> {
         if read.is_err() {
             decoder.finish()?;
         }
-        read
+        read?;
+        Ok(count)
     }
 }
 
@@ -463,5 +537,73 @@ mod tests {
         // A photo's extension is not second-guessed, whatever the file holds.
         assert!(!is_clip(&write("odd.jpg", &[0x1A, 0x45, 0xDF, 0xA3])));
         assert!(!is_clip(&write("short", b"ftyp")));
+    }
+
+    /// A probe of a 10 frames-a-second clip that states `frames` and `length` (seconds).
+    fn stated(frames: Option<u64>, length: Option<f64>) -> Probe {
+        Probe {
+            rate: (10, 1),
+            frames,
+            length,
+            ..probe(None, 480, false)
+        }
+    }
+
+    #[test]
+    fn a_clip_whose_frames_run_out_early_is_short() {
+        // A faststart MP4 cut in half: 13 frames of 30, up to 1.3 s of 3 s.
+        let cut = stated(Some(30), Some(3.0));
+        assert_eq!(
+            frames_short(&cut, 13, Some(1.3), true).unwrap(),
+            "its frames run out early: 13 read of the 30 it states, up to 1.30 s of the 3.00 s \
+             it states; the file is cut short or damaged, so nothing was written"
+        );
+        // Whole, or a frame or two off for an edit list, a B-frame delay or rounding.
+        assert_eq!(frames_short(&cut, 30, Some(3.0), false), None);
+        assert_eq!(frames_short(&cut, 28, Some(2.8), false), None);
+        assert!(frames_short(&cut, 27, Some(2.7), false).is_some());
+        // Trimmed without re-encoding: 60 frames kept from the key frame before the cut, 44
+        // shown from 1.55 s on, which reach the edited length.
+        let trimmed = stated(Some(60), Some(4.45));
+        assert_eq!(frames_short(&trimmed, 44, Some(4.4), false), None);
+        // Every frame there, the last one shown for 5 s: not short.
+        let still_end = stated(Some(30), Some(8.0));
+        assert_eq!(frames_short(&still_end, 30, Some(3.0), false), None);
+        // A count alone.
+        assert!(frames_short(&stated(Some(30), None), 13, Some(1.3), false).is_some());
+        assert_eq!(
+            frames_short(&stated(Some(30), None), 29, Some(2.9), false),
+            None
+        );
+        // Nothing came: short of anything stated.
+        assert!(frames_short(&cut, 0, None, true).is_some());
+    }
+
+    #[test]
+    fn a_clip_that_states_only_its_length_is_short_where_ffmpeg_saw_damage() {
+        // Matroska cut in half: ffmpeg says the file ended prematurely.
+        let mkv = Probe {
+            start: 0.021,
+            ..stated(None, Some(3.0))
+        };
+        assert_eq!(
+            frames_short(&mkv, 13, Some(1.3), true).unwrap(),
+            "its frames run out early: 13 read, up to 1.30 s of the 3.02 s it states; the file is \
+             cut short or damaged, so nothing was written"
+        );
+        // Whole, within two frames of its end.
+        assert_eq!(frames_short(&mkv, 30, Some(2.9), true), None);
+        assert_eq!(frames_short(&mkv, 29, Some(2.83), true), None);
+        // A variable rate: 50 frames where the nominal rate would make 30.
+        assert_eq!(frames_short(&mkv, 50, Some(3.021), false), None);
+        // Short, but ffmpeg saw nothing wrong: a last frame that lasts long.
+        assert_eq!(frames_short(&mkv, 20, Some(2.0), false), None);
+        // Neither a count nor a length (a live recording's WebM), but for no frame at all.
+        assert_eq!(frames_short(&stated(None, None), 3, Some(0.3), true), None);
+        assert_eq!(
+            frames_short(&stated(None, None), 0, None, false).unwrap(),
+            "its frames run out early: 0 read; the file is cut short or damaged, so nothing was \
+             written"
+        );
     }
 }
