@@ -341,6 +341,22 @@ fn decodable_frames(path: &Path) -> usize {
         .unwrap()
 }
 
+/// Where the last packet of the clip's video stream ends in the file, bytes.
+fn video_bytes_end(path: &Path) -> usize {
+    let json = probe(path, "packet=stream_index,pos,size");
+    json["packets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["stream_index"] == 0)
+        .map(|p| {
+            let number = |key: &str| p[key].as_str().unwrap().parse::<usize>().unwrap();
+            number("pos") + number("size")
+        })
+        .max()
+        .unwrap()
+}
+
 #[test]
 fn a_clip_cut_short_fails_by_name_leaves_nothing_and_is_tried_again() {
     let Some(env) = clip() else { return };
@@ -467,6 +483,59 @@ fn a_clip_cut_short_fails_by_name_leaves_nothing_and_is_tried_again() {
     }
     assert_eq!(times(&env.path("out/e_trimmed.mp4"), "v").len(), 14);
     assert_eq!(times(&env.path("out/f_variable.mp4"), "v").len(), variable);
+}
+
+#[test]
+fn a_clip_whose_audio_is_cut_off_after_its_picture_fails_by_name() {
+    let Some(env) = clip() else { return };
+    std::fs::create_dir(env.path("shoot")).unwrap();
+    // The picture's 2 s, then 2 s more of sound alone, at the end of the file.
+    run(ffmpeg_in(&env)
+        .args(["-i", "clip.mp4", "-f", "lavfi", "-i"])
+        .arg("sine=frequency=440:sample_rate=48000:duration=4")
+        .args(["-map", "0:v", "-map", "1:a", "-c:v", "copy", "-c:a", "aac"])
+        .arg("shoot/a_long.mkv"));
+    let whole = std::fs::read(env.path("shoot/a_long.mkv")).unwrap();
+    // Cut in the sound after the last frame: the picture is whole.
+    let picture = video_bytes_end(&env.path("shoot/a_long.mkv"));
+    env.write("shoot/b_cut.mkv", &whole[..(picture + whole.len()) / 2]);
+    assert_eq!(decodable_frames(&env.path("shoot/b_cut.mkv")), 20);
+    let heard = |path: &Path| {
+        let json = probe(path, "stream=codec_type,duration:stream_tags=DURATION");
+        json["streams"][1]["duration"].as_str().map_or_else(
+            || {
+                let tag = json["streams"][1]["tags"]["DURATION"].as_str().unwrap();
+                tag.rsplit(':').next().unwrap().parse::<f64>().unwrap()
+            },
+            |d| d.parse().unwrap(),
+        )
+    };
+    let stated = heard(&env.path("shoot/b_cut.mkv"));
+    assert!((stated - 4.0).abs() < 0.05, "{stated}");
+    // What is left of the sound: its packets, 1024 samples each.
+    let left = times(&env.path("shoot/b_cut.mkv"), "a").len() as f64 * 1024.0 / 48000.0;
+    assert!(left < stated - 0.5, "{left} {stated}");
+    for attempt in ["first", "second"] {
+        let run = undistort(&env, &["shoot"], "out", &[]).failed();
+        let (_, message) = run
+            .stderr
+            .split_once("failed: shoot/b_cut.mkv: its audio runs out early: audio stream 1 has ")
+            .unwrap_or_else(|| panic!("{}", run.stderr));
+        let (came, rest) = message.split_once(" s of the ").unwrap();
+        let came: f64 = came.parse().unwrap();
+        assert!((came - left).abs() < 0.05, "{came} {left}");
+        assert!(
+            rest.starts_with(&format!(
+                "{stated:.2} s it states; the file is cut short or damaged, so nothing was \
+                 written; ffmpeg said: "
+            )),
+            "{rest}"
+        );
+        assert_eq!(env.list("out"), ["a_long.mp4"], "{attempt} run");
+        assert!(!has_partial(&env.path("out")));
+    }
+    // The whole clip keeps its 4 s of sound.
+    assert!((heard(&env.path("out/a_long.mp4")) - stated).abs() < 0.05);
 }
 
 #[test]

@@ -41,6 +41,10 @@ const QUEUED: usize = 2;
 /// any one of these with a frame to spare; a clip cut short misses far more.
 const SHORT_BY_FRAMES: u64 = 2;
 
+/// How much shorter a clip's audio may come out than the clip says it is, seconds: an audio
+/// frame (AAC's 1024 samples are 21-23 ms) and the encoder's priming and padding, twice over.
+const AUDIO_SHORT_BY: f64 = 0.1;
+
 /// Whether `path` names a clip: by its extension, or by the first bytes of a video container
 /// (MP4 and QuickTime, Matroska and WebM, AVI, MPEG transport and program streams).
 pub fn is_clip(path: &Path) -> bool {
@@ -279,6 +283,12 @@ pub fn correct(c: &Correction, input: &Path, output: &Path, reporter: &Reporter)
     } else {
         part
     };
+    let written = ffmpeg
+        .probe(part.temp_path())
+        .context("cannot read the corrected clip back")?;
+    if let Some(why) = audio_short(&probe, &written) {
+        return Err(with_said(why));
+    }
     // The frames are all there: damage that ffmpeg hid in them is for the user to look at.
     if let Some(said) = &said {
         reporter.line(&format!(
@@ -338,6 +348,30 @@ fn frames_short(probe: &Probe, read: u64, reached: Option<f64>, damaged: bool) -
              so nothing was written"
         ),
     })
+}
+
+/// Why the audio of the corrected clip (`written`, as ffprobe reads it) is shorter than the
+/// clip says its audio is (`probe`), if it is: the encoder copies the audio from the clip, so
+/// audio cut off there (with the video whole: a clip whose audio runs on after its picture)
+/// comes out short.
+fn audio_short(probe: &Probe, written: &Probe) -> Option<String> {
+    probe
+        .audio
+        .iter()
+        .zip(&written.audio)
+        .enumerate()
+        .find_map(|(index, (stated, came))| {
+            let stated = stated.length?;
+            let came = came.length.unwrap_or(0.0);
+            (came + AUDIO_SHORT_BY < stated).then(|| {
+                format!(
+                    "its audio runs out early: audio stream {} has {came:.2} s of the \
+                     {stated:.2} s it states; the file is cut short or damaged, so nothing was \
+                     written",
+                    index + 1
+                )
+            })
+        })
 }
 
 /// Decoding, correcting and encoding a clip's frames, overlapped: a reader thread takes frames
@@ -605,5 +639,34 @@ mod tests {
             "its frames run out early: 0 read; the file is cut short or damaged, so nothing was \
              written"
         );
+    }
+
+    #[test]
+    fn audio_cut_off_after_the_picture_is_short() {
+        let audio = |lengths: &[Option<f64>]| Probe {
+            audio: lengths
+                .iter()
+                .map(|&length| ffmpeg::Audio {
+                    codec: Some("aac".into()),
+                    length,
+                })
+                .collect(),
+            ..probe(None, 480, false)
+        };
+        let clip = audio(&[Some(4.021), Some(2.0)]);
+        assert_eq!(
+            audio_short(&clip, &audio(&[Some(4.0315), Some(1.41)])).unwrap(),
+            "its audio runs out early: audio stream 2 has 1.41 s of the 2.00 s it states; the \
+             file is cut short or damaged, so nothing was written"
+        );
+        // Whole: an audio frame shorter or longer is rounding and padding.
+        assert_eq!(audio_short(&clip, &audio(&[Some(4.0), Some(1.98)])), None);
+        // Audio shorter than the picture in the clip itself, as it says: whole.
+        assert_eq!(
+            audio_short(&audio(&[Some(1.5)]), &audio(&[Some(1.5)])),
+            None
+        );
+        // A stream that states no length is taken as it comes.
+        assert_eq!(audio_short(&audio(&[None]), &audio(&[Some(0.2)])), None);
     }
 }
