@@ -539,3 +539,35 @@ fn lookup_reads_standard_input_and_build_can_skip_screening() {
         "{pixel:?}"
     );
 }
+
+#[test]
+fn two_batches_into_one_folder_write_each_output_once_and_never_mix() {
+    // Neither has --overwrite: an output the other wrote after this one looked is kept.
+    let env = photos(24);
+    let spawn = |fill: &str| {
+        env.spawn(
+            ["undistort", "street.lut", "photos", "-o", "out", "-j", "1", "--fill", fill]
+                .into_iter()
+                .chain(VIEW),
+        )
+    };
+    let (red, blue) = (spawn("255,0,0"), spawn("0,0,255"));
+    let (red, blue) = (
+        red.wait_with_output().unwrap(),
+        blue.wait_with_output().unwrap(),
+    );
+    let corrected = |out: &std::process::Output| -> usize {
+        assert!(out.status.success());
+        let text = String::from_utf8_lossy(&out.stderr);
+        let n = text
+            .split("corrected ")
+            .nth(1)
+            .and_then(|t| t.split(' ').next())
+            .unwrap_or_else(|| panic!("no summary in {text}"));
+        n.parse().unwrap()
+    };
+    // Each photo was corrected by one run (and skipped by the other), not by both.
+    assert_eq!(corrected(&red) + corrected(&blue), 24);
+    assert_eq!(names(&env.path("out")).len(), 24);
+    assert!(!has_partial(&env.path("out")));
+}

@@ -127,9 +127,42 @@ impl std::fmt::Display for Interrupted {
 
 impl std::error::Error for Interrupted {}
 
-/// Renames written outputs into place, all of them or (after Ctrl-C) none. Should a rename
-/// fail, the outputs of the set renamed before it are removed again.
-pub fn commit(mut parts: Vec<Partial>) -> Result<()> {
+/// What a commit does where a file is already at an output's path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Existing {
+    /// Replace it: the output is written again on purpose.
+    Replace,
+    /// Keep it, and fail with [`AlreadyThere`]: another run wrote it after this one looked.
+    /// The rename never replaces (`renameat2` with `RENAME_NOREPLACE`, or a link and an
+    /// unlink where the file system lacks it), so two runs into one folder cannot mix.
+    Keep,
+}
+
+/// The error of a commit that kept a file another run had written at an output's path.
+#[derive(Debug)]
+pub struct AlreadyThere(pub PathBuf);
+
+impl std::fmt::Display for AlreadyThere {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} was written by another run meanwhile; it is kept",
+            self.0.display()
+        )
+    }
+}
+
+impl std::error::Error for AlreadyThere {}
+
+/// Renames written outputs into place, all of them or (after Ctrl-C) none, replacing files
+/// already there. Should a rename fail, the outputs of the set renamed before it are removed
+/// again.
+pub fn commit(parts: Vec<Partial>) -> Result<()> {
+    commit_as(parts, Existing::Replace)
+}
+
+/// [`commit`], doing with files already at the outputs' paths what `existing` says.
+pub fn commit_as(mut parts: Vec<Partial>, existing: Existing) -> Result<()> {
     let temps: Vec<PathBuf> = parts
         .iter()
         .filter_map(|p| p.file.as_ref().map(|f| f.path().to_path_buf()))
@@ -139,9 +172,17 @@ pub fn commit(mut parts: Vec<Partial>) -> Result<()> {
         let mut renamed: Vec<&Path> = Vec::new();
         for part in &mut parts {
             let file = part.file.take().expect("committed once");
-            if let Err(e) = file.persist(&part.path) {
+            let persisted = match existing {
+                Existing::Replace => file.persist(&part.path),
+                Existing::Keep => file.persist_noclobber(&part.path),
+            };
+            if let Err(e) = persisted {
                 for path in renamed {
                     let _ = std::fs::remove_file(path);
+                }
+                // The temporary file goes when the error does.
+                if e.error.kind() == std::io::ErrorKind::AlreadyExists {
+                    return Err(AlreadyThere(part.path.clone()).into());
                 }
                 return Err(cannot_write(&part.path, e.error));
             }
@@ -152,7 +193,8 @@ pub fn commit(mut parts: Vec<Partial>) -> Result<()> {
     .unwrap_or_else(|| Err(Interrupted.into()))
 }
 
-/// Writes a file whole or not at all; `write` gets the open temporary file.
+/// Writes a file whole or not at all, replacing one already there; `write` gets the open
+/// temporary file.
 pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<&mut std::fs::File>) -> Result<()>,
@@ -277,5 +319,23 @@ mod tests {
         // The names of older versions carry neither host nor process.
         assert_eq!(owner(".lut-partial-aB3xYz"), Some(Owner::Unknown));
         assert_eq!(owner("photo.png"), None);
+    }
+
+    #[test]
+    fn a_kept_output_is_never_replaced_by_a_later_commit() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("photo.png");
+        let mine = Partial::written(&path, |w| Ok(w.write_all(b"mine")?)).unwrap();
+        // Another run writes the output after this one planned to.
+        std::fs::write(&path, b"theirs").unwrap();
+        let e = commit_as(vec![mine], Existing::Keep).unwrap_err();
+        assert!(e.downcast_ref::<AlreadyThere>().is_some(), "{e:#}");
+        assert_eq!(std::fs::read(&path).unwrap(), b"theirs");
+        // Nothing of this run is left behind.
+        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(names.len(), 1);
+        let again = Partial::written(&path, |w| Ok(w.write_all(b"again")?)).unwrap();
+        commit_as(vec![again], Existing::Replace).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"again");
     }
 }

@@ -18,7 +18,7 @@ use crate::cli::{FormatArg, InterpArg, UndistortArgs};
 use crate::files::load_table;
 use crate::inputs::{self, Job, Shard};
 use crate::interrupt;
-use crate::outputs::{Interrupted, write_atomically};
+use crate::outputs::{AlreadyThere, Existing, Interrupted, Partial, commit_as};
 use crate::photo;
 use crate::progress::Reporter;
 use crate::video::{self, Clips};
@@ -38,6 +38,9 @@ struct Settings {
     format: FormatArg,
     quality: u8,
     max_pixels: u64,
+    /// What to do with an output another run writes after this one planned its own: keep it,
+    /// unless `--overwrite`.
+    existing: Existing,
     /// The `--jobs` threads that build maps and remap.
     pool: rayon::ThreadPool,
     /// `--gpu`: the device that builds the maps and remaps instead of the pool.
@@ -94,6 +97,11 @@ impl Settings {
             format: args.format,
             quality: args.quality.unwrap_or(DEFAULT_JPEG_QUALITY),
             max_pixels: (args.max_megapixels * 1e6) as u64,
+            existing: if args.overwrite {
+                Existing::Replace
+            } else {
+                Existing::Keep
+            },
             pool,
             gpu,
             clips,
@@ -403,6 +411,10 @@ fn process<'a>(
                 Outcome::Corrected
             }
             Err(e) if e.downcast_ref::<Interrupted>().is_some() => Outcome::NotDone,
+            Err(e) if e.downcast_ref::<AlreadyThere>().is_some() => {
+                reporter.detail(&format!("{input}: skipped, {e}"));
+                Outcome::Skipped
+            }
             Err(e) => {
                 let reason = format!("{e:#}");
                 reporter.failure(&format!("error: {input}: {reason}"));
@@ -525,9 +537,10 @@ fn correct_one<'a>(
             .with_context(|| format!("cannot create the folder {}", dir.display()))?;
     }
     // After Ctrl-C the temporary file is removed and the output never appears.
-    write_atomically(output, |w| {
+    let part = Partial::written(output, |w| {
         photo::encode(corrected, settings.format, settings.quality, w)
-    })
+    })?;
+    commit_as(vec![part], settings.existing)
 }
 
 /// Corrects a clip (see [`crate::video`]).
@@ -545,6 +558,7 @@ fn correct_clip(
             interpolation: settings.interpolation,
             fill: [r, g, b],
             max_pixels: settings.max_pixels,
+            existing: settings.existing,
             pool: &settings.pool,
             gpu: settings.gpu.as_ref(),
             clips: &settings.clips,

@@ -21,7 +21,7 @@ use std::sync::mpsc::{channel, sync_channel};
 use crate::cli::{CodecArg, UndistortArgs, ViewArgs};
 use crate::inputs::{CLIP_EXTENSIONS, PHOTO_EXTENSIONS};
 use crate::interrupt;
-use crate::outputs::{Interrupted, Partial, commit};
+use crate::outputs::{Existing, Interrupted, Partial, commit_as};
 use crate::progress::Reporter;
 use ffmpeg::{Encoding, Ffmpeg, Probe};
 use path::ViewPath;
@@ -171,6 +171,8 @@ pub struct Correction<'a> {
     /// The colour shown where the lens sees nothing, RGB.
     pub fill: [u8; 3],
     pub max_pixels: u64,
+    /// What to do with a file another run wrote at the output's path meanwhile.
+    pub existing: Existing,
     pub pool: &'a rayon::ThreadPool,
     pub gpu: Option<&'a GpuRemapper>,
     pub clips: &'a Clips,
@@ -298,7 +300,7 @@ pub fn correct(c: &Correction, input: &Path, output: &Path, reporter: &Reporter)
         ));
     }
     part.sync()?;
-    commit(vec![part])
+    commit_as(vec![part], c.existing)
 }
 
 /// Why the `read` frames that ffmpeg decoded of a clip, the last of them ending at `reached`
