@@ -459,6 +459,83 @@ fn photos_that_cannot_be_measured_say_why() {
     assert_contains(&run.stderr, "missing.jpg");
 }
 
+/// An ideal equidistant lens that sees `half_fov` degrees off its axis, its image circle
+/// `fill` of the frame's height across, centred in a square frame of `size` pixels.
+fn circle(size: u32, half_fov: f64, fill: f64) -> Box<dyn LensModel> {
+    let f = 0.5 * fill * f64::from(size) / half_fov.to_radians();
+    let c = f64::from(size - 1) / 2.0;
+    let lens = Box::new(Ideal::new(IdealProjection::Equidistant, f, Point2::new(c, c)).unwrap());
+    Box::new(Capped::new(lens, half_fov.to_radians()).unwrap())
+}
+
+#[test]
+fn crossings_outside_the_image_circle_are_not_counted_without_a_dot() {
+    // The image circle cuts the sheet: on its edge (the 70-degree ring's dots cut in half),
+    // just past a ring (the 70-degree ring 2 degrees outside it, where the paper's white
+    // reaches the black), inside the frame or filling its height. The photo is black past
+    // it: no crossing there is on the paper.
+    let env = TestEnv::new();
+    let target = Target::new(TargetOptions::default()).unwrap();
+    let real = Spoil {
+        blur_px: 0.8,
+        vignetting: 0.6,
+        gradient: 0.3,
+        noise: 0.01,
+        jpeg: Some(90),
+    };
+    let cases = [
+        ("edge.png", 900, circle(900, 70.0, 1.0), PLAIN, 6),
+        ("past.jpg", 900, circle(900, 68.0, 1.0), real, 6),
+        ("small.jpg", 1000, circle(1000, 70.0, 0.7), real, 6),
+        ("wide.png", 900, circle(900, 85.0, 0.95), PLAIN, 8),
+    ];
+    for (name, size, lens, spoil, rings) in &cases {
+        let photo = Rig::new(target.clone())
+            .render(lens.as_ref(), *size, *size, 2)
+            .unwrap();
+        env.write(name, spoiled(&photo, *spoil, 2).0);
+        let run = env.lut(["measure", name, "-o", "s.csv"]).ok();
+        assert_contains(
+            &run.stdout,
+            &format!(
+                "{name}: {} crossings and the end-cap dot labelled; 0 dots left out, 0 \
+                 crossings on the paper without a dot",
+                rings * 24
+            ),
+        );
+        let text = std::fs::read_to_string(env.path("s.csv")).unwrap();
+        assert_contains(
+            &text,
+            "0 dots left out; 0 crossings on the paper without a dot",
+        );
+    }
+
+    // Crossings whited out on the paper are counted, and only they.
+    let lens = circle(900, 70.0, 1.0);
+    let mut photo = Rig::new(target).render(lens.as_ref(), 900, 900, 2).unwrap();
+    let gone = [(30.0, 45.0), (50.0, 120.0), (60.0, 300.0)];
+    for &(phi, theta) in &gone {
+        let p = lens.project(Ray::from_degrees(phi, theta)).unwrap();
+        for y in (p.y - 12.0) as u32..=(p.y + 12.0) as u32 {
+            for x in (p.x - 12.0) as u32..=(p.x + 12.0) as u32 {
+                photo.put_pixel(x, y, Luma([1.0]));
+            }
+        }
+    }
+    env.write("gone.png", spoiled(&photo, PLAIN, 2).0);
+    let run = env.lut(["measure", "gone.png", "-o", "s.csv"]).ok();
+    assert_contains(
+        &run.stdout,
+        "gone.png: 141 crossings and the end-cap dot labelled; 0 dots left out, 3 crossings on \
+         the paper without a dot",
+    );
+    let text = std::fs::read_to_string(env.path("s.csv")).unwrap();
+    assert_contains(
+        &text,
+        "141 crossings and the end-cap dot; 0 dots left out; 3 crossings",
+    );
+}
+
 /// The rig's own error: the table built from a photo taken with the lens' projection centre
 /// 1 mm off the tube's axis, or 1 mm along it, against the true lens (README, "Measuring a
 /// lens"). Run with `cargo test --release -p lut-cli --test workspace measure_rig_offset --

@@ -47,8 +47,12 @@ const SKIRT_PX: usize = 2;
 /// The ink map and the dots of a photo.
 pub(crate) struct Dots {
     pub blobs: Vec<Blob>,
-    /// Where the photo shows paper (inside the lens' image circle), row-major.
+    /// Where the photo's local white is paper's (inside the lens' image circle and up to a
+    /// block or two past its edge, where the white of the paper nearby reaches), row-major.
     pub valid: Vec<bool>,
+    /// Where the photo shows the paper itself: [`Dots::valid`] less the black round the
+    /// picture that the local white reaches into (ink joined to a pixel outside it), row-major.
+    pub paper: Vec<bool>,
     pub width: usize,
     pub height: usize,
     /// The darkest ink (3 x 3 mean) of any spot on the paper, dot or not, touching neither the
@@ -65,6 +69,29 @@ impl Dots {
             && (x as usize) < self.width
             && (y as usize) < self.height
             && self.valid[y as usize * self.width + x as usize]
+    }
+
+    /// Whether a dot of `radius` pixels centred at `p` would lie whole on the paper, with the
+    /// two pixels round it that the search reaches (the 3 x 3 smoothing and the neighbours
+    /// [`components`] looks at): none of it on the frame's edge, outside the picture or in
+    /// the black round it, where no dot can be found.
+    pub fn on_paper(&self, p: (f64, f64), radius: f64) -> bool {
+        let reach = radius + 2.0;
+        let (x0, y0) = ((p.0 - reach).floor(), (p.1 - reach).floor());
+        let (x1, y1) = ((p.0 + reach).ceil(), (p.1 + reach).ceil());
+        if !(x0 >= 1.0
+            && y0 >= 1.0
+            && x1 + 1.0 < self.width as f64
+            && y1 + 1.0 < self.height as f64)
+        {
+            return false;
+        }
+        (y0 as usize..=y1 as usize).all(|y| {
+            (x0 as usize..=x1 as usize).all(|x| {
+                let d = (x as f64 - p.0).hypot(y as f64 - p.1);
+                d > reach || self.paper[y * self.width + x]
+            })
+        })
     }
 }
 
@@ -125,9 +152,11 @@ pub(crate) fn find(photo: &Photo) -> Result<Dots, MeasureFailure> {
     if let Some(&median) = masses.get(masses.len() / 2) {
         blobs.retain(|b| b.mass >= MIN_RELATIVE_MASS * median);
     }
+    let paper = paper(&mask, &valid, width, height);
     Ok(Dots {
         blobs,
         valid,
+        paper,
         width,
         height,
         darkest_ink,
@@ -177,6 +206,35 @@ fn local_white(values: &[f32], width: usize, height: usize, block: usize) -> Vec
         }
     }
     white
+}
+
+/// Where the photo shows paper: the valid pixels not joined (8-connected, through ink of
+/// `mask`) to an invalid one. The local white reaches a block or so past the picture's edge,
+/// and the black there reads as ink; so does a dot cut by the edge.
+fn paper(mask: &[bool], valid: &[bool], width: usize, height: usize) -> Vec<bool> {
+    let mut paper = valid.to_vec();
+    let neighbours = |i: usize| {
+        let (x, y) = (i % width, i / width);
+        (y.saturating_sub(1)..(y + 2).min(height))
+            .flat_map(move |ny| (x.saturating_sub(1)..(x + 2).min(width)).map(move |nx| (ny, nx)))
+            .map(move |(ny, nx)| ny * width + nx)
+    };
+    // The ink next to an invalid pixel, then the ink joined to it.
+    let mut stack: Vec<usize> = (0..mask.len())
+        .filter(|&i| valid[i] && mask[i] && neighbours(i).any(|j| !valid[j]))
+        .collect();
+    for &i in &stack {
+        paper[i] = false;
+    }
+    while let Some(i) = stack.pop() {
+        for j in neighbours(i) {
+            if paper[j] && mask[j] {
+                paper[j] = false;
+                stack.push(j);
+            }
+        }
+    }
+    paper
 }
 
 /// A 3 x 3 box filter (edges clamped), to keep single noisy pixels out of the mask.
@@ -324,4 +382,42 @@ fn blob(pixels: &[usize], ink: &[f32], mask: &[bool], width: usize, height: usiz
         radius_px: (n / std::f64::consts::PI).sqrt(),
         mass: sum,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A photo of paper inside a circle of `rim` pixels round (150, 150) in a 300 x 300
+    /// frame, black outside it, with a dot of radius 4 at `dot`.
+    fn photo(rim: f64, dot: (f64, f64)) -> Photo {
+        Photo::from_fn(300, 300, |x, y| {
+            let (x, y) = (f64::from(x), f64::from(y));
+            let paper = (x - 150.0).hypot(y - 150.0) < rim;
+            let ink = (x - dot.0).hypot(y - dot.1) < 4.0;
+            Luma([if paper && !ink { 0.9 } else { 0.0 }])
+        })
+    }
+
+    #[test]
+    fn the_paper_ends_at_the_picture_not_where_its_white_reaches() {
+        let dots = find(&photo(120.0, (150.0, 60.0))).unwrap();
+        assert_eq!(dots.blobs.len(), 1);
+        // The local white reaches past the rim, so the black there is valid but no paper.
+        let past = (150.0 + 125.0, 150.0);
+        assert!(dots.is_valid(past));
+        assert!(!dots.on_paper(past, 0.0));
+        assert!(dots.on_paper((150.0, 150.0), 4.0));
+        // A dot of radius 4 is on the paper 7 px inside the rim (its reach is 6 px), not 5.
+        assert!(dots.on_paper((150.0 + 113.0, 150.0), 4.0));
+        assert!(!dots.on_paper((150.0 + 115.0, 150.0), 4.0));
+        // Nor past the frame's edge.
+        let dots = find(&photo(400.0, (150.0, 60.0))).unwrap();
+        assert!(dots.on_paper((7.0, 150.0), 4.0));
+        assert!(!dots.on_paper((6.0, 150.0), 4.0));
+        // A dot the rim cuts joins the black: neither found nor on the paper.
+        let dots = find(&photo(120.0, (150.0 + 119.0, 150.0))).unwrap();
+        assert!(dots.blobs.is_empty());
+        assert!(!dots.on_paper((150.0 + 119.0, 150.0), 4.0));
+    }
 }

@@ -32,7 +32,8 @@ pub(crate) struct Grid {
     /// The direction dot's blob and whether it says the sheet's theta runs clockwise in the
     /// photo (seen mirrored, from its back).
     pub direction: Option<(usize, bool)>,
-    /// Crossings whose predicted place is on the paper in the photo but that got no dot.
+    /// Crossings whose dot would lie whole on the paper in the photo but that got none
+    /// ([`count_missing`]).
     pub missing: usize,
     /// The theta = 0 column's angle in the photo, counter-clockwise from +x, degrees.
     pub roll_deg: f64,
@@ -429,14 +430,25 @@ fn find_direction(
     }
 }
 
-/// Crossings still unlabelled whose predicted place (from labelled crossings, and from the
-/// places predicted before) is on the paper.
+/// Crossings still unlabelled whose dot, at its predicted place (from labelled crossings, and
+/// from the places predicted before) and of the size of its column's outermost labelled dot,
+/// would lie whole on the paper: not past the frame, outside the lens' image circle or in the
+/// black round it, where the photo shows no paper and no dot could have been found.
 fn count_missing(
     nodes: &[Vec<Option<usize>>],
     blobs: &[Blob],
     c: (f64, f64),
     dots: &Dots,
 ) -> usize {
+    let radius: Vec<f64> = (0..nodes[0].len())
+        .map(|column| {
+            nodes
+                .iter()
+                .rev()
+                .find_map(|row| row[column])
+                .map_or(0.0, |b| blobs[b].radius_px)
+        })
+        .collect();
     // Predicted places stand in for the dots not found, so that the inside of a patch with no
     // dot is reached and counted too.
     let mut at = places(nodes, blobs);
@@ -444,10 +456,10 @@ fn count_missing(
     loop {
         let before = missing;
         for ring in 0..at.len() {
-            for column in 0..at[0].len() {
+            for (column, &r) in radius.iter().enumerate() {
                 if at[ring][column].is_none()
                     && let Some((p, _)) = predict(&at, c, ring, column)
-                    && dots.is_valid(p)
+                    && dots.on_paper(p, r)
                 {
                     at[ring][column] = Some(p);
                     missing += 1;
@@ -499,6 +511,7 @@ mod tests {
         Dots {
             blobs,
             valid: vec![true; 1000 * 1000],
+            paper: vec![true; 1000 * 1000],
             width: 1000,
             height: 1000,
             darkest_ink: 1.0,
@@ -562,6 +575,33 @@ mod tests {
         let grid = label(&dots, RINGS, COLUMNS).unwrap();
         assert_eq!(grid.nodes[4][10], None);
         assert_eq!(check_labels(&dots, &grid), RINGS * COLUMNS - 1);
+    }
+
+    #[test]
+    fn crossings_off_the_paper_are_not_missing() {
+        // The last ring (phi 90, 471 px from the centre) has no dots: past the image circle
+        // (at phi 85, 445 px) the photo shows no paper, though its local white reaches there.
+        let last: Vec<(usize, usize)> = (0..COLUMNS).map(|k| (RINGS - 1, k)).collect();
+        let mut dots = sheet(&last, &[], 4.8);
+        let rim = 300.0 * 85f64.to_radians();
+        for (i, p) in dots.paper.iter_mut().enumerate() {
+            *p = ((i % 1000) as f64 - 500.0).hypot((i / 1000) as f64 - 500.0) < rim;
+        }
+        let grid = label(&dots, RINGS, COLUMNS).unwrap();
+        assert_eq!(check_labels(&dots, &grid), (RINGS - 1) * COLUMNS);
+        assert_eq!(grid.missing, 0);
+        // On the paper (the circle past them), the same empty ring is missing.
+        dots.paper.fill(true);
+        assert_eq!(label(&dots, RINGS, COLUMNS).unwrap().missing, COLUMNS);
+        // A dot cut by the rim could not be found: the ring 1 px inside it is not missing
+        // either, nor one at its own radius plus 2 px (the search's reach) less a pixel.
+        for inside in [1.0, 3.0 + 2.0 - 1.0] {
+            let rim = 300.0 * 90f64.to_radians() + inside;
+            for (i, p) in dots.paper.iter_mut().enumerate() {
+                *p = ((i % 1000) as f64 - 500.0).hypot((i / 1000) as f64 - 500.0) < rim;
+            }
+            assert_eq!(label(&dots, RINGS, COLUMNS).unwrap().missing, 0, "{inside}");
+        }
     }
 
     #[test]

@@ -52,7 +52,9 @@ pub struct Measurement {
     pub samples: Samples,
     /// Every dot found, labelled or not.
     pub dots: Vec<FoundDot>,
-    /// Crossings whose place in the photo shows paper but where no dot could be labelled.
+    /// Crossings whose dot would lie whole on the paper the photo shows (inside the lens'
+    /// image circle and the frame, clear of the black round the picture) but where no dot
+    /// could be labelled.
     pub missing: usize,
     /// The angle of the theta = 0 column in the photo, counter-clockwise from the photo's +x
     /// axis, degrees: the rig's roll, which becomes the table's (the theta = 0 column should be
