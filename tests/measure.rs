@@ -414,16 +414,15 @@ fn photos_that_cannot_be_measured_say_why() {
          rings of 24 dots",
     );
 
-    // A geometry of another ring step is measured, but the dots' size gives it away.
+    // A geometry of another ring step: the dots' size gives it away.
     let run = env
         .lut(["measure", "sharp.png", "--phi-step", "15", "-o", "s.csv"])
-        .ok();
+        .failed();
     assert_contains(
-        &run.stdout,
-        "warning: the first ring's dots look like phi 10.",
+        &run.stderr,
+        "sharp.png: the first ring lies where a 10.5-degree ring step would put it",
     );
-    assert_contains(&run.stdout, "not the 15 deg of --phi-step");
-    std::fs::remove_file(env.path("s.csv")).unwrap();
+    assert_contains(&run.stderr, "--phi-step 15 says 15");
 
     let report = Target::new(TargetOptions {
         layout: lut_core::target::Layout::Report,
@@ -457,6 +456,101 @@ fn photos_that_cannot_be_measured_say_why() {
     assert_contains(&run.stderr, "--plot o.jpg: the overlay is a PNG");
     let run = env.lut(["measure", "missing.jpg", "-o", "s.csv"]).failed();
     assert_contains(&run.stderr, "missing.jpg");
+}
+
+/// A photo of a sheet of 10-degree rings, as a real one (blurred, unevenly lit, noisy, JPEG),
+/// through the issue's equidistant 190-degree lens; and of one of 20-degree rings.
+fn ring_step_photos(env: &TestEnv) {
+    let real = Spoil {
+        blur_px: 0.8,
+        vignetting: 0.6,
+        gradient: 0.3,
+        noise: 0.01,
+        jpeg: Some(90),
+    };
+    let lens = equidistant(1000, 1000, 95.0);
+    for (name, step) in [("ten.jpg", 10.0), ("twenty.jpg", 20.0)] {
+        let target = Target::new(TargetOptions {
+            phi_step_deg: step,
+            ..TargetOptions::default()
+        })
+        .unwrap();
+        let photo = Rig::new(target)
+            .render(lens.as_ref(), 1000, 1000, 2)
+            .unwrap();
+        env.write(name, spoiled(&photo, real, 5).0);
+    }
+}
+
+#[test]
+fn a_ring_step_the_dots_contradict_is_refused_unless_trusted() {
+    let env = TestEnv::new();
+    ring_step_photos(&env);
+    // The 10-degree sheet read as a 20-degree one: every sample's phi would be twice the
+    // truth. Refused, with the estimate and the step to pass; nothing written.
+    let run = env
+        .lut(["measure", "ten.jpg", "--phi-step", "20", "-o", "s.csv"])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "error: ten.jpg: the first ring lies where a 11.4-degree ring step would put it (its \
+         distance from the cap dot over its dots' size); --phi-step 20 says 20: print and \
+         photograph the sheet made with the step you give, or pass the sheet's step (about 8.7 \
+         to 11.4 degrees by this estimate, e.g. --phi-step 10); --trust-phi-step measures with \
+         20 all the same",
+    );
+    assert!(!env.path("s.csv").exists());
+    // The step it suggests measures the photo without a word.
+    let run = env
+        .lut(["measure", "ten.jpg", "--phi-step", "10", "-o", "s.csv"])
+        .ok();
+    assert!(!run.stdout.contains("warning"), "{}", run.stdout);
+    let right = Samples::parse(&std::fs::read_to_string(env.path("s.csv")).unwrap()).unwrap();
+    // With --trust-phi-step the user's step is taken: the same dots, every phi doubled.
+    let run = env
+        .lut([
+            "measure",
+            "ten.jpg",
+            "--phi-step",
+            "20",
+            "--trust-phi-step",
+            "-o",
+            "t.csv",
+        ])
+        .ok();
+    assert_contains(
+        &run.stdout,
+        "warning: the first ring's dots look like phi 11.4 deg from their size, not the 20 deg \
+         of --phi-step; measured with 20 as --trust-phi-step says",
+    );
+    let trusted = Samples::parse(&std::fs::read_to_string(env.path("t.csv")).unwrap()).unwrap();
+    assert_eq!(trusted.len(), 1 + 4 * 24);
+    for s in trusted.as_slice() {
+        let twin = right
+            .as_slice()
+            .iter()
+            .find(|r| (r.pixel - s.pixel).norm() < 1e-9)
+            .expect("the same dot");
+        assert!((s.ray.phi_deg() - 2.0 * twin.ray.phi_deg()).abs() < 1e-9);
+    }
+
+    // The 20-degree sheet read as a 10-degree one: the estimate reads high, as blur makes it
+    // read, and the message says so.
+    let run = env
+        .lut(["measure", "twenty.jpg", "--phi-step", "10", "-o", "s.csv"])
+        .failed();
+    assert_contains(
+        &run.stderr,
+        "twenty.jpg: the first ring lies where a 23.0-degree ring step would put it",
+    );
+    assert_contains(
+        &run.stderr,
+        "(about 17.7 to 23.0 degrees by this estimate, e.g. --phi-step 20); a photo blurred \
+         over small dots reads high too: if the sheet was made with --phi-step 10, \
+         --trust-phi-step measures it",
+    );
+    env.lut(["measure", "twenty.jpg", "--phi-step", "20", "-o", "s.csv"])
+        .ok();
 }
 
 /// An ideal equidistant lens that sees `half_fov` degrees off its axis, its image circle

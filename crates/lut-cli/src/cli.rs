@@ -635,6 +635,11 @@ pub struct MeasureArgs {
     /// Refuse photos larger than this, megapixels.
     #[arg(long, value_name = "MPX", default_value_t = DEFAULT_MAX_MEGAPIXELS)]
     pub max_megapixels: f64,
+    /// Measure with --phi-step even where the first ring's dots say the sheet has another
+    /// ring step (their size over their distance from the cap dot, which a photo blurred over
+    /// small dots reads high); without it such a photo is refused.
+    #[arg(long)]
+    pub trust_phi_step: bool,
 }
 
 #[derive(Debug, Args)]

@@ -51,6 +51,11 @@ pub fn run(args: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
         .with_context(|| args.photo.display().to_string())?;
     let m = measure(&image.to_luma32f(), &target)
         .map_err(|e| anyhow!("{}: {e}", args.photo.display()))?;
+    let step = args.grid.phi_step;
+    let doubt = m.ring_step_doubt(step);
+    if doubt && !args.trust_phi_step {
+        bail!("{}: {}", args.photo.display(), ring_step_refusal(&m, step));
+    }
 
     let crossings = m.samples.len() - 1;
     let csv = format!(
@@ -77,12 +82,12 @@ pub fn run(args: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     }
     commit(parts)?;
     writeln!(out, "{}", summary(&m, &args.photo))?;
-    if m.ring_step_doubt(args.grid.phi_step) {
+    if doubt {
         writeln!(
             out,
             "warning: the first ring's dots look like phi {:.1} deg from their size, not the \
-             {} deg of --phi-step: does the geometry match the sheet photographed?",
-            m.first_ring_deg, args.grid.phi_step
+             {step} deg of --phi-step; measured with {step} as --trust-phi-step says",
+            m.first_ring_deg
         )?;
     }
     writeln!(out, "wrote {}", args.output.display())?;
@@ -90,6 +95,37 @@ pub fn run(args: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
         writeln!(out, "wrote {}", plot.display())?;
     }
     Ok(())
+}
+
+/// Why a photo whose first ring contradicts `--phi-step` (see
+/// [`Measurement::ring_step_doubt`]) is refused, and what to do.
+fn ring_step_refusal(m: &Measurement, step: f64) -> String {
+    let (lo, hi) = m.likely_ring_steps();
+    let blur = if m.first_ring_deg > step {
+        format!(
+            "; a photo blurred over small dots reads high too: if the sheet was made with \
+             --phi-step {step}, --trust-phi-step measures it"
+        )
+    } else {
+        format!("; --trust-phi-step measures with {step} all the same")
+    };
+    format!(
+        "the first ring lies where a {:.1}-degree ring step would put it (its distance from \
+         the cap dot over its dots' size); --phi-step {step} says {step}: print and photograph \
+         the sheet made with the step you give, or pass the sheet's step (about {lo:.1} to \
+         {hi:.1} degrees by this estimate, e.g. --phi-step {}){blur}",
+        m.first_ring_deg,
+        degrees(m.suggested_ring_step()),
+    )
+}
+
+/// A step in degrees as a flag takes it: whole degrees without a fraction.
+fn degrees(step: f64) -> String {
+    if step.fract() == 0.0 {
+        format!("{step:.0}")
+    } else {
+        format!("{step:.1}")
+    }
 }
 
 /// What was measured, in a few lines.

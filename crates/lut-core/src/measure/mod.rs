@@ -64,20 +64,56 @@ pub struct Measurement {
     /// clockwise in the photo); `None` if the direction dot was not found. The samples' theta
     /// is the camera's either way: it grows counter-clockwise in the photo.
     pub mirrored: Option<bool>,
-    /// The first ring's phi as its dots' size says, degrees: a check of the geometry given
-    /// (rendered photos read 4-28 % above the truth, more the more the photo is blurred), not a
-    /// measurement. See [`Measurement::ring_step_doubt`].
+    /// The first ring's phi as its dots' size says, degrees: a check of the geometry given, not
+    /// a measurement. Rendered photos of the right geometry read 1.01 to 1.04 times the truth
+    /// sharp, 1.07 to 1.14 times it spoiled as a real photo (blur 0.8 px, noise, JPEG) and up
+    /// to 1.28 times it blurred by 2 px with dots of 6 px radius; a blur of 2 px over dots of
+    /// 3.6 px radius reads 1.53 to 1.60 times it. See [`Measurement::ring_step_doubt`].
     pub first_ring_deg: f64,
 }
 
+/// The window of [`Measurement::first_ring_deg`] over the ring step given outside which the
+/// step is doubted: a sheet of twice the step, 1.5 times it or half of it reads outside it
+/// (two thirds of it unless the photo is blurred), as does a photo blurred over dots of a few
+/// pixels.
+pub const RING_STEP_WINDOW: (f64, f64) = (0.88, 1.45);
+
+/// How far above the sheet's ring step [`Measurement::first_ring_deg`] reads on the photos it
+/// is likely to come from (sharp to blurred by 2 px), as ratios: the steps suggested when the
+/// one given is doubted.
+const FIRST_RING_READS: (f64, f64) = (1.0, 1.3);
+
 impl Measurement {
     /// Whether the first ring's dots look too small or too large for `phi_step_deg`: the
-    /// estimate [`Measurement::first_ring_deg`] outside 0.88 to 1.45 times it, which no
-    /// rendered photo of the right geometry gave and a sheet of 1.5 times the step, or two
-    /// thirds of it, does.
+    /// estimate [`Measurement::first_ring_deg`] outside [`RING_STEP_WINDOW`] times it.
     pub fn ring_step_doubt(&self, phi_step_deg: f64) -> bool {
         let ratio = self.first_ring_deg / phi_step_deg;
-        !(0.88..=1.45).contains(&ratio)
+        !(RING_STEP_WINDOW.0..=RING_STEP_WINDOW.1).contains(&ratio)
+    }
+
+    /// The ring steps the sheet is likely to have by [`Measurement::first_ring_deg`], degrees:
+    /// those it reads 1 to 1.3 times (sharp to blurred photos), lowest first.
+    pub fn likely_ring_steps(&self) -> (f64, f64) {
+        (
+            self.first_ring_deg / FIRST_RING_READS.1,
+            self.first_ring_deg / FIRST_RING_READS.0,
+        )
+    }
+
+    /// A round ring step within [`Measurement::likely_ring_steps`] to suggest, degrees: the
+    /// multiple of 5 degrees nearest to where a photo spoiled as a real one reads (1.1 times
+    /// the step), else the whole degree nearest to it, else that step itself.
+    pub fn suggested_ring_step(&self) -> f64 {
+        let (lo, hi) = self.likely_ring_steps();
+        let typical = self.first_ring_deg / 1.1;
+        let round = |unit: f64| {
+            let k = (typical / unit).round() * unit;
+            [k - unit, k, k + unit]
+                .into_iter()
+                .filter(|&s| s > 0.0 && (lo..=hi).contains(&s))
+                .min_by(|a, b| (a - typical).abs().total_cmp(&(b - typical).abs()))
+        };
+        round(5.0).or_else(|| round(1.0)).unwrap_or(typical)
     }
 
     /// The dots not labelled as the cap, a crossing or the direction dot.
@@ -172,4 +208,50 @@ fn first_ring_deg(blobs: &[dots::Blob], grid: &label::Grid) -> f64 {
 
 fn point(p: (f64, f64)) -> Point2<f64> {
     Point2::new(p.0, p.1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A measurement whose first ring's dots read `first_ring_deg`.
+    fn reading(first_ring_deg: f64) -> Measurement {
+        let sample = |phi: f64, theta: f64, x: f64, y: f64| Sample {
+            ray: Ray::from_degrees(phi, theta),
+            pixel: Point2::new(x, y),
+            line: None,
+        };
+        let rows = vec![
+            sample(0.0, 0.0, 500.0, 500.0),
+            sample(10.0, 0.0, 550.0, 500.0),
+            sample(10.0, 90.0, 500.0, 450.0),
+        ];
+        Measurement {
+            samples: Samples::new(rows, None).unwrap(),
+            dots: Vec::new(),
+            missing: 0,
+            roll_deg: 0.0,
+            mirrored: None,
+            first_ring_deg,
+        }
+    }
+
+    #[test]
+    fn a_doubted_ring_step_comes_with_the_steps_the_dots_suggest() {
+        // A 10-degree sheet spoiled as a real photo reads 11.4 (tests/measure.rs).
+        let m = reading(11.4);
+        assert!(m.ring_step_doubt(20.0) && m.ring_step_doubt(15.0) && m.ring_step_doubt(7.5));
+        assert!(!m.ring_step_doubt(10.0) && !m.ring_step_doubt(12.5));
+        let (lo, hi) = m.likely_ring_steps();
+        assert!(
+            (lo - 8.769).abs() < 1e-3 && (hi - 11.4).abs() < 1e-12,
+            "{lo} {hi}"
+        );
+        assert_eq!(m.suggested_ring_step(), 10.0);
+        // Multiples of 5 first, nearest a real photo's 1.1 times the step; else whole degrees.
+        assert_eq!(reading(23.0).suggested_ring_step(), 20.0);
+        assert_eq!(reading(10.4).suggested_ring_step(), 10.0);
+        assert_eq!(reading(8.3).suggested_ring_step(), 8.0);
+        assert_eq!(reading(3.4).suggested_ring_step(), 3.0);
+    }
 }
