@@ -630,6 +630,49 @@ fn crossings_outside_the_image_circle_are_not_counted_without_a_dot() {
     );
 }
 
+#[test]
+fn the_samples_and_the_overlay_need_two_files() {
+    let env = TestEnv::new();
+    let target = Target::new(TargetOptions::default()).unwrap();
+    let photo = Rig::new(target)
+        .render(equidistant(600, 600, 95.0).as_ref(), 600, 600, 1)
+        .unwrap();
+    env.write("p.png", spoiled(&photo, PLAIN, 1).0);
+    std::fs::create_dir(env.path("real")).unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(env.path("real"), env.path("link")).unwrap();
+    let mut pairs = vec![
+        ("x.png", "x.png"),
+        ("x.png", "./x.png"),
+        ("x.png", "real/../x.png"),
+    ];
+    if cfg!(unix) {
+        pairs.push(("real/x.png", "link/x.png"));
+    }
+    for (output, plot) in pairs {
+        let run = env
+            .lut(["measure", "p.png", "-o", output, "--plot", plot])
+            .failed();
+        assert_contains(
+            &run.stderr,
+            &format!(
+                "--plot {plot} and -o {output} name the same file: the overlay and the samples \
+                 need a name each"
+            ),
+        );
+        assert!(!env.path(output).exists() && !env.path(plot).exists());
+    }
+    // Once the file exists too (check_output's comparison of existing files).
+    env.write("y.png", "old");
+    let run = env
+        .lut(["measure", "p.png", "-o", "y.png", "--plot", "./y.png"])
+        .failed();
+    assert_contains(&run.stderr, "y.png");
+    assert_eq!(std::fs::read_to_string(env.path("y.png")).unwrap(), "old");
+    env.lut(["measure", "p.png", "-o", "x.png", "--plot", "y.png"])
+        .ok();
+}
+
 /// The rig's own error: the table built from a photo taken with the lens' projection centre
 /// 1 mm off the tube's axis, or 1 mm along it, against the true lens (README, "Measuring a
 /// lens"). Run with `cargo test --release -p lut-cli --test workspace measure_rig_offset --
