@@ -7,13 +7,13 @@ use lut_core::measure::{DotLabel, Measurement, measure};
 use lut_core::target::{Target, TargetOptions};
 use plotters::prelude::*;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::cli::MeasureArgs;
 use crate::commands::plot::{font, register_font};
 use crate::commands::target::flagged;
 use crate::files::check_output;
-use crate::outputs::{Partial, commit};
+use crate::outputs::{Partial, commit, parent_dir};
 use crate::photo;
 
 /// The labelled dots' colour in the overlay.
@@ -43,11 +43,24 @@ pub fn run(args: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
             );
         }
         check_output(plot, &[&args.photo, &args.output])?;
+        if same_file(plot, &args.output) {
+            bail!(
+                "--plot {} and -o {} name the same file: the overlay and the samples need a \
+                 name each",
+                plot.display(),
+                args.output.display()
+            );
+        }
     }
     let image = photo::read(&args.photo, (args.max_megapixels * 1e6) as u64)
         .with_context(|| args.photo.display().to_string())?;
     let m = measure(&image.to_luma32f(), &target)
         .map_err(|e| anyhow!("{}: {e}", args.photo.display()))?;
+    let step = args.grid.phi_step;
+    let doubt = m.ring_step_doubt(step);
+    if doubt && !args.trust_phi_step {
+        bail!("{}: {}", args.photo.display(), ring_step_refusal(&m, step));
+    }
 
     let crossings = m.samples.len() - 1;
     let csv = format!(
@@ -74,12 +87,12 @@ pub fn run(args: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     }
     commit(parts)?;
     writeln!(out, "{}", summary(&m, &args.photo))?;
-    if m.ring_step_doubt(args.grid.phi_step) {
+    if doubt {
         writeln!(
             out,
             "warning: the first ring's dots look like phi {:.1} deg from their size, not the \
-             {} deg of --phi-step: does the geometry match the sheet photographed?",
-            m.first_ring_deg, args.grid.phi_step
+             {step} deg of --phi-step; measured with {step} as --trust-phi-step says",
+            m.first_ring_deg
         )?;
     }
     writeln!(out, "wrote {}", args.output.display())?;
@@ -87,6 +100,50 @@ pub fn run(args: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
         writeln!(out, "wrote {}", plot.display())?;
     }
     Ok(())
+}
+
+/// Why a photo whose first ring contradicts `--phi-step` (see
+/// [`Measurement::ring_step_doubt`]) is refused, and what to do.
+fn ring_step_refusal(m: &Measurement, step: f64) -> String {
+    let (lo, hi) = m.likely_ring_steps();
+    let blur = if m.first_ring_deg > step {
+        format!(
+            "; a photo blurred over small dots reads high too: if the sheet was made with \
+             --phi-step {step}, --trust-phi-step measures it"
+        )
+    } else {
+        format!("; --trust-phi-step measures with {step} all the same")
+    };
+    format!(
+        "the first ring lies where a {:.1}-degree ring step would put it (its distance from \
+         the cap dot over its dots' size); --phi-step {step} says {step}: print and photograph \
+         the sheet made with the step you give, or pass the sheet's step (about {lo:.1} to \
+         {hi:.1} degrees by this estimate, e.g. --phi-step {}){blur}",
+        m.first_ring_deg,
+        degrees(m.suggested_ring_step()),
+    )
+}
+
+/// A step in degrees as a flag takes it: whole degrees without a fraction.
+fn degrees(step: f64) -> String {
+    if step.fract() == 0.0 {
+        format!("{step:.0}")
+    } else {
+        format!("{step:.1}")
+    }
+}
+
+/// Whether writing `a` and `b` would write one file: the same name in the same folder (the
+/// folders resolved through `.`, `..` and symbolic links, so that `x.png` and `./x.png` are
+/// one), or two names of one existing file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    let entry = |p: &Path| {
+        let dir = std::fs::canonicalize(parent_dir(p)).ok()?;
+        Some(dir.join(p.file_name()?))
+    };
+    let resolved = |p: &Path| std::fs::canonicalize(p).ok();
+    let same = |x: Option<PathBuf>, y: Option<PathBuf>| x.zip(y).is_some_and(|(x, y)| x == y);
+    same(entry(a), entry(b)) || same(resolved(a), resolved(b))
 }
 
 /// What was measured, in a few lines.
