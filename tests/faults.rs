@@ -228,7 +228,8 @@ fn an_interrupted_export_leaves_no_part_of_its_set() {
         "maps/m",
     ];
     std::fs::create_dir(env.path("maps")).unwrap();
-    for (name, code) in [("INT", 130), ("TERM", 143)] {
+    // SIGHUP is a closed terminal or SSH connection.
+    for (name, code) in [("INT", 130), ("TERM", 143), ("HUP", 129)] {
         let child = env.spawn(args);
         // Once the first file is being written, stop it.
         wait_until("no file was being written", || {
@@ -244,7 +245,7 @@ fn an_interrupted_export_leaves_no_part_of_its_set() {
 }
 
 #[test]
-fn an_interrupted_build_writes_nothing() {
+fn an_interrupted_build_writes_nothing_and_stops_at_once() {
     let env = photos(0);
     // 63,561 samples: screening them takes seconds.
     env.lut([
@@ -261,63 +262,86 @@ fn an_interrupted_build_writes_nothing() {
         "many.csv",
     ])
     .ok();
-    let child = env.spawn(["build", "many.csv", "-o", "many.lut"]);
-    std::thread::sleep(Duration::from_millis(300));
-    let asked = Instant::now();
-    signal(&child, "INT");
-    let output = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(130), "{stderr}");
-    // It stops at once, not after the screening.
-    assert!(
-        asked.elapsed() < Duration::from_millis(500),
-        "{:?}",
-        asked.elapsed()
-    );
-    assert!(!env.path("many.lut").exists());
+    std::fs::write(env.path("rays.csv"), "phi_deg,theta_deg\n10,20\n").unwrap();
+    // The commands that build a table from samples on the fly stop as promptly (they waited
+    // for the build: the signal's message waited for stderr, which they held).
+    let commands: [&[&str]; 3] = [
+        &["build", "many.csv", "-o", "many.lut"],
+        &["lookup", "many.csv", "rays.csv"],
+        &[
+            "undistort",
+            "many.csv",
+            "photos",
+            "-o",
+            "out",
+            "--fov",
+            "90",
+            "--radius",
+            "200",
+        ],
+    ];
+    for args in commands {
+        let child = env.spawn(args.iter().copied());
+        std::thread::sleep(Duration::from_millis(300));
+        let asked = Instant::now();
+        signal(&child, "INT");
+        let output = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(130), "{args:?}: {stderr}");
+        // It stops at once, not after the screening.
+        assert!(
+            asked.elapsed() < Duration::from_millis(500),
+            "{args:?}: {:?}",
+            asked.elapsed()
+        );
+    }
+    assert!(!env.path("many.lut").exists() && !env.path("out").exists());
     assert!(!has_partial(env.dir.path()));
 }
 
 #[test]
-fn sigterm_stops_a_batch_with_143_and_a_slow_photo_is_not_waited_for() {
+fn sigterm_and_sighup_stop_a_batch_and_a_slow_photo_is_not_waited_for() {
     let env = photos(3);
-    let child = env.spawn([
-        "undistort",
-        "street.lut",
-        "photos",
-        "-o",
-        "out",
-        "--jobs",
-        "1",
-        "--fov",
-        "120",
-        "--radius",
-        "2500",
-        "--size",
-        "5000x5000",
-        "--interp",
-        "bicubic",
-    ]);
-    // Stop it while the first, slow photo is being written.
-    wait_until("no output was being written", || {
-        has_partial(&env.path("out"))
-    });
-    let asked = Instant::now();
-    signal(&child, "TERM");
-    let output = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(143), "{stderr}");
-    assert_contains(&stderr, "interrupted");
-    assert!(
-        asked.elapsed() < Duration::from_secs(10),
-        "it took {:?} to stop",
-        asked.elapsed()
-    );
-    assert!(
-        !has_partial(&env.path("out")),
-        "{:?}",
-        names(&env.path("out"))
-    );
+    // SIGHUP (the SSH connection closed) is handled as SIGTERM: a summary, no temporary file.
+    for (name, code) in [("TERM", 143), ("HUP", 129)] {
+        let child = env.spawn([
+            "undistort",
+            "street.lut",
+            "photos",
+            "-o",
+            "out",
+            "--jobs",
+            "1",
+            "--fov",
+            "120",
+            "--radius",
+            "2500",
+            "--size",
+            "5000x5000",
+            "--interp",
+            "bicubic",
+        ]);
+        // Stop it while the first, slow photo is being written.
+        wait_until("no output was being written", || {
+            has_partial(&env.path("out"))
+        });
+        let asked = Instant::now();
+        signal(&child, name);
+        let output = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(code), "{stderr}");
+        assert_contains(&stderr, "interrupted");
+        assert!(
+            asked.elapsed() < Duration::from_secs(10),
+            "it took {:?} to stop",
+            asked.elapsed()
+        );
+        assert!(
+            !has_partial(&env.path("out")),
+            "{:?}",
+            names(&env.path("out"))
+        );
+    }
 }
 
 #[test]
@@ -546,9 +570,19 @@ fn two_batches_into_one_folder_write_each_output_once_and_never_mix() {
     let env = photos(24);
     let spawn = |fill: &str| {
         env.spawn(
-            ["undistort", "street.lut", "photos", "-o", "out", "-j", "1", "--fill", fill]
-                .into_iter()
-                .chain(VIEW),
+            [
+                "undistort",
+                "street.lut",
+                "photos",
+                "-o",
+                "out",
+                "-j",
+                "1",
+                "--fill",
+                fill,
+            ]
+            .into_iter()
+            .chain(VIEW),
         )
     };
     let (red, blue) = (spawn("255,0,0"), spawn("0,0,255"));

@@ -656,8 +656,8 @@ fn the_samples_and_the_overlay_need_two_files() {
         assert_contains(
             &run.stderr,
             &format!(
-                "--plot {plot} and -o {output} name the same file: the overlay and the samples \
-                 need a name each"
+                "-o {output} and --plot {plot} name the same file: each output needs a name of \
+                 its own"
             ),
         );
         assert!(!env.path(output).exists() && !env.path(plot).exists());

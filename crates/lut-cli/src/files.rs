@@ -4,7 +4,7 @@
 use anyhow::{Context, Result, anyhow, bail};
 use lut_core::{Samples, Smoothing, Table, TableOptions};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::cli::{SmoothingArgs, TableArgs};
 
@@ -195,6 +195,37 @@ pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Refuses outputs of one command (each with the flag that names it) that would be one file,
+/// before any is written: otherwise the last one written replaces the others.
+pub fn distinct_outputs(outputs: &[(&str, &Path)]) -> Result<()> {
+    for (i, (flag, path)) in outputs.iter().enumerate() {
+        for (other_flag, other) in &outputs[..i] {
+            if same_file(path, other) {
+                bail!(
+                    "{other_flag} {} and {flag} {} name the same file: each output needs a \
+                     name of its own",
+                    other.display(),
+                    path.display()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether writing `a` and `b` would write one file: the same name in the same folder (the
+/// folders resolved through `.`, `..` and symbolic links, so that `x.png` and `./x.png` are
+/// one), or two names of one existing file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    let entry = |p: &Path| {
+        let dir = std::fs::canonicalize(crate::outputs::parent_dir(p)).ok()?;
+        Some(dir.join(p.file_name()?))
+    };
+    let resolved = |p: &Path| std::fs::canonicalize(p).ok();
+    let same = |x: Option<PathBuf>, y: Option<PathBuf>| x.zip(y).is_some_and(|(x, y)| x == y);
+    same(entry(a), entry(b)) || same(resolved(a), resolved(b))
 }
 
 /// Parses `WIDTHxHEIGHT` for the flag `flag`: whole pixels, neither side 0, and at most

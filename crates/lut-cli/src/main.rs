@@ -18,21 +18,12 @@ mod view_args;
 use clap::Parser;
 use std::io::Write;
 use std::process::ExitCode;
-use std::time::Duration;
 
 use cli::{Cli, Command};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    interrupt::Interrupts {
-        // A batch stops between steps by itself and reports what it did; anything else stops
-        // at once.
-        grace: match cli.command {
-            Command::Undistort(_) => BATCH_GRACE,
-            _ => Duration::ZERO,
-        },
-    }
-    .install();
+    interrupt::install();
     let mut out = Stdout(std::io::stdout().lock());
     let out = &mut out;
     let result = match &cli.command {
@@ -55,11 +46,13 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(err) if is_broken_pipe(&err) => ExitCode::SUCCESS,
         Err(err) => {
-            // The one place the CLI reports an error.
-            #[allow(clippy::print_stderr)]
-            {
-                eprintln!("error: {}", short_numbers(&format!("{err:#}")));
-            }
+            // The one place the CLI reports an error (ignoring a failure to: stderr may be a
+            // closed terminal).
+            let _ = writeln!(
+                std::io::stderr(),
+                "error: {}",
+                short_numbers(&format!("{err:#}"))
+            );
             ExitCode::FAILURE
         }
     }
@@ -69,10 +62,6 @@ fn main() -> ExitCode {
 fn success((): ()) -> ExitCode {
     ExitCode::SUCCESS
 }
-
-/// How long a batch has after Ctrl-C (or SIGTERM) to finish its steps in progress and report;
-/// a photo still in progress then is abandoned, unwritten.
-const BATCH_GRACE: Duration = Duration::from_secs(1);
 
 /// Standard output whose errors say that it was standard output that failed ("No space left on
 /// device" alone does not say which file).

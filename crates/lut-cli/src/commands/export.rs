@@ -36,7 +36,14 @@ pub fn run(args: &ExportArgs, out: &mut dyn Write) -> Result<()> {
             ExportFormat::Stmap,
         ]
     } else {
-        args.to.clone()
+        // `--to opencv --to opencv` writes the pair once.
+        let mut formats = Vec::new();
+        for format in &args.to {
+            if !formats.contains(format) {
+                formats.push(*format);
+            }
+        }
+        formats
     };
     let files: Vec<(ExportFormat, Vec<PathBuf>)> = formats
         .iter()

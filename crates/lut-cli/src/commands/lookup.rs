@@ -10,7 +10,8 @@ use crate::files::{load_table, read_text};
 pub fn run(args: &LookupArgs, out: &mut dyn Write) -> Result<()> {
     let (table_path, rays_path) = (args.table.as_path(), args.rays.as_path());
     let args = &args.table_args;
-    let table = load_table(table_path, args, &mut std::io::stderr().lock())?;
+    // Not locked: the signal handler writes to stderr while the table is built.
+    let table = load_table(table_path, args, &mut std::io::stderr())?;
     // `-` is standard input, as for `--files-from`.
     let (text, name) = if rays_path == Path::new("-") {
         let mut text = String::new();

@@ -7,13 +7,13 @@ use lut_core::measure::{DotLabel, Measurement, measure};
 use lut_core::target::{Target, TargetOptions};
 use plotters::prelude::*;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use crate::cli::MeasureArgs;
 use crate::commands::plot::{font, register_font};
 use crate::commands::target::flagged;
-use crate::files::check_output;
-use crate::outputs::{Partial, commit, parent_dir};
+use crate::files::{check_output, distinct_outputs};
+use crate::outputs::{Partial, commit};
 use crate::photo;
 
 /// The labelled dots' colour in the overlay.
@@ -43,14 +43,7 @@ pub fn run(args: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
             );
         }
         check_output(plot, &[&args.photo, &args.output])?;
-        if same_file(plot, &args.output) {
-            bail!(
-                "--plot {} and -o {} name the same file: the overlay and the samples need a \
-                 name each",
-                plot.display(),
-                args.output.display()
-            );
-        }
+        distinct_outputs(&[("-o", &args.output), ("--plot", plot)])?;
     }
     let image = photo::read(&args.photo, (args.max_megapixels * 1e6) as u64)
         .with_context(|| args.photo.display().to_string())?;
@@ -131,19 +124,6 @@ fn degrees(step: f64) -> String {
     } else {
         format!("{step:.1}")
     }
-}
-
-/// Whether writing `a` and `b` would write one file: the same name in the same folder (the
-/// folders resolved through `.`, `..` and symbolic links, so that `x.png` and `./x.png` are
-/// one), or two names of one existing file.
-fn same_file(a: &Path, b: &Path) -> bool {
-    let entry = |p: &Path| {
-        let dir = std::fs::canonicalize(parent_dir(p)).ok()?;
-        Some(dir.join(p.file_name()?))
-    };
-    let resolved = |p: &Path| std::fs::canonicalize(p).ok();
-    let same = |x: Option<PathBuf>, y: Option<PathBuf>| x.zip(y).is_some_and(|(x, y)| x == y);
-    same(entry(a), entry(b)) || same(resolved(a), resolved(b))
 }
 
 /// What was measured, in a few lines.

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use crate::cli::{FormatArg, InterpArg, UndistortArgs};
 use crate::files::load_table;
@@ -205,7 +205,8 @@ impl<'a> Maps<'a> {
 
 pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     let start = Instant::now();
-    let mut notes = std::io::stderr().lock();
+    // Not locked: the signal handler writes to stderr while the table is built.
+    let mut notes = std::io::stderr();
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     check_flags(args)?;
     let settings = Settings::new(args, &mut notes)?;
@@ -244,11 +245,17 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     for (input, reason) in &expanded.problems {
         reporter.failure(&format!("error: {input}: {reason}"));
     }
+    // From here a signal lets the batch stop between steps and report.
+    interrupt::allow_grace(BATCH_GRACE);
     let outcomes = correct_all(&settings, &work, &reporter);
     interrupt::finishing();
     reporter.finish();
     summarise(&work, &outcomes, &expanded.problems, noun, start)
 }
+
+/// How long a batch has after Ctrl-C (or SIGTERM, SIGHUP) to finish its steps in progress and
+/// report; a photo still in progress then is abandoned, unwritten.
+const BATCH_GRACE: Duration = Duration::from_secs(1);
 
 /// Refuses flags that contradict each other or cannot be right.
 fn check_flags(args: &UndistortArgs) -> Result<()> {
