@@ -210,7 +210,6 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     check_flags(args)?;
     let settings = Settings::new(args, &mut notes)?;
-    drop(notes);
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("cannot create the output folder {}", args.output.display()))?;
     let expanded = inputs::expand(&inputs::Sources {
