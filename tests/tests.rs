@@ -20,6 +20,7 @@ mod faults;
 mod fc_e8;
 mod golden;
 mod measure;
+mod messages;
 mod models;
 mod soak;
 mod target;

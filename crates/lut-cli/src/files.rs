@@ -13,19 +13,54 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))
 }
 
-/// The text of a file that was read as bytes; errors name the file.
-fn text_of(path: &Path, bytes: Vec<u8>) -> Result<String> {
-    String::from_utf8(bytes).with_context(|| format!("{} is not UTF-8 text", path.display()))
+/// What a file is by its first bytes, when it is one of the binary kinds `lut` knows (a photo,
+/// a clip, a built table) and so not text: for messages that say what was given where.
+fn binary_kind(bytes: &[u8]) -> Option<String> {
+    if bytes.starts_with(lut_core::MAGIC) {
+        return Some("a built .lut table".into());
+    }
+    if crate::video::looks_like_a_clip(&bytes[..bytes.len().min(192)]) {
+        return Some("a clip".into());
+    }
+    image::guess_format(bytes)
+        .ok()
+        .map(|f| format!("a photo ({})", f.extensions_str()[0].to_ascii_uppercase()))
 }
 
-/// Reads a text file; errors name the file.
-pub fn read_text(path: &Path) -> Result<String> {
-    text_of(path, read_bytes(path)?)
+/// The text of a file that was read as bytes, which should be `expected`, without a leading
+/// byte-order mark; errors name the file, and what it is if it is a photo, a clip or a table
+/// given where text goes.
+fn text_of(path: &Path, bytes: Vec<u8>, expected: &str) -> Result<String> {
+    if let Some(kind) = binary_kind(&bytes) {
+        bail!(
+            "{} is {kind}, where {expected} was expected",
+            path.display()
+        );
+    }
+    let text = String::from_utf8(bytes).with_context(|| {
+        format!(
+            "{} is not UTF-8 text, where {expected} was expected",
+            path.display()
+        )
+    })?;
+    // Spreadsheets and some editors start UTF-8 text with a byte-order mark; no reader wants it.
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_owned(),
+        None => text,
+    })
 }
+
+/// Reads a text file, which should be `expected` ("a samples CSV"); errors name the file.
+pub fn read_text(path: &Path, expected: &str) -> Result<String> {
+    text_of(path, read_bytes(path)?, expected)
+}
+
+/// What a samples file is, for messages.
+const SAMPLES: &str = "a samples CSV (phi_deg,theta_deg,x,y)";
 
 /// Parses a samples file; errors name the file and line.
 pub fn read_samples(path: &Path) -> Result<Samples> {
-    let text = read_text(path)?;
+    let text = read_text(path, SAMPLES)?;
     Samples::parse(&text).with_context(|| format!("{}", path.display()))
 }
 
@@ -73,11 +108,18 @@ pub fn table_options(
         max_phi_deg: max_phi,
         smoothing,
     };
-    options.check().map_err(|e| {
-        anyhow!(
+    options.check().map_err(|e| match (&e, smoothing) {
+        (
+            lut_core::Error::Parameter {
+                parameter: lut_core::Parameter::SmoothingWeight,
+                ..
+            },
+            Smoothing::Weight(w),
+        ) => anyhow!("--smoothing {w}: {e}"),
+        _ => anyhow!(
             "--max-phi {}: {e}",
             max_phi.map_or(String::new(), |v| v.to_string())
-        )
+        ),
     })?;
     Ok(options)
 }
@@ -95,8 +137,8 @@ impl SmoothingArgs {
             None if self.exact => Ok(Smoothing::Off),
             None => Ok(Smoothing::Auto),
             Some(0.0) => Ok(Smoothing::Off),
-            Some(w) if w > 0.0 && w.is_finite() => Ok(Smoothing::Weight(w)),
-            Some(w) => bail!("--smoothing {w}: the weight must be a finite number, 0 or above"),
+            Some(w) if w > 0.0 => Ok(Smoothing::Weight(w)),
+            Some(w) => bail!("--smoothing {w}: the weight must be 0 or above"),
         }
     }
 
@@ -126,8 +168,12 @@ pub fn load_table(path: &Path, args: &TableArgs, notes: &mut dyn Write) -> Resul
         }
         return Table::from_bytes(&bytes).with_context(|| format!("{}", path.display()));
     }
-    let samples =
-        Samples::parse(&text_of(path, bytes)?).with_context(|| format!("{}", path.display()))?;
+    let samples = Samples::parse(&text_of(
+        path,
+        bytes,
+        "the table (a .lut file or a samples CSV; it comes before the photos)",
+    )?)
+    .with_context(|| format!("{}", path.display()))?;
     let samples = args.smoothing.samples(samples);
     if !args.keep_outliers {
         note_slow_screening(path, &samples, true, notes)?;

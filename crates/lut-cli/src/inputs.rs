@@ -83,7 +83,16 @@ pub fn expand(sources: &Sources) -> Result<Expanded> {
         expand_one(path, sources.recursive, &mut expanded, &mut push);
     }
     if let Some(list) = sources.files_from {
-        for path in read_list(list)? {
+        for (line, path) in read_list(list)? {
+            // A listed path that is not there is the list's problem, named by its line (the
+            // line may be any length: it is quoted short).
+            if let Err(e) = std::fs::symlink_metadata(&path) {
+                expanded.problems.push((
+                    format!("--files-from {}, line {line}", list_name(list)),
+                    format!("'{}': {e}", lut_core::excerpt(&path.to_string_lossy())),
+                ));
+                continue;
+            }
             let relative = if path.is_relative()
                 && path.components().all(|c| matches!(c, Component::Normal(_)))
             {
@@ -295,15 +304,20 @@ struct Found {
     unreadable: Vec<(String, String)>,
 }
 
-/// The paths of a `--files-from` list: one per line, blank lines and lines starting with `#`
-/// skipped, surrounding spaces kept (file names may have them), `\r` of Windows line ends
-/// dropped.
-fn read_list(list: &Path) -> Result<Vec<PathBuf>> {
-    let name = if list == Path::new("-") {
+/// How messages name a `--files-from` list.
+fn list_name(list: &Path) -> String {
+    if list == Path::new("-") {
         "standard input".to_string()
     } else {
         list.display().to_string()
-    };
+    }
+}
+
+/// The paths of a `--files-from` list with their line numbers: one per line, blank lines and
+/// lines starting with `#` skipped, surrounding spaces kept (file names may have them), `\r` of
+/// Windows line ends and a leading byte-order mark dropped.
+fn read_list(list: &Path) -> Result<Vec<(usize, PathBuf)>> {
+    let name = list_name(list);
     let reader: Box<dyn BufRead> = if list == Path::new("-") {
         Box::new(std::io::stdin().lock())
     } else {
@@ -316,10 +330,15 @@ fn read_list(list: &Path) -> Result<Vec<PathBuf>> {
     for (index, line) in reader.lines().enumerate() {
         let line = line.with_context(|| format!("--files-from {name}, line {}", index + 1))?;
         let line = line.strip_suffix('\r').unwrap_or(&line);
+        let line = if index == 0 {
+            line.trim_start_matches('\u{feff}')
+        } else {
+            line
+        };
         if line.trim().is_empty() || line.starts_with('#') {
             continue;
         }
-        paths.push(PathBuf::from(line));
+        paths.push((index + 1, PathBuf::from(line)));
     }
     Ok(paths)
 }

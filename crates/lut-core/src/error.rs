@@ -174,11 +174,11 @@ impl Error {
 }
 
 /// The most characters of an input an error message quotes.
-const EXCERPT_CHARS: usize = 40;
+pub const EXCERPT_CHARS: usize = 40;
 
 /// `text` as an error message quotes it: whole if short, else its start and how long it is
 /// (a 50 MB line must not make a 50 MB message).
-pub(crate) fn excerpt(text: &str) -> std::borrow::Cow<'_, str> {
+pub fn excerpt(text: &str) -> std::borrow::Cow<'_, str> {
     match text.char_indices().nth(EXCERPT_CHARS) {
         None => text.into(),
         Some((end, _)) => {

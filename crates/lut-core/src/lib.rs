@@ -89,7 +89,7 @@ pub mod target;
 pub mod views;
 
 pub use chroma::{ChromaSiting, chroma_size};
-pub use error::{Error, Line, Parameter, Result};
+pub use error::{EXCERPT_CHARS, Error, Line, Parameter, Result, excerpt};
 #[cfg(feature = "gpu")]
 pub use gpu::{GpuCorrector, GpuRemapper};
 pub use map::Map;
@@ -99,8 +99,8 @@ pub use ray::Ray;
 pub use remap::{Channel, Image, Interpolation, RemapOptions, area_pyramid, remap, remap_into};
 pub use samples::{EXACT_MARGIN, ImageSize, RayRow, Sample, Samples, parse_rays};
 pub use table::{
-    MAGIC, OutlierPolicy, SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, Smoothing, SmoothingChoice,
-    SmoothingReason, StoredDetail, Table, TableOptions,
+    MAGIC, MAX_SMOOTHING_WEIGHT, OutlierPolicy, SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES,
+    Smoothing, SmoothingChoice, SmoothingReason, StoredDetail, Table, TableOptions,
 };
 pub use views::{
     AnyView, Cylindrical, Equirectangular, Fisheye, MAX_CANVAS_PIXELS, Mask, Orientation,

@@ -217,8 +217,13 @@ impl Target {
             Self::check_dots(&o)?;
         }
         let (w, h) = o.page_mm;
-        let drawable =
-            o.margin_mm >= 0.0 && w - 2.0 * o.margin_mm >= 50.0 && h - 2.0 * o.margin_mm >= 50.0;
+        if !(o.margin_mm >= 0.0 && o.margin_mm.is_finite()) {
+            return bad(
+                Parameter::Page,
+                format!("margin {} mm must be 0 or more", o.margin_mm),
+            );
+        }
+        let drawable = w - 2.0 * o.margin_mm >= 50.0 && h - 2.0 * o.margin_mm >= 50.0;
         if !(drawable && w.is_finite() && h.is_finite()) {
             return bad(
                 Parameter::Page,

@@ -11,11 +11,10 @@ use serde_json::Value;
 
 use super::{Calibration, image_size};
 
-/// Whether the JSON looks like Basalt's: a `value0` with `intrinsics`.
+/// Whether the JSON is Basalt's: it has a `value0` (cereal's name for the one object saved),
+/// whatever else it lacks, so that a damaged one is told what it is missing.
 pub fn is_basalt(json: &Value) -> bool {
-    json.get("value0")
-        .and_then(|v| v.get("intrinsics"))
-        .is_some()
+    json.get("value0").is_some()
 }
 
 pub fn read(json: &Value, camera: Option<&str>) -> Result<Calibration> {
@@ -25,9 +24,15 @@ pub fn read(json: &Value, camera: Option<&str>) -> Result<Calibration> {
         .and_then(|n| n.parse().ok())
         .ok_or_else(|| anyhow!("--camera {name}: expected cam0, cam1, ..."))?;
     let value = &json["value0"];
-    let cameras = value["intrinsics"]
-        .as_array()
-        .ok_or_else(|| anyhow!("value0.intrinsics: expected a list of cameras"))?;
+    let cameras = match &value["intrinsics"] {
+        Value::Null => bail!(
+            "value0.intrinsics: missing (a Basalt calibration lists its cameras there, each \
+             with a camera_type and its intrinsics)"
+        ),
+        v => v
+            .as_array()
+            .ok_or_else(|| anyhow!("value0.intrinsics: expected a list of cameras"))?,
+    };
     let Some(cam) = cameras.get(index) else {
         bail!(
             "no camera '{name}' (the file has {} camera(s), cam0 on)",

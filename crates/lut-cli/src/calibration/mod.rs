@@ -28,7 +28,7 @@ pub struct Calibration {
 }
 
 /// Reads a calibration file's `text` in `format`, or (without one) the format its name and
-/// contents say: `.json`, a Basalt calibration if it has `value0.intrinsics`, else a gyroflow
+/// contents say: `.json`, a Basalt calibration if it has a `value0`, else a gyroflow
 /// profile; `.xml`, OpenCV; `.yaml` or `.yml`, a Kalibr camchain if it has `camN` entries with
 /// a `camera_model`, camodocal if it has a `model_type`, else OpenCV; `.txt`, OCamCalib.
 /// `model` settles an OpenCV file's 4 coefficients; `camera` picks a Kalibr or Basalt camera.

@@ -46,7 +46,7 @@ pub fn run(args: &CheckArgs, out: &mut dyn Write) -> Result<()> {
         origin_px: f64::from(args.origin),
         centre: args.centre.as_deref().map(parse_centre).transpose()?,
     };
-    let text = read_text(path)?;
+    let text = read_text(path, "a control points CSV")?;
     let points = parse_control_points(&text).with_context(|| format!("{}", path.display()))?;
     let report = ControlReport::new(&points, &view, &frame)?;
     let centre = frame

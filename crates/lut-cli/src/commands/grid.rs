@@ -43,7 +43,8 @@ pub fn import(args: &ImportGridArgs, out: &mut dyn Write) -> Result<()> {
         .map(|s| parse_size(s, "--image").map(|(w, h)| ImageSize::new(w, h)))
         .transpose()?;
     let grid_name = || format!("{} / {}", datax.display(), datay.display());
-    let (x, y) = (read_text(datax)?, read_text(datay)?);
+    let grid = "one of the report's grid files (datax.txt, datay.txt)";
+    let (x, y) = (read_text(datax, grid)?, read_text(datay, grid)?);
     let grid = DegreeGrid::parse(&x, &y).with_context(grid_name)?;
     let samples = grid.to_samples(image_size).with_context(grid_name)?;
     let table = Table::from_samples(&samples, &options)

@@ -20,7 +20,10 @@ pub fn run(args: &LookupArgs, out: &mut dyn Write) -> Result<()> {
             .context("cannot read the rays from standard input")?;
         (text, "standard input".to_string())
     } else {
-        (read_text(rays_path)?, rays_path.display().to_string())
+        (
+            read_text(rays_path, "a rays CSV (phi_deg,theta_deg)")?,
+            rays_path.display().to_string(),
+        )
     };
     let rays = lut_core::parse_rays(&text).with_context(|| name)?;
     let mut out = BufWriter::new(out);

@@ -362,10 +362,7 @@ fn draw_samples_panel(root: &DrawingArea<BitMapBackend, Shift>, d: &Drawing) -> 
         let colour = if s.outlier { OUTLIER } else { SAMPLE };
         let from = f.to_panel(s.sample.pixel);
         if let Some(r) = s.loo_residual_px {
-            let to = (
-                from.0 + (r.x * k).round() as i32,
-                from.1 + (r.y * k).round() as i32,
-            );
+            let to = clipped(from, (r.x * k, r.y * k), (pw, ph));
             draw_arrow(&panel, from, to, colour)?;
         }
         panel.draw(&Circle::new(from, 2, colour.filled()))?;
@@ -419,6 +416,24 @@ fn draw_samples_panel(root: &DrawingArea<BitMapBackend, Shift>, d: &Drawing) -> 
         ))?;
     }
     Ok(())
+}
+
+/// The end of an arrow from `from` by `(dx, dy)`, cut where it leaves a `(width, height)`
+/// panel, along its direction (a large magnification would take it anywhere).
+fn clipped(from: (i32, i32), (dx, dy): (f64, f64), (width, height): (u32, u32)) -> (i32, i32) {
+    let (x, y) = (f64::from(from.0), f64::from(from.1));
+    let (right, bottom) = (f64::from(width) - 1.0, f64::from(height) - 1.0);
+    // The largest t in [0, 1] that keeps (x + t dx, y + t dy) in the panel.
+    let mut t: f64 = 1.0;
+    for (start, step, high) in [(x, dx, right), (y, dy, bottom)] {
+        if start + step > high {
+            t = t.min((high - start) / step);
+        } else if start + step < 0.0 {
+            t = t.min(-start / step);
+        }
+    }
+    let t = if t.is_finite() { t.max(0.0) } else { 0.0 };
+    ((x + t * dx).round() as i32, (y + t * dy).round() as i32)
 }
 
 fn draw_arrow(
@@ -671,4 +686,19 @@ fn draw_colour_bar(
     area.draw(&Text::new("pixels", (left - 4, top - 22), font(13)))?;
     area.draw(&Text::new("grey: none", (left - 6, bottom + 10), font(12)))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arrows_are_cut_where_they_leave_the_panel_along_their_direction() {
+        // Inside: unchanged.
+        assert_eq!(clipped((50, 50), (10.0, -20.0), (100, 100)), (60, 30));
+        // Past the right edge at 4 times the panel: cut at x = 99 on the same line.
+        assert_eq!(clipped((50, 50), (400.0, 100.0), (100, 100)), (99, 62));
+        // A magnification of a million up and left: to the top edge, not the corner.
+        assert_eq!(clipped((80, 40), (-1e6, -2e6), (100, 100)), (60, 0));
+    }
 }

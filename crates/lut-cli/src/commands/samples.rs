@@ -94,7 +94,7 @@ fn lens(args: &SamplesArgs) -> Result<Lens> {
         Some(path) => {
             refuse_parameters(args, "--from")?;
             check_output(&args.output, &[path])?;
-            let text = read_text(path)?;
+            let text = read_text(path, "a calibration file")?;
             let cal =
                 calibration::read(path, &text, args.model, args.camera.as_deref(), args.format)
                     .with_context(|| format!("{}", path.display()))?;

@@ -66,7 +66,12 @@ fn starts_like_a_clip(path: &Path) -> bool {
     let Ok(n) = std::fs::File::open(path).and_then(|f| f.take(192).read(&mut head)) else {
         return false;
     };
-    let head = &head[..n];
+    looks_like_a_clip(&head[..n])
+}
+
+/// Whether the first bytes of a file (192 are enough) are those of a clip: ISO media (MP4,
+/// MOV) that is not a still image, Matroska or WebM, AVI, MPEG program or transport stream.
+pub fn looks_like_a_clip(head: &[u8]) -> bool {
     let iso_video = head.get(4..8) == Some(b"ftyp")
         && !head
             .get(8..12)
@@ -124,7 +129,7 @@ impl Clips {
                 if v.yaw != 0.0 || v.pitch != 0.0 || v.roll != 0.0 {
                     bail!("--path gives the view's turn; leave out --yaw, --pitch and --roll");
                 }
-                let text = crate::files::read_text(file)?;
+                let text = crate::files::read_text(file, "a --path CSV (time,yaw,pitch,roll,...)")?;
                 let path = ViewPath::parse(&text, file)?;
                 for key in path.keys() {
                     key_view(&args.view, key)

@@ -53,6 +53,20 @@ impl OCam {
             "OCamCalib affine parameters c, d, e",
             &affine,
         )?;
+        // The sensor plane maps to pixels through [[c, d], [e, 1]]: a singular matrix puts
+        // every ray on one line of the image.
+        let [c, d, e] = affine;
+        if (c - d * e).abs() < 1e-6 {
+            return Err(Error::parameter(
+                Parameter::Distortion,
+                format!(
+                    "the OCamCalib affine matrix [[c, d], [e, 1]] = [[{c}, {d}], [{e}, 1]] is \
+                     singular (c - d e = {}): it would put every ray on one line; an \
+                     undistorted sensor has c = 1, d = e = 0",
+                    c - d * e
+                ),
+            ));
+        }
         Ok(OCam {
             invpol,
             centre,

@@ -17,7 +17,8 @@ pub(crate) use fit::Fit;
 pub(crate) use outliers::screen;
 pub(crate) use smoothing::decide as decide_smoothing;
 pub use smoothing::{
-    SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, Smoothing, SmoothingChoice, SmoothingReason,
+    MAX_SMOOTHING_WEIGHT, SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, Smoothing, SmoothingChoice,
+    SmoothingReason,
 };
 pub(crate) use tiles::{NO_TILE, TILE_BLOCK};
 
@@ -72,10 +73,15 @@ impl TableOptions {
             ));
         }
         match self.smoothing {
-            Smoothing::Weight(w) if !(w > 0.0 && w.is_finite()) => Err(Error::parameter(
-                Parameter::SmoothingWeight,
-                format!("smoothing weight {w} must be finite and above 0"),
-            )),
+            Smoothing::Weight(w) if !(w > 0.0 && w <= MAX_SMOOTHING_WEIGHT) => {
+                Err(Error::parameter(
+                    Parameter::SmoothingWeight,
+                    format!(
+                        "smoothing weight {w} must be above 0 and at most {MAX_SMOOTHING_WEIGHT:e} \
+                         (from there on the table is the smooth base model alone)"
+                    ),
+                ))
+            }
             _ => Ok(()),
         }
     }

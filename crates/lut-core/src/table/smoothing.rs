@@ -102,6 +102,11 @@ const SMOOTHING_GAIN: f64 = 0.95;
 /// samples.
 const NOISE_FLOOR_PX: f64 = 0.05;
 
+/// The largest smoothing weight a table takes: 100 times the largest one tried. Past it the
+/// table is the smooth base alone whatever the weight, and the solve loses its precision (at
+/// 10^20 it fails as if two samples shared a position).
+pub const MAX_SMOOTHING_WEIGHT: f64 = 1e9;
+
 /// The weights tried: 10^(k/4) for k = -8..=28, 0.01 to 10^7.
 fn weights() -> impl Iterator<Item = f64> {
     (-8..=28).map(|k| 10f64.powf(f64::from(k) / 4.0))
