@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Fuzzing, longer than CI's two seconds a reader (README.md, "Fuzzing"):
-#   1. the stable fuzzer (crates/lut-cli/src/fuzz.rs): every reader of untrusted input (samples,
+#   1. the stable fuzzer (crates/lut-cli/src/fuzz/): every reader of untrusted input (samples,
 #      rays, control points, grid files, .lut tables, calibration files, photos) on mutated real
 #      inputs, SECONDS each;
 #   2. with --libfuzzer, also cargo-fuzz's coverage-guided targets for lut-core's parsers and

@@ -605,3 +605,62 @@ fn two_batches_into_one_folder_write_each_output_once_and_never_mix() {
     assert_eq!(names(&env.path("out")).len(), 24);
     assert!(!has_partial(&env.path("out")));
 }
+
+#[test]
+fn corrupt_jpeg_data_is_a_failure_not_garbage() {
+    // Damage that the decoder turned into garbage below it, rc 0, while ffmpeg reports errors.
+    let env = photos(1);
+    let jpeg = std::fs::read(asset("samyang-12mm/street.jpg")).unwrap();
+    // The frame header and the scan's start, by walking the segments (an EXIF thumbnail has
+    // markers of its own).
+    let (mut at, mut sof) = (2, 0);
+    let scan = loop {
+        let length = usize::from(u16::from_be_bytes([jpeg[at + 2], jpeg[at + 3]]));
+        match jpeg[at + 1] {
+            0xC0 => sof = at,
+            0xDA => break at + 2 + length,
+            _ => {}
+        }
+        at += 2 + length;
+    };
+    let damaged = |name: &str, change: &dyn Fn(&mut Vec<u8>)| {
+        let mut bytes = jpeg.clone();
+        change(&mut bytes);
+        env.write(name, bytes);
+    };
+    // Single bit flips (ffmpeg reports both): a coefficient run past its block, a code that
+    // is no Huffman code.
+    damaged("overrun.jpg", &|b| b[146_148] ^= 2);
+    damaged("code.jpg", &|b| b[169_907] ^= 8);
+    damaged("zeroed.jpg", &|b| {
+        let at = scan + (b.len() - scan) / 3;
+        b[at..at + 8192].fill(0);
+    });
+    // The header claims twice the rows the scan holds.
+    damaged("tall.jpg", &|b| {
+        let height = u16::from_be_bytes([b[sof + 5], b[sof + 6]]);
+        b[sof + 5..sof + 7].copy_from_slice(&(2 * height).to_be_bytes());
+    });
+    let damaged_names = ["overrun.jpg", "code.jpg", "zeroed.jpg", "tall.jpg"];
+    let run = undistort(
+        &env,
+        damaged_names
+            .into_iter()
+            .chain(["photos/p0.jpg", "-o", "out"]),
+    )
+    .failed();
+    assert_contains(&run.stderr, "corrected 1 of 5 photo(s), 4 failed");
+    for (name, why) in damaged_names.iter().zip([
+        "coefficients past the end of a block",
+        "an invalid Huffman code",
+        "coefficients past the end of a block",
+        "the data ends after 2806 of 5566 MCUs",
+    ]) {
+        assert_contains(
+            &run.stderr,
+            &format!("failed: {name}: corrupt JPEG data at byte "),
+        );
+        assert_contains(&run.stderr, why);
+    }
+    assert_eq!(names(&env.path("out")), ["p0.png"]);
+}

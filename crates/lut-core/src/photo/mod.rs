@@ -1,8 +1,12 @@
 //! Decoding photos from their bytes within limits, for every front end: the size is read from
 //! the header and refused before any pixel is decoded, the memory a decoder may take is the
 //! pixels' plus [`METADATA_BYTES`] (so an ICC profile or text chunk that inflates to gigabytes
-//! is cut off, not allocated), and a JPEG whose data is cut short is refused instead of being
-//! decoded with grey where the data is missing.
+//! is cut off, not allocated), and a JPEG whose data is cut short or damaged (a flipped bit, a
+//! zeroed block, more rows promised than the scan holds: [`jpeg_scan`]) is refused instead of
+//! being decoded with grey or garbage where the data is wrong. A decoder that panics on a file
+//! fails that photo, not the program.
+
+pub mod jpeg_scan;
 
 use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader};
 use std::io::{BufRead, Cursor, Seek};
@@ -16,6 +20,14 @@ pub const MAX_DECODED_BYTES: u64 = 4 << 30;
 /// text and EXIF chunks) and its own buffers. Real ICC profiles take a few hundred kilobytes;
 /// PNG's decoder drops a profile that does not fit and decodes the pixels.
 pub const METADATA_BYTES: u64 = 16 << 20;
+
+/// The formats photos are read in.
+pub const PHOTO_FORMATS: [ImageFormat; 4] = [
+    ImageFormat::Png,
+    ImageFormat::Jpeg,
+    ImageFormat::Tiff,
+    ImageFormat::WebP,
+];
 
 /// Why a photo was refused or could not be decoded.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -66,6 +78,12 @@ pub enum PhotoProblem {
          end-of-image marker)"
     )]
     JpegCut(usize),
+    /// A JPEG's entropy-coded data is damaged.
+    #[error(
+        "{0}: the file is damaged (its pixels from there on would be garbage); a copy from the \
+         camera or card may be whole"
+    )]
+    JpegDamaged(jpeg_scan::Damage),
     /// The decoder's own error, as one line.
     #[error("cannot decode the image: {0}")]
     Decoder(String),
@@ -100,7 +118,12 @@ pub fn header(source: impl BufRead + Seek, max_pixels: u64) -> Result<PhotoHeade
     let mut reader = ImageReader::new(source)
         .with_guessed_format()
         .map_err(|e| PhotoProblem::Read(e.to_string()))?;
-    let format = reader.format().ok_or(PhotoProblem::UnknownFormat)?;
+    // The decoders built in for other uses (EXR and PNM maps, say) do not read photos: only
+    // the formats promised are exposed to untrusted files.
+    let format = reader
+        .format()
+        .filter(|f| PHOTO_FORMATS.contains(f))
+        .ok_or(PhotoProblem::UnknownFormat)?;
     reader.limits(limits(METADATA_BYTES));
     let decoder = reader.into_decoder().map_err(decoding)?;
     let (width, height) = decoder.dimensions();
@@ -134,15 +157,39 @@ pub fn decode(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage> {
     }
     if head.format == ImageFormat::Jpeg {
         jpeg_is_whole(bytes)?;
+        match jpeg_scan::check_entropy_data(bytes) {
+            // A few bytes past the last block are what some cameras write (libjpeg warns of
+            // "extraneous bytes" and decodes them whole); a desynchronised scan leaves more.
+            Err(damage)
+                if !matches!(damage.kind, jpeg_scan::DamageKind::ExtraData { bytes }
+                    if bytes <= TOLERATED_EXTRA_BYTES) =>
+            {
+                return Err(PhotoProblem::JpegDamaged(damage).into());
+            }
+            _ => {}
+        }
     }
     let mut reader = ImageReader::new(Cursor::new(bytes));
     reader.set_format(head.format);
     reader.limits(limits(head.bytes + METADATA_BYTES));
-    reader.decode().map_err(|e| match e {
+    // zune-jpeg 0.5.15 panics on some valid files (chroma sampled above luma in multi-scan
+    // baseline JPEGs): one photo fails, the batch goes on.
+    let decoded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| reader.decode()))
+        .map_err(|_| {
+            PhotoProblem::Decoder(
+                "the decoder failed on this file (it panicked): a layout it does not handle, \
+                 or damage"
+                    .into(),
+            )
+        })?;
+    decoded.map_err(|e| match e {
         image::ImageError::Limits(_) => PhotoProblem::MetadataTooLarge.into(),
         other => decoding(other),
     })
 }
+
+/// The bytes a JPEG's scan may hold past its last block before it counts as damaged.
+const TOLERATED_EXTRA_BYTES: usize = 16;
 
 /// Limits of `bytes` on what a decoder allocates, and no other.
 fn limits(bytes: u64) -> image::Limits {
@@ -201,5 +248,42 @@ fn jpeg_is_whole(bytes: &[u8]) -> Result<()> {
         Ok(())
     } else {
         Err(cut())
+    }
+}
+
+#[cfg(test)]
+#[path = "../../../../tests/bomb_png.rs"]
+mod bomb_png;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_icc_profile_past_the_metadata_budget_is_dropped_and_the_pixels_decode() {
+        let plain = decode(&bomb_png::png_with_profile(64, 48, 1000), 1 << 20).unwrap();
+        let bomb = decode(&bomb_png::png_with_profile(64, 48, 300 << 20), 1 << 20).unwrap();
+        assert_eq!(plain.to_rgb8(), bomb.to_rgb8());
+    }
+
+    #[test]
+    fn sizes_and_formats_are_refused_from_the_header() {
+        let png = bomb_png::png_with_profile(64, 48, 1000);
+        match decode(&png, 3000) {
+            Err(Error::Photo(PhotoProblem::TooLarge {
+                width: 64,
+                height: 48,
+                ..
+            })) => {}
+            other => panic!("{other:?}"),
+        }
+        // A PNM map decodes with the `image` crate, but it is no photo format of ours.
+        let mut pgm = b"P5\n4 4\n255\n".to_vec();
+        pgm.extend([7u8; 16]);
+        assert!(image::load_from_memory(&pgm).is_ok());
+        match decode(&pgm, 1 << 20) {
+            Err(Error::Photo(PhotoProblem::UnknownFormat)) => {}
+            other => panic!("{other:?}"),
+        }
     }
 }
