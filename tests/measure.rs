@@ -33,6 +33,15 @@ struct Spoil {
     jpeg: Option<u8>,
 }
 
+/// What a real photo does to the sheet: blurred, unevenly lit, noisy, saved as JPEG.
+const REAL_PHOTO: Spoil = Spoil {
+    blur_px: 0.8,
+    vignetting: 0.6,
+    gradient: 0.3,
+    noise: 0.01,
+    jpeg: Some(90),
+};
+
 struct Case {
     name: &'static str,
     lens: Box<dyn LensModel>,
@@ -271,13 +280,7 @@ fn crossings_measured_from_rendered_photos() {
         noise: 0.0,
         jpeg: None,
     };
-    let real = Spoil {
-        blur_px: 0.8,
-        vignetting: 0.6,
-        gradient: 0.3,
-        noise: 0.01,
-        jpeg: Some(90),
-    };
+    let real = REAL_PHOTO;
     let rough = Spoil {
         blur_px: 2.0,
         vignetting: 0.4,
@@ -461,13 +464,7 @@ fn photos_that_cannot_be_measured_say_why() {
 /// A photo of a sheet of 10-degree rings, as a real one (blurred, unevenly lit, noisy, JPEG),
 /// through the equidistant 190-degree lens; and of one of 20-degree rings.
 fn ring_step_photos(env: &TestEnv) {
-    let real = Spoil {
-        blur_px: 0.8,
-        vignetting: 0.6,
-        gradient: 0.3,
-        noise: 0.01,
-        jpeg: Some(90),
-    };
+    let real = REAL_PHOTO;
     let lens = equidistant(1000, 1000, 95.0);
     for (name, step) in [("ten.jpg", 10.0), ("twenty.jpg", 20.0)] {
         let target = Target::new(TargetOptions {
@@ -570,13 +567,7 @@ fn crossings_outside_the_image_circle_are_not_counted_without_a_dot() {
     // it: no crossing there is on the paper.
     let env = TestEnv::new();
     let target = Target::new(TargetOptions::default()).unwrap();
-    let real = Spoil {
-        blur_px: 0.8,
-        vignetting: 0.6,
-        gradient: 0.3,
-        noise: 0.01,
-        jpeg: Some(90),
-    };
+    let real = REAL_PHOTO;
     let cases = [
         ("edge.png", 900, circle(900, 70.0, 1.0), PLAIN, 6),
         ("past.jpg", 900, circle(900, 68.0, 1.0), real, 6),
