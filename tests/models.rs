@@ -815,6 +815,52 @@ fn a_basalt_calibration() {
     );
 }
 
+/// Basalt's `pinhole-radtan8` (Monado's calibrations): OpenCV's rational model with tangential
+/// terms, up to `rpmax`, the largest undistorted normalised radius.
+#[test]
+fn a_basalt_radtan8_camera_stops_at_its_rpmax() {
+    let env = TestEnv::new();
+    let calib = |rpmax: f64| {
+        format!(
+            r#"{{"value0": {{"intrinsics": [{{"camera_type": "pinhole-radtan8", "intrinsics": {{
+  "fx": 269.0, "fy": 269.3, "cx": 324.3, "cy": 245.2, "k1": 0.6, "k2": 0.13, "p1": 0.0002,
+  "p2": -0.0001, "k3": 0.002, "k4": 0.95, "k5": 0.29, "k6": 0.02, "rpmax": {rpmax} }} }}],
+  "resolution": [[640, 480]] }} }}"#
+        )
+    };
+    let rational = OpenCvPinhole::new(
+        Intrinsics::new(269.0, 269.3, 324.3, 245.2),
+        [0.6, 0.13, 0.002, 0.95, 0.29, 0.02],
+        [0.0002, -0.0001],
+        [0.0; 4],
+    )
+    .unwrap();
+    env.write("calib.json", calib(1.2));
+    env.lut(["samples", "--from", "calib.json", "-o", "s.csv"])
+        .ok();
+    let samples = read_samples(&env, "s.csv");
+    let (worst, n) = worst_against(&samples, &rational);
+    assert!(worst < 1e-9 && n > 50, "{worst} px over {n} samples");
+    let widest = samples
+        .as_slice()
+        .iter()
+        .map(|s| s.ray.phi_rad)
+        .fold(0.0, f64::max);
+    // Exact samples may lie a hair past a model's limit (its ring a degree past a fold).
+    assert!(
+        widest <= 1.2f64.atan() + 1e-6,
+        "{} deg",
+        widest.to_degrees()
+    );
+    assert!(widest > 1.2f64.atan() - 0.05, "{} deg", widest.to_degrees());
+    env.write("bad.json", calib(-1.0));
+    samples_refused(
+        &env,
+        &["--from", "bad.json"],
+        "value0.intrinsics[0].intrinsics.rpmax: -1 is below 0",
+    );
+}
+
 /// camodocal's camera files as VINS-Fusion ships them (the EuRoC pinhole camera, a MEI camera,
 /// a Kannala-Brandt camera), read by content from `.yaml`, and by `--format` from any name.
 #[test]
@@ -922,6 +968,41 @@ fn camodocal_camera_files_of_every_model_type() {
         kb.replace("KANNALA_BRANDT", "SCARAMUZZA"),
         &[],
         "model_type 'SCARAMUZZA'",
+    );
+    // Published files that put k2..k5 under distortion_parameters read to the same model.
+    let moved = kb.replace(
+        "projection_parameters:\n   k2: -0.0113\n   k3: 0.0021\n   k4: -0.0008\n   k5: 0.0001\n",
+        "distortion_parameters:\n   k2: -0.0113\n   k3: 0.0021\n   k4: -0.0008\n   k5: 0.0001\n\
+         projection_parameters:\n",
+    );
+    assert!(moved.contains("distortion_parameters"));
+    env.write("moved.yaml", &moved);
+    env.lut(["samples", "--from", "moved.yaml", "-o", "moved.csv"])
+        .ok();
+    let (worst, n) = worst_against(&read_samples(&env, "moved.csv"), expected[2].2.as_ref());
+    assert!(worst < 1e-9 && n > 50, "{worst} px over {n} samples");
+    // Both, differently: refused; neither: named.
+    let both = moved.replace(
+        "projection_parameters:\n",
+        "projection_parameters:\n   k2: -0.02\n   k3: 0.0021\n   k4: -0.0008\n   k5: 0.0001\n",
+    );
+    file_refused(
+        &env,
+        "both.yaml",
+        both,
+        &[],
+        "k2..k5 are given twice, differently",
+    );
+    let neither = moved.replace(
+        "distortion_parameters:\n   k2: -0.0113\n",
+        "distortion_parameters:\n",
+    );
+    file_refused(
+        &env,
+        "neither.yaml",
+        neither,
+        &[],
+        "projection_parameters.k2: missing (KANNALA_BRANDT's k2..k5 go under",
     );
 }
 

@@ -1,11 +1,12 @@
 //! Basalt's calibration JSON (`calib.json`): `value0.intrinsics[i]` with a `camera_type` and its
 //! `intrinsics` by name, `value0.resolution[i]` as `[width, height]`. Camera types: `ds`
 //! (double sphere), `eucm`, `ucm` (the unified model in Basalt's alpha form: EUCM with beta = 1),
-//! `kb4` (Kannala-Brandt), `pinhole`.
+//! `kb4` (Kannala-Brandt), `pinhole`, `pinhole-radtan8` (OpenCV's rational model with tangential
+//! terms, bounded by `rpmax`).
 
 use anyhow::{Result, anyhow, bail};
 use lut_core::models::{
-    DoubleSphere, ExtendedUnified, Intrinsics, KannalaBrandt, LensModel, OpenCvPinhole,
+    Capped, DoubleSphere, ExtendedUnified, Intrinsics, KannalaBrandt, LensModel, OpenCvPinhole,
 };
 use serde_json::Value;
 
@@ -70,9 +71,32 @@ pub fn read(json: &Value, camera: Option<&str>) -> Result<Calibration> {
         "pinhole" => Box::new(OpenCvPinhole::new(
             intrinsics, [0.0; 6], [0.0; 2], [0.0; 4],
         )?),
-        other => {
-            bail!("{key}.camera_type '{other}' is not supported (ds, eucm, ucm, kb4, pinhole are)")
+        // OpenCV's rational model (radial (1 + k1 r^2 + k2 r^4 + k3 r^6) / (1 + k4 r^2 + k5 r^4 +
+        // k6 r^6), tangential p1, p2), valid up to `rpmax`, the largest undistorted normalised
+        // radius (tan phi): past it the rational polynomial turns back, and Basalt refuses to
+        // project. An `rpmax` of 0 sets no bound.
+        "pinhole-radtan8" => {
+            let k = ["k1", "k2", "k3", "k4", "k5", "k6"].map(number);
+            let [k1, k2, k3, k4, k5, k6] = k;
+            let rational = OpenCvPinhole::new(
+                intrinsics,
+                [k1?, k2?, k3?, k4?, k5?, k6?],
+                [number("p1")?, number("p2")?],
+                [0.0; 4],
+            )?;
+            let rpmax = number("rpmax")?;
+            if rpmax < 0.0 {
+                bail!("{key}.intrinsics.rpmax: {rpmax} is below 0");
+            } else if rpmax == 0.0 {
+                Box::new(rational)
+            } else {
+                Box::new(Capped::new(Box::new(rational), rpmax.atan())?)
+            }
         }
+        other => bail!(
+            "{key}.camera_type '{other}' is not supported (ds, eucm, ucm, kb4, pinhole, \
+             pinhole-radtan8 are)"
+        ),
     };
     let rkey = format!("value0.resolution[{index}]");
     let size = match value["resolution"].get(index).and_then(Value::as_array) {

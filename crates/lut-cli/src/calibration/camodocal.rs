@@ -1,5 +1,6 @@
 //! camodocal's camera YAML (VINS-Mono, VINS-Fusion): `model_type` `KANNALA_BRANDT`
-//! (`projection_parameters` k2..k5, mu, mv, u0, v0: OpenCV's fisheye model with k1..k4 = k2..k5),
+//! (`projection_parameters` k2..k5, mu, mv, u0, v0: OpenCV's fisheye model with k1..k4 = k2..k5;
+//! some published files put k2..k5 under `distortion_parameters`, which is read too),
 //! `MEI` (`mirror_parameters.xi`, `distortion_parameters` k1, k2, p1, p2,
 //! `projection_parameters` gamma1, gamma2, u0, v0: the unified model) or `PINHOLE`
 //! (`distortion_parameters` k1, k2, p1, p2, `projection_parameters` fx, fy, cx, cy), with
@@ -36,6 +37,38 @@ fn numbers<const N: usize>(doc: &Yaml, section: &str, names: [&str; N]) -> Resul
     Ok(values)
 }
 
+/// A KANNALA_BRANDT file's k2..k5 and the section they are in: camodocal writes them under
+/// `projection_parameters`, some published files under `distortion_parameters`; a file with
+/// both must agree.
+fn kannala_brandt_coefficients(doc: &Yaml) -> Result<([f64; 4], &'static str)> {
+    const NAMES: [&str; 4] = ["k2", "k3", "k4", "k5"];
+    let has = |section: &str| !doc[section]["k2"].is_badvalue();
+    match (has("projection_parameters"), has("distortion_parameters")) {
+        (true, true) => {
+            let p = numbers(doc, "projection_parameters", NAMES)?;
+            let d = numbers(doc, "distortion_parameters", NAMES)?;
+            if p != d {
+                bail!(
+                    "k2..k5 are given twice, differently: projection_parameters {p:?}, \
+                     distortion_parameters {d:?}"
+                );
+            }
+            Ok((p, "projection_parameters"))
+        }
+        (false, true) => Ok((
+            numbers(doc, "distortion_parameters", NAMES)?,
+            "distortion_parameters",
+        )),
+        _ => match numbers(doc, "projection_parameters", NAMES) {
+            Err(e) if !has("projection_parameters") => Err(anyhow!(
+                "{e} (KANNALA_BRANDT's k2..k5 go under projection_parameters, or \
+                 distortion_parameters: neither has them)"
+            )),
+            other => other.map(|k| (k, "projection_parameters")),
+        },
+    }
+}
+
 fn model_type(doc: &Yaml) -> String {
     doc["model_type"].as_str().unwrap_or_default().to_string()
 }
@@ -48,9 +81,9 @@ pub fn read(doc: &Yaml) -> Result<Calibration> {
     let key = "projection_parameters";
     let model: Box<dyn LensModel> = match kind.as_str() {
         "KANNALA_BRANDT" => {
-            let [k2, k3, k4, k5, mu, mv, u0, v0] =
-                numbers(doc, key, ["k2", "k3", "k4", "k5", "mu", "mv", "u0", "v0"])?;
-            opencv_fisheye(Intrinsics::new(mu, mv, u0, v0), &[k2, k3, k4, k5], key)?
+            let [mu, mv, u0, v0] = numbers(doc, key, ["mu", "mv", "u0", "v0"])?;
+            let (k, section) = kannala_brandt_coefficients(doc)?;
+            opencv_fisheye(Intrinsics::new(mu, mv, u0, v0), &k, section)?
         }
         "MEI" => {
             let [xi] = numbers(doc, "mirror_parameters", ["xi"])?;
