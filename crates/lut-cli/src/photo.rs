@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use image::DynamicImage;
-use jpeg_encoder::ColorType;
+use libjpeg_turbo_rs::{PixelFormat, Subsampling};
 use lut_core::photo::PhotoProblem;
 use std::io::{Read, Seek, Write};
 use std::path::Path;
@@ -131,12 +131,13 @@ pub fn encode(
         },
     };
     match (format, &image) {
-        // jpeg-encoder is about 2.5x as fast as the `image` crate's encoder.
+        // libjpeg-turbo-rs (a Rust port of libjpeg-turbo): 3.6 ms for a 1200x1200 photo where
+        // jpeg-encoder took 8.5-17 ms, files of the same size (BENCHMARKS.md).
         (FormatArg::Jpeg, DynamicImage::ImageLuma8(i)) => {
-            encode_jpeg(i, ColorType::Luma, quality, out)?
+            encode_jpeg(i, PixelFormat::Grayscale, quality, out)?
         }
         (FormatArg::Jpeg, DynamicImage::ImageRgb8(i)) => {
-            encode_jpeg(i, ColorType::Rgb, quality, out)?
+            encode_jpeg(i, PixelFormat::Rgb, quality, out)?
         }
         (FormatArg::Webp, _) => {
             image.write_with_encoder(image::codecs::webp::WebPEncoder::new_lossless(out))?
@@ -148,20 +149,25 @@ pub fn encode(
 
 fn encode_jpeg<P: image::Pixel<Subpixel = u8>>(
     image: &image::ImageBuffer<P, Vec<u8>>,
-    color: ColorType,
+    pixels: PixelFormat,
     quality: u8,
     out: &mut impl Write,
 ) -> Result<()> {
     let (w, h) = image.dimensions();
-    let (Ok(width), Ok(height)) = (u16::try_from(w), u16::try_from(h)) else {
+    if w > 65535 || h > 65535 {
         bail!("a {w}x{h} image is larger than a JPEG can be (65535 pixels a side)");
-    };
-    let mut encoder = jpeg_encoder::Encoder::new(out, quality);
-    // Chroma at half resolution both ways, box-averaged: libjpeg's default at every quality,
-    // and so what OpenCV, PIL and cjpeg write (jpeg-encoder keeps full-resolution chroma from
-    // quality 90 up, which doubles the work and the file).
-    encoder.set_sampling_factor(jpeg_encoder::SamplingFactor::F_2_2);
-    encoder.set_chroma_subsampling_method(jpeg_encoder::ChromaSubsamplingMethod::Average);
-    encoder.encode(image.as_raw(), width, height, color)?;
+    }
+    // Chroma at half resolution both ways: libjpeg's default at every quality, and so what
+    // OpenCV, PIL and cjpeg write.
+    let bytes = libjpeg_turbo_rs::compress(
+        image.as_raw(),
+        w as usize,
+        h as usize,
+        pixels,
+        quality,
+        Subsampling::S420,
+    )
+    .map_err(|e| anyhow!("cannot encode the JPEG: {e}"))?;
+    out.write_all(&bytes)?;
     Ok(())
 }

@@ -388,12 +388,20 @@ fn photo_seeds() -> Vec<(String, Vec<u8>)> {
     );
     encoded("rgb.webp", &photo, image::ImageFormat::WebP);
     for progressive in [false, true] {
-        let mut bytes = Vec::new();
-        let mut encoder = jpeg_encoder::Encoder::new(&mut bytes, 80);
-        encoder.set_progressive(progressive);
-        encoder
-            .encode(photo.as_bytes(), 40, 30, jpeg_encoder::ColorType::Rgb)
-            .expect("encodes");
+        let encode = if progressive {
+            libjpeg_turbo_rs::compress_progressive
+        } else {
+            libjpeg_turbo_rs::compress
+        };
+        let bytes = encode(
+            photo.as_bytes(),
+            40,
+            30,
+            libjpeg_turbo_rs::PixelFormat::Rgb,
+            80,
+            libjpeg_turbo_rs::Subsampling::S420,
+        )
+        .expect("encodes");
         seeds.push((format!("progressive-{progressive}.jpg"), bytes));
     }
     // A PNG whose ICC profile inflates to 300 MiB: the decoder must not allocate it.
