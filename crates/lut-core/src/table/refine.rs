@@ -825,9 +825,10 @@ impl System {
             .map(|(t, f)| {
                 let slot = layer.slots[t];
                 std::array::from_fn(|k| {
-                    if f[k] {
-                        let e = layer.errors[slot][k];
-                        debug_assert!(e[0].is_finite(), "the free nodes are known");
+                    let e = layer.errors[slot][k];
+                    // A free node whose error is unknown (the interpolant does not cover it:
+                    // wild samples, a sliver of a hull) gets no correction.
+                    if f[k] && e[0].is_finite() && e[1].is_finite() {
                         e
                     } else {
                         [0.0; 2]
