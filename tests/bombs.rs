@@ -124,3 +124,42 @@ fn an_icc_profile_that_inflates_to_a_gigabyte_is_skipped_within_bounded_memory()
     let plain = image::open(env.path("out/plain.png")).unwrap().to_rgb8();
     assert!(bomb == plain, "the profile changed the pixels");
 }
+
+#[test]
+fn a_huge_file_that_starts_like_a_jpeg_is_refused_before_it_is_read() {
+    // The JPEG decoder reads its whole input to find the header: a photo's file was read
+    // whole before its size was checked.
+    let env = TestEnv::new();
+    env.copy_asset("samyang-12mm/samples.csv", "samples.csv");
+    let path = env.copy_asset("samyang-12mm/street.jpg", "huge.jpg");
+    // 3 GiB, sparse: no disk is used.
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(&path)
+        .unwrap()
+        .set_len(3 << 30)
+        .unwrap();
+    let run = lut_within(
+        &env,
+        900,
+        &[
+            "undistort",
+            "samples.csv",
+            "huge.jpg",
+            "-o",
+            "out",
+            "--fov",
+            "100",
+            "--radius",
+            "120",
+            "-j",
+            "1",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert_contains(
+        &stderr,
+        "failed: huge.jpg: the file holds 3072 MB, more than a 722x482 photo can take",
+    );
+}

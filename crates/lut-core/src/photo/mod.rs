@@ -9,7 +9,7 @@
 pub mod jpeg_scan;
 
 use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader};
-use std::io::{BufRead, Cursor, Seek};
+use std::io::{BufRead, Cursor, Read, Seek};
 
 use crate::{Error, Result};
 
@@ -113,20 +113,28 @@ pub struct PhotoHeader {
 
 /// Reads a photo's header from `source`: its format (from its first bytes) and size, refusing
 /// more than `max_pixels` pixels. The decoder may take at most [`METADATA_BYTES`] for what it
-/// reads before the pixels.
-pub fn header(source: impl BufRead + Seek, max_pixels: u64) -> Result<PhotoHeader> {
-    let mut reader = ImageReader::new(source)
-        .with_guessed_format()
-        .map_err(|e| PhotoProblem::Read(e.to_string()))?;
+/// reads before the pixels; a JPEG's header is read from its first [`METADATA_BYTES`] only (the
+/// JPEG decoder reads its whole input, and a file's size is checked after its header).
+pub fn header(mut source: impl BufRead + Seek, max_pixels: u64) -> Result<PhotoHeader> {
+    let read = |e: std::io::Error| PhotoProblem::Read(e.to_string());
     // The decoders built in for other uses (EXR and PNM maps, say) do not read photos: only
     // the formats promised are exposed to untrusted files.
-    let format = reader
+    let format = ImageReader::new(&mut source)
+        .with_guessed_format()
+        .map_err(read)?
         .format()
         .filter(|f| PHOTO_FORMATS.contains(f))
         .ok_or(PhotoProblem::UnknownFormat)?;
-    reader.limits(limits(METADATA_BYTES));
-    let decoder = reader.into_decoder().map_err(decoding)?;
-    let (width, height) = decoder.dimensions();
+    let (width, height, bytes) = if format == ImageFormat::Jpeg {
+        let mut start = Vec::new();
+        source
+            .take(METADATA_BYTES)
+            .read_to_end(&mut start)
+            .map_err(read)?;
+        size_of(Cursor::new(start), format)?
+    } else {
+        size_of(source, format)?
+    };
     if u64::from(width) * u64::from(height) > max_pixels {
         return Err(PhotoProblem::TooLarge {
             width,
@@ -139,8 +147,18 @@ pub fn header(source: impl BufRead + Seek, max_pixels: u64) -> Result<PhotoHeade
         format,
         width,
         height,
-        bytes: decoder.total_bytes(),
+        bytes,
     })
+}
+
+/// The width, height and decoded bytes a `format` header in `source` gives.
+fn size_of(source: impl BufRead + Seek, format: ImageFormat) -> Result<(u32, u32, u64)> {
+    let mut reader = ImageReader::new(source);
+    reader.set_format(format);
+    reader.limits(limits(METADATA_BYTES));
+    let decoder = reader.into_decoder().map_err(decoding)?;
+    let (width, height) = decoder.dimensions();
+    Ok((width, height, decoder.total_bytes()))
 }
 
 /// Decodes a photo from its bytes within the limits of this module (see its docs): more than
