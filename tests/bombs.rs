@@ -90,6 +90,17 @@ fn lut_within(env: &TestEnv, limit_mib: u64, args: &[&str]) -> std::process::Out
         .unwrap()
 }
 
+/// `lut undistort` of `photos` with `samples.csv` into `out`, within 900 MiB of address space;
+/// its output and its stderr.
+fn undistort_within_900_mib(env: &TestEnv, photos: &[&str]) -> (std::process::Output, String) {
+    let mut args = vec!["undistort", "samples.csv"];
+    args.extend(photos);
+    args.extend(["-o", "out", "--fov", "100", "--radius", "120", "-j", "1"]);
+    let run = lut_within(env, 900, &args);
+    let stderr = String::from_utf8_lossy(&run.stderr).into_owned();
+    (run, stderr)
+}
+
 #[test]
 fn an_icc_profile_that_inflates_to_a_gigabyte_is_skipped_within_bounded_memory() {
     let env = TestEnv::new();
@@ -99,25 +110,7 @@ fn an_icc_profile_that_inflates_to_a_gigabyte_is_skipped_within_bounded_memory()
     env.write("plain.png", png_with_profile(722, 482, 1000));
     env.copy_asset("samyang-12mm/samples.csv", "samples.csv");
     // A run of `lut` takes well under 1 GiB of address space; the profile alone would take 1.
-    let run = lut_within(
-        &env,
-        900,
-        &[
-            "undistort",
-            "samples.csv",
-            "bomb.png",
-            "plain.png",
-            "-o",
-            "out",
-            "--fov",
-            "100",
-            "--radius",
-            "120",
-            "-j",
-            "1",
-        ],
-    );
-    let stderr = String::from_utf8_lossy(&run.stderr);
+    let (run, stderr) = undistort_within_900_mib(&env, &["bomb.png", "plain.png"]);
     assert!(run.status.success(), "{stderr}");
     assert_contains(&stderr, "corrected 2 of 2");
     let bomb = image::open(env.path("out/bomb.png")).unwrap().to_rgb8();
@@ -139,24 +132,7 @@ fn a_huge_file_that_starts_like_a_jpeg_is_refused_before_it_is_read() {
         .unwrap()
         .set_len(3 << 30)
         .unwrap();
-    let run = lut_within(
-        &env,
-        900,
-        &[
-            "undistort",
-            "samples.csv",
-            "huge.jpg",
-            "-o",
-            "out",
-            "--fov",
-            "100",
-            "--radius",
-            "120",
-            "-j",
-            "1",
-        ],
-    );
-    let stderr = String::from_utf8_lossy(&run.stderr);
+    let (run, stderr) = undistort_within_900_mib(&env, &["huge.jpg"]);
     assert_eq!(run.status.code(), Some(1), "{stderr}");
     assert_contains(
         &stderr,
