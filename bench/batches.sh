@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Batches of 16, 50 and 200 JPEGs (BENCHMARKS.md, "Against OpenCV"): `lut undistort` from the
-# `.lut` and from the samples file against the OpenCV loop of imread, remap and imwrite, round
-# by round, medians over the rounds. Run bench/compare.sh first: it makes the workloads in
+# `.lut` and from the samples file against the OpenCV loop of imread, remap and imwrite, in one
+# process and as two (multiprocessing.Pool(2), one thread each), round by round, medians over
+# the rounds. Ratios are OpenCV's time over lut's. Run bench/compare.sh first: it makes the workloads in
 # target/compare (the 50 photos, their lens for OpenCV, its samples and table for lut).
 #
 #   bench/batches.sh            # ROUNDS=5 THREADS=2 by default
@@ -31,10 +32,10 @@ ln -sfn "$(pwd)/$work/batch" "$batches/50"
 
 now() { date +%s.%N; }
 median() { sort -n "$1" | awk '{ v[NR] = $1 } END { print v[int((NR + 1) / 2)] }'; }
-echo "| photos | OpenCV loop | lut from the .lut | ratio | lut from the samples | ratio |"
-echo "| --- | --- | --- | --- | --- | --- |"
+echo "| photos | OpenCV loop | OpenCV, 2 processes | lut from the .lut | ratio | ratio, 2 processes | lut from the samples | ratio | ratio, 2 processes |"
+echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 for n in 16 50 200; do
-  for side in lut csv cv; do : >"$batches/$n-$side.txt"; done
+  for side in lut csv cv cv2; do : >"$batches/$n-$side.txt"; done
   for _ in $(seq "$ROUNDS"); do
     for table in lut csv; do
       rm -rf "$batches/out"
@@ -43,14 +44,18 @@ for n in 16 50 200; do
         --size 1600x1200 --format jpeg --quality 95 --jobs "$THREADS" >/dev/null 2>&1
       awk "BEGIN { print $(now) - $start }" >>"$batches/$n-$table.txt"
     done
-    rm -rf "$batches/out"
-    "$py" bench/opencv_stages.py --batch "$work/batch.json" "$batches/$n" 120 1600x1200 \
-      "$batches/out" 95 | sed 's/.*: *\([0-9.]*\)}/\1/' >>"$batches/$n-cv.txt"
+    for loop in batch:cv batch2:cv2; do
+      rm -rf "$batches/out"
+      "$py" bench/opencv_stages.py "--${loop%%:*}" "$work/batch.json" "$batches/$n" 120 1600x1200 \
+        "$batches/out" 95 | sed 's/.*: *\([0-9.]*\)}/\1/' >>"$batches/$n-${loop##*:}.txt"
+    done
   done
   cv=$(median "$batches/$n-cv.txt")
+  cv2=$(median "$batches/$n-cv2.txt")
   from_lut=$(median "$batches/$n-lut.txt")
   from_csv=$(median "$batches/$n-csv.txt")
-  awk -v n="$n" -v cv="$cv" -v l="$from_lut" -v c="$from_csv" \
-    'BEGIN { printf "| %d | %.2f s | %.2f s | %.2f | %.2f s | %.2f |\n", n, cv, l, cv / l, c, cv / c }'
+  awk -v n="$n" -v cv="$cv" -v cv2="$cv2" -v l="$from_lut" -v c="$from_csv" \
+    'BEGIN { printf "| %d | %.2f s | %.2f s | %.2f s | %.2f | %.2f | %.2f s | %.2f | %.2f |\n",
+             n, cv, cv2, l, cv / l, cv2 / l, c, cv / c, cv2 / c }'
 done
 rm -rf "$batches/out"

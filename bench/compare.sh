@@ -26,6 +26,8 @@ rm -rf "$work"
 mkdir -p "$work"
 echo "making the workloads in $work"
 "$py" bench/workloads.py assets/samyang-12mm/street.jpg "$work"
+# The ROS lens scaled to the 12 MP photo: lut samples its model on a 5 x 10 degree grid to phi 100.
+"$lut" samples --from "$work/ros.yaml" --step 5x10 --max-phi 100 -o "$work/ros.csv" >/dev/null
 for table in batch 12mp; do
   "$lut" build "$work/$table.csv" -o "$work/$table.lut" --keep-outliers >/dev/null
 done
@@ -33,10 +35,10 @@ done
 now() { date +%s.%N; }
 for round in $(seq "$ROUNDS"); do
   echo "round $round of $ROUNDS"
-  for workload in "1200 1200x1200" "12mp 3000x3000"; do
+  for workload in "1200 1200 1200x1200" "12mp 12mp 3000x3000" "ros 12mp 3000x3000"; do
     set -- $workload
-    "$stages" "$work/$1.csv" "$work/$1.png" 120 "$2" "$RUNS" "$work/$1-lut.png" >>"$work/lut-$1.jsonl"
-    "$py" bench/opencv_stages.py "$work/$1.json" "$work/$1.png" 120 "$2" "$RUNS" "$work/$1-cv.png" \
+    "$stages" "$work/$1.csv" "$work/$2.png" 120 "$3" "$RUNS" "$work/$1-lut.png" >>"$work/lut-$1.jsonl"
+    "$py" bench/opencv_stages.py "$work/$1.json" "$work/$2.png" 120 "$3" "$RUNS" "$work/$1-cv.png" \
       >>"$work/cv-$1.jsonl"
   done
   rm -rf "$work/out-lut" "$work/out-cv"

@@ -21,7 +21,8 @@ def main():
     work = Path(sys.argv[1])
     print("| workload | stage | lut | OpenCV | OpenCV / lut |")
     print("| --- | --- | --- | --- | --- |")
-    for name, label in [("1200", "1200x1200 -> 1200x1200"), ("12mp", "4000x3000 -> 3000x3000")]:
+    for name, label in [("1200", "1200x1200 -> 1200x1200"), ("12mp", "4000x3000 -> 3000x3000"),
+                        ("ros", "ROS lens, 4000x3000 -> 3000x3000")]:
         lut, n = medians(work / f"lut-{name}.jsonl")
         cv, _ = medians(work / f"cv-{name}.jsonl")
         pairs = [

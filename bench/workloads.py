@@ -1,6 +1,9 @@
 """Makes the workloads of bench/compare.sh in a folder: photos made from the shipped street
 photo, a Kannala-Brandt lens for each photo size (K, D as JSON, for OpenCV) and the samples that
-lens gives (for lut), so that both compute the same correction.
+lens gives (for lut), so that both compute the same correction. The "ros" workload is the ROS
+`camera_info` lens of tests/models.rs scaled to the 12 MP photo, written as that file
+(ros.yaml) for `lut samples --from` to sample (bench/compare.sh does: a 5 x 10 degree grid to
+phi 100).
 
     python workloads.py STREET.jpg OUT_DIR
 """
@@ -16,6 +19,11 @@ import numpy as np
 SIZES = [("1200", 1200, 1200, 380.0), ("12mp", 4000, 3000, 1150.0), ("batch", 1600, 1200, 480.0)]
 D = np.array([0.02, -0.01, 0.003, -0.0005])
 BATCH = 50
+# The ROS camera_info lens of tests/models.rs (1280x720, fx 410, fy 412, centre (640, 360), KB4),
+# scaled by 4000 / 1280 to the 12 MP photo, its axis at the photo's centre.
+ROS_SCALE = 4000 / 1280
+ROS_K = np.array([[410.0 * ROS_SCALE, 0, 1999.5], [0, 412.0 * ROS_SCALE, 1499.5], [0, 0, 1.0]])
+ROS_D = np.array([0.012, -0.003, 0.0004, -0.00005])
 
 
 def lens(width, height, focal):
@@ -49,9 +57,21 @@ def samples(k, d, width, height):
     return "\n".join(lines) + "\n"
 
 
+def ros_yaml(k, d, width, height):
+    """The lens as ROS writes it (camera_info YAML, `equidistant` is ROS' name for KB4)."""
+    data = ", ".join(repr(float(v)) for v in k.reshape(-1))
+    coefficients = ", ".join(repr(float(v)) for v in d)
+    return (f"image_width: {width}\nimage_height: {height}\ncamera_name: fisheye\n"
+            f"camera_matrix:\n  rows: 3\n  cols: 3\n  data: [{data}]\n"
+            f"distortion_model: equidistant\ndistortion_coefficients:\n  rows: 1\n  cols: 4\n"
+            f"  data: [{coefficients}]\n")
+
+
 def main():
     street, out = cv2.imread(sys.argv[1], cv2.IMREAD_COLOR), Path(sys.argv[2])
     out.mkdir(parents=True, exist_ok=True)
+    (out / "ros.json").write_text(json.dumps({"K": ROS_K.tolist(), "D": ROS_D.tolist()}))
+    (out / "ros.yaml").write_text(ros_yaml(ROS_K, ROS_D, 4000, 3000))
     for name, w, h, f in SIZES:
         k, d = lens(w, h, f)
         (out / f"{name}.json").write_text(json.dumps({"K": k.tolist(), "D": d.tolist()}))
