@@ -15,7 +15,7 @@ use std::sync::OnceLock;
 const SYMMETRIC_TOLERANCE_PX: f64 = 1e-3;
 const ASYMMETRIC_TOLERANCE_PX: f64 = 0.03;
 /// The `Map` computes exact positions on a node grid and splines between them only where its
-/// error bound stays within 1/128 px (`INTERPOLATION_TOLERANCE_PX` in lut-core's map.rs); the
+/// error bound stays within 1/128 px (`INTERPOLATION_TOLERANCE_PX` in lut-core's map/mod.rs); the
 /// test allows a little more.
 const MAP_TOLERANCE_PX: f64 = 0.01;
 

@@ -72,6 +72,7 @@ pub mod degree_grid;
 mod error;
 #[cfg(feature = "gpu")]
 mod gpu;
+mod huge_pages;
 mod kernel;
 mod map;
 pub mod measure;

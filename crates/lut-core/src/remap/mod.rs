@@ -173,8 +173,13 @@ where
     P::Subpixel: Channel,
 {
     let (w, h) = map.size();
-    // remap_into writes every pixel.
-    let mut out = ImageBuffer::new(w, h);
+    // remap_into writes every pixel, on huge pages where the system has them.
+    let mut data = vec![
+        <P::Subpixel as num_traits::Zero>::zero();
+        w as usize * h as usize * P::CHANNEL_COUNT as usize
+    ];
+    crate::huge_pages::advise(&mut data);
+    let mut out = ImageBuffer::from_raw(w, h, data).expect("the buffer has the image's size");
     remap_into(source, map, options, &mut out)?;
     Ok(out)
 }

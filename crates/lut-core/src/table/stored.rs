@@ -112,7 +112,7 @@ const ROUGHNESS_LEVEL: usize = 2;
 /// grid, as the maps scale it); each level above the largest of 2x2 cells below.
 ///
 /// A map reads it to know where interpolating between its nodes could miss detail of the table
-/// finer than the nodes (see `map.rs`).
+/// finer than the nodes (see `map/mod.rs`).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Roughness {
     /// Cells per side and their values, finest first.

@@ -8,6 +8,9 @@ use crate::table::Table;
 use crate::views::View;
 use nalgebra::Point2;
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
 /// Source coordinates for every output pixel of a view, for one table and one source size.
 /// Build it once and reuse it for every photo of that size.
 #[derive(Debug, Clone)]
@@ -73,8 +76,11 @@ impl Map {
     /// cell between them filled as its [`Cell`] says (ARCHITECTURE.md, "Map").
     fn build((width, height): (u32, u32), photo: (u32, u32), source: &impl Source) -> Self {
         let (w, h) = (width as usize, height as usize);
-        // Zeroed memory comes from the system untouched; every pixel is written below.
+        // Zeroed memory comes from the system untouched (a large one is mapped fresh, zeroed
+        // by the kernel as it is first written); every pixel is written below, on huge pages
+        // where the system has them.
         let mut coords = vec![[0f32; 2]; w * h];
+        crate::huge_pages::advise(&mut coords);
         let on_photo = ImageSize::new(photo.0, photo.1);
         let nodes = Nodes::new(w, h, source);
         let cells = nodes.cells(w, h, photo, source);
@@ -103,21 +109,29 @@ impl Map {
                         None => [f32::NAN; 2],
                     };
                 };
-                for ((i, cell), out) in cells.iter().enumerate().zip(row.chunks_mut(NODE_SPACING)) {
-                    match cell {
+                let mut i = 0;
+                while i < cells.len() {
+                    let out = &mut row[i * NODE_SPACING..((i + 1) * NODE_SPACING).min(w)];
+                    match cells[i] {
                         Cell::SplineInside => {
-                            for (out, w) in out.iter_mut().zip(&weights) {
-                                let [x, y] = spline(&positions[i..i + 4], w);
-                                *out = [x as f32, y as f32];
-                            }
+                            // The run of such cells from here, splined together.
+                            let run = cells[i..]
+                                .iter()
+                                .take_while(|&&c| c == Cell::SplineInside)
+                                .count();
+                            let end = ((i + run) * NODE_SPACING).min(w);
+                            spline_cells(
+                                &positions[i..],
+                                &weights,
+                                &mut row[i * NODE_SPACING..end],
+                            );
+                            i += run;
+                            continue;
                         }
                         Cell::Spline => {
                             let across = &positions[i..i + 4];
                             if clear_of_the_edges(across, photo) {
-                                for (out, w) in out.iter_mut().zip(&weights) {
-                                    let [x, y] = spline(across, w);
-                                    *out = [x as f32, y as f32];
-                                }
+                                spline_cells(across, &weights, out);
                             } else {
                                 for (out, w) in out.iter_mut().zip(&weights) {
                                     let [x, y] = spline(across, w);
@@ -138,6 +152,7 @@ impl Map {
                         }
                         Cell::Empty => out.fill([f32::NAN; 2]),
                     }
+                    i += 1;
                 }
             },
         );
@@ -347,6 +362,24 @@ fn inside(nodes: &[[[f64; 2]; 4]; 4], (width, height): (u32, u32)) -> bool {
                 && p[0] <= w - 0.5 - margin
                 && p[1] <= h - 0.5 - margin
         })
+}
+
+/// The positions of the cells of `out` (whole cells but perhaps the last), cell `k` splined
+/// across the node values `across[k..k + 4]` with `weights[p]` for its pixel `p`: in the AVX2
+/// kernel where the CPU has it, bit for bit what [`spline`] gives.
+fn spline_cells(across: &[[f64; 2]], weights: &[[f64; 4]; NODE_SPACING], out: &mut [[f32; 2]]) {
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if avx2::spline_cells(across, weights, out) {
+        done = out.len() / NODE_SPACING * NODE_SPACING;
+    }
+    for (k, cell) in out[done..].chunks_mut(NODE_SPACING).enumerate() {
+        let across = &across[done / NODE_SPACING + k..][..4];
+        for (out, w) in cell.iter_mut().zip(weights) {
+            let [x, y] = spline(across, w);
+            *out = [x as f32, y as f32];
+        }
+    }
 }
 
 /// The Catmull-Rom spline through four values with the weights of one place between them.
@@ -998,9 +1031,9 @@ pub(crate) mod tests {
                 Box::new(Fisheye::new(IdealProjection::Orthographic, 200.0, 180.0).unwrap()),
             ),
         ];
-        let fc_e8 = Samples::parse(include_str!("../../../assets/fc-e8-samples.csv")).unwrap();
+        let fc_e8 = Samples::parse(include_str!("../../../../assets/fc-e8-samples.csv")).unwrap();
         let samyang =
-            Samples::parse(include_str!("../../../assets/samyang-12mm/samples.csv")).unwrap();
+            Samples::parse(include_str!("../../../../assets/samyang-12mm/samples.csv")).unwrap();
         for (samples, (pw, ph)) in [(fc_e8, (1200, 1200)), (samyang, (1444, 964))] {
             let table = Table::from_samples(&samples, &TableOptions::default())
                 .unwrap()
@@ -1109,8 +1142,8 @@ mod calibration {
         let weights: [[f64; 4]; NODE_SPACING] =
             std::array::from_fn(|k| catmull_rom(k as f64 / NODE_SPACING as f64));
         for text in [
-            include_str!("../../../assets/fc-e8-samples.csv"),
-            include_str!("../../../assets/samyang-12mm/samples.csv"),
+            include_str!("../../../../assets/fc-e8-samples.csv"),
+            include_str!("../../../../assets/samyang-12mm/samples.csv"),
         ] {
             let samples = Samples::parse(text).unwrap();
             let base = Table::from_samples(&samples, &TableOptions::default()).unwrap();
