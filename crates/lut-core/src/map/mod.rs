@@ -368,11 +368,14 @@ fn inside(nodes: &[[[f64; 2]; 4]; 4], (width, height): (u32, u32)) -> bool {
 /// across the node values `across[k..k + 4]` with `weights[p]` for its pixel `p`: in the AVX2
 /// kernel where the CPU has it, bit for bit what [`spline`] gives.
 fn spline_cells(across: &[[f64; 2]], weights: &[[f64; 4]; NODE_SPACING], out: &mut [[f32; 2]]) {
-    let mut done = 0;
     #[cfg(target_arch = "x86_64")]
-    if avx2::spline_cells(across, weights, out) {
-        done = out.len() / NODE_SPACING * NODE_SPACING;
-    }
+    let done = if avx2::spline_cells(across, weights, out) {
+        out.len() / NODE_SPACING * NODE_SPACING
+    } else {
+        0
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let done = 0;
     for (k, cell) in out[done..].chunks_mut(NODE_SPACING).enumerate() {
         let across = &across[done / NODE_SPACING + k..][..4];
         for (out, w) in cell.iter_mut().zip(weights) {
