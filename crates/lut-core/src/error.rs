@@ -144,6 +144,9 @@ pub enum Parameter {
     /// The largest `phi` a lens model is taken to image, or the limit by azimuth
     /// ([`PhiLimit`](crate::PhiLimit)).
     ModelLimit,
+    /// A digital lens (gyroflow's `digital_lens`: GoPro SuperView, HyperView, ...) and its
+    /// parameters ([`DigitalLens`](crate::models::DigitalLens)).
+    DigitalLens,
     /// An ideal lens' image circle diameter, pixels.
     ImageCircle,
     /// A samples file's image size.

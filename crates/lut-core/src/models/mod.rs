@@ -5,6 +5,7 @@
 //! OpenCV): a ray's direction is [`Ray::direction`]. Where a model's own paper or code uses
 //! another frame (OCamCalib), its file says how it is mapped.
 
+mod digital_lens;
 mod double_sphere;
 mod extended_unified;
 mod ideal;
@@ -14,6 +15,7 @@ mod opencv;
 mod sampling;
 mod unified;
 
+pub use digital_lens::{DigitalLens, WithDigitalLens};
 pub use double_sphere::DoubleSphere;
 pub use extended_unified::ExtendedUnified;
 pub use ideal::{Ideal, IdealProjection};
