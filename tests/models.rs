@@ -390,13 +390,28 @@ fn a_gyroflow_profile_is_opencv_fisheye_at_its_calibration_size() {
     );
     let samples = read_samples(&env, "s.csv");
     assert_eq!(samples.image_size(), Some(ImageSize::new(2704, 2028)));
+    // As gyroflow does, the principal point is the frame's centre (w / 2, h / 2) unless the
+    // profile is "asymmetrical".
     let model = KannalaBrandt::new(
-        Intrinsics::new(1186.5, 1184.9, 1351.2, 1013.8),
+        Intrinsics::new(1186.5, 1184.9, 1352.0, 1014.0),
         [0.0512, 0.0123, -0.0031, 0.0007],
     )
     .unwrap();
     let (worst, n) = worst_against(&samples, &model);
     assert!(worst < 1e-9 && n > 300, "{worst} {n}");
+    env.write(
+        "asymmetrical.json",
+        GYROFLOW.replacen('{', "{\n  \"asymmetrical\": true,", 1),
+    );
+    env.lut(["samples", "--from", "asymmetrical.json", "-o", "a.csv"])
+        .ok();
+    let model = KannalaBrandt::new(
+        Intrinsics::new(1186.5, 1184.9, 1351.2, 1013.8),
+        [0.0512, 0.0123, -0.0031, 0.0007],
+    )
+    .unwrap();
+    let (worst, _) = worst_against(&read_samples(&env, "a.csv"), &model);
+    assert!(worst < 1e-9, "{worst}");
 
     // A size other than the calibration's, a model flag, a bad number.
     samples_refused(
@@ -1006,20 +1021,27 @@ fn camodocal_camera_files_of_every_model_type() {
     );
 }
 
-/// gyroflow's digital lens is refused by name; its radial distortion limit and anamorphic
-/// stretch are applied as gyroflow's shaders apply them (no ray with `tan(phi)` beyond the
-/// limit; the model's pixel divided by the stretch).
+/// gyroflow's radial distortion limit and anamorphic stretch are applied as gyroflow's
+/// shaders apply them (no ray with `tan(phi)` beyond the limit; the model's pixel divided by
+/// the stretch); a digital lens with a stretch is refused (tests/gyroflow.rs has the digital
+/// lenses).
 #[test]
-fn gyroflow_profiles_limit_and_stretch_as_gyroflow_does_and_a_digital_lens_is_refused() {
+fn gyroflow_profiles_limit_and_stretch_as_gyroflow_does() {
     let env = TestEnv::new();
     let with = |field: &str| GYROFLOW.replacen('{', &format!("{{\n  {field},"), 1);
-    env.write("p.json", with(r#""digital_lens": "gopro_superview""#));
+    env.write(
+        "p.json",
+        with(r#""digital_lens": "gopro_superview", "input_vertical_stretch": 1.1"#),
+    );
     let run = env
         .lut(["samples", "--from", "p.json", "-o", "o.csv"])
         .failed();
-    assert_contains(&run.stderr, "digital_lens = \"gopro_superview\"");
+    assert_contains(
+        &run.stderr,
+        "digital_lens = \"gopro_superview\" with input stretch 1 x 1.1: lut does not apply",
+    );
     let kb = KannalaBrandt::new(
-        Intrinsics::new(1186.5, 1184.9, 1351.2, 1013.8),
+        Intrinsics::new(1186.5, 1184.9, 1352.0, 1014.0),
         [0.0512, 0.0123, -0.0031, 0.0007],
     )
     .unwrap();

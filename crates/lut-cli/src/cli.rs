@@ -523,6 +523,24 @@ pub struct SamplesArgs {
     /// The camera of a Kalibr camchain or a Basalt calibration [default: cam0].
     #[arg(long, value_name = "NAME")]
     pub camera: Option<String>,
+    /// A folder of gyroflow lens profiles (gyroflow's lens_profiles), searched with
+    /// --gyroflow.
+    #[arg(long, value_name = "DIR", requires = "gyroflow")]
+    pub gyroflow_db: Option<PathBuf>,
+    /// The camera and lens to find in --gyroflow-db, e.g. "HERO10 Black Superview" (every
+    /// word must be in the profile's brand, camera or lens); --size and --setting pick among
+    /// its settings.
+    #[arg(
+        long,
+        value_name = "CAMERA LENS",
+        requires = "gyroflow_db",
+        conflicts_with = "from"
+    )]
+    pub gyroflow: Option<String>,
+    /// Words of the gyroflow setting to pick (from its identifier, note or camera setting,
+    /// e.g. hsboost), with --from a gyroflow profile or --gyroflow.
+    #[arg(long, value_name = "WORDS")]
+    pub setting: Option<String>,
     /// Image size WIDTHxHEIGHT (required unless the calibration file gives it).
     #[arg(long, value_name = "WxH")]
     pub size: Option<String>,

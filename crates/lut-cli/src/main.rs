@@ -6,6 +6,7 @@ mod commands;
 mod files;
 #[cfg(test)]
 mod fuzz;
+mod gyroflow_db;
 mod inputs;
 mod interrupt;
 mod outputs;

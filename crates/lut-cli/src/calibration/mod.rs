@@ -6,7 +6,7 @@
 
 mod basalt;
 mod camodocal;
-mod gyroflow;
+pub mod gyroflow;
 mod kalibr;
 mod ocamcalib;
 mod opencv;
@@ -31,13 +31,15 @@ pub struct Calibration {
 /// contents say: `.json`, a Basalt calibration if it has a `value0`, else a gyroflow
 /// profile; `.xml`, OpenCV; `.yaml` or `.yml`, a Kalibr camchain if it has `camN` entries with
 /// a `camera_model`, camodocal if it has a `model_type`, else OpenCV; `.txt`, OCamCalib.
-/// `model` settles an OpenCV file's 4 coefficients; `camera` picks a Kalibr or Basalt camera.
+/// `model` settles an OpenCV file's 4 coefficients; `camera` picks a Kalibr or Basalt camera;
+/// `wanted` one of a gyroflow profile's compatible settings.
 pub fn read(
     path: &Path,
     text: &str,
     model: Option<ModelArg>,
     camera: Option<&str>,
     format: Option<Format>,
+    wanted: gyroflow::Wanted,
 ) -> Result<Calibration> {
     let format = match format {
         Some(f) => f,
@@ -52,11 +54,16 @@ pub fn read(
         }
         Ok(())
     };
+    if let Some(words) = wanted.setting
+        && format != Format::Gyroflow
+    {
+        bail!("--setting {words}: only a gyroflow lens profile has settings to pick");
+    }
     match format {
         Format::Gyroflow => {
             refuse_model("gyroflow lens profile")?;
             refuse_camera(camera, "a gyroflow lens profile")?;
-            gyroflow::read(&gyroflow::parse(text)?)
+            gyroflow::read(&gyroflow::parse(text)?, wanted)
         }
         Format::Basalt => {
             refuse_model("Basalt calibration")?;

@@ -90,14 +90,46 @@ fn lens(args: &SamplesArgs) -> Result<Lens> {
         .as_deref()
         .map(|s| parse_size(s, "--size"))
         .transpose()?;
+    let wanted = calibration::gyroflow::Wanted {
+        size,
+        setting: args.setting.as_deref(),
+    };
+    if let (Some(dir), Some(query)) = (&args.gyroflow_db, &args.gyroflow) {
+        refuse_parameters(args, "--gyroflow")?;
+        if args.camera.is_some() {
+            bail!("--camera applies to --from a Kalibr camchain or a Basalt calibration");
+        }
+        if let Some(m) = args.model {
+            bail!(
+                "--model {}: a gyroflow profile says its own model",
+                m.name()
+            );
+        }
+        check_output(&args.output, &[])?;
+        let db = crate::gyroflow_db::load(dir)?;
+        let (path, setting) = crate::gyroflow_db::find(&db, query, wanted)?;
+        let cal = calibration::gyroflow::calibration(setting)
+            .with_context(|| format!("{}", path.display()))?;
+        return Ok(Lens {
+            model: cal.model,
+            size: setting.size,
+            source: format!("{} ({})", path.display(), cal.description),
+        });
+    }
     Ok(match &args.from {
         Some(path) => {
             refuse_parameters(args, "--from")?;
             check_output(&args.output, &[path])?;
             let text = read_text(path, "a calibration file")?;
-            let cal =
-                calibration::read(path, &text, args.model, args.camera.as_deref(), args.format)
-                    .with_context(|| format!("{}", path.display()))?;
+            let cal = calibration::read(
+                path,
+                &text,
+                args.model,
+                args.camera.as_deref(),
+                args.format,
+                wanted,
+            )
+            .with_context(|| format!("{}", path.display()))?;
             let size = match (cal.image_size, size) {
                 (Some(file), Some(flag)) if file != flag => bail!(
                     "--size {}: {} is a calibration of {}x{} images; a calibration applies to \
@@ -121,8 +153,14 @@ fn lens(args: &SamplesArgs) -> Result<Lens> {
         }
         None => {
             let Some(kind) = args.model else {
-                bail!("give --model with its parameters, or --from a calibration file");
+                bail!(
+                    "give --model with its parameters, or --from a calibration file (or \
+                     --gyroflow-db with --gyroflow)"
+                );
             };
+            if let Some(words) = &args.setting {
+                bail!("--setting {words}: applies to a gyroflow profile (--from or --gyroflow)");
+            }
             if args.camera.is_some() {
                 bail!("--camera applies to --from a Kalibr camchain or a Basalt calibration");
             }

@@ -369,7 +369,8 @@ fn fuzz_calibration_files() {
         let model = name
             .ends_with(".xml")
             .then_some(crate::cli::ModelArg::KannalaBrandt);
-        let Ok(calibration) = crate::calibration::read(path, &text(bytes), model, None, None)
+        let Ok(calibration) =
+            crate::calibration::read(path, &text(bytes), model, None, None, Default::default())
         else {
             return;
         };
