@@ -489,19 +489,25 @@ impl ModelArg {
         }
     }
 
-    pub fn name(self) -> &'static str {
+    /// The lens model kind it names.
+    pub fn kind(self) -> lut_core::models::ModelKind {
+        use lut_core::models::ModelKind;
         match self {
-            ModelArg::Equidistant => "equidistant",
-            ModelArg::Equisolid => "equisolid",
-            ModelArg::Stereographic => "stereographic",
-            ModelArg::Orthographic => "orthographic",
-            ModelArg::KannalaBrandt => "kannala-brandt",
-            ModelArg::Opencv => "opencv",
-            ModelArg::Unified => "unified",
-            ModelArg::DoubleSphere => "double-sphere",
-            ModelArg::Eucm => "eucm",
-            ModelArg::Ocam => "ocam",
+            ModelArg::Equidistant => ModelKind::Equidistant,
+            ModelArg::Equisolid => ModelKind::Equisolid,
+            ModelArg::Stereographic => ModelKind::Stereographic,
+            ModelArg::Orthographic => ModelKind::Orthographic,
+            ModelArg::KannalaBrandt => ModelKind::KannalaBrandt,
+            ModelArg::Opencv => ModelKind::Opencv,
+            ModelArg::Unified => ModelKind::Unified,
+            ModelArg::DoubleSphere => ModelKind::DoubleSphere,
+            ModelArg::Eucm => ModelKind::Eucm,
+            ModelArg::Ocam => ModelKind::Ocam,
         }
+    }
+
+    pub fn name(self) -> &'static str {
+        self.kind().name()
     }
 }
 
@@ -597,6 +603,22 @@ pub enum CalibrationFormat {
     Camodocal,
     /// OCamCalib's `calib_results.txt`.
     Ocamcalib,
+}
+
+impl CalibrationFormat {
+    /// The format lut-core's reader takes.
+    pub fn format(self) -> lut_core::calibration::Format {
+        use lut_core::calibration::Format;
+        match self {
+            CalibrationFormat::Gyroflow => Format::Gyroflow,
+            CalibrationFormat::Basalt => Format::Basalt,
+            CalibrationFormat::Kalibr => Format::Kalibr,
+            CalibrationFormat::OpencvYaml => Format::OpencvYaml,
+            CalibrationFormat::OpencvXml => Format::OpencvXml,
+            CalibrationFormat::Camodocal => Format::Camodocal,
+            CalibrationFormat::Ocamcalib => Format::Ocamcalib,
+        }
+    }
 }
 
 /// The arguments of `lut target`.

@@ -1,6 +1,5 @@
 //! `lut`: batch correction of fisheye photos with a measured relation-mapping table.
 
-mod calibration;
 mod cli;
 mod commands;
 mod files;

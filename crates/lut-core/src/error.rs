@@ -92,6 +92,10 @@ pub enum Error {
     /// A photo was refused before decoding, or its decoder failed.
     #[error("{0}")]
     Photo(crate::photo::PhotoProblem),
+    /// A calibration file's text cannot be read into a lens model (the `calibration` module):
+    /// the key or line that holds the bad value, and the value.
+    #[error("{0}")]
+    Calibration(String),
     /// The GPU path (the `gpu` feature) has no adapter, or cannot take the job.
     #[error("GPU: {0}")]
     Gpu(String),

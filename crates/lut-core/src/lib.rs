@@ -29,7 +29,9 @@
 //!   ideal place;
 //! - [`degree_grid`]: the report's own 1-degree table files;
 //! - [`shader`]: the table and the views in WGSL, for a GPU of one's own;
-//! - [`photo`]: photos decoded from their bytes within limits of size and memory, damage refused.
+//! - [`photo`]: photos decoded from their bytes within limits of size and memory, damage refused;
+//! - `calibration` (feature `calibration`): calibration files' text (gyroflow, Basalt, Kalibr,
+//!   OpenCV, camodocal, OCamCalib) read into lens models.
 //!
 //! This crate does no file I/O and prints nothing: it takes text, bytes and in-memory images and
 //! returns tables, maps and images.
@@ -65,7 +67,11 @@
 //! - `gpu`: `GpuRemapper` (remap through a map on the GPU) and `GpuCorrector` (map and remap on
 //!   the GPU from the table, for any view with a [`View::shader_view`]), through wgpu. The WGSL
 //!   they share with the web page, [`shader::TABLE_WGSL`], and its uniforms need no feature.
+//! - `calibration` (default): the module `calibration`, calibration files' text read into lens
+//!   models (with serde_json, yaml-rust2 and roxmltree).
 
+#[cfg(feature = "calibration")]
+pub mod calibration;
 pub mod check;
 mod chroma;
 pub mod degree_grid;

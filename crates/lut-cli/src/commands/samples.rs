@@ -12,10 +12,10 @@ use lut_core::{
 use nalgebra::Point2;
 use std::io::Write;
 
-use crate::calibration;
-use crate::cli::{ModelArg, SamplesArgs};
+use crate::cli::{CalibrationFormat, ModelArg, SamplesArgs};
 use crate::files::{check_output, parse_size, read_text};
 use crate::outputs::write_atomically;
+use lut_core::calibration;
 
 pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
     let Lens {
@@ -95,9 +95,14 @@ fn lens(args: &SamplesArgs) -> Result<Lens> {
             refuse_parameters(args, "--from")?;
             check_output(&args.output, &[path])?;
             let text = read_text(path, "a calibration file")?;
-            let cal =
-                calibration::read(path, &text, args.model, args.camera.as_deref(), args.format)
-                    .with_context(|| format!("{}", path.display()))?;
+            let cal = calibration::read(
+                path,
+                &text,
+                args.model.map(ModelArg::kind),
+                args.camera.as_deref(),
+                args.format.map(CalibrationFormat::format),
+            )
+            .with_context(|| format!("{}", path.display()))?;
             let size = match (cal.image_size, size) {
                 (Some(file), Some(flag)) if file != flag => bail!(
                     "--size {}: {} is a calibration of {}x{} images; a calibration applies to \

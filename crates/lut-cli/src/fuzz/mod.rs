@@ -368,8 +368,8 @@ fn fuzz_calibration_files() {
         let path = Path::new(name);
         let model = name
             .ends_with(".xml")
-            .then_some(crate::cli::ModelArg::KannalaBrandt);
-        let Ok(calibration) = crate::calibration::read(path, &text(bytes), model, None, None)
+            .then_some(lut_core::models::ModelKind::KannalaBrandt);
+        let Ok(calibration) = lut_core::calibration::read(path, &text(bytes), model, None, None)
         else {
             return;
         };

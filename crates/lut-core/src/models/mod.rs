@@ -9,6 +9,7 @@ mod double_sphere;
 mod extended_unified;
 mod ideal;
 mod kannala_brandt;
+mod kind;
 mod ocam;
 mod opencv;
 mod sampling;
@@ -18,6 +19,7 @@ pub use double_sphere::DoubleSphere;
 pub use extended_unified::ExtendedUnified;
 pub use ideal::{Ideal, IdealProjection};
 pub use kannala_brandt::KannalaBrandt;
+pub use kind::ModelKind;
 pub use ocam::OCam;
 pub use opencv::OpenCvPinhole;
 pub use sampling::{

@@ -3,8 +3,8 @@
 //! `invpol` (count, then coefficients), the centre as row and column counted from 0 ("C
 //! convention"), the affine parameters `c d e`, and the image's height and width.
 
-use anyhow::{Result, anyhow, bail};
-use lut_core::models::OCam;
+use crate::Result;
+use crate::models::OCam;
 use nalgebra::Point2;
 
 use super::{Calibration, image_size};
@@ -23,7 +23,7 @@ pub fn read(text: &str) -> Result<Calibration> {
                 v.parse::<f64>()
                     .ok()
                     .filter(|x| x.is_finite())
-                    .ok_or_else(|| anyhow!("line {line_no}: '{v}' is not a number"))
+                    .ok_or_else(|| fail!("line {line_no}: '{v}' is not a number"))
             })
             .collect::<Result<Vec<f64>>>()?;
         rows.push((line_no, values));

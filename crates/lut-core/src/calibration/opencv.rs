@@ -8,14 +8,14 @@
 //! `equidistant` or `fisheye` OpenCV's fisheye model; otherwise 5, 8 or 12 coefficients are the
 //! pinhole model and 4 need `--model`.
 
-use anyhow::{Result, anyhow, bail};
+use crate::Result;
 use yaml_rust2::Yaml;
 
 use super::{
     Calibration, image_size, intrinsics_of_matrix, opencv_fisheye, opencv_pinhole, yaml_number,
     yaml_numbers, yaml_text,
 };
-use crate::cli::ModelArg;
+use crate::models::ModelKind;
 
 const MATRIX_KEYS: [&str; 3] = ["camera_matrix", "K", "cameraMatrix"];
 const DISTORTION_KEYS: [&str; 4] = ["distortion_coefficients", "D", "dist_coeffs", "distCoeffs"];
@@ -42,20 +42,20 @@ fn entry<'a>(doc: &'a Yaml, name: &str) -> (&'a Yaml, String) {
         .unwrap_or((&Yaml::BadValue, name.to_owned()))
 }
 
-pub fn read_yaml(doc: &Yaml, model: Option<ModelArg>) -> Result<Calibration> {
+pub fn read_yaml(doc: &Yaml, model: Option<ModelKind>) -> Result<Calibration> {
     let find = |keys: &[&'static str]| {
         keys.iter()
             .map(|k| entry(doc, k))
             .find(|(v, _)| !v.is_badvalue())
     };
     let (matrix, matrix_key) = find(&MATRIX_KEYS).ok_or_else(|| {
-        anyhow!(
+        fail!(
             "no camera matrix: expected one of {}",
             MATRIX_KEYS.join(", ")
         )
     })?;
     let (distortion, distortion_key) = find(&DISTORTION_KEYS).ok_or_else(|| {
-        anyhow!(
+        fail!(
             "no distortion coefficients: expected one of {}",
             DISTORTION_KEYS.join(", ")
         )
@@ -64,7 +64,7 @@ pub fn read_yaml(doc: &Yaml, model: Option<ModelArg>) -> Result<Calibration> {
         (Yaml::BadValue, Yaml::BadValue) => None,
         (w, h) => {
             let n = |y: &Yaml, k: &str| {
-                yaml_number(y).ok_or_else(|| anyhow!("{k}: '{}' is not a number", yaml_text(y)))
+                yaml_number(y).ok_or_else(|| fail!("{k}: '{}' is not a number", yaml_text(y)))
             };
             Some(image_size(
                 n(w, "image_width")?,
@@ -111,8 +111,8 @@ fn yaml_matrix(y: &Yaml, key: &str) -> Result<Vec<f64>> {
     }
 }
 
-pub fn read_xml(text: &str, model: Option<ModelArg>) -> Result<Calibration> {
-    let doc = roxmltree::Document::parse(text).map_err(|e| anyhow!("not valid XML: {e}"))?;
+pub fn read_xml(text: &str, model: Option<ModelKind>) -> Result<Calibration> {
+    let doc = roxmltree::Document::parse(text).map_err(|e| fail!("not valid XML: {e}"))?;
     let root = doc.root_element();
     if root.tag_name().name() != "opencv_storage" {
         bail!(
@@ -125,7 +125,7 @@ pub fn read_xml(text: &str, model: Option<ModelArg>) -> Result<Calibration> {
         .iter()
         .find(|k| xml.child(k).is_some())
         .ok_or_else(|| {
-            anyhow!(
+            fail!(
                 "no camera matrix: expected one of <{}>",
                 MATRIX_KEYS.join(">, <")
             )
@@ -134,7 +134,7 @@ pub fn read_xml(text: &str, model: Option<ModelArg>) -> Result<Calibration> {
         .iter()
         .find(|k| xml.child(k).is_some())
         .ok_or_else(|| {
-            anyhow!(
+            fail!(
                 "no distortion coefficients: expected one of <{}>",
                 DISTORTION_KEYS.join(">, <")
             )
@@ -246,13 +246,13 @@ impl<'a, 'input> Storage<'a, 'input> {
     }
 }
 
-fn calibration(found: Found, model: Option<ModelArg>, format: &str) -> Result<Calibration> {
+fn calibration(found: Found, model: Option<ModelKind>, format: &str) -> Result<Calibration> {
     let intrinsics = intrinsics_of_matrix(&found.matrix, &found.matrix_key)?;
     let d = &found.distortion;
     let named = match found.model_name.as_deref() {
         None => None,
-        Some("plumb_bob" | "rational_polynomial" | "radtan" | "pinhole") => Some(ModelArg::Opencv),
-        Some("equidistant" | "fisheye" | "kannala_brandt") => Some(ModelArg::KannalaBrandt),
+        Some("plumb_bob" | "rational_polynomial" | "radtan" | "pinhole") => Some(ModelKind::Opencv),
+        Some("equidistant" | "fisheye" | "kannala_brandt") => Some(ModelKind::KannalaBrandt),
         Some(other) => bail!(
             "distortion_model '{other}' is not supported (plumb_bob, rational_polynomial, \
              equidistant, fisheye are)"
@@ -271,11 +271,11 @@ fn calibration(found: Found, model: Option<ModelArg>, format: &str) -> Result<Ca
              (k1, k2, p1, p2): say --model kannala-brandt or --model opencv",
             found.distortion_key
         ),
-        (None, None) => ModelArg::Opencv,
+        (None, None) => ModelKind::Opencv,
     };
     let model = match chosen {
-        ModelArg::KannalaBrandt => opencv_fisheye(intrinsics, d, &found.distortion_key)?,
-        ModelArg::Opencv => opencv_pinhole(intrinsics, d, &found.distortion_key)?,
+        ModelKind::KannalaBrandt => opencv_fisheye(intrinsics, d, &found.distortion_key)?,
+        ModelKind::Opencv => opencv_pinhole(intrinsics, d, &found.distortion_key)?,
         other => bail!(
             "--model {}: an OpenCV file holds kannala-brandt or opencv",
             other.name()
@@ -286,7 +286,7 @@ fn calibration(found: Found, model: Option<ModelArg>, format: &str) -> Result<Ca
         image_size: found.size,
         description: format!(
             "{format}, {}",
-            if chosen == ModelArg::KannalaBrandt {
+            if chosen == ModelKind::KannalaBrandt {
                 "fisheye model"
             } else {
                 "pinhole model"

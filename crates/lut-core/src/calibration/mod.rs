@@ -3,6 +3,21 @@
 //! (YAML), OpenCV calibrations (`cv::FileStorage` YAML or XML, ROS `camera_info` YAML),
 //! camodocal camera files (YAML: VINS-Mono, VINS-Fusion) and OCamCalib's `calib_results.txt`.
 //! Each reader takes the file's text; errors say which key or line holds the bad value.
+//! (This module needs the `calibration` feature.)
+
+/// An [`Error::Calibration`](crate::Error::Calibration) of a formatted message.
+macro_rules! fail {
+    ($($arg:tt)*) => {
+        $crate::Error::Calibration(format!($($arg)*))
+    };
+}
+
+/// Returns an [`Error::Calibration`](crate::Error::Calibration) of a formatted message.
+macro_rules! bail {
+    ($($arg:tt)*) => {
+        return Err(fail!($($arg)*))
+    };
+}
 
 mod basalt;
 mod camodocal;
@@ -11,11 +26,29 @@ mod kalibr;
 mod ocamcalib;
 mod opencv;
 
-use anyhow::{Result, anyhow, bail};
-use lut_core::models::{Intrinsics, KannalaBrandt, LensModel, OpenCvPinhole};
+use crate::Result;
+use crate::models::{Intrinsics, KannalaBrandt, LensModel, ModelKind, OpenCvPinhole};
 use std::path::Path;
 
-use crate::cli::{CalibrationFormat as Format, ModelArg};
+/// The calibration file formats [`read`] reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Format {
+    /// A gyroflow lens profile (JSON).
+    Gyroflow,
+    /// A Basalt calibration (JSON, `value0.intrinsics`).
+    Basalt,
+    /// A Kalibr camchain (YAML).
+    Kalibr,
+    /// An OpenCV calibration in YAML (`cv::FileStorage`, or ROS `camera_info`).
+    OpencvYaml,
+    /// An OpenCV calibration in XML (`cv::FileStorage`).
+    OpencvXml,
+    /// camodocal's camera YAML (VINS-Mono, VINS-Fusion).
+    Camodocal,
+    /// OCamCalib's `calib_results.txt`.
+    Ocamcalib,
+}
 
 /// A lens model read from a calibration file.
 pub struct Calibration {
@@ -27,7 +60,7 @@ pub struct Calibration {
     pub description: String,
 }
 
-/// Reads a calibration file's `text` in `format`, or (without one) the format its name and
+/// Reads a calibration file's `text` (`path` is its name; nothing is read from it) in `format`, or (without one) the format its name and
 /// contents say: `.json`, a Basalt calibration if it has a `value0`, else a gyroflow
 /// profile; `.xml`, OpenCV; `.yaml` or `.yml`, a Kalibr camchain if it has `camN` entries with
 /// a `camera_model`, camodocal if it has a `model_type`, else OpenCV; `.txt`, OCamCalib.
@@ -35,7 +68,7 @@ pub struct Calibration {
 pub fn read(
     path: &Path,
     text: &str,
-    model: Option<ModelArg>,
+    model: Option<ModelKind>,
     camera: Option<&str>,
     format: Option<Format>,
 ) -> Result<Calibration> {
@@ -138,7 +171,7 @@ pub(crate) fn yaml_document(text: &str) -> Result<yaml_rust2::Yaml> {
         .collect::<Vec<_>>()
         .join("\n");
     let invalid = |e: yaml_rust2::ScanError| {
-        anyhow!("line {}: not valid YAML: {}", e.marker().line(), e.info())
+        fail!("line {}: not valid YAML: {}", e.marker().line(), e.info())
     };
     // Aliases copy what their anchor holds, so a few hundred bytes of nested anchors expand to
     // gigabytes in the loader: the expansion is counted on the parser's events first.
@@ -226,10 +259,7 @@ pub(crate) fn yaml_numbers(y: &yaml_rust2::Yaml, key: &str) -> Result<Vec<f64>> 
     };
     items
         .iter()
-        .map(|v| {
-            yaml_number(v)
-                .ok_or_else(|| anyhow::anyhow!("{key}: '{}' is not a number", yaml_text(v)))
-        })
+        .map(|v| yaml_number(v).ok_or_else(|| fail!("{key}: '{}' is not a number", yaml_text(v))))
         .collect()
 }
 
@@ -261,7 +291,7 @@ pub(crate) fn intrinsics_of_matrix(m: &[f64], key: &str) -> Result<Intrinsics> {
         skew: m[1],
         ..Intrinsics::new(m[0], m[4], m[2], m[5])
     };
-    i.check().map_err(|e| anyhow::anyhow!("{key}: {e}"))?;
+    i.check().map_err(|e| fail!("{key}: {e}"))?;
     Ok(i)
 }
 
@@ -285,7 +315,7 @@ pub(crate) fn opencv_pinhole(i: Intrinsics, d: &[f64], key: &str) -> Result<Box<
         );
     }
     Ok(Box::new(
-        OpenCvPinhole::from_opencv(i, d).map_err(|e| anyhow::anyhow!("{key}: {e}"))?,
+        OpenCvPinhole::from_opencv(i, d).map_err(|e| fail!("{key}: {e}"))?,
     ))
 }
 

@@ -2,8 +2,8 @@
 //! distortion_coeffs, resolution}` with the models pinhole (radtan, equidistant, none), omni
 //! (radtan, none), ds and eucm (none).
 
-use anyhow::{Result, anyhow, bail};
-use lut_core::models::{
+use crate::Result;
+use crate::models::{
     DoubleSphere, ExtendedUnified, Intrinsics, KannalaBrandt, LensModel, OpenCvPinhole, Unified,
 };
 use yaml_rust2::Yaml;
@@ -62,7 +62,7 @@ impl<'a> Camera<'a> {
     fn read(name: &'a str, cam: &Yaml) -> Result<Self> {
         let text_of = |key: &str| -> Result<String> {
             cam[key].as_str().map(str::to_owned).ok_or_else(|| {
-                anyhow!(
+                fail!(
                     "{name}.{key}: expected a name, found {}",
                     yaml_text(&cam[key])
                 )

@@ -6,8 +6,8 @@
 //! (`distortion_parameters` k1, k2, p1, p2, `projection_parameters` fx, fy, cx, cy), with
 //! `image_width` and `image_height`.
 
-use anyhow::{Result, anyhow, bail};
-use lut_core::models::{Intrinsics, LensModel, Unified};
+use crate::Result;
+use crate::models::{Intrinsics, LensModel, Unified};
 use yaml_rust2::Yaml;
 
 use super::{Calibration, image_size, opencv_fisheye, opencv_pinhole, yaml_number, yaml_text};
@@ -28,9 +28,9 @@ fn numbers<const N: usize>(doc: &Yaml, section: &str, names: [&str; N]) -> Resul
         let y = &block[name];
         *value = yaml_number(y).ok_or_else(|| {
             if y.is_badvalue() {
-                anyhow!("{section}.{name}: missing")
+                fail!("{section}.{name}: missing")
             } else {
-                anyhow!("{section}.{name}: '{}' is not a number", yaml_text(y))
+                fail!("{section}.{name}: '{}' is not a number", yaml_text(y))
             }
         })?;
     }
@@ -60,7 +60,7 @@ fn kannala_brandt_coefficients(doc: &Yaml) -> Result<([f64; 4], &'static str)> {
             "distortion_parameters",
         )),
         _ => match numbers(doc, "projection_parameters", NAMES) {
-            Err(e) if !has("projection_parameters") => Err(anyhow!(
+            Err(e) if !has("projection_parameters") => Err(fail!(
                 "{e} (KANNALA_BRANDT's k2..k5 go under projection_parameters, or \
                  distortion_parameters: neither has them)"
             )),
@@ -75,8 +75,8 @@ fn model_type(doc: &Yaml) -> String {
 
 pub fn read(doc: &Yaml) -> Result<Calibration> {
     let kind = model_type(doc);
-    let width = yaml_number(&doc["image_width"]).ok_or_else(|| anyhow!("no image_width"))?;
-    let height = yaml_number(&doc["image_height"]).ok_or_else(|| anyhow!("no image_height"))?;
+    let width = yaml_number(&doc["image_width"]).ok_or_else(|| fail!("no image_width"))?;
+    let height = yaml_number(&doc["image_height"]).ok_or_else(|| fail!("no image_height"))?;
     let size = image_size(width, height, "image_width, image_height")?;
     let key = "projection_parameters";
     let model: Box<dyn LensModel> = match kind.as_str() {
@@ -92,7 +92,7 @@ pub fn read(doc: &Yaml) -> Result<Calibration> {
             let intrinsics = Intrinsics::new(g1, g2, u0, v0);
             Box::new(
                 Unified::new(intrinsics, xi, [k1, k2], [p1, p2])
-                    .map_err(|e| anyhow!("{key}: {e}"))?,
+                    .map_err(|e| fail!("{key}: {e}"))?,
             )
         }
         "PINHOLE" => {

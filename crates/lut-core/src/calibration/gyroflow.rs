@@ -7,7 +7,7 @@
 //! in the stretched frame, the profile's `calib_dimension` is the recorded one. A digital lens
 //! (`digital_lens`, GoPro SuperView) is refused by name: lut does not apply it.
 
-use anyhow::{Result, anyhow, bail};
+use crate::Result;
 use serde_json::Value;
 
 use super::{Calibration, image_size, intrinsics_of_matrix, opencv_fisheye, opencv_pinhole};
@@ -15,7 +15,7 @@ use super::{Calibration, image_size, intrinsics_of_matrix, opencv_fisheye, openc
 /// Parses JSON text; errors give the line and column.
 pub fn parse(text: &str) -> Result<Value> {
     serde_json::from_str(text).map_err(|e| {
-        anyhow!(
+        fail!(
             "line {}, column {}: not valid JSON: {e}",
             e.line(),
             e.column()
@@ -27,11 +27,11 @@ pub fn read(json: &Value) -> Result<Calibration> {
     let number = |v: &Value, key: &str| -> Result<f64> {
         v.as_f64()
             .filter(|x| x.is_finite())
-            .ok_or_else(|| anyhow!("{key}: '{v}' is not a number"))
+            .ok_or_else(|| fail!("{key}: '{v}' is not a number"))
     };
     let dim = json
         .get("calib_dimension")
-        .ok_or_else(|| anyhow!("no calib_dimension: is this a gyroflow lens profile?"))?;
+        .ok_or_else(|| fail!("no calib_dimension: is this a gyroflow lens profile?"))?;
     let size = image_size(
         number(&dim["w"], "calib_dimension.w")?,
         number(&dim["h"], "calib_dimension.h")?,
@@ -63,7 +63,7 @@ pub fn read(json: &Value) -> Result<Calibration> {
     }
     let params = json
         .get("fisheye_params")
-        .ok_or_else(|| anyhow!("no fisheye_params"))?;
+        .ok_or_else(|| fail!("no fisheye_params"))?;
     let mut limit = None;
     for (v, key) in [
         (
@@ -85,19 +85,19 @@ pub fn read(json: &Value) -> Result<Calibration> {
     let matrix = params
         .get("camera_matrix")
         .and_then(Value::as_array)
-        .ok_or_else(|| anyhow!("fisheye_params.camera_matrix: expected a 3x3 list"))?;
+        .ok_or_else(|| fail!("fisheye_params.camera_matrix: expected a 3x3 list"))?;
     let mut k = Vec::new();
     for (r, row) in matrix.iter().enumerate() {
         let row = row
             .as_array()
-            .ok_or_else(|| anyhow!("fisheye_params.camera_matrix: row {r} is not a list"))?;
+            .ok_or_else(|| fail!("fisheye_params.camera_matrix: row {r} is not a list"))?;
         for v in row {
             k.push(number(v, "fisheye_params.camera_matrix")?);
         }
     }
     let intrinsics = intrinsics_of_matrix(&k, "fisheye_params.camera_matrix")?;
     // u / sx = (fx / sx) x + (skew / sx) y + cx / sx, and v / sy likewise.
-    let intrinsics = lut_core::models::Intrinsics {
+    let intrinsics = crate::models::Intrinsics {
         fx: intrinsics.fx / sx,
         skew: intrinsics.skew / sx,
         cx: intrinsics.cx / sx,
@@ -107,7 +107,7 @@ pub fn read(json: &Value) -> Result<Calibration> {
     let d = params
         .get("distortion_coeffs")
         .and_then(Value::as_array)
-        .ok_or_else(|| anyhow!("fisheye_params.distortion_coeffs: expected a list"))?
+        .ok_or_else(|| fail!("fisheye_params.distortion_coeffs: expected a list"))?
         .iter()
         .map(|v| number(v, "fisheye_params.distortion_coeffs"))
         .collect::<Result<Vec<f64>>>()?;
@@ -145,7 +145,7 @@ pub fn read(json: &Value) -> Result<Calibration> {
                 ", radial distortion limit {l} (phi up to {:.2} deg)",
                 l.atan().to_degrees()
             ));
-            Box::new(lut_core::models::Capped::new(model, l.atan())?)
+            Box::new(crate::models::Capped::new(model, l.atan())?)
         }
         None => model,
     };

@@ -4,8 +4,8 @@
 //! `kb4` (Kannala-Brandt), `pinhole`, `pinhole-radtan8` (OpenCV's rational model with tangential
 //! terms, bounded by `rpmax`).
 
-use anyhow::{Result, anyhow, bail};
-use lut_core::models::{
+use crate::Result;
+use crate::models::{
     Capped, DoubleSphere, ExtendedUnified, Intrinsics, KannalaBrandt, LensModel, OpenCvPinhole,
 };
 use serde_json::Value;
@@ -23,7 +23,7 @@ pub fn read(json: &Value, camera: Option<&str>) -> Result<Calibration> {
     let index: usize = name
         .strip_prefix("cam")
         .and_then(|n| n.parse().ok())
-        .ok_or_else(|| anyhow!("--camera {name}: expected cam0, cam1, ..."))?;
+        .ok_or_else(|| fail!("--camera {name}: expected cam0, cam1, ..."))?;
     let value = &json["value0"];
     let cameras = match &value["intrinsics"] {
         Value::Null => bail!(
@@ -32,7 +32,7 @@ pub fn read(json: &Value, camera: Option<&str>) -> Result<Calibration> {
         ),
         v => v
             .as_array()
-            .ok_or_else(|| anyhow!("value0.intrinsics: expected a list of cameras"))?,
+            .ok_or_else(|| fail!("value0.intrinsics: expected a list of cameras"))?,
     };
     let Some(cam) = cameras.get(index) else {
         bail!(
@@ -43,13 +43,13 @@ pub fn read(json: &Value, camera: Option<&str>) -> Result<Calibration> {
     let key = format!("value0.intrinsics[{index}]");
     let camera_type = cam["camera_type"]
         .as_str()
-        .ok_or_else(|| anyhow!("{key}.camera_type: expected a name"))?;
+        .ok_or_else(|| fail!("{key}.camera_type: expected a name"))?;
     let p = &cam["intrinsics"];
     let number = |field: &str| -> Result<f64> {
         p[field]
             .as_f64()
             .filter(|v| v.is_finite())
-            .ok_or_else(|| anyhow!("{key}.intrinsics.{field}: '{}' is not a number", p[field]))
+            .ok_or_else(|| fail!("{key}.intrinsics.{field}: '{}' is not a number", p[field]))
     };
     let intrinsics = Intrinsics::new(number("fx")?, number("fy")?, number("cx")?, number("cy")?);
     let model: Box<dyn LensModel> = match camera_type {
@@ -103,7 +103,7 @@ pub fn read(json: &Value, camera: Option<&str>) -> Result<Calibration> {
         Some(wh) if wh.len() == 2 => {
             let n = |v: &Value| {
                 v.as_f64()
-                    .ok_or_else(|| anyhow!("{rkey}: '{v}' is not a number"))
+                    .ok_or_else(|| fail!("{rkey}: '{v}' is not a number"))
             };
             Some(image_size(n(&wh[0])?, n(&wh[1])?, &rkey)?)
         }
