@@ -3,7 +3,7 @@
 //! --gyroflow "CAMERA LENS" [--size WxH] [--setting WORDS]`.
 //!
 //! Every `.json` file under the folder is read with its compatible settings
-//! ([`calibration::gyroflow::settings`]); files that are not gyroflow profiles are counted
+//! ([`lut_core::calibration::gyroflow::settings`]); files that are not gyroflow profiles are counted
 //! and left out. The query's words are matched against each setting's "brand camera lens"
 //! ([`name_score`]); among the best-matching names, `--size` and `--setting` pick the setting
 //! as they do in a single profile, and settings that differ in nothing that moves a ray are
@@ -13,7 +13,7 @@ use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
-use crate::calibration::gyroflow::{self, Setting, Wanted};
+use lut_core::calibration::gyroflow::{self, Setting, Wanted};
 
 /// The profiles of a folder, each setting with the file it comes from.
 pub struct Database {

@@ -17,7 +17,7 @@
 //! - the principal point is the frame's centre `(w / 2, h / 2)` unless the profile says
 //!   `"asymmetrical": true` (gyroflow ignores the matrix's `cx, cy` otherwise); `crop` divides
 //!   the focal lengths;
-//! - the digital lens ([`lut_core::models::DigitalLens`]) re-maps the optical model's pixel
+//! - the digital lens ([`DigitalLens`](crate::models::DigitalLens)) re-maps the optical model's pixel
 //!   in the recorded frame.
 //!
 //! As gyroflow's shaders do, `radial_distortion_limit` (at the top level or in
@@ -28,8 +28,8 @@
 //! a stretch is refused (no published profile has both, and gyroflow normalises the digital
 //! lens by the unstretched frame while the pixel is in the stretched one).
 
-use anyhow::{Context, Result, anyhow, bail};
-use lut_core::models::{Capped, DigitalLens, Intrinsics, LensModel, WithDigitalLens};
+use crate::Result;
+use crate::models::{Capped, DigitalLens, Intrinsics, LensModel, WithDigitalLens};
 use serde_json::{Map, Value};
 
 use super::{Calibration, image_size, intrinsics_of_matrix, opencv_fisheye, opencv_pinhole};
@@ -37,7 +37,7 @@ use super::{Calibration, image_size, intrinsics_of_matrix, opencv_fisheye, openc
 /// Parses JSON text; errors give the line and column.
 pub fn parse(text: &str) -> Result<Value> {
     serde_json::from_str(text).map_err(|e| {
-        anyhow!(
+        fail!(
             "line {}, column {}: not valid JSON: {e}",
             e.line(),
             e.column()
@@ -165,13 +165,13 @@ pub fn settings(json: &Value) -> Result<Vec<Setting>> {
     if let Some(list) = json.get("compatible_settings").filter(|v| !is_empty(v)) {
         let list = list
             .as_array()
-            .ok_or_else(|| anyhow!("compatible_settings: expected a list"))?;
+            .ok_or_else(|| fail!("compatible_settings: expected a list"))?;
         for (i, entry) in list.iter().enumerate() {
             let entry = entry
                 .as_object()
-                .ok_or_else(|| anyhow!("compatible_settings[{i}]: expected an object"))?;
+                .ok_or_else(|| fail!("compatible_settings[{i}]: expected an object"))?;
             all.push(
-                compatible(&own, entry, i).with_context(|| format!("compatible_settings[{i}]"))?,
+                compatible(&own, entry, i).map_err(|e| fail!("compatible_settings[{i}]: {e}"))?,
             );
         }
     }
@@ -312,7 +312,7 @@ pub fn calibration(s: &Setting) -> Result<Calibration> {
             );
         }
         let lens = DigitalLens::from_gyroflow(name, &s.digital_params)
-            .map_err(|e| anyhow!("digital_lens: {e}"))?;
+            .map_err(|e| fail!("digital_lens: {e}"))?;
         description.push_str(&format!(", digital lens {name}"));
         model = Box::new(WithDigitalLens::new(
             model,
@@ -331,7 +331,7 @@ pub fn calibration(s: &Setting) -> Result<Calibration> {
 fn number(v: &Value, key: &str) -> Result<f64> {
     v.as_f64()
         .filter(|x| x.is_finite())
-        .ok_or_else(|| anyhow!("{key}: '{v}' is not a number"))
+        .ok_or_else(|| fail!("{key}: '{v}' is not a number"))
 }
 
 /// A stretch: gyroflow writes 0 (or nothing) for none.
@@ -375,7 +375,7 @@ fn digital_name(v: Option<&Value>, key: &str) -> Result<Option<String>> {
 fn own_setting(json: &Value) -> Result<Setting> {
     let dim = json
         .get("calib_dimension")
-        .ok_or_else(|| anyhow!("no calib_dimension: is this a gyroflow lens profile?"))?;
+        .ok_or_else(|| fail!("no calib_dimension: is this a gyroflow lens profile?"))?;
     let size = image_size(
         number(&dim["w"], "calib_dimension.w")?,
         number(&dim["h"], "calib_dimension.h")?,
@@ -391,7 +391,7 @@ fn own_setting(json: &Value) -> Result<Setting> {
     );
     let params = json
         .get("fisheye_params")
-        .ok_or_else(|| anyhow!("no fisheye_params"))?;
+        .ok_or_else(|| fail!("no fisheye_params"))?;
     let mut limit = None;
     for (v, key) in [
         (
@@ -413,12 +413,12 @@ fn own_setting(json: &Value) -> Result<Setting> {
     let rows = params
         .get("camera_matrix")
         .and_then(Value::as_array)
-        .ok_or_else(|| anyhow!("fisheye_params.camera_matrix: expected a 3x3 list"))?;
+        .ok_or_else(|| fail!("fisheye_params.camera_matrix: expected a 3x3 list"))?;
     let mut matrix = Vec::new();
     for (r, row) in rows.iter().enumerate() {
         let row = row
             .as_array()
-            .ok_or_else(|| anyhow!("fisheye_params.camera_matrix: row {r} is not a list"))?;
+            .ok_or_else(|| fail!("fisheye_params.camera_matrix: row {r} is not a list"))?;
         for v in row {
             matrix.push(number(v, "fisheye_params.camera_matrix")?);
         }
@@ -427,7 +427,7 @@ fn own_setting(json: &Value) -> Result<Setting> {
     let coeffs = params
         .get("distortion_coeffs")
         .and_then(Value::as_array)
-        .ok_or_else(|| anyhow!("fisheye_params.distortion_coeffs: expected a list"))?
+        .ok_or_else(|| fail!("fisheye_params.distortion_coeffs: expected a list"))?
         .iter()
         .map(|v| number(v, "fisheye_params.distortion_coeffs"))
         .collect::<Result<Vec<f64>>>()?;
@@ -440,7 +440,7 @@ fn own_setting(json: &Value) -> Result<Setting> {
         None => Vec::new(),
         Some(v) => v
             .as_array()
-            .ok_or_else(|| anyhow!("digital_lens_params: expected a list"))?
+            .ok_or_else(|| fail!("digital_lens_params: expected a list"))?
             .iter()
             .map(|v| number(v, "digital_lens_params"))
             .collect::<Result<Vec<f64>>>()?,
@@ -537,7 +537,7 @@ fn compatible(own: &Setting, entry: &Map<String, Value>, i: usize) -> Result<Set
     if let Some(row) = get("distortion_coeffs") {
         let row = row
             .as_array()
-            .ok_or_else(|| anyhow!("distortion_coeffs: expected a list"))?;
+            .ok_or_else(|| fail!("distortion_coeffs: expected a list"))?;
         for (j, v) in row.iter().enumerate() {
             let v = number(v, "distortion_coeffs")?;
             match s.coeffs.get_mut(j) {
@@ -592,7 +592,7 @@ fn is_empty(v: &Value) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lut_core::Ray;
+    use crate::Ray;
     use nalgebra::Point2;
     use std::path::PathBuf;
 
