@@ -29,6 +29,8 @@
 //!   ideal place;
 //! - [`degree_grid`]: the report's own 1-degree table files;
 //! - [`shader`]: the table and the views in WGSL, for a GPU of one's own;
+//! - [`lens_names`]: lens and camera names matched as lensfun matches them (words, case,
+//!   punctuation, a maker in front), to find a database entry from EXIF or a user's spelling;
 //! - [`photo`]: photos decoded from their bytes within limits of size and memory, damage refused.
 //!
 //! This crate does no file I/O and prints nothing: it takes text, bytes and in-memory images and
@@ -73,6 +75,7 @@ mod error;
 #[cfg(feature = "gpu")]
 mod gpu;
 mod kernel;
+pub mod lens_names;
 mod map;
 pub mod measure;
 pub mod models;
