@@ -134,7 +134,7 @@ fn a_folder_of_profiles_is_searched_by_camera_lens_and_setting() {
             "--gyroflow-db",
             &db,
             "--gyroflow",
-            "HERO10 Black Superview",
+            "gopro hero10-BLACK superview",
             "--size",
             "2704x1520",
             "--setting",

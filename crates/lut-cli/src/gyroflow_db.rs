@@ -3,13 +3,15 @@
 //! --gyroflow "CAMERA LENS" [--size WxH] [--setting WORDS]`.
 //!
 //! Every `.json` file under the folder is read with its compatible settings
-//! ([`lut_core::calibration::gyroflow::settings`]); files that are not gyroflow profiles are counted
-//! and left out. The query's words are matched against each setting's "brand camera lens"
-//! ([`name_score`]); among the best-matching names, `--size` and `--setting` pick the setting
-//! as they do in a single profile, and settings that differ in nothing that moves a ray are
-//! one lens (a profile lists one per frame rate).
+//! ([`lut_core::calibration::gyroflow::settings`]); files that are not gyroflow profiles are
+//! counted and left out. The query is matched against each setting's "camera lens", its brand
+//! in front or not, as lensfun matches lens names ([`lut_core::lens_names`]: every word of
+//! the query in the name, case and punctuation aside; the best score wins); among those,
+//! `--size` and `--setting` pick the setting as they do in a single profile, and settings that
+//! differ in nothing that moves a ray are one lens (a profile lists one per frame rate).
 
 use anyhow::{Context, Result, bail};
+use lut_core::lens_names::{NamePattern, Words, nearest, score_model};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -60,58 +62,47 @@ pub fn load(dir: &Path) -> Result<Database> {
     Ok(Database { settings, skipped })
 }
 
-/// A setting's name for the search: "brand camera lens".
+/// A setting's name for the search: "camera lens" (its brand is the maker, which a query may
+/// leave out).
 pub fn name_of(s: &Setting) -> String {
-    format!("{} {} {}", s.brand, s.camera, s.lens)
+    format!("{} {}", s.camera, s.lens)
 }
 
-/// How well `query` names `name`: `None` unless every word of the query is a word of the
-/// name (case and punctuation aside), else the share of the name's words the query names,
-/// so that "HERO10 Black" prefers "GoPro HERO10 Black Wide" over a longer name.
-pub fn name_score(query: &str, name: &str) -> Option<f64> {
-    let words = |s: &str| -> Vec<String> {
-        s.split(|c: char| !c.is_alphanumeric())
-            .filter(|w| !w.is_empty())
-            .map(str::to_lowercase)
-            .collect()
-    };
-    let (q, n) = (words(query), words(name));
-    if q.is_empty() || n.is_empty() {
-        return None;
-    }
-    q.iter()
-        .all(|w| n.contains(w))
-        .then(|| q.len() as f64 / n.len() as f64)
+/// A setting's full name for messages: "brand camera lens".
+fn full_name(s: &Setting) -> String {
+    format!("{} {}", s.brand, name_of(s))
 }
 
-/// How many of the query's words a name holds, to rank near misses.
-fn words_in(query: &str, name: &str) -> usize {
-    let name = name.to_lowercase();
-    query
-        .split(|c: char| !c.is_alphanumeric())
-        .filter(|w| !w.is_empty() && name.contains(&w.to_lowercase()))
-        .count()
+/// How well `pattern` names a setting, as lensfun scores a lens name
+/// ([`lut_core::lens_names`]): every word of the query in the name, its maker in front or
+/// not; 0 for none.
+fn score(pattern: &NamePattern, s: &Setting) -> u32 {
+    score_model(pattern, &s.brand, &name_of(s), Words::All)
 }
 
 /// The one lens that `query`, `wanted.size` and `wanted.setting` name in `db`; else an error
 /// listing the nearest candidates (an unknown name), or every one that fits (an ambiguous
 /// one).
 pub fn find<'a>(db: &'a Database, query: &str, wanted: Wanted) -> Result<&'a (PathBuf, Setting)> {
-    let scored: Vec<(f64, &(PathBuf, Setting))> = db
+    let pattern = NamePattern::new(query);
+    let scored: Vec<(u32, &(PathBuf, Setting))> = db
         .settings
         .iter()
-        .filter_map(|e| name_score(query, &name_of(&e.1)).map(|s| (s, e)))
+        .map(|e| (score(&pattern, &e.1), e))
+        .filter(|(s, _)| *s > 0)
         .collect();
     if scored.is_empty() {
-        let mut near: Vec<(usize, String)> = db
-            .settings
-            .iter()
-            .map(|(_, s)| (words_in(query, &name_of(s)), name_of(s)))
-            .filter(|(n, _)| *n > 0)
-            .collect();
-        near.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-        near.dedup_by(|a, b| a.1 == b.1);
-        let near: Vec<String> = near.into_iter().take(8).map(|(_, n)| n).collect();
+        let mut names: Vec<String> = db.settings.iter().map(|(_, s)| full_name(s)).collect();
+        names.sort();
+        names.dedup();
+        let near: Vec<&str> = nearest(
+            &pattern,
+            names.iter().map(|n| (n.as_str(), vec![n.as_str()])),
+            8,
+        )
+        .into_iter()
+        .map(|(n, _)| n)
+        .collect();
         bail!(
             "--gyroflow {query:?}: no profile in the folder names that camera and lens{}{}",
             if near.is_empty() {
@@ -122,7 +113,7 @@ pub fn find<'a>(db: &'a Database, query: &str, wanted: Wanted) -> Result<&'a (Pa
             skipped_note(db)
         );
     }
-    let best = scored.iter().map(|(s, _)| *s).fold(0.0, f64::max);
+    let best = scored.iter().map(|(s, _)| *s).max().unwrap_or(0);
     let named: Vec<&(PathBuf, Setting)> = scored
         .iter()
         .filter(|(s, _)| *s == best)
@@ -188,21 +179,5 @@ fn skipped_note(db: &Database) -> String {
     match db.skipped {
         0 => String::new(),
         n => format!(" ({n} .json files in the folder are not gyroflow profiles)"),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_query_names_a_lens_by_all_its_words() {
-        let name = "GoPro HERO10 Black Superview";
-        assert_eq!(name_score("hero10 black superview", name), Some(0.75));
-        assert_eq!(name_score("GoPro, HERO10-Black", name), Some(0.75));
-        assert_eq!(name_score("hero10 superview", name), Some(0.5));
-        assert_eq!(name_score("hero11 superview", name), None);
-        assert_eq!(name_score("", name), None);
-        assert_eq!(words_in("HERO11 Superview", name), 1);
     }
 }
