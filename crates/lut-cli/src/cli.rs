@@ -489,19 +489,25 @@ impl ModelArg {
         }
     }
 
-    pub fn name(self) -> &'static str {
+    /// The lens model kind it names.
+    pub fn kind(self) -> lut_core::models::ModelKind {
+        use lut_core::models::ModelKind;
         match self {
-            ModelArg::Equidistant => "equidistant",
-            ModelArg::Equisolid => "equisolid",
-            ModelArg::Stereographic => "stereographic",
-            ModelArg::Orthographic => "orthographic",
-            ModelArg::KannalaBrandt => "kannala-brandt",
-            ModelArg::Opencv => "opencv",
-            ModelArg::Unified => "unified",
-            ModelArg::DoubleSphere => "double-sphere",
-            ModelArg::Eucm => "eucm",
-            ModelArg::Ocam => "ocam",
+            ModelArg::Equidistant => ModelKind::Equidistant,
+            ModelArg::Equisolid => ModelKind::Equisolid,
+            ModelArg::Stereographic => ModelKind::Stereographic,
+            ModelArg::Orthographic => ModelKind::Orthographic,
+            ModelArg::KannalaBrandt => ModelKind::KannalaBrandt,
+            ModelArg::Opencv => ModelKind::Opencv,
+            ModelArg::Unified => ModelKind::Unified,
+            ModelArg::DoubleSphere => ModelKind::DoubleSphere,
+            ModelArg::Eucm => ModelKind::Eucm,
+            ModelArg::Ocam => ModelKind::Ocam,
         }
+    }
+
+    pub fn name(self) -> &'static str {
+        self.kind().name()
     }
 }
 
@@ -523,6 +529,24 @@ pub struct SamplesArgs {
     /// The camera of a Kalibr camchain or a Basalt calibration [default: cam0].
     #[arg(long, value_name = "NAME")]
     pub camera: Option<String>,
+    /// A folder of gyroflow lens profiles (gyroflow's lens_profiles), searched with
+    /// --gyroflow.
+    #[arg(long, value_name = "DIR", requires = "gyroflow")]
+    pub gyroflow_db: Option<PathBuf>,
+    /// The camera and lens to find in --gyroflow-db, e.g. "HERO10 Black Superview" (every
+    /// word must be in the profile's brand, camera or lens); --size and --setting pick among
+    /// its settings.
+    #[arg(
+        long,
+        value_name = "CAMERA LENS",
+        requires = "gyroflow_db",
+        conflicts_with = "from"
+    )]
+    pub gyroflow: Option<String>,
+    /// Words of the gyroflow setting to pick (from its identifier, note or camera setting,
+    /// e.g. hsboost), with --from a gyroflow profile or --gyroflow.
+    #[arg(long, value_name = "WORDS")]
+    pub setting: Option<String>,
     /// Image size WIDTHxHEIGHT (required unless the calibration file gives it).
     #[arg(long, value_name = "WxH")]
     pub size: Option<String>,
@@ -597,6 +621,22 @@ pub enum CalibrationFormat {
     Camodocal,
     /// OCamCalib's `calib_results.txt`.
     Ocamcalib,
+}
+
+impl CalibrationFormat {
+    /// The format lut-core's reader takes.
+    pub fn format(self) -> lut_core::calibration::Format {
+        use lut_core::calibration::Format;
+        match self {
+            CalibrationFormat::Gyroflow => Format::Gyroflow,
+            CalibrationFormat::Basalt => Format::Basalt,
+            CalibrationFormat::Kalibr => Format::Kalibr,
+            CalibrationFormat::OpencvYaml => Format::OpencvYaml,
+            CalibrationFormat::OpencvXml => Format::OpencvXml,
+            CalibrationFormat::Camodocal => Format::Camodocal,
+            CalibrationFormat::Ocamcalib => Format::Ocamcalib,
+        }
+    }
 }
 
 /// The arguments of `lut target`.

@@ -1,11 +1,11 @@
 //! `lut`: batch correction of fisheye photos with a measured relation-mapping table.
 
-mod calibration;
 mod cli;
 mod commands;
 mod files;
 #[cfg(test)]
 mod fuzz;
+mod gyroflow_db;
 mod inputs;
 mod interrupt;
 mod outputs;

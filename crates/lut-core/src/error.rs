@@ -92,6 +92,10 @@ pub enum Error {
     /// A photo was refused before decoding, or its decoder failed.
     #[error("{0}")]
     Photo(crate::photo::PhotoProblem),
+    /// A calibration file's text cannot be read into a lens model (the `calibration` module):
+    /// the key or line that holds the bad value, and the value.
+    #[error("{0}")]
+    Calibration(String),
     /// The GPU path (the `gpu` feature) has no adapter, or cannot take the job.
     #[error("GPU: {0}")]
     Gpu(String),
@@ -144,6 +148,9 @@ pub enum Parameter {
     /// The largest `phi` a lens model is taken to image, or the limit by azimuth
     /// ([`PhiLimit`](crate::PhiLimit)).
     ModelLimit,
+    /// A digital lens (gyroflow's `digital_lens`: GoPro SuperView, HyperView, ...) and its
+    /// parameters ([`DigitalLens`](crate::models::DigitalLens)).
+    DigitalLens,
     /// An ideal lens' image circle diameter, pixels.
     ImageCircle,
     /// A samples file's image size.

@@ -5,19 +5,23 @@
 //! OpenCV): a ray's direction is [`Ray::direction`]. Where a model's own paper or code uses
 //! another frame (OCamCalib), its file says how it is mapped.
 
+mod digital_lens;
 mod double_sphere;
 mod extended_unified;
 mod ideal;
 mod kannala_brandt;
+mod kind;
 mod ocam;
 mod opencv;
 mod sampling;
 mod unified;
 
+pub use digital_lens::{DigitalLens, WithDigitalLens};
 pub use double_sphere::DoubleSphere;
 pub use extended_unified::ExtendedUnified;
 pub use ideal::{Ideal, IdealProjection};
 pub use kannala_brandt::KannalaBrandt;
+pub use kind::ModelKind;
 pub use ocam::OCam;
 pub use opencv::OpenCvPinhole;
 pub use sampling::{
