@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Everything CI checks, in one script (run it before you push): formatting, lints, the whole
 # test suite (the web app's egui_kittest tests render with wgpu on Mesa's lavapipe), the lens
-# models against OpenCV, the docs, a wasm32 build of lut-core without its default features, the
-# fuzz targets' lints, and the web page built and tested end to end in headless Chromium.
+# models against OpenCV, lensfun's lenses against lensfunpy, the docs, a wasm32 build of lut-core
+# without its default features, the fuzz targets' lints, and the web page built and tested end
+# to end in headless Chromium.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -32,6 +33,9 @@ cargo test --locked --workspace
 
 step "lens models against OpenCV (scripts/opencv_check.sh)"
 scripts/opencv_check.sh
+
+step "lensfun's lenses against lensfun itself (scripts/lensfun_check.sh, a fixed subset)"
+scripts/lensfun_check.sh
 
 step "cargo doc"
 RUSTDOCFLAGS="-D warnings" cargo doc --locked --workspace --no-deps

@@ -19,6 +19,7 @@ mod export;
 mod faults;
 mod fc_e8;
 mod golden;
+mod lensfun;
 mod measure;
 mod messages;
 mod models;

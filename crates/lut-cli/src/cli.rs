@@ -196,13 +196,29 @@ pub struct SmoothingArgs {
 
 #[derive(Debug, Args)]
 pub struct UndistortArgs {
-    /// A .lut table, or a samples CSV (built on the fly).
-    pub table: PathBuf,
+    /// A .lut table, or a samples CSV (built on the fly); none with --lens.
+    #[arg(value_name = "TABLE")]
+    pub table: Option<PathBuf>,
     /// Fisheye photos and clips: files, folders (their JPEG, PNG, TIFF and WebP photos and
     /// their MP4, MOV, MKV, WebM, AVI, MTS and MPEG clips) and glob patterns such as
     /// 'shoot/**/*.jpg' (quoted, so that `lut` expands them).
-    #[arg(required_unless_present = "files_from")]
+    #[arg(required_unless_present_any = ["files_from", "lens"])]
     pub images: Vec<PathBuf>,
+    /// Instead of a table, the lens of lensfun's database: `auto` for the lens each photo's
+    /// EXIF names (with its camera and focal length), or a lens' name for every photo. One
+    /// table is built per lens, focal length and photo size.
+    #[arg(long, value_name = "auto|LENS")]
+    pub lens: Option<String>,
+    /// lensfun's database for --lens: a folder of its XML files, or one file [default:
+    /// /usr/share/lensfun/version_1, Debian's liblensfun-data-v1].
+    #[arg(long, value_name = "DIR", requires = "lens")]
+    pub lensfun_db: Option<PathBuf>,
+    /// With --lens: the camera, a name in lensfun's database [default: each photo's EXIF's].
+    #[arg(long, value_name = "NAME", requires = "lens")]
+    pub camera: Option<String>,
+    /// With --lens: the focal length, mm [default: each photo's EXIF's, or a prime's own].
+    #[arg(long, value_name = "MM", requires = "lens", allow_hyphen_values = true)]
+    pub focal: Option<f64>,
     /// Also look through the sub-folders of folders.
     #[arg(short, long)]
     pub recursive: bool,
@@ -520,7 +536,20 @@ pub struct SamplesArgs {
     /// The calibration file's format, where its name does not say it (e.g. `cal.yml.iss`).
     #[arg(long, value_enum, requires = "from")]
     pub format: Option<CalibrationFormat>,
-    /// The camera of a Kalibr camchain or a Basalt calibration [default: cam0].
+    /// A lens of lensfun's database, by name (matched as lensfun matches names: words in any
+    /// order, case and punctuation aside), or `auto` for the lens --image's EXIF names; with
+    /// --camera, --focal (mm) and --size (or --image's size).
+    #[arg(long, value_name = "LENS|auto", conflicts_with_all = ["model", "from"])]
+    pub lensfun: Option<String>,
+    /// lensfun's database: a folder of its XML files, or one file [default:
+    /// /usr/share/lensfun/version_1, Debian's liblensfun-data-v1].
+    #[arg(long, value_name = "DIR")]
+    pub lensfun_db: Option<PathBuf>,
+    /// The photo whose EXIF (camera, lens, focal length) and size --lensfun takes.
+    #[arg(long, value_name = "PHOTO", requires = "lensfun")]
+    pub image: Option<PathBuf>,
+    /// The camera of a Kalibr camchain or a Basalt calibration [default: cam0]; with --lensfun,
+    /// a camera of lensfun's database (its crop factor and mount) [default: --image's EXIF's].
     #[arg(long, value_name = "NAME")]
     pub camera: Option<String>,
     /// Image size WIDTHxHEIGHT (required unless the calibration file gives it).
@@ -534,7 +563,8 @@ pub struct SamplesArgs {
     /// Sample no ray beyond this phi, degrees.
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub max_phi: Option<f64>,
-    /// Focal length F or FX,FY, pixels.
+    /// Focal length F or FX,FY, pixels; with --lensfun, the lens' focal length in mm
+    /// [default: --image's EXIF's, or a prime's own].
     #[arg(long, value_name = "F[,FY]", allow_hyphen_values = true)]
     pub focal: Option<String>,
     /// Principal point (image centre) X,Y, pixels [default: the image's centre].

@@ -8,6 +8,7 @@ mod files;
 mod fuzz;
 mod inputs;
 mod interrupt;
+mod lensfun;
 mod outputs;
 mod photo;
 mod progress;

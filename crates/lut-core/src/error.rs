@@ -92,6 +92,10 @@ pub enum Error {
     /// A photo was refused before decoding, or its decoder failed.
     #[error("{0}")]
     Photo(crate::photo::PhotoProblem),
+    /// A lensfun database could not be read (the message names the file and line), or a lens
+    /// in it cannot be used.
+    #[error("{0}")]
+    Lensfun(String),
     /// The GPU path (the `gpu` feature) has no adapter, or cannot take the job.
     #[error("GPU: {0}")]
     Gpu(String),

@@ -29,6 +29,8 @@
 //!   ideal place;
 //! - [`degree_grid`]: the report's own 1-degree table files;
 //! - [`shader`]: the table and the views in WGSL, for a GPU of one's own;
+//! - [`lensfun`]: lensfun's lens database (XML text in, cameras and lenses out), each lens on a
+//!   camera's frame a lens model with lensfun's own conventions;
 //! - [`lens_names`]: lens and camera names matched as lensfun matches them (words, case,
 //!   punctuation, a maker in front), to find a database entry from EXIF or a user's spelling;
 //! - [`photo`]: photos decoded from their bytes within limits of size and memory, damage refused.
@@ -76,6 +78,7 @@ mod error;
 mod gpu;
 mod kernel;
 pub mod lens_names;
+pub mod lensfun;
 mod map;
 pub mod measure;
 pub mod models;

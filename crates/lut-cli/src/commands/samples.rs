@@ -15,6 +15,7 @@ use std::io::Write;
 use crate::calibration;
 use crate::cli::{ModelArg, SamplesArgs};
 use crate::files::{check_output, parse_size, read_text};
+use crate::lensfun;
 use crate::outputs::write_atomically;
 
 pub fn run(args: &SamplesArgs, out: &mut dyn Write) -> Result<()> {
@@ -90,6 +91,9 @@ fn lens(args: &SamplesArgs) -> Result<Lens> {
         .as_deref()
         .map(|s| parse_size(s, "--size"))
         .transpose()?;
+    if let Some(name) = &args.lensfun {
+        return lensfun_lens(args, name, size);
+    }
     Ok(match &args.from {
         Some(path) => {
             refuse_parameters(args, "--from")?;
@@ -139,6 +143,64 @@ fn lens(args: &SamplesArgs) -> Result<Lens> {
                 source: format!("--model {}", kind.name()),
             }
         }
+    })
+}
+
+/// The lens `--lensfun` names (or `--image`'s EXIF), on `--camera`'s frame of `size` (or
+/// `--image`'s).
+fn lensfun_lens(args: &SamplesArgs, name: &str, size: Option<(u32, u32)>) -> Result<Lens> {
+    if let Some(flag) = given(args).into_iter().find(|f| *f != "--focal") {
+        bail!(
+            "{flag} does not apply to --lensfun: the lens' parameters come from lensfun's database"
+        );
+    }
+    if args.format.is_some() {
+        bail!("--format applies to --from a calibration file");
+    }
+    let focal_mm = match args.focal.as_deref() {
+        Some(text) => match parse_list(text, "--focal")?[..] {
+            [f] => Some(f),
+            _ => bail!("--focal {text}: with --lensfun, one focal length in mm"),
+        },
+        None => None,
+    };
+    let inputs: Vec<&std::path::Path> = args.image.iter().map(|p| p.as_path()).collect();
+    check_output(&args.output, &inputs)?;
+    let wanted = lensfun::Wanted::new(name, args.camera.as_deref(), focal_mm);
+    let (exif, photo_size) = match &args.image {
+        Some(path) => {
+            let exif = lensfun::read_exif(path)?;
+            let dims = image::image_dimensions(path)
+                .with_context(|| format!("--image {}: cannot read its size", path.display()))?;
+            (exif, Some(dims))
+        }
+        None if wanted.lens.is_none() => {
+            bail!("--lensfun auto: give --image PHOTO, whose EXIF names the lens")
+        }
+        None => (None, None),
+    };
+    let size = match (size, photo_size) {
+        (Some(flag), Some(photo)) if flag != photo => bail!(
+            "--size {}: --image is {}x{}; the samples are for the photo's frame",
+            args.size.as_deref().unwrap_or_default(),
+            photo.0,
+            photo.1
+        ),
+        (Some(s), _) | (None, Some(s)) => s,
+        (None, None) => bail!("--lensfun: add --size WIDTHxHEIGHT (or --image PHOTO)"),
+    };
+    let db = lensfun::load_database(args.lensfun_db.as_deref())?;
+    let chosen =
+        lensfun::choose(&db, &wanted, exif.as_ref(), size).with_context(|| match &args.image {
+            Some(p) => format!("--lensfun {name} --image {}", p.display()),
+            None => format!("--lensfun {name}"),
+        })?;
+    let model = chosen.model()?;
+    let source = chosen.describe(&model);
+    Ok(Lens {
+        model: Box::new(model),
+        size,
+        source,
     })
 }
 

@@ -29,9 +29,17 @@ const MAX_JOBS_PER_CORE: usize = 4;
 /// JPEG quality when `--quality` is not given.
 const DEFAULT_JPEG_QUALITY: u8 = 90;
 
+/// Where the tables come from: one for every photo, or lensfun's database per photo.
+enum Source {
+    /// The table given.
+    Table(Table),
+    /// `--lens`: each photo's lens from lensfun's database, its table built on first use.
+    Lensfun(Box<crate::lensfun::Tables>),
+}
+
 /// The validated settings of one run.
 struct Settings {
-    table: Table,
+    source: Source,
     view: AnyView,
     interpolation: Interpolation,
     fill: [u8; 4],
@@ -75,17 +83,49 @@ impl Settings {
         if let (Some(gpu), true) = (&gpu, args.verbose) {
             writeln!(log, "correcting on {}", gpu.adapter_name())?;
         }
-        let table = load_table(&args.table, &args.table_args, log)?;
-        if table.image_size().is_none() {
-            writeln!(
-                log,
-                "{}: the samples declare no image size ('# image: WxH'), so the table is applied \
-                 to every photo in the samples' own pixel coordinates, unscaled",
-                args.table.display()
-            )?;
-        }
+        let source = match (&args.lens, table_path(args)) {
+            (Some(lens), _) => {
+                if gpu.is_some() {
+                    bail!(
+                        "--gpu: with --lens the tables are built per photo on the CPU; build the \
+                         lens' table with `lut samples --lensfun` and `lut build` to correct on \
+                         the GPU"
+                    );
+                }
+                let s = &args.table_args.smoothing;
+                if args.table_args.max_phi.is_some()
+                    || args.table_args.keep_outliers
+                    || s.exact
+                    || s.smoothing.is_some()
+                {
+                    bail!(
+                        "--max-phi, --keep-outliers, --exact and --smoothing apply to a table \
+                         built from a samples file, not to --lens"
+                    );
+                }
+                let db = crate::lensfun::load_database(args.lensfun_db.as_deref())?;
+                let wanted = crate::lensfun::Wanted::new(lens, args.camera.as_deref(), args.focal);
+                Source::Lensfun(Box::new(crate::lensfun::Tables::new(db, wanted)))
+            }
+            (None, Some(path)) => {
+                let table = load_table(path, &args.table_args, log)?;
+                if table.image_size().is_none() {
+                    writeln!(
+                        log,
+                        "{}: the samples declare no image size ('# image: WxH'), so the table is \
+                         applied to every photo in the samples' own pixel coordinates, unscaled",
+                        path.display()
+                    )?;
+                }
+                Source::Table(table)
+            }
+            (None, None) => bail!(
+                "give the table (a .lut file or a samples CSV) before the photos, or --lens auto \
+                 to take each photo's lens from lensfun's database"
+            ),
+        };
         Ok(Settings {
-            table,
+            source,
             view,
             interpolation: match args.interp {
                 InterpArg::Nearest => Interpolation::Nearest,
@@ -159,17 +199,22 @@ enum Prepared<'a> {
 /// threads need it at the same time.
 #[derive(Default)]
 struct Maps<'a> {
-    by_size: Mutex<HashMap<(u32, u32), Arc<MapCell<'a>>>>,
+    by_size: Mutex<HashMap<MapKey, Arc<MapCell<'a>>>>,
 }
+
+/// A map's key: the lens table it is of (`None`: the run's one table) and the photo size.
+type MapKey = (Option<crate::lensfun::Key>, (u32, u32));
 
 /// A map (or GPU corrector) made once, or why it could not be.
 type MapCell<'a> = OnceLock<Result<Prepared<'a>, String>>;
 
 impl<'a> Maps<'a> {
-    /// What photos of `size` need, made on first use.
+    /// What photos of `size` need, made on first use: with the one table of the run, or with
+    /// a lens' table (`lens`, under its key).
     fn get(
         &self,
         settings: &'a Settings,
+        lens: Option<&crate::lensfun::PhotoTable>,
         size: (u32, u32),
         reporter: &Reporter,
     ) -> Arc<MapCell<'a>> {
@@ -177,22 +222,28 @@ impl<'a> Maps<'a> {
             .by_size
             .lock()
             .unwrap_or_else(|e| e.into_inner())
-            .entry(size)
+            .entry((lens.map(|l| l.key), size))
             .or_default()
             .clone();
         cell.get_or_init(|| {
-            let prepared = match &settings.gpu {
-                Some(gpu) => gpu
-                    .corrector(&settings.table, size.0, size.1)
-                    .map(Prepared::Gpu),
-                None => {
+            let table = match (lens, &settings.source) {
+                (Some(l), _) => l.table.as_ref(),
+                (None, Source::Table(t)) => t,
+                (None, Source::Lensfun(_)) => return Err("no lens chosen for the photo".into()),
+            };
+            let prepared = match (&settings.gpu, &settings.source) {
+                (Some(gpu), Source::Table(table)) => {
+                    gpu.corrector(table, size.0, size.1).map(Prepared::Gpu)
+                }
+                (Some(_), Source::Lensfun(_)) => unreachable!("--gpu is refused with --lens"),
+                (None, _) => {
                     reporter.status(&format!(
                         "building the map for {}x{} photos",
                         size.0, size.1
                     ));
                     let map = settings
                         .pool
-                        .install(|| Map::new(&settings.table, &settings.view, size.0, size.1));
+                        .install(|| Map::new(table, &settings.view, size.0, size.1));
                     reporter.status("");
                     map.map(Prepared::Map)
                 }
@@ -212,8 +263,9 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     let settings = Settings::new(args, &mut notes)?;
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("cannot create the output folder {}", args.output.display()))?;
+    let paths = photo_paths(args);
     let expanded = inputs::expand(&inputs::Sources {
-        paths: &args.images,
+        paths: &paths,
         files_from: args.files_from.as_deref(),
         recursive: args.recursive,
         output: Some(&args.output),
@@ -223,7 +275,13 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
         .iter()
         .map(|j| video::is_clip(&j.input))
         .collect();
-    let plans = plan_outputs(&expanded.jobs, &clips, &args.table, args, settings.format)?;
+    let plans = plan_outputs(
+        &expanded.jobs,
+        &clips,
+        table_path(args),
+        args,
+        settings.format,
+    )?;
     let work: Vec<(&Job, &Plan, bool)> = expanded
         .jobs
         .iter()
@@ -250,6 +308,24 @@ pub fn run(args: &UndistortArgs) -> Result<ExitCode> {
     interrupt::finishing();
     reporter.finish();
     summarise(&work, &outcomes, &expanded.problems, noun, start)
+}
+
+/// The table given, if any: with `--lens` the first name on the command line is a photo.
+fn table_path(args: &UndistortArgs) -> Option<&Path> {
+    match args.lens {
+        Some(_) => None,
+        None => args.table.as_deref(),
+    }
+}
+
+/// The photos named on the command line (with `--lens`, the first name too).
+fn photo_paths(args: &UndistortArgs) -> Vec<PathBuf> {
+    match (&args.lens, &args.table) {
+        (Some(_), Some(first)) => std::iter::once(first.clone())
+            .chain(args.images.iter().cloned())
+            .collect(),
+        _ => args.images.clone(),
+    }
 }
 
 /// How long a batch has after Ctrl-C (or SIGTERM, SIGHUP) to finish its steps in progress and
@@ -437,7 +513,7 @@ fn process<'a>(
 fn plan_outputs(
     jobs: &[Job],
     clips: &[bool],
-    table: &Path,
+    table: Option<&Path>,
     args: &UndistortArgs,
     format: FormatArg,
 ) -> Result<Vec<Plan>> {
@@ -445,7 +521,7 @@ fn plan_outputs(
     let inputs: HashSet<PathBuf> = jobs
         .iter()
         .map(|j| j.input.as_path())
-        .chain([table])
+        .chain(table)
         .filter_map(|p| std::fs::canonicalize(p).ok())
         .collect();
     // The output of every job, or why it has none.
@@ -527,7 +603,16 @@ fn correct_one<'a>(
     // The caller names the input in every message; these say what went wrong with it.
     let photo = photo::read(input, settings.max_pixels)?;
     check_interrupt()?;
-    let cell = maps.get(settings, (photo.width(), photo.height()), reporter);
+    let size = (photo.width(), photo.height());
+    let lens = match &settings.source {
+        Source::Lensfun(tables) => {
+            let chosen = tables.for_photo(input, size)?;
+            reporter.detail(&format!("{}: {}", input.display(), chosen.description));
+            Some(chosen)
+        }
+        Source::Table(_) => None,
+    };
+    let cell = maps.get(settings, lens.as_ref(), size, reporter);
     let prepared = match cell.get() {
         Some(Ok(prepared)) => prepared,
         Some(Err(e)) => bail!("{e}"),
@@ -557,9 +642,16 @@ fn correct_clip(
     reporter: &Reporter,
 ) -> Result<()> {
     let [r, g, b, _] = settings.fill;
+    let Source::Table(table) = &settings.source else {
+        bail!(
+            "--lens: a clip's container carries no lens EXIF that lut reads; build the lens' \
+             table with `lut samples --lensfun LENS --focal MM --size WxH` and `lut build`, and \
+             give it instead of --lens"
+        );
+    };
     video::correct(
         &video::Correction {
-            table: &settings.table,
+            table,
             view: &settings.view,
             interpolation: settings.interpolation,
             fill: [r, g, b],

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Compares `lut samples --lensfun` with lensfun itself (lensfunpy, which wraps liblensfun 0.3.4)
+# on the same database files, in the Python virtual environment of scripts/test-tools.sh.
+# Without arguments: the fixed subset CI runs (scripts/lensfun-subset.txt, called by
+# scripts/check.sh); with --all: every fisheye and every rectilinear lens under 20 mm
+# equivalent of the database (BENCHMARKS.md, "lensfun"). LUT_LENSFUN_DB names another
+# database folder.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+scripts/test-tools.sh
+venv=target/test-venv
+db=${LUT_LENSFUN_DB:-/usr/share/lensfun/version_1}
+cargo build --locked --quiet -p lut-cli
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+if [ "${1:-}" = --all ]; then
+  "$venv/bin/python" scripts/lensfun_check.py target/debug/lut "$db" "$work"
+else
+  "$venv/bin/python" scripts/lensfun_check.py target/debug/lut "$db" "$work" \
+    --lenses scripts/lensfun-subset.txt
+fi
