@@ -1,8 +1,9 @@
 //! lensfun's lens database (the `version_1` XML of lensfun 0.3, as Debian's
 //! `liblensfun-data-v1` installs it): cameras, lenses and their calibrations, the lenses found
-//! by name as lensfun finds them, and each lens on a camera's frame as a [`LensModel`]
-//! ([`LensfunModel`]), so that its exact samples and table come from the same code as every
-//! other model's ([`faithful_samples`](crate::models::faithful_samples)).
+//! by name as lensfun finds them, and each lens on a camera's frame as a
+//! [`LensModel`](crate::models::LensModel) ([`LensfunModel`]), so that its exact samples and
+//! table come from the same code as every other model's
+//! ([`faithful_samples`](crate::models::faithful_samples)).
 //!
 //! The rules are lensfun 0.3.4's, read in its source and written anew here:
 //! - **Coordinates.** lensfun's normalised coordinates put the origin at the image's centre
