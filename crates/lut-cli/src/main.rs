@@ -8,6 +8,7 @@ mod fuzz;
 mod gyroflow_db;
 mod inputs;
 mod interrupt;
+mod lensfun;
 mod outputs;
 mod photo;
 mod progress;

@@ -96,6 +96,10 @@ pub enum Error {
     /// the key or line that holds the bad value, and the value.
     #[error("{0}")]
     Calibration(String),
+    /// A lensfun database could not be read (the message names the file and line), or a lens
+    /// in it cannot be used.
+    #[error("{0}")]
+    Lensfun(String),
     /// The GPU path (the `gpu` feature) has no adapter, or cannot take the job.
     #[error("GPU: {0}")]
     Gpu(String),
