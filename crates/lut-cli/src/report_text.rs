@@ -4,7 +4,6 @@
 use anyhow::Result;
 use lut_core::check::{CheckReport, ErrorSummary, SampleCheck};
 use lut_core::{SMOOTHING_MAX_SAMPLES, SMOOTHING_MIN_SAMPLES, SmoothingChoice, SmoothingReason};
-use serde_json::{Value, json};
 use std::io::Write;
 
 /// The summary that `lut build` and `lut check` print: counts, outliers, the table's and the
@@ -118,66 +117,4 @@ pub fn describe(s: &SampleCheck) -> String {
 pub fn fmt_num(v: f64) -> String {
     let rounded = (v * 1e6).round() / 1e6;
     format!("{rounded}")
-}
-
-/// A summary as JSON; `null` figures when there were no errors to summarise.
-pub fn summary_json(s: &ErrorSummary) -> Value {
-    if s.count == 0 {
-        return json!({
-            "count": 0,
-            "mean_px": null,
-            "median_px": null,
-            "rms_px": null,
-            "max_px": null,
-        });
-    }
-    json!({
-        "count": s.count,
-        "mean_px": s.mean_px,
-        "median_px": s.median_px,
-        "rms_px": s.rms_px,
-        "max_px": s.max_px,
-    })
-}
-
-/// The whole report as `lut check --json` writes it.
-pub fn to_json(report: &CheckReport) -> Value {
-    let samples: Vec<Value> = report
-        .samples
-        .iter()
-        .map(|s| {
-            json!({
-                "line": s.sample.line,
-                "phi_deg": (s.sample.ray.phi_deg() * 1e9).round() / 1e9,
-                "theta_deg": (s.sample.ray.theta_deg() * 1e9).round() / 1e9,
-                "x": s.sample.pixel.x,
-                "y": s.sample.pixel.y,
-                "loo_error_px": s.loo_error_px,
-                "baseline_loo_error_px": s.baseline_loo_error_px,
-                "outlier": s.outlier,
-            })
-        })
-        .collect();
-    let mut summary = summary_json(&report.table);
-    summary["outliers"] = json!(report.outliers().count());
-    summary["outlier_threshold_px"] = json!(report.outlier_threshold_px);
-    let s = &report.smoothing;
-    summary["smoothing"] = json!({
-        "weight": s.weight,
-        "noise_px": s.noise_px,
-        "reason": match s.reason {
-            SmoothingReason::Chosen => "chosen",
-            SmoothingReason::Exact => "exact",
-            SmoothingReason::OutOfRange(_) => "sample count out of range",
-            _ => "stated",
-        },
-    });
-    json!({
-        "samples": samples,
-        "summary": summary,
-        "baseline": {
-            "model": "radial polynomial about a fitted centre, odd powers of phi up to 9",
-            "summary": summary_json(&report.baseline),
-        },
-    })
 }

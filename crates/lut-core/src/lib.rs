@@ -69,6 +69,8 @@
 //!   they share with the web page, [`shader::TABLE_WGSL`], and its uniforms need no feature.
 //! - `calibration` (default): the module `calibration`, calibration files' text read into lens
 //!   models (with serde_json, yaml-rust2 and roxmltree).
+//! - `json` (default): `CheckReport::to_json`, the accuracy report as `lut check --json` writes
+//!   it (with serde_json).
 
 #[cfg(feature = "calibration")]
 pub mod calibration;

@@ -230,6 +230,27 @@ impl Map {
     pub fn positions(&self) -> &[[f32; 2]] {
         &self.coords
     }
+
+    /// The map as `cv2.remap`'s two float maps (x, then y), row by row: each position clamped
+    /// onto the photo's outermost pixel centres, -1 where nothing shows (which
+    /// `BORDER_CONSTANT` fills). What `lut export --to opencv` writes and the Python package's
+    /// `Table.map` returns.
+    pub fn opencv_maps(&self) -> [Vec<f32>; 2] {
+        let (sw, sh) = self.source_size();
+        let (max_x, max_y) = ((sw - 1) as f32, (sh - 1) as f32);
+        let (x, y) = self
+            .positions()
+            .iter()
+            .map(|&[x, y]| {
+                if x.is_nan() {
+                    (-1.0, -1.0)
+                } else {
+                    (x.clamp(0.0, max_x), y.clamp(0.0, max_y))
+                }
+            })
+            .unzip();
+        [x, y]
+    }
 }
 
 /// The spacing, in output pixels, of the nodes where a map's positions are computed exactly

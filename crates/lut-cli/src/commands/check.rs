@@ -9,7 +9,7 @@ use std::io::Write;
 use super::{control, plot};
 use crate::cli::CheckArgs;
 use crate::files::{check_output, note_slow_screening, read_samples};
-use crate::report_text::{describe, to_json, write_summary};
+use crate::report_text::{describe, write_summary};
 
 /// How many of the largest errors among the samples that are not outliers the text report lists.
 const WORST_LISTED: usize = 10;
@@ -48,7 +48,7 @@ pub fn run(args: &CheckArgs, out: &mut dyn Write) -> Result<()> {
         None => None,
     };
     if args.json {
-        let mut value = to_json(&report);
+        let mut value = report.to_json();
         if let Some(p) = &plotted {
             value["plot"] = json!({
                 "file": p.path.display().to_string(),

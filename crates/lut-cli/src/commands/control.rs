@@ -12,7 +12,7 @@ use std::io::Write;
 
 use crate::cli::CheckArgs;
 use crate::files::{parse_size, read_text};
-use crate::report_text::{fmt_num, summary_json, summary_line};
+use crate::report_text::{fmt_num, summary_line};
 
 /// The stated ideal positions may differ from the computed ones by their rounding; past this,
 /// the view given is probably not the one the file was measured in.
@@ -171,7 +171,7 @@ fn to_json(
             })
         })
         .collect();
-    let mut summary = summary_json(&report.summary);
+    let mut summary = report.summary.to_json();
     summary["min_px"] = if report.summary.count > 0 {
         json!(min_error(report))
     } else {

@@ -78,7 +78,7 @@ pub fn run(args: &ExportArgs, out: &mut dyn Write) -> Result<()> {
     for (format, paths) in &files {
         match format {
             ExportFormat::Opencv => {
-                for (path, values) in paths.iter().zip(opencv_maps(&map)) {
+                for (path, values) in paths.iter().zip(map.opencv_maps()) {
                     parts.push(npy(path, &map, &values)?);
                 }
             }
@@ -125,25 +125,6 @@ fn file_names(prefix: &Path, format: ExportFormat) -> Vec<PathBuf> {
         ExportFormat::Ffmpeg => vec![with("_xmap.pgm"), with("_ymap.pgm")],
         ExportFormat::Stmap => vec![with("_stmap.exr")],
     }
-}
-
-/// `cv2.remap`'s float maps: positions clamped onto the outermost pixel centres, -1 where
-/// nothing shows.
-fn opencv_maps(map: &Map) -> [Vec<f32>; 2] {
-    let (sw, sh) = map.source_size();
-    let (max_x, max_y) = ((sw - 1) as f32, (sh - 1) as f32);
-    let (x, y) = map
-        .positions()
-        .iter()
-        .map(|&[x, y]| {
-            if x.is_nan() {
-                (-1.0, -1.0)
-            } else {
-                (x.clamp(0.0, max_x), y.clamp(0.0, max_y))
-            }
-        })
-        .unzip();
-    [x, y]
 }
 
 /// ffmpeg's maps: the nearest whole pixel, [`PGM_NOTHING`] where nothing shows.

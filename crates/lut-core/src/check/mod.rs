@@ -8,6 +8,8 @@
 
 pub(crate) mod baseline;
 pub mod control;
+#[cfg(feature = "json")]
+mod json;
 pub(crate) mod loo;
 mod report;
 pub(crate) mod stats;

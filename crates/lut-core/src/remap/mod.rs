@@ -6,6 +6,7 @@ use crate::map::Map;
 use crate::parallel::for_each_row;
 use image::{ImageBuffer, Pixel, Primitive};
 use num_traits::{NumCast, ToPrimitive};
+use std::ops::{Deref, DerefMut};
 
 mod area;
 #[cfg(target_arch = "x86_64")]
@@ -179,16 +180,20 @@ where
     Ok(out)
 }
 
-/// Resamples `source` through `map` into `out`, which must have the map's size.
-pub fn remap_into<P>(
-    source: &Image<P>,
+/// Resamples `source` through `map` into `out`, which must have the map's size. Either may
+/// hold its pixels in any buffer: a `Vec`, or borrowed slices (a numpy array's, in the Python
+/// package), so that nothing is copied.
+pub fn remap_into<P, S, O>(
+    source: &ImageBuffer<P, S>,
     map: &Map,
     options: &RemapOptions<P>,
-    out: &mut Image<P>,
+    out: &mut ImageBuffer<P, O>,
 ) -> Result<()>
 where
     P: Pixel + Send + Sync,
     P::Subpixel: Channel,
+    S: Deref<Target = [P::Subpixel]>,
+    O: DerefMut<Target = [P::Subpixel]>,
 {
     map.check_photo(source.width(), source.height())?;
     if out.dimensions() != map.size() {
