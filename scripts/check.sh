@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Everything CI checks, in one script (run it before you push): formatting, lints, the whole
-# test suite (the web app's egui_kittest tests render with wgpu on Mesa's lavapipe), the lens
-# models against OpenCV, the docs, a wasm32 build of lut-core without its default features, the
-# fuzz targets' lints, and the web page built and tested end to end in headless Chromium.
+# test suite (the web app's egui_kittest tests render with wgpu on Mesa's lavapipe), the Python
+# package's pytest suite, the lens models against OpenCV, the docs, a wasm32 build of lut-core
+# without its default features, the fuzz targets' lints, and the web page built and tested end
+# to end in headless Chromium.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -29,6 +30,11 @@ export LUT_REQUIRE_TEST_TOOLS=1
 
 step "cargo test"
 cargo test --locked --workspace
+
+# One release build of the extension (pip install ./crates/lut-py, incremental in target/), then
+# its pytest suite against the target/debug/lut that `cargo test` built.
+step "the Python package (scripts/python-test.sh)"
+LUT_BIN=target/debug/lut scripts/python-test.sh
 
 step "lens models against OpenCV (scripts/opencv_check.sh)"
 scripts/opencv_check.sh
