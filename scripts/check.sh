@@ -40,7 +40,7 @@ step "lens models against OpenCV (scripts/opencv_check.sh)"
 scripts/opencv_check.sh
 
 step "lensfun's lenses against lensfun itself (scripts/lensfun_check.sh, a fixed subset)"
-scripts/lensfun_check.sh
+LUT_BIN=target/debug/lut scripts/lensfun_check.sh
 
 step "cargo doc"
 RUSTDOCFLAGS="-D warnings" cargo doc --locked --workspace --no-deps

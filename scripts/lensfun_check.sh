@@ -11,12 +11,18 @@ cd "$(dirname "$0")/.."
 scripts/test-tools.sh
 venv=target/test-venv
 db=${LUT_LENSFUN_DB:-/usr/share/lensfun/version_1}
-cargo build --locked --quiet -p lut-cli
+# The `lut` that `cargo test` built (scripts/check.sh), or one built here with the test profile
+# (optimised; the dev profile's would take minutes a lens).
+lut=${LUT_BIN:-}
+if [ -z "$lut" ]; then
+  cargo build --locked --quiet --profile test -p lut-cli --bin lut
+  lut=target/debug/lut
+fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 if [ "${1:-}" = --all ]; then
-  "$venv/bin/python" scripts/lensfun_check.py target/debug/lut "$db" "$work"
+  "$venv/bin/python" scripts/lensfun_check.py "$lut" "$db" "$work"
 else
-  "$venv/bin/python" scripts/lensfun_check.py target/debug/lut "$db" "$work" \
+  "$venv/bin/python" scripts/lensfun_check.py "$lut" "$db" "$work" \
     --lenses scripts/lensfun-subset.txt
 fi
