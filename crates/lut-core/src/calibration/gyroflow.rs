@@ -17,7 +17,7 @@
 //! - the principal point is the frame's centre `(w / 2, h / 2)` unless the profile says
 //!   `"asymmetrical": true` (gyroflow ignores the matrix's `cx, cy` otherwise); `crop` divides
 //!   the focal lengths;
-//! - the digital lens ([`DigitalLens`](crate::models::DigitalLens)) re-maps the optical model's pixel
+//! - the digital lens ([`DigitalLens`]) re-maps the optical model's pixel
 //!   in the recorded frame.
 //!
 //! As gyroflow's shaders do, `radial_distortion_limit` (at the top level or in
