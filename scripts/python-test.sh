@@ -16,7 +16,8 @@ venv=target/test-venv
 
 lut=${LUT_BIN:-target/debug/lut}
 if [ ! -x "$lut" ]; then
-  cargo build --locked --quiet -p lut-cli
+  # The test profile: optimised, and the binary `cargo test` builds (the dev profile's is slow).
+  cargo build --locked --quiet --profile test -p lut-cli --bin lut
 fi
 export LUT_BIN=$(realpath "$lut")
 
