@@ -132,8 +132,8 @@ def check(job):
     problems = []
     # The lens lensfun's own search picks for that name on that camera (another calibration of
     # the same name, on another crop factor, may score better): lut must pick the same.
-    picks = db_of[0].find_lenses(camera, None, lens.model) if camera is not None else \
-        db_of[0].find_lenses(None, None, lens.model)
+    # lensfunpy searches only on a camera; without one, lut takes the lens by its name alone.
+    picks = db_of[0].find_lenses(camera, None, lens.model) if camera is not None else []
     if picks:
         lens = picks[0]
     if m["lens"] != lens.model or abs(float(m["lcrop"]) - lens.crop_factor) > 1e-6:
