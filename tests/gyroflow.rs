@@ -1,7 +1,7 @@
 //! gyroflow's digital lenses and a folder of its profiles (`--gyroflow-db`), through the `lut`
 //! binary, on the published GoPro profiles in `assets/calibrations/gyroflow/` (CC0; the
 //! setting-by-setting check against gyroflow's formulas is in
-//! crates/lut-cli/src/calibration/gyroflow.rs).
+//! crates/lut-core/src/calibration/gyroflow.rs).
 
 use crate::util::{TestEnv, assert_contains, repo_root};
 use lut_core::Samples;
