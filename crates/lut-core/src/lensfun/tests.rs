@@ -273,3 +273,30 @@ fn lenses_lut_does_not_use_are_refused_by_name() {
     );
     assert!(db.lenses[0].model(-1.0, frame).is_err());
 }
+
+#[test]
+fn a_long_rectilinear_lens_gets_a_table_within_the_contract() {
+    // The Canon EF-S 10-22mm at 22 mm on a 1.62 crop, 3000 x 2000 (Debian's database): its
+    // table's error is spread evenly below half the allowed maximum, so refinement at the worst
+    // rays found none, and the table stopped at 0.0104 px RMS. The RMS now picks the rays.
+    let xml = r#"<lensdatabase version="1"><lens>
+        <maker>Canon</maker>
+        <model>Canon EF-S 10-22mm f/3.5-4.5 USM</model>
+        <mount>Canon EF-S</mount>
+        <cropfactor>1.613</cropfactor>
+        <calibration>
+            <distortion model="ptlens" focal="22" a="0.00459" b="-0.00356" c="-0.01271"/>
+        </calibration>
+    </lens></lensdatabase>"#;
+    let db = Database::from_xml([("slr-canon.xml", xml)]).unwrap();
+    let frame = Frame {
+        width: 3000,
+        height: 2000,
+        crop_factor: 1.62,
+    };
+    let model = db.lenses[0].model(22.0, frame).unwrap();
+    let image = crate::samples::ImageSize::new(3000, 2000);
+    let fidelity = crate::models::Fidelity::default();
+    let (_, agreement) = crate::models::faithful_samples(&model, image, None, &fidelity).unwrap();
+    assert!(agreement.meets(&fidelity), "{agreement:?}");
+}

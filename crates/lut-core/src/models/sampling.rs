@@ -624,6 +624,23 @@ fn compare(grid: &CheckGrid, table: &dyn Lookup, report_px: f64) -> (ModelAgreem
     compare_every(grid, table, report_px, 1)
 }
 
+/// [`compare_every`], with the rays to refine at: those off by more than `report_px`, or, where
+/// none is but the RMS is over `rms_px`, those off by more than `rms_px` (an error spread
+/// evenly below `report_px`, as on a long rectilinear lens, has no worst ray to take).
+fn compare_to_refine(
+    grid: &CheckGrid,
+    table: &dyn Lookup,
+    report_px: f64,
+    rms_px: f64,
+    stride: usize,
+) -> (ModelAgreement, Vec<Miss>) {
+    let (agreement, misses) = compare_every(grid, table, report_px, stride);
+    if misses.is_empty() && agreement.rms_px > rms_px && rms_px < report_px {
+        return compare_every(grid, table, rms_px, stride);
+    }
+    (agreement, misses)
+}
+
 /// [`compare`] on every `stride`-th column and every `stride`-th ray of each: a quick look at
 /// where a table is far off.
 fn compare_every(
@@ -756,7 +773,7 @@ const MAX_FAITHFUL_SAMPLES: usize = 150_000;
 /// Starts from [`model_samples`] on the default grid (5 x 10 degrees, the frame's edge and
 /// the ring beyond it), and adds the model's sample at the worst check ray of every cell of the
 /// image where the natural-neighbour interpolant of the samples is off by more than half the
-/// allowed maximum: cells a twentieth of the image's larger side the first round, halved each
+/// allowed maximum (or, where no ray is but the RMS is over, by more than the RMS): cells a twentieth of the image's larger side the first round, halved each
 /// round down to 1/320, until the interpolant meets the fidelity with the margin its stored
 /// table takes. The interpolant of exact samples, with its gradients from local quadratic
 /// fits, is right to third order in their spacing, so each round cuts its error about eightfold
@@ -793,10 +810,12 @@ pub fn faithful_samples<M: LensModel + ?Sized>(
         // Where cells are large, the interpolant is far off, and half the check grid each way
         // finds where; from then on, all of it.
         let stride = if cells < QUICK_LOOK_CELLS { 2 } else { 1 };
+        let report_px = 0.5 * fidelity.max_px;
         let (mut agreement, mut misses) =
-            compare_every(&checks, &interpolant, 0.5 * fidelity.max_px, stride);
+            compare_to_refine(&checks, &interpolant, report_px, target.rms_px, stride);
         if stride > 1 && agreement.meets(&target) {
-            (agreement, misses) = compare(&checks, &interpolant, 0.5 * fidelity.max_px);
+            (agreement, misses) =
+                compare_to_refine(&checks, &interpolant, report_px, target.rms_px, 1);
         }
         if agreement.meets(&target) || samples.len() >= MAX_FAITHFUL_SAMPLES {
             break;
@@ -822,7 +841,8 @@ pub fn faithful_samples<M: LensModel + ?Sized>(
     loop {
         round += 1;
         let table = Table::from_samples(&samples, &TableOptions::default())?;
-        let (agreement, misses) = compare(&checks, &table, 0.5 * fidelity.max_px);
+        let (agreement, misses) =
+            compare_to_refine(&checks, &table, 0.5 * fidelity.max_px, fidelity.rms_px, 1);
         if agreement.meets(fidelity)
             || round > TABLE_ROUNDS
             || samples.len() >= MAX_FAITHFUL_SAMPLES
