@@ -29,13 +29,16 @@ import time
 from pathlib import Path
 
 import lensfunpy
+import numpy as np
 
 TOLERANCE_PX = 0.01
 # lensfun converts a fisheye's geometry through equirectangular coordinates kept in single
-# precision; near the back pole a ray's direction in the fisheye's plane comes from a vector of
-# length sin(phi), so lensfun itself is only good to about F32_ROUNDING * f * pi / sin(phi)
-# there (0.01 px from about 170 degrees on): the tolerance grows to that bound, and the report
-# counts those rays apart.
+# precision, from an ideal pixel it takes as a single-precision float (lensfunpy's arguments
+# are C floats). Near the back pole a ray's direction in the fisheye's plane comes from a vector
+# of length sin(phi), so an error e in that vector's components moves lensfun's answer by
+# about f * pi * e / sin(phi): e is lensfun's own rounding, about F32_ROUNDING, plus the input's
+# rounding, half a float ulp of each coordinate over f. Where that bound exceeds 0.01 px (from
+# about 170 degrees on) it is the tolerance, and the report counts those rays apart.
 F32_ROUNDING = 4 * 2.0 ** -24
 TABLE_RMS_PX, TABLE_MAX_PX = 0.01, 0.05
 WIDTH, HEIGHT = 3000, 2000
@@ -110,6 +113,11 @@ def ray_target(lens, phi_deg, theta_deg, f_px, cx, cy):
     return cx + f_px * lon, cy + f_px * lat
 
 
+def f32_ulp(x):
+    """The spacing of single-precision floats at x."""
+    return float(np.spacing(np.float32(abs(x))))
+
+
 # The lensfunpy database, for the lenses lensfun's search picks.
 db_of = []
 
@@ -161,7 +169,8 @@ def check(job):
         tolerance = TOLERANCE_PX
         if lens.type != lensfunpy.LensType.RECTILINEAR:
             sin_phi = max(math.sin(math.radians(phi)), 1e-6)
-            tolerance = max(tolerance, F32_ROUNDING * f_px * math.pi / sin_phi)
+            rounding = F32_ROUNDING + (f32_ulp(tx) + f32_ulp(ty)) / (2 * f_px)
+            tolerance = max(tolerance, rounding * f_px * math.pi / sin_phi)
         if tolerance > TOLERANCE_PX:
             past += 1
             worst_past = max(worst_past, d)

@@ -624,21 +624,21 @@ fn compare(grid: &CheckGrid, table: &dyn Lookup, report_px: f64) -> (ModelAgreem
     compare_every(grid, table, report_px, 1)
 }
 
-/// [`compare_every`], with the rays to refine at: those off by more than `report_px`, or, where
-/// none is but the RMS is over `rms_px`, those off by more than `rms_px` (an error spread
-/// evenly below `report_px`, as on a long rectilinear lens, has no worst ray to take).
+/// [`compare`] against `fidelity`, with the rays to refine at: those off by more than half
+/// its maximum, or, where none is but the RMS is over, those off by more than the RMS (an
+/// error spread evenly below half the maximum, as on a long rectilinear lens, has no worst
+/// ray to take).
+/// Returns the figures, the rays and whether they are the latter.
 fn compare_to_refine(
     grid: &CheckGrid,
     table: &dyn Lookup,
-    report_px: f64,
-    rms_px: f64,
-    stride: usize,
-) -> (ModelAgreement, Vec<Miss>) {
-    let (agreement, misses) = compare_every(grid, table, report_px, stride);
-    if misses.is_empty() && agreement.rms_px > rms_px && rms_px < report_px {
-        return compare_every(grid, table, rms_px, stride);
+    fidelity: &Fidelity,
+) -> (ModelAgreement, Vec<Miss>, bool) {
+    let (agreement, misses) = compare(grid, table, 0.5 * fidelity.max_px);
+    if misses.is_empty() && agreement.rms_px > fidelity.rms_px {
+        return (agreement, compare(grid, table, fidelity.rms_px).1, true);
     }
-    (agreement, misses)
+    (agreement, misses, false)
 }
 
 /// [`compare`] on every `stride`-th column and every `stride`-th ray of each: a quick look at
@@ -751,6 +751,10 @@ const FINEST_CELLS: f64 = 320.0;
 /// the check grid each way.
 const QUICK_LOOK_CELLS: f64 = 160.0;
 
+/// The cells of a round against the stored table where its error is spread evenly (see
+/// [`compare_to_refine`]): the image's larger side over this.
+const SPREAD_CELLS: f64 = 40.0;
+
 /// Rounds against the stored table after those at most.
 const TABLE_ROUNDS: usize = 3;
 
@@ -773,12 +777,13 @@ const MAX_FAITHFUL_SAMPLES: usize = 150_000;
 /// Starts from [`model_samples`] on the default grid (5 x 10 degrees, the frame's edge and
 /// the ring beyond it), and adds the model's sample at the worst check ray of every cell of the
 /// image where the natural-neighbour interpolant of the samples is off by more than half the
-/// allowed maximum (or, where no ray is but the RMS is over, by more than the RMS): cells a twentieth of the image's larger side the first round, halved each
+/// allowed maximum: cells a twentieth of the image's larger side the first round, halved each
 /// round down to 1/320, until the interpolant meets the fidelity with the margin its stored
 /// table takes. The interpolant of exact samples, with its gradients from local quadratic
 /// fits, is right to third order in their spacing, so each round cuts its error about eightfold
 /// where it adds samples. Then the table they make is built and checked, and refined the same
-/// way for at most three rounds more while it is off. Where the target is not reached the
+/// way for at most three rounds more while it is off (where no ray is off by half the maximum
+/// but the RMS is over, at the rays over the RMS). Where the target is not reached the
 /// samples and their agreement are still returned: the caller says so.
 pub fn faithful_samples<M: LensModel + ?Sized>(
     model: &M,
@@ -810,12 +815,10 @@ pub fn faithful_samples<M: LensModel + ?Sized>(
         // Where cells are large, the interpolant is far off, and half the check grid each way
         // finds where; from then on, all of it.
         let stride = if cells < QUICK_LOOK_CELLS { 2 } else { 1 };
-        let report_px = 0.5 * fidelity.max_px;
         let (mut agreement, mut misses) =
-            compare_to_refine(&checks, &interpolant, report_px, target.rms_px, stride);
+            compare_every(&checks, &interpolant, 0.5 * fidelity.max_px, stride);
         if stride > 1 && agreement.meets(&target) {
-            (agreement, misses) =
-                compare_to_refine(&checks, &interpolant, report_px, target.rms_px, 1);
+            (agreement, misses) = compare(&checks, &interpolant, 0.5 * fidelity.max_px);
         }
         if agreement.meets(&target) || samples.len() >= MAX_FAITHFUL_SAMPLES {
             break;
@@ -841,15 +844,15 @@ pub fn faithful_samples<M: LensModel + ?Sized>(
     loop {
         round += 1;
         let table = Table::from_samples(&samples, &TableOptions::default())?;
-        let (agreement, misses) =
-            compare_to_refine(&checks, &table, 0.5 * fidelity.max_px, fidelity.rms_px, 1);
+        let (agreement, misses, spread) = compare_to_refine(&checks, &table, fidelity);
         if agreement.meets(fidelity)
             || round > TABLE_ROUNDS
             || samples.len() >= MAX_FAITHFUL_SAMPLES
         {
             return Ok((samples, agreement));
         }
-        let cell_px = larger / FINEST_CELLS;
+        // An error spread evenly takes a sample in fewer, larger cells a round.
+        let cell_px = larger / if spread { SPREAD_CELLS } else { FINEST_CELLS };
         match with_worst_misses(&samples, misses, cell_px, image, &|r| model.project(r))? {
             Some(more) => samples = more,
             // Where the worst rays are samples already, more samples cannot help.
