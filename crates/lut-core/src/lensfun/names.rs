@@ -135,12 +135,21 @@ fn compare_numbers(a: Option<f64>, b: Option<f64>) -> i32 {
 impl Database {
     /// The cameras whose maker and model match (every word of each, in any order), best first;
     /// among equal scores a camera of exactly that name first (`EOS D2000` and `EOS 2000D`
-    /// have the same words).
+    /// have the same words), and one named so by default before one translated so (Leica's
+    /// `D-LUX 3` is `Digilux 3` in English, and the `Digilux 3` is another camera, as in
+    /// lensfun's exact search).
     pub fn find_cameras(&self, maker: Option<&str>, model: &str) -> Vec<CameraMatch<'_>> {
+        let named = |c: &Camera, n: &str| {
+            same_name(n, model) || same_name(&format!("{} {n}", c.maker.default), model)
+        };
         let exact = |c: &Camera| {
-            c.model.all().any(|n| {
-                same_name(n, model) || same_name(&format!("{} {n}", c.maker.default), model)
-            })
+            if named(c, &c.model.default) {
+                0
+            } else if c.model.translations.iter().any(|t| named(c, &t.1)) {
+                1
+            } else {
+                2
+            }
         };
         let maker = maker.map(NamePattern::new).filter(|p| !p.is_empty());
         let model = NamePattern::new(model);
@@ -167,7 +176,7 @@ impl Database {
                 })
             })
             .collect();
-        found.sort_by_key(|m| (std::cmp::Reverse(m.score), !exact(m.camera)));
+        found.sort_by_key(|m| (std::cmp::Reverse(m.score), exact(m.camera)));
         found
     }
 

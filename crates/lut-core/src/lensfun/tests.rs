@@ -222,6 +222,20 @@ fn lenses_and_cameras_are_found_as_lensfun_finds_them() {
     assert_eq!(found.len(), 2);
     assert_eq!(found[0].score, found[1].score);
     assert_eq!(found[0].camera.model.default, "Nikon 7100D");
+    // A camera named so by default comes before one translated so (Debian's database: Leica's
+    // compact D-LUX 3 is the Digilux 3 in English, and the Digilux 3 is a Four Thirds camera).
+    let leica = r#"<lensdatabase version="1">
+        <camera><maker>Leica</maker><model>D-LUX 3</model><model lang="en">Digilux 3</model>
+            <mount>panasonicLX3</mount><cropfactor>4.33</cropfactor></camera>
+        <camera><maker>Leica</maker><model>Digilux 3</model><mount>4/3 System</mount>
+            <cropfactor>2</cropfactor></camera>
+    </lensdatabase>"#;
+    let leica = Database::from_xml([("test.xml", XML), ("leica.xml", leica)]).unwrap();
+    for (maker, model) in [(Some("Leica"), "Digilux 3"), (None, "Leica Digilux 3")] {
+        let found = leica.find_cameras(maker, model);
+        assert_eq!(found.len(), 2);
+        assert_eq!(found[0].camera.mount, "4/3 System", "{model}");
+    }
     // EXIF's name, another case, punctuation and word order.
     let found = db.find_lenses(&LensQuery {
         model: "samyang fish-eye 8mm F/3.5 cs",
