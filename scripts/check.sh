@@ -39,7 +39,7 @@ LUT_BIN=target/debug/lut scripts/python-test.sh
 step "lens models against OpenCV (scripts/opencv_check.sh)"
 scripts/opencv_check.sh
 
-step "lensfun's lenses against lensfun itself (scripts/lensfun_check.sh, a fixed subset)"
+step "lensfun's lenses against lensfun itself (scripts/lensfun_check.sh, the whole database)"
 LUT_BIN=target/debug/lut scripts/lensfun_check.sh
 
 step "cargo doc"

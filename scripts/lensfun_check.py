@@ -2,7 +2,7 @@
 0.3.4), both reading the same database files.
 
 For every lens chosen (every fisheye, and every rectilinear lens shorter than 20 mm on a
-36 x 24 mm frame; or the fixed subset CI runs), on a camera of its mount and crop factor, at
+36 x 24 mm frame; or those of a file of MODEL|CROP lines), on a camera of its mount and crop factor, at
 its shortest and longest focal lengths and one between two calibrations:
 - `lut samples --lensfun` picks the lens and camera lensfun's own search picks;
 - every sample ray lands where lensfun puts it, within 0.01 px: lensfun maps the ray's pixel
@@ -14,7 +14,7 @@ its shortest and longest focal lengths and one between two calibrations:
 
 Prints one line per lens and focal length and a summary; exits 1 on any failure.
 
-Usage: python lensfun_check.py LUT_BINARY DB_DIR WORK_DIR [--all | --lenses FILE]
+Usage: python lensfun_check.py LUT_BINARY DB_DIR WORK_DIR [--lenses FILE]
 """
 
 import argparse
@@ -60,7 +60,7 @@ DESCRIPTION = re.compile(
 
 
 def chosen_lenses(db, subset):
-    """The lenses to check: the subset's names (with their crop factor), or every fisheye
+    """The lenses to check: the names of `subset` (with their crop factor), or every fisheye
     and every rectilinear lens under 20 mm equivalent."""
     if subset is not None:
         wanted = {tuple(line.rsplit("|", 1)) for line in subset}
@@ -190,7 +190,7 @@ def main():
     ap.add_argument("lut")
     ap.add_argument("db")
     ap.add_argument("work")
-    ap.add_argument("--lenses", help="a file of MODEL|CROP lines (the CI subset)")
+    ap.add_argument("--lenses", help="a file of MODEL|CROP lines: only those lenses")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     a = ap.parse_args()
     files = sorted(str(p) for p in Path(a.db).glob("*.xml"))

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Compares `lut samples --lensfun` with lensfun itself (lensfunpy, which wraps liblensfun 0.3.4)
-# on the same database files, in the Python virtual environment of scripts/test-tools.sh.
-# Without arguments: the fixed subset CI runs (scripts/lensfun-subset.txt, called by
-# scripts/check.sh); with --all: every fisheye and every rectilinear lens under 20 mm
-# equivalent of the database (BENCHMARKS.md, "lensfun"). LUT_LENSFUN_DB names another
-# database folder.
+# on the same database files, in the Python virtual environment of scripts/test-tools.sh: every
+# fisheye and every rectilinear lens under 20 mm equivalent of the database (BENCHMARKS.md,
+# "lensfun"; about 4 minutes on 2 cores), as scripts/check.sh runs it. Arguments go to
+# scripts/lensfun_check.py (`--lenses FILE` checks only the MODEL|CROP FACTOR lines of FILE).
+# LUT_LENSFUN_DB names another database folder.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -20,9 +20,4 @@ if [ -z "$lut" ]; then
 fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-if [ "${1:-}" = --all ]; then
-  "$venv/bin/python" scripts/lensfun_check.py "$lut" "$db" "$work"
-else
-  "$venv/bin/python" scripts/lensfun_check.py "$lut" "$db" "$work" \
-    --lenses scripts/lensfun-subset.txt
-fi
+"$venv/bin/python" scripts/lensfun_check.py "$lut" "$db" "$work" "$@"
