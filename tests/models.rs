@@ -1022,9 +1022,9 @@ fn camodocal_camera_files_of_every_model_type() {
 }
 
 /// gyroflow's radial distortion limit and anamorphic stretch are applied as gyroflow's
-/// shaders apply them (no ray with `tan(phi)` beyond the limit; the model's pixel divided by
-/// the stretch); a digital lens with a stretch is refused (tests/gyroflow.rs has the digital
-/// lenses).
+/// shaders apply them (no ray with `tan(phi)` beyond the limit; the stretch multiplies the
+/// matrix and divides the pixel, so no pixel moves); a digital lens with a stretch is refused
+/// (tests/gyroflow.rs has the digital lenses).
 #[test]
 fn gyroflow_profiles_limit_and_stretch_as_gyroflow_does() {
     let env = TestEnv::new();
@@ -1079,7 +1079,8 @@ fn gyroflow_profiles_limit_and_stretch_as_gyroflow_does() {
             "{limit:?}"
         );
     }
-    // An anamorphic profile: the same rays at x / 1.33 (and y / 1.1) in the recorded frame.
+    // An anamorphic profile: calibrated on the recorded frames, its matrix is theirs, and the
+    // rays land where they land without the stretch.
     env.write(
         "p.json",
         GYROFLOW.replace(
@@ -1092,13 +1093,15 @@ fn gyroflow_profiles_limit_and_stretch_as_gyroflow_does() {
             "samples", "--from", "p.json", "--step", "5x10", "-o", "a.csv",
         ])
         .ok();
-    assert_contains(&run.stdout, "input stretch 1.33 x 1.1");
+    assert_contains(
+        &run.stdout,
+        "input stretch 1.33 x 1.1 (its matrix is the recorded frame's: no pixel moves)",
+    );
     let samples = read_samples(&env, "a.csv");
     assert_eq!(samples.image_size(), Some(ImageSize::new(2704, 2028)));
     let mut n = 0;
     for s in samples.as_slice() {
-        let p = kb.project(s.ray).unwrap();
-        let expected = Point2::new(p.x / 1.33, p.y / 1.1);
+        let expected = kb.project(s.ray).unwrap();
         assert!((s.pixel - expected).norm() < 1e-9, "{s:?} vs {expected}");
         n += 1;
     }

@@ -22,14 +22,16 @@
 //!
 //! As gyroflow's shaders do, `radial_distortion_limit` (at the top level or in
 //! `fisheye_params`) bounds the undistorted radius `tan(phi)`, so no ray beyond `atan(limit)`
-//! is imaged, and `input_horizontal_stretch` / `input_vertical_stretch` (an anamorphic lens,
-//! or a squeezed recording) divide the model's pixel: the camera matrix works in the
-//! stretched frame, the profile's `calib_dimension` is the recorded one. A digital lens with
-//! a stretch is refused (no published profile has both, and gyroflow normalises the digital
-//! lens by the unstretched frame while the pixel is in the stretched one).
+//! is imaged. `input_horizontal_stretch` / `input_vertical_stretch` (an anamorphic lens, or a
+//! squeezed recording) change no pixel: gyroflow calibrates on the recorded frames, so the
+//! camera matrix is in the recorded frame's pixels (the Laowa Nanomorph's `fx` is its `fy` over
+//! the stretch of 1.5), and its shaders multiply the matrix by the stretch and divide the pixel
+//! by it again; the stretch sizes the de-squeezed output, which `lut undistort`'s view sets.
+//! A digital lens with a stretch is refused (no published profile has both, and gyroflow applies
+//! the digital lens between the two).
 
 use crate::Result;
-use crate::models::{Capped, DigitalLens, Intrinsics, LensModel, WithDigitalLens};
+use crate::models::{Capped, DigitalLens, LensModel, WithDigitalLens};
 use serde_json::{Map, Value};
 
 use super::{Calibration, image_size, intrinsics_of_matrix, opencv_fisheye, opencv_pinhole};
@@ -263,14 +265,6 @@ pub fn calibration(s: &Setting) -> Result<Calibration> {
         intrinsics.fy /= crop;
         intrinsics.skew /= crop;
     }
-    // u / sx = (fx / sx) x + (skew / sx) y + cx / sx, and v / sy likewise.
-    let intrinsics = Intrinsics {
-        fx: intrinsics.fx / sx,
-        skew: intrinsics.skew / sx,
-        cx: intrinsics.cx / sx,
-        fy: intrinsics.fy / sy,
-        cy: intrinsics.cy / sy,
-    };
     let key = "fisheye_params.distortion_coeffs";
     let d = &s.coeffs;
     let model = match s.model_name.as_str() {
@@ -289,7 +283,9 @@ pub fn calibration(s: &Setting) -> Result<Calibration> {
     };
     let mut description = format!("gyroflow profile {}, {}", s.label(), s.model_name);
     if (sx, sy) != (1.0, 1.0) {
-        description.push_str(&format!(", input stretch {sx} x {sy}"));
+        description.push_str(&format!(
+            ", input stretch {sx} x {sy} (its matrix is the recorded frame's: no pixel moves)"
+        ));
     }
     if let Some(c) = s.crop {
         description.push_str(&format!(", crop {c}"));
