@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Batches of 16, 50 and 200 JPEGs (BENCHMARKS.md, "Against OpenCV"): `lut undistort` from the
+# Batches of 16, 50 and 200 JPEGs, 1600x1200 corrected to a 1200x1200 view of 120 degrees
+# written at JPEG quality 92 (issue 29's workload; BENCHMARKS.md): `lut undistort` from the
 # `.lut` and from the samples file against the OpenCV loop of imread, remap and imwrite, in one
 # process and as two (multiprocessing.Pool(2), one thread each), round by round, medians over
 # the rounds. Ratios are OpenCV's time over lut's. Run bench/compare.sh first: it makes the workloads in
@@ -40,14 +41,14 @@ for n in 16 50 200; do
     for table in lut csv; do
       rm -rf "$batches/out"
       start=$(now)
-      "$lut" undistort "$work/batch.$table" "$batches/$n" -o "$batches/out" --fov 120 --radius 800 \
-        --size 1600x1200 --format jpeg --quality 95 --jobs "$THREADS" >/dev/null 2>&1
+      "$lut" undistort "$work/batch.$table" "$batches/$n" -o "$batches/out" --fov 120 --radius 600 \
+        --size 1200x1200 --format jpeg --quality 92 --jobs "$THREADS" >/dev/null 2>&1
       awk "BEGIN { print $(now) - $start }" >>"$batches/$n-$table.txt"
     done
     for loop in batch:cv batch2:cv2; do
       rm -rf "$batches/out"
-      "$py" bench/opencv_stages.py "--${loop%%:*}" "$work/batch.json" "$batches/$n" 120 1600x1200 \
-        "$batches/out" 95 | sed 's/.*: *\([0-9.]*\)}/\1/' >>"$batches/$n-${loop##*:}.txt"
+      "$py" bench/opencv_stages.py "--${loop%%:*}" "$work/batch.json" "$batches/$n" 120 1200x1200 \
+        "$batches/out" 92 | sed 's/.*: *\([0-9.]*\)}/\1/' >>"$batches/$n-${loop##*:}.txt"
     done
   done
   cv=$(median "$batches/$n-cv.txt")
