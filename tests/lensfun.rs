@@ -349,3 +349,87 @@ fn names_are_matched_as_lensfun_matches_them() {
     let run = samples("samyang", &["--k", "0.1"]).failed();
     assert_contains(&run.stderr, "--k does not apply to --lensfun");
 }
+
+/// A clip's container tags pick its lens as a photo's EXIF does: the QuickTime keys an iPhone
+/// writes (make, model, lens, 35 mm equivalent focal length) give the same lens, camera and
+/// focal length, so the same clip, as naming them on the command line; a clip without them
+/// fails by name with what it said.
+#[test]
+fn a_clips_tags_pick_its_lens_as_exif_does() {
+    if !crate::util::ffmpeg() {
+        return;
+    }
+    let env = TestEnv::new();
+    let db = database();
+    let db = db.to_str().unwrap();
+    let make = |name: &str, tags: &[&str]| {
+        let mut command = std::process::Command::new("ffmpeg");
+        command
+            .args(["-v", "error", "-y", "-nostdin", "-f", "lavfi", "-i"])
+            .args([
+                "testsrc2=size=240x160:rate=10",
+                "-frames:v",
+                "5",
+                "-c:v",
+                "libx264",
+            ])
+            .args(["-pix_fmt", "yuv420p", "-movflags", "use_metadata_tags"])
+            .current_dir(env.dir.path());
+        for tag in tags {
+            command.args(["-metadata", tag]);
+        }
+        assert!(command.arg(name).status().unwrap().success());
+    };
+    make(
+        "tagged.mov",
+        &[
+            "com.apple.quicktime.make=Canon",
+            "com.apple.quicktime.model=Canon EOS 5D Mark III",
+            "com.apple.quicktime.camera.lens_model=Canon EF 8-15mm f/4L Fisheye USM",
+            "com.apple.quicktime.camera.focal_length.35mm_equivalent=12",
+        ],
+    );
+    make("plain.mov", &[]);
+    let view = ["--fov", "100", "--radius", "80", "--size", "240x160"];
+    let lens = |more: &[&str]| {
+        let mut args = vec!["undistort", "--lens"];
+        args.extend(more);
+        args.extend(["--lensfun-db", db, "--verbose"]);
+        args.extend(view);
+        env.lut(args)
+    };
+    let run = lens(&["auto", "tagged.mov", "plain.mov", "-o", "auto"]).failed();
+    assert_contains(
+        &run.stderr,
+        "tagged.mov: 'Canon EF 8-15mm f/4L Fisheye USM' at 12 mm",
+    );
+    assert_contains(
+        &run.stderr,
+        "plain.mov: its tags name no lens (the clip's tags: no make, no model, no \
+         com.apple.quicktime.camera.lens_model, no focal length); give the lens' name with \
+         --lens",
+    );
+    lens(&[
+        "canon 8-15 fisheye",
+        "--camera",
+        "Canon EOS 5D Mark III",
+        "--focal",
+        "12",
+        "tagged.mov",
+        "-o",
+        "named",
+    ])
+    .ok();
+    let frames = |clip: &str| {
+        let out = std::process::Command::new("ffmpeg")
+            .args(["-v", "error", "-nostdin", "-i", clip, "-f", "rawvideo", "-"])
+            .current_dir(env.dir.path())
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        out.stdout
+    };
+    let (a, b) = (frames("auto/tagged.mp4"), frames("named/tagged.mp4"));
+    assert_eq!(a.len(), 5 * 240 * 160 * 3 / 2);
+    assert!(a == b, "the two clips differ");
+}

@@ -205,15 +205,17 @@ pub struct UndistortArgs {
     #[arg(required_unless_present_any = ["files_from", "lens"])]
     pub images: Vec<PathBuf>,
     /// Instead of a table, the lens of lensfun's database: `auto` for the lens each photo's
-    /// EXIF names (with its camera and focal length), or a lens' name for every photo. One
-    /// table is built per lens, focal length and photo size.
+    /// EXIF names (with its camera and focal length; a clip's container tags, where they say
+    /// them), or a lens' name for every photo. One table is built per lens, focal length and
+    /// photo size.
     #[arg(long, value_name = "auto|LENS")]
     pub lens: Option<String>,
     /// lensfun's database for --lens: a folder of its XML files, or one file [default:
     /// /usr/share/lensfun/version_1, Debian's liblensfun-data-v1].
     #[arg(long, value_name = "DIR", requires = "lens")]
     pub lensfun_db: Option<PathBuf>,
-    /// With --lens: the camera, a name in lensfun's database [default: each photo's EXIF's].
+    /// With --lens: the camera, a name in lensfun's database [default: each photo's EXIF's, a
+    /// clip's tags'].
     #[arg(long, value_name = "NAME", requires = "lens")]
     pub camera: Option<String>,
     /// With --lens: the focal length, mm [default: each photo's EXIF's, or a prime's own].

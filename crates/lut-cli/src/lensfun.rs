@@ -53,9 +53,11 @@ pub fn load_database(dir: Option<&Path>) -> Result<Database> {
     Ok(db)
 }
 
-/// What a photo's EXIF says of its camera and lens.
+/// What a photo's EXIF, or a clip's tags, say of its camera and lens.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Exif {
+    /// Whether this is a clip's container tags ([`Exif::of_clip`]), not a photo's EXIF.
+    pub clip: bool,
     /// `Make`.
     pub make: Option<String>,
     /// `Model`.
@@ -70,9 +72,64 @@ pub struct Exif {
     pub focal_35mm: Option<f64>,
 }
 
+/// The container tags (as ffprobe names them, case aside) that say a clip's camera maker, its
+/// model, its lens and the 35 mm equivalent focal length: QuickTime's (an iPhone's) and
+/// Android's, and the `make` and `model` of MP4's and MOV's user data.
+const CLIP_MAKE: [&str; 3] = [
+    "make",
+    "com.apple.quicktime.make",
+    "com.android.manufacturer",
+];
+const CLIP_MODEL: [&str; 3] = ["model", "com.apple.quicktime.model", "com.android.model"];
+const CLIP_LENS: [&str; 2] = ["com.apple.quicktime.camera.lens_model", "lens_model"];
+const CLIP_FOCAL_35MM: [&str; 1] = ["com.apple.quicktime.camera.focal_length.35mm_equivalent"];
+
 impl Exif {
-    /// What EXIF said, for messages.
+    /// What a clip's tags (`(key, value)`, the container's first) say.
+    pub fn of_clip(tags: &[(String, String)]) -> Self {
+        let text = |keys: &[&str]| {
+            keys.iter().find_map(|key| {
+                tags.iter()
+                    .find(|(k, v)| k.eq_ignore_ascii_case(key) && !v.trim().is_empty())
+                    .map(|(_, v)| v.trim().to_owned())
+            })
+        };
+        Exif {
+            clip: true,
+            make: text(&CLIP_MAKE),
+            model: text(&CLIP_MODEL),
+            lens_make: None,
+            lens_model: text(&CLIP_LENS),
+            focal_mm: None,
+            focal_35mm: text(&CLIP_FOCAL_35MM)
+                .and_then(|t| t.parse::<f64>().ok())
+                .filter(|f| *f > 0.0 && f.is_finite()),
+        }
+    }
+
+    /// What it is, for messages: "EXIF" or "tags".
+    pub fn noun(&self) -> &'static str {
+        if self.clip { "tags" } else { "EXIF" }
+    }
+
+    /// What EXIF (or the clip's tags) said, for messages.
     pub fn describe(&self) -> String {
+        if self.clip {
+            let text = |v: &Option<String>, keys: &[&str]| match v {
+                Some(v) => format!("{} '{v}'", keys[0]),
+                None => format!("no {}", keys[0]),
+            };
+            let focal = match self.focal_35mm {
+                Some(f) => format!("a 35 mm equivalent focal length of {f} mm"),
+                None => "no focal length".to_owned(),
+            };
+            return format!(
+                "the clip's tags: {}, {}, {}, {focal}",
+                text(&self.make, &CLIP_MAKE),
+                text(&self.model, &CLIP_MODEL),
+                text(&self.lens_model, &CLIP_LENS),
+            );
+        }
         let text = |name: &str, v: &Option<String>| match v {
             Some(v) => format!("{name} '{v}'"),
             None => format!("no {name}"),
@@ -128,6 +185,7 @@ pub fn read_exif(path: &Path) -> Result<Option<Exif>> {
             })
     };
     Ok(Some(Exif {
+        clip: false,
         make: text(exif::Tag::Make),
         model: text(exif::Tag::Model),
         lens_make: text(exif::Tag::LensMake),
@@ -250,7 +308,8 @@ pub fn choose<'a>(
             }),
         ) => name.clone(),
         (None, Some(e)) => bail!(
-            "its EXIF names no lens ({}); give the lens' name with --lens",
+            "its {} no lens ({}); give the lens' name with --lens",
+            if e.clip { "tags name" } else { "EXIF names" },
             e.describe()
         ),
         (None, None) => bail!("it has no EXIF to name its lens; give the lens' name with --lens"),
@@ -298,7 +357,13 @@ pub fn choose<'a>(
         .iter()
         .position(|l| std::ptr::eq(l, lens))
         .expect("the lens is the database's");
-    let focal_mm = match (wanted.focal_mm, exif.and_then(|e| e.focal_mm)) {
+    // A 35 mm equivalent alone (what a phone's clip says) gives the focal length on a known
+    // camera.
+    let from_35mm = exif
+        .and_then(|e| e.focal_35mm)
+        .zip(camera)
+        .map(|(f35, c)| f35 / c.crop_factor);
+    let focal_mm = match (wanted.focal_mm, exif.and_then(|e| e.focal_mm).or(from_35mm)) {
         (Some(f), _) | (None, Some(f)) => f,
         (None, None) if lens.is_prime() && lens.focal_mm.0 > 0.0 => lens.focal_mm.0,
         (None, None) => bail!(
@@ -306,7 +371,7 @@ pub fn choose<'a>(
             lens.name(),
             lens.focal_mm.0,
             lens.focal_mm.1,
-            if exif.is_some() { "EXIF" } else { "nothing" }
+            exif.map_or("nothing", Exif::noun)
         ),
     };
     let (crop_factor, crop_source) = match (camera, exif) {
@@ -413,7 +478,12 @@ impl Tables {
         } else {
             None
         };
-        let chosen = choose(&self.db, &self.wanted, exif.as_ref(), size)?;
+        self.for_exif(exif.as_ref(), size)
+    }
+
+    /// The table for a photo or clip of `size` whose EXIF (or tags) say `exif`.
+    pub fn for_exif(&self, exif: Option<&Exif>, size: (u32, u32)) -> Result<PhotoTable> {
+        let chosen = choose(&self.db, &self.wanted, exif, size)?;
         let key = (
             chosen.index,
             chosen.focal_mm.to_bits(),

@@ -642,12 +642,19 @@ fn correct_clip(
     reporter: &Reporter,
 ) -> Result<()> {
     let [r, g, b, _] = settings.fill;
-    let Source::Table(table) = &settings.source else {
-        bail!(
-            "--lens: a clip's container carries no lens EXIF that lut reads; build the lens' \
-             table with `lut samples --lensfun LENS --focal MM --size WxH` and `lut build`, and \
-             give it instead of --lens"
-        );
+    // With --lens, what the clip's container says of its camera, lens and focal length (where
+    // the flags leave them open) picks the table, as a photo's EXIF does.
+    let pick;
+    let table = match &settings.source {
+        Source::Table(table) => video::ClipTable::Given(table),
+        Source::Lensfun(tables) => {
+            pick = |tags: &[(String, String)], size: (u32, u32)| {
+                let tags = crate::lensfun::Exif::of_clip(tags);
+                let chosen = tables.for_exif(Some(&tags), size)?;
+                Ok((chosen.table, chosen.description))
+            };
+            video::ClipTable::Picked(&pick)
+        }
     };
     video::correct(
         &video::Correction {

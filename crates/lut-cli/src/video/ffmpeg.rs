@@ -81,7 +81,7 @@ impl Ffmpeg {
                 "stream=index,codec_type,codec_name,width,height,pix_fmt,r_frame_rate,\
                  avg_frame_rate,nb_frames,duration,start_time,color_space,color_range,\
                  color_primaries,color_transfer,chroma_location:stream_disposition=attached_pic:\
-                 stream_side_data=rotation:stream_tags:format=start_time,duration",
+                 stream_side_data=rotation:stream_tags:format=start_time,duration:format_tags",
             )
             .args(["-of", "json", "--"])
             .arg(path)
@@ -572,6 +572,9 @@ pub struct Probe {
     pub colour: Colour,
     /// Its audio streams, in order.
     pub audio: Vec<Audio>,
+    /// The container's tags and then its video stream's, `(key, value)` as ffprobe names them
+    /// (`make`, `com.apple.quicktime.camera.lens_model`, ...): what the clip says of its camera.
+    pub tags: Vec<(String, String)>,
 }
 
 /// An audio stream of a clip.
@@ -700,6 +703,12 @@ impl Probe {
                     codec: s["codec_name"].as_str().map(str::to_string),
                     length: stated_length(s),
                 })
+                .collect(),
+            tags: [&json["format"], video]
+                .into_iter()
+                .filter_map(|v| v["tags"].as_object())
+                .flatten()
+                .filter_map(|(k, v)| Some((k.clone(), v.as_str()?.to_owned())))
                 .collect(),
         })
     }

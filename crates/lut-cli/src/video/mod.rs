@@ -169,7 +169,7 @@ fn key_view(args: &ViewArgs, key: &path::Key) -> Result<AnyView> {
 
 /// What correcting a clip takes from the run.
 pub struct Correction<'a> {
-    pub table: &'a Table,
+    pub table: ClipTable<'a>,
     /// The view when it does not move.
     pub view: &'a dyn View,
     pub interpolation: Interpolation,
@@ -182,6 +182,19 @@ pub struct Correction<'a> {
     pub gpu: Option<&'a GpuRemapper>,
     pub clips: &'a Clips,
 }
+
+/// Where a clip's table comes from.
+pub enum ClipTable<'a> {
+    /// The run's one table.
+    Given(&'a Table),
+    /// One picked by what the clip's tags say (`--lens`; [`ffmpeg::Probe::tags`]) and its
+    /// frame size; with what it is, for the log.
+    Picked(&'a PickTable<'a>),
+}
+
+/// The table for a clip's tags and frame size, and what it is.
+pub type PickTable<'a> =
+    dyn Fn(&[(String, String)], (u32, u32)) -> Result<(std::sync::Arc<Table>, String)> + Sync + 'a;
 
 /// The three planes of a 4:2:0 frame.
 struct Frame([Image<Luma<u8>>; 3]);
@@ -216,6 +229,16 @@ pub fn correct(c: &Correction, input: &Path, output: &Path, reporter: &Reporter)
             c.max_pixels as f64 / 1e6
         );
     }
+    let picked;
+    let table = match c.table {
+        ClipTable::Given(table) => table,
+        ClipTable::Picked(pick) => {
+            let (table, what) = pick(&probe.tags, size)?;
+            reporter.detail(&format!("{}: {what}", input.display()));
+            picked = table;
+            &*picked
+        }
+    };
     let out_size = c.view.size();
     if !out_size.0.is_multiple_of(2) || !out_size.1.is_multiple_of(2) {
         bail!(
@@ -226,12 +249,12 @@ pub fn correct(c: &Correction, input: &Path, output: &Path, reporter: &Reporter)
     }
     let gpu = c
         .gpu
-        .map(|gpu| gpu.corrector(c.table, size.0, size.1))
+        .map(|gpu| gpu.corrector(table, size.0, size.1))
         .transpose()?;
     let maps_of = |view: &dyn View| -> Result<FrameMaps> {
         let luma = match &gpu {
             Some(gpu) => gpu.map(view)?,
-            None => c.pool.install(|| Map::new(c.table, view, size.0, size.1))?,
+            None => c.pool.install(|| Map::new(table, view, size.0, size.1))?,
         };
         let chroma = c.pool.install(|| luma.chroma(probe.siting));
         Ok(FrameMaps { luma, chroma })
@@ -541,6 +564,7 @@ mod tests {
                 ..ffmpeg::Colour::default()
             },
             audio: Vec::new(),
+            tags: Vec::new(),
         }
     }
 
