@@ -187,6 +187,11 @@ pub fn decode(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage> {
             _ => {}
         }
     }
+    if head.format == ImageFormat::Jpeg
+        && let Some(photo) = decode_jpeg(bytes, head.width, head.height)
+    {
+        return Ok(photo);
+    }
     let mut reader = ImageReader::new(Cursor::new(bytes));
     reader.set_format(head.format);
     reader.limits(limits(head.bytes + METADATA_BYTES));
@@ -204,6 +209,40 @@ pub fn decode(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage> {
         image::ImageError::Limits(_) => PhotoProblem::MetadataTooLarge.into(),
         other => decoding(other),
     })
+}
+
+/// Decodes a JPEG of `width` x `height` (as its header said) with libjpeg-turbo-rs, a Rust
+/// port of libjpeg-turbo (7.5 ms for a 1600x1200 photo where zune-jpeg takes 8.9, 3.9 where it
+/// takes 6.1 for a gray one; BENCHMARKS.md): an 8-bit Huffman-coded gray or YCbCr JPEG,
+/// into 8-bit gray or RGB. `None` for any other JPEG, one it refuses and one it panics on:
+/// the image crate's decoder (zune-jpeg) then decodes it or says what is wrong, as before.
+fn decode_jpeg(bytes: &[u8], width: u32, height: u32) -> Option<DynamicImage> {
+    use libjpeg_turbo_rs::{ColorSpace, PixelFormat};
+    let decoded = std::panic::catch_unwind(|| {
+        let info = libjpeg_turbo_rs::probe(bytes).ok()?;
+        let plain = info.precision == 8
+            && !info.lossless
+            && !info.arithmetic
+            && matches!(
+                (info.components, info.color_space),
+                (1, ColorSpace::Grayscale) | (3, ColorSpace::YCbCr)
+            );
+        if !plain {
+            return None;
+        }
+        libjpeg_turbo_rs::decompress(bytes).ok()
+    })
+    .ok()??;
+    if (decoded.width, decoded.height) != (width as usize, height as usize) {
+        return None;
+    }
+    match decoded.pixel_format {
+        PixelFormat::Grayscale => {
+            image::GrayImage::from_raw(width, height, decoded.data).map(Into::into)
+        }
+        PixelFormat::Rgb => image::RgbImage::from_raw(width, height, decoded.data).map(Into::into),
+        _ => None,
+    }
 }
 
 /// The bytes a JPEG's scan may hold past its last block before it counts as damaged.
