@@ -106,31 +106,41 @@ fn problem(e: lut_core::Error) -> anyhow::Error {
 /// Encodes `image` as `format`: PNG and TIFF keep 8 or 16 bits and alpha; JPEG (at `quality`)
 /// and WebP (lossless) take 8 bits, and JPEG drops alpha. Gray stays gray.
 pub fn encode(
-    image: DynamicImage,
+    image: &DynamicImage,
     format: FormatArg,
     quality: u8,
     out: &mut (impl Write + Seek),
 ) -> Result<()> {
-    let gray = !image.color().has_color();
-    let alpha = image.color().has_alpha();
-    let image = match format {
-        FormatArg::Png => image,
+    use image::ColorType::{L8, La8, Rgb8, Rgba8};
+    use std::borrow::Cow;
+    // The pixels in a layout the format takes: copied only where they are in another.
+    let image: Cow<DynamicImage> = match (format, image) {
         // The TIFF encoder has no gray+alpha.
-        FormatArg::Tiff => match image {
-            DynamicImage::ImageLumaA8(_) => image.into_rgba8().into(),
-            DynamicImage::ImageLumaA16(_) => image.into_rgba16().into(),
-            other => other,
-        },
-        FormatArg::Jpeg if gray => image.into_luma8().into(),
-        FormatArg::Jpeg => image.into_rgb8().into(),
-        FormatArg::Webp => match (gray, alpha) {
-            (true, false) => image.into_luma8().into(),
-            (true, true) => image.into_luma_alpha8().into(),
-            (false, false) => image.into_rgb8().into(),
-            (false, true) => image.into_rgba8().into(),
-        },
+        (FormatArg::Tiff, DynamicImage::ImageLumaA8(_)) => Cow::Owned(image.to_rgba8().into()),
+        (FormatArg::Tiff, DynamicImage::ImageLumaA16(_)) => Cow::Owned(image.to_rgba16().into()),
+        (FormatArg::Png | FormatArg::Tiff, _) => Cow::Borrowed(image),
+        // 8 bits; JPEG drops alpha.
+        (FormatArg::Jpeg | FormatArg::Webp, _) => {
+            let alpha = image.color().has_alpha() && matches!(format, FormatArg::Webp);
+            let wanted = match (image.color().has_color(), alpha) {
+                (false, false) => L8,
+                (false, true) => La8,
+                (true, false) => Rgb8,
+                (true, true) => Rgba8,
+            };
+            if image.color() == wanted {
+                Cow::Borrowed(image)
+            } else {
+                Cow::Owned(match wanted {
+                    L8 => image.to_luma8().into(),
+                    La8 => image.to_luma_alpha8().into(),
+                    Rgb8 => image.to_rgb8().into(),
+                    _ => image.to_rgba8().into(),
+                })
+            }
+        }
     };
-    match (format, &image) {
+    match (format, image.as_ref()) {
         // libjpeg-turbo-rs (a Rust port of libjpeg-turbo): 3.6 ms for a 1200x1200 photo where
         // jpeg-encoder took 8.5-17 ms, files of the same size (BENCHMARKS.md).
         (FormatArg::Jpeg, DynamicImage::ImageLuma8(i)) => {

@@ -359,13 +359,17 @@ fn correct_all(
     let outcomes: Vec<Mutex<Option<Outcome>>> = work.iter().map(|_| Mutex::new(None)).collect();
     let next = AtomicUsize::new(0);
     let threads = settings.pool.current_num_threads();
-    // `threads` workers take photos in list order (so the number of photos in memory is at
-    // most `threads`); each photo's map and remap run on the pool. The workers stay outside
-    // the pool: a pool thread waiting inside a parallel loop runs other queued pool jobs,
-    // which must never be whole photos (it could start a second photo, or wait for the map
-    // it is itself building).
+    // `threads + 1` workers (one with `--jobs 1`, one photo at a time) take photos in list
+    // order, so the number of photos in memory is at most that; each photo's map and remap run
+    // on the pool. The worker more than threads keeps the cores busy while a photo is read,
+    // checked or written on one thread: 200 JPEGs on 2 cores took 2.80 s with 3 workers, 2.97 s
+    // with 2 (BENCHMARKS.md). The workers stay
+    // outside the pool: a pool thread waiting inside a parallel loop runs other queued pool
+    // jobs, which must never be whole photos (it could start a second photo, or wait for the
+    // map it is itself building).
     std::thread::scope(|scope| {
-        for _ in 0..threads.min(work.len()) {
+        let workers = if threads > 1 { threads + 1 } else { 1 };
+        for _ in 0..workers.min(work.len()) {
             scope.spawn(|| {
                 loop {
                     let index = next.fetch_add(1, Ordering::SeqCst);
@@ -618,9 +622,10 @@ fn correct_one<'a>(
         Some(Err(e)) => bail!("{e}"),
         None => unreachable!("the map was just built"),
     };
+    let spare = SPARE.take();
     let corrected = settings
         .pool
-        .install(|| remap_dynamic(&photo, prepared, settings))?;
+        .install(|| remap_dynamic(&photo, prepared, settings, spare))?;
     drop(photo);
     check_interrupt()?;
     if let Some(dir) = output.parent() {
@@ -629,9 +634,23 @@ fn correct_one<'a>(
     }
     // After Ctrl-C the temporary file is removed and the output never appears.
     let part = Partial::written(output, |w| {
-        photo::encode(corrected, settings.format, settings.quality, w)
+        photo::encode(&corrected, settings.format, settings.quality, w)
     })?;
+    SPARE.set(match corrected {
+        DynamicImage::ImageLuma8(i) => i.into_raw(),
+        DynamicImage::ImageLumaA8(i) => i.into_raw(),
+        DynamicImage::ImageRgb8(i) => i.into_raw(),
+        DynamicImage::ImageRgba8(i) => i.into_raw(),
+        _ => Vec::new(),
+    });
     commit_as(vec![part], settings.existing)
+}
+
+thread_local! {
+    /// A worker's output buffer for 8-bit photos, kept from one photo to the next: `remap`
+    /// writes every pixel, so it is neither cleared nor allocated again (4.5 % of a batch's CPU
+    /// went to clearing new ones).
+    static SPARE: std::cell::Cell<Vec<u8>> = const { std::cell::Cell::new(Vec::new()) };
 }
 
 /// Corrects a clip (see [`crate::video`]).
@@ -675,8 +694,14 @@ fn correct_clip(
 }
 
 /// Remaps a decoded photo in its own pixel format (8- or 16-bit gray, gray+alpha, RGB, RGBA;
-/// floating-point photos are corrected as 16-bit), on the GPU with `--gpu` (8-bit only).
-fn remap_dynamic(photo: &DynamicImage, prepared: &Prepared, s: &Settings) -> Result<DynamicImage> {
+/// floating-point photos are corrected as 16-bit), on the GPU with `--gpu` (8-bit only); an
+/// 8-bit photo on the CPU into `spare`'s memory.
+fn remap_dynamic(
+    photo: &DynamicImage,
+    prepared: &Prepared,
+    s: &Settings,
+    spare: Vec<u8>,
+) -> Result<DynamicImage> {
     let [r, g, b, a] = s.fill;
     let gray = ((u16::from(r) * 77 + u16::from(g) * 150 + u16::from(b) * 29) >> 8) as u8;
     let wide = |v: u8| u16::from(v) * 257;
@@ -704,10 +729,10 @@ fn remap_dynamic(photo: &DynamicImage, prepared: &Prepared, s: &Settings) -> Res
         }
     };
     Ok(match photo {
-        DynamicImage::ImageLuma8(src) => go(src, map, s, Luma([gray]))?.into(),
-        DynamicImage::ImageLumaA8(src) => go(src, map, s, LumaA([gray, a]))?.into(),
-        DynamicImage::ImageRgb8(src) => go(src, map, s, Rgb([r, g, b]))?.into(),
-        DynamicImage::ImageRgba8(src) => go(src, map, s, Rgba([r, g, b, a]))?.into(),
+        DynamicImage::ImageLuma8(src) => go_into(src, map, s, Luma([gray]), spare)?.into(),
+        DynamicImage::ImageLumaA8(src) => go_into(src, map, s, LumaA([gray, a]), spare)?.into(),
+        DynamicImage::ImageRgb8(src) => go_into(src, map, s, Rgb([r, g, b]), spare)?.into(),
+        DynamicImage::ImageRgba8(src) => go_into(src, map, s, Rgba([r, g, b, a]), spare)?.into(),
         DynamicImage::ImageLuma16(src) => go(src, map, s, Luma([wide(gray)]))?.into(),
         DynamicImage::ImageLumaA16(src) => go(src, map, s, LumaA([wide(gray), wide(a)]))?.into(),
         DynamicImage::ImageRgb16(src) => go(src, map, s, Rgb([wide(r), wide(g), wide(b)]))?.into(),
@@ -723,6 +748,24 @@ fn remap_dynamic(photo: &DynamicImage, prepared: &Prepared, s: &Settings) -> Res
         .into(),
         other => go(&other.to_rgb16(), map, s, Rgb([wide(r), wide(g), wide(b)]))?.into(),
     })
+}
+
+/// `remap` on the CPU of an 8-bit photo, into `buffer`'s memory.
+fn go_into<P>(
+    src: &Image<P>,
+    map: &Map,
+    s: &Settings,
+    fill: P,
+    mut buffer: Vec<u8>,
+) -> Result<Image<P>>
+where
+    P: Pixel<Subpixel = u8> + Send + Sync,
+{
+    let (w, h) = map.size();
+    buffer.resize(w as usize * h as usize * usize::from(P::CHANNEL_COUNT), 0);
+    let mut out = Image::<P>::from_raw(w, h, buffer).expect("the buffer has the image's size");
+    lut_core::remap_into(src, map, &options(s, fill), &mut out)?;
+    Ok(out)
 }
 
 /// `remap` on the CPU.
