@@ -20,6 +20,11 @@ const FILE_SLACK_BYTES: u64 = 64 << 20;
 /// format `lut` reads and a size within `max_pixels` (so a huge or misnamed file is refused
 /// before it is read), a pipe up to what such a photo can take; never a device. Errors say what is wrong; the caller names the file.
 pub fn read(path: &Path, max_pixels: u64) -> Result<DynamicImage> {
+    read_into(path, max_pixels, Vec::new())
+}
+
+/// [`read`], an 8-bit JPEG decoded into `buffer`'s memory (the last photo's, handed back).
+pub fn read_into(path: &Path, max_pixels: u64, buffer: Vec<u8>) -> Result<DynamicImage> {
     let meta = std::fs::metadata(path).map_err(|e| {
         let dangling = std::fs::symlink_metadata(path).is_ok_and(|m| m.is_symlink());
         if dangling {
@@ -50,7 +55,7 @@ pub fn read(path: &Path, max_pixels: u64) -> Result<DynamicImage> {
                 most >> 20
             );
         }
-        return decode(&bytes, max_pixels);
+        return decode_into(&bytes, max_pixels, buffer);
     } else {
         bail!("not a regular file (a device or socket): `lut` reads photos from files and pipes");
     };
@@ -67,7 +72,7 @@ pub fn read(path: &Path, max_pixels: u64) -> Result<DynamicImage> {
     file.rewind().context("cannot read")?;
     let mut bytes = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
     file.read_to_end(&mut bytes).context("cannot read")?;
-    decode(&bytes, max_pixels)
+    decode_into(&bytes, max_pixels, buffer)
 }
 
 #[cfg(unix)]
@@ -88,9 +93,10 @@ fn header(source: impl std::io::BufRead + Seek, max_pixels: u64) -> Result<(u32,
 }
 
 /// Decodes a photo from its bytes within [`lut_core::photo`]'s limits, refusing one of more
-/// than `max_pixels` pixels before any pixel is decoded.
-pub fn decode(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage> {
-    lut_core::photo::decode(bytes, max_pixels).map_err(problem)
+/// than `max_pixels` pixels before any pixel is decoded; an 8-bit JPEG into `buffer`'s memory
+/// ([`lut_core::photo::decode_into`]).
+pub fn decode_into(bytes: &[u8], max_pixels: u64, buffer: Vec<u8>) -> Result<DynamicImage> {
+    lut_core::photo::decode_into(bytes, max_pixels, buffer).map_err(problem)
 }
 
 /// lut-core's photo error, with the flag that sets the limit it names.

@@ -605,7 +605,7 @@ fn correct_one<'a>(
 ) -> Result<()> {
     check_interrupt()?;
     // The caller names the input in every message; these say what went wrong with it.
-    let photo = photo::read(input, settings.max_pixels)?;
+    let photo = photo::read_into(input, settings.max_pixels, SPARE.with(|s| s.photo.take()))?;
     check_interrupt()?;
     let size = (photo.width(), photo.height());
     let lens = match &settings.source {
@@ -622,11 +622,11 @@ fn correct_one<'a>(
         Some(Err(e)) => bail!("{e}"),
         None => unreachable!("the map was just built"),
     };
-    let spare = SPARE.take();
+    let spare = SPARE.with(|s| s.output.take());
     let corrected = settings
         .pool
         .install(|| remap_dynamic(&photo, prepared, settings, spare))?;
-    drop(photo);
+    SPARE.with(|s| s.photo.set(pixels_8_bit(photo)));
     check_interrupt()?;
     if let Some(dir) = output.parent() {
         std::fs::create_dir_all(dir)
@@ -636,21 +636,34 @@ fn correct_one<'a>(
     let part = Partial::written(output, |w| {
         photo::encode(&corrected, settings.format, settings.quality, w)
     })?;
-    SPARE.set(match corrected {
+    SPARE.with(|s| s.output.set(pixels_8_bit(corrected)));
+    commit_as(vec![part], settings.existing)
+}
+
+/// A worker's buffers for 8-bit photos, kept from one photo to the next: the decoder and
+/// `remap` write every pixel, so they are neither cleared nor allocated again (4.5 % of a
+/// batch's CPU went to clearing new ones).
+#[derive(Default)]
+struct Spare {
+    /// The decoded photo's.
+    photo: std::cell::Cell<Vec<u8>>,
+    /// The corrected one's.
+    output: std::cell::Cell<Vec<u8>>,
+}
+
+thread_local! {
+    static SPARE: Spare = Spare::default();
+}
+
+/// An 8-bit image's pixels, to be reused; none for other images.
+fn pixels_8_bit(image: DynamicImage) -> Vec<u8> {
+    match image {
         DynamicImage::ImageLuma8(i) => i.into_raw(),
         DynamicImage::ImageLumaA8(i) => i.into_raw(),
         DynamicImage::ImageRgb8(i) => i.into_raw(),
         DynamicImage::ImageRgba8(i) => i.into_raw(),
         _ => Vec::new(),
-    });
-    commit_as(vec![part], settings.existing)
-}
-
-thread_local! {
-    /// A worker's output buffer for 8-bit photos, kept from one photo to the next: `remap`
-    /// writes every pixel, so it is neither cleared nor allocated again (4.5 % of a batch's CPU
-    /// went to clearing new ones).
-    static SPARE: std::cell::Cell<Vec<u8>> = const { std::cell::Cell::new(Vec::new()) };
+    }
 }
 
 /// Corrects a clip (see [`crate::video`]).

@@ -435,8 +435,9 @@ fn photo_seeds() -> Vec<(String, Vec<u8>)> {
 #[test]
 fn fuzz_photo_decoding() {
     fuzz("photos", &photo_seeds(), |_, bytes| {
-        // A small limit keeps inputs quick: a mutated header can claim any size.
-        if let Ok(photo) = crate::photo::decode(bytes, 1 << 20) {
+        // A small limit keeps inputs quick: a mutated header can claim any size. The buffer
+        // is a last photo's, of another size and full of its pixels, as a batch hands it back.
+        if let Ok(photo) = crate::photo::decode_into(bytes, 1 << 20, vec![0x5A; 5000]) {
             assert!(u64::from(photo.width()) * u64::from(photo.height()) <= 1 << 20);
         }
     });

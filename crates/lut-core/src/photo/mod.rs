@@ -164,6 +164,13 @@ fn size_of(source: impl BufRead + Seek, format: ImageFormat) -> Result<(u32, u32
 /// Decodes a photo from its bytes within the limits of this module (see its docs): more than
 /// `max_pixels` pixels are refused before any is decoded.
 pub fn decode(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage> {
+    decode_into(bytes, max_pixels, Vec::new())
+}
+
+/// [`decode`], an 8-bit JPEG into `buffer`'s memory: a caller decoding photo after photo
+/// hands back the last one's pixels (`into_raw`), so that each is neither allocated nor
+/// cleared again.
+pub fn decode_into(bytes: &[u8], max_pixels: u64, buffer: Vec<u8>) -> Result<DynamicImage> {
     let head = header(Cursor::new(bytes), max_pixels)?;
     if head.bytes > MAX_DECODED_BYTES {
         return Err(PhotoProblem::TooMuchMemory {
@@ -188,7 +195,7 @@ pub fn decode(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage> {
         }
     }
     if head.format == ImageFormat::Jpeg
-        && let Some(photo) = decode_jpeg(bytes, head.width, head.height)
+        && let Some(photo) = decode_jpeg(bytes, head.width, head.height, buffer)
     {
         return Ok(photo);
     }
@@ -214,34 +221,41 @@ pub fn decode(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage> {
 /// Decodes a JPEG of `width` x `height` (as its header said) with libjpeg-turbo-rs, a Rust
 /// port of libjpeg-turbo (7.5 ms for a 1600x1200 photo where zune-jpeg takes 8.9, 3.9 where it
 /// takes 6.1 for a gray one; BENCHMARKS.md): an 8-bit Huffman-coded gray or YCbCr JPEG,
-/// into 8-bit gray or RGB. `None` for any other JPEG, one it refuses and one it panics on:
-/// the image crate's decoder (zune-jpeg) then decodes it or says what is wrong, as before.
-fn decode_jpeg(bytes: &[u8], width: u32, height: u32) -> Option<DynamicImage> {
+/// into 8-bit gray or RGB in `buffer`'s memory. `None` for any other JPEG, one it refuses and
+/// one it panics on: the image crate's decoder (zune-jpeg) then decodes it or says what is
+/// wrong, as before.
+fn decode_jpeg(bytes: &[u8], width: u32, height: u32, mut buffer: Vec<u8>) -> Option<DynamicImage> {
     use libjpeg_turbo_rs::{ColorSpace, PixelFormat};
-    let decoded = std::panic::catch_unwind(|| {
+    let gray = std::panic::catch_unwind(|| {
         let info = libjpeg_turbo_rs::probe(bytes).ok()?;
-        let plain = info.precision == 8
-            && !info.lossless
-            && !info.arithmetic
-            && matches!(
-                (info.components, info.color_space),
-                (1, ColorSpace::Grayscale) | (3, ColorSpace::YCbCr)
-            );
-        if !plain {
-            return None;
+        let plain = info.precision == 8 && !info.lossless && !info.arithmetic;
+        match (plain, info.components, info.color_space) {
+            (true, 1, ColorSpace::Grayscale) => Some(true),
+            (true, 3, ColorSpace::YCbCr) => Some(false),
+            _ => None,
         }
-        libjpeg_turbo_rs::decompress(bytes).ok()
     })
     .ok()??;
-    if (decoded.width, decoded.height) != (width as usize, height as usize) {
+    let (format, channels) = if gray {
+        (PixelFormat::Grayscale, 1)
+    } else {
+        (PixelFormat::Rgb, 3)
+    };
+    // Every byte is written: the memory is not cleared where it is reused.
+    buffer.resize(width as usize * height as usize * channels, 0);
+    let info = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        libjpeg_turbo_rs::decompress_into(bytes, format, &mut buffer).ok()
+    }))
+    .ok()??;
+    if (info.width, info.height) != (width as usize, height as usize)
+        || info.bytes_written != buffer.len()
+    {
         return None;
     }
-    match decoded.pixel_format {
-        PixelFormat::Grayscale => {
-            image::GrayImage::from_raw(width, height, decoded.data).map(Into::into)
-        }
-        PixelFormat::Rgb => image::RgbImage::from_raw(width, height, decoded.data).map(Into::into),
-        _ => None,
+    if gray {
+        image::GrayImage::from_raw(width, height, buffer).map(Into::into)
+    } else {
+        image::RgbImage::from_raw(width, height, buffer).map(Into::into)
     }
 }
 
@@ -321,6 +335,26 @@ mod tests {
         let plain = decode(&bomb_png::png_with_profile(64, 48, 1000), 1 << 20).unwrap();
         let bomb = decode(&bomb_png::png_with_profile(64, 48, 300 << 20), 1 << 20).unwrap();
         assert_eq!(plain.to_rgb8(), bomb.to_rgb8());
+    }
+
+    #[test]
+    fn a_jpeg_decodes_the_same_into_a_reused_buffer() {
+        use libjpeg_turbo_rs::{PixelFormat, Subsampling};
+        let (w, h) = (64usize, 48usize);
+        let rgb: Vec<u8> = (0..w * h * 3).map(|i| (i * 7 % 251) as u8).collect();
+        let gray: Vec<u8> = (0..w * h).map(|i| (i * 3 % 253) as u8).collect();
+        for (pixels, format) in [(&rgb, PixelFormat::Rgb), (&gray, PixelFormat::Grayscale)] {
+            let jpeg =
+                libjpeg_turbo_rs::compress(pixels, w, h, format, 90, Subsampling::S420).unwrap();
+            let fresh = decode(&jpeg, 1 << 20).unwrap();
+            assert_eq!((fresh.width(), fresh.height()), (64, 48));
+            assert_eq!(fresh.color().has_color(), format == PixelFormat::Rgb);
+            // A last photo's buffer, larger or smaller and full of its pixels.
+            for len in [10, 100_000] {
+                let reused = decode_into(&jpeg, 1 << 20, vec![0xA5; len]).unwrap();
+                assert_eq!(reused, fresh);
+            }
+        }
     }
 
     #[test]
