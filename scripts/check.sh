@@ -37,7 +37,7 @@ step "the Python package (scripts/python-test.sh)"
 LUT_BIN=target/debug/lut scripts/python-test.sh
 
 step "lens models against OpenCV (scripts/opencv_check.sh)"
-scripts/opencv_check.sh
+LUT_BIN=target/debug/lut scripts/opencv_check.sh
 
 step "lensfun's lenses against lensfun itself (scripts/lensfun_check.sh, the whole database)"
 LUT_BIN=target/debug/lut scripts/lensfun_check.sh

@@ -363,10 +363,9 @@ fn correct_all(
     // order, so the number of photos in memory is at most that; each photo's map and remap run
     // on the pool. The worker more than threads keeps the cores busy while a photo is read,
     // checked or written on one thread: 200 JPEGs on 2 cores took 2.80 s with 3 workers, 2.97 s
-    // with 2 (BENCHMARKS.md). The workers stay
-    // outside the pool: a pool thread waiting inside a parallel loop runs other queued pool
-    // jobs, which must never be whole photos (it could start a second photo, or wait for the
-    // map it is itself building).
+    // with 2 (BENCHMARKS.md). The workers stay outside the pool: a pool thread waiting inside a
+    // parallel loop runs other queued pool jobs, which must never be whole photos (it could
+    // start a second photo, or wait for the map it is itself building).
     std::thread::scope(|scope| {
         let workers = if threads > 1 { threads + 1 } else { 1 };
         for _ in 0..workers.min(work.len()) {

@@ -1,6 +1,6 @@
 //! The database reader, lensfun's interpolation, its frame and the lookups. The agreement with
 //! lensfun itself (lensfunpy, on Debian's whole database) is `tests/lensfun.rs` and
-//! `scripts/lensfun-check.sh`.
+//! `scripts/lensfun_check.sh`.
 
 use super::*;
 use crate::models::LensModel;
