@@ -516,3 +516,60 @@ impl Tables {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_clips_tags_say_its_camera_lens_and_focal_length() {
+        let tags = |pairs: &[(&str, &str)]| -> Vec<(String, String)> {
+            pairs
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect()
+        };
+        // A MOV's user data (©mak, ©mod), and the container's key before Android's.
+        let said = Exif::of_clip(&tags(&[
+            ("major_brand", "qt  "),
+            ("make", "Canon"),
+            ("com.android.model", "Pixel 8"),
+            ("model", "EOS R5"),
+        ]));
+        assert_eq!(said.make.as_deref(), Some("Canon"));
+        assert_eq!(said.model.as_deref(), Some("EOS R5"));
+        assert_eq!((said.lens_model.as_deref(), said.focal_35mm), (None, None));
+        assert_eq!(
+            said.describe(),
+            "the clip's tags: make 'Canon', model 'EOS R5', no \
+             com.apple.quicktime.camera.lens_model, no focal length"
+        );
+        // An iPhone's QuickTime keys, any case; an empty or unreadable value is none.
+        let said = Exif::of_clip(&tags(&[
+            ("com.apple.quicktime.make", "Apple"),
+            ("COM.APPLE.QUICKTIME.MODEL", "iPhone 15 Pro"),
+            (
+                "com.apple.quicktime.camera.lens_model",
+                " iPhone 15 Pro back camera 2.22mm f/2.2 ",
+            ),
+            (
+                "com.apple.quicktime.camera.focal_length.35mm_equivalent",
+                "13",
+            ),
+            ("make", " "),
+        ]));
+        assert_eq!(said.make.as_deref(), Some("Apple"));
+        assert_eq!(said.model.as_deref(), Some("iPhone 15 Pro"));
+        assert_eq!(
+            said.lens_model.as_deref(),
+            Some("iPhone 15 Pro back camera 2.22mm f/2.2")
+        );
+        assert_eq!(said.focal_35mm, Some(13.0));
+        let odd = Exif::of_clip(&tags(&[(
+            "com.apple.quicktime.camera.focal_length.35mm_equivalent",
+            "wide",
+        )]));
+        assert_eq!(odd.focal_35mm, None);
+        assert!(odd.clip && odd.noun() == "tags");
+    }
+}
