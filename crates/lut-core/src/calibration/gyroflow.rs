@@ -25,7 +25,7 @@
 //! is imaged. `input_horizontal_stretch` / `input_vertical_stretch` (an anamorphic lens, or a
 //! squeezed recording) change no pixel: gyroflow calibrates on the recorded frames, so the
 //! camera matrix is in the recorded frame's pixels (the Laowa Nanomorph's `fx` is its `fy` over
-//! the stretch of 1.5), and its shaders multiply the matrix by the stretch and divide the pixel
+//! 1.56, about its stretch of 1.5), and its shaders multiply the matrix by the stretch and divide the pixel
 //! by it again; the stretch sizes the de-squeezed output, which `lut undistort`'s view sets.
 //! A digital lens with a stretch is refused (no published profile has both, and gyroflow applies
 //! the digital lens between the two).
