@@ -11,13 +11,7 @@ cd "$(dirname "$0")/.."
 scripts/test-tools.sh
 venv=target/test-venv
 db=${LUT_LENSFUN_DB:-/usr/share/lensfun/version_1}
-# The `lut` that `cargo test` built (scripts/check.sh), or one built here with the test profile
-# (optimised; the dev profile's would take minutes a lens).
-lut=${LUT_BIN:-}
-if [ -z "$lut" ]; then
-  cargo build --locked --quiet --profile test -p lut-cli --bin lut
-  lut=target/debug/lut
-fi
+. scripts/test-lut.sh
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-"$venv/bin/python" scripts/lensfun_check.py "$lut" "$db" "$work" "$@"
+"$venv/bin/python" scripts/lensfun_check.py "$LUT_BIN" "$db" "$work" "$@"

@@ -6,14 +6,7 @@ cd "$(dirname "$0")/.."
 
 scripts/test-tools.sh
 venv=target/test-venv
-# The `lut` that `cargo test` built (scripts/check.sh), or one built here with the test profile.
-# Not the dev profile: its build would replace cargo test's optimised target/debug/lut with one
-# ten times slower, which the lensfun check after this runs 251 times.
-lut=${LUT_BIN:-}
-if [ -z "$lut" ]; then
-  cargo build --locked --quiet --profile test -p lut-cli --bin lut
-  lut=target/debug/lut
-fi
+. scripts/test-lut.sh
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-"$venv/bin/python" scripts/opencv_check.py "$lut" "$work"
+"$venv/bin/python" scripts/opencv_check.py "$LUT_BIN" "$work"

@@ -14,12 +14,9 @@ venv=target/test-venv
 # pip leaves pinned requirements that are installed alone (no download).
 "$venv/bin/pip" install --quiet --disable-pip-version-check -r scripts/python-requirements.txt
 
-lut=${LUT_BIN:-target/debug/lut}
-if [ ! -x "$lut" ]; then
-  # The test profile: optimised, and the binary `cargo test` builds (the dev profile's is slow).
-  cargo build --locked --quiet --profile test -p lut-cli --bin lut
-fi
-export LUT_BIN=$(realpath "$lut")
+. scripts/test-lut.sh
+LUT_BIN=$(realpath "$LUT_BIN")
+export LUT_BIN
 
 # The backend runs the venv's maturin; maturin finds the workspace's target/ through cargo, and
 # CARGO_TARGET_DIR makes it explicit.
